@@ -1,0 +1,26 @@
+#!/usr/bin/env bash
+# Installs every build and test dependency of glass from Debian 12's packages.
+# Idempotent: packages already present are skipped by apt-get; safe to re-run.
+set -euo pipefail
+
+PKGS=(
+  build-essential cmake ninja-build pkg-config
+  libeigen3-dev libsuitesparse-dev libceres-dev libopenmesh-dev libtorch-dev
+  libgtest-dev libgmock-dev googletest libbenchmark-dev
+  libcgal-demo
+)
+
+missing=()
+for p in "${PKGS[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+
+if ((${#missing[@]})); then
+  SUDO=""
+  [ "$(id -u)" -ne 0 ] && SUDO="sudo"
+  echo "install-deps: installing ${missing[*]}"
+  $SUDO apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq --no-install-recommends "${missing[@]}"
+else
+  echo "install-deps: all packages present"
+fi

@@ -1,0 +1,25 @@
+# glass_core: I/O, geometry and solvers (no LibTorch). Later layers (vae, augment) link to it.
+add_library(glass_core
+  common/status.cpp
+  io/atomic_file.cpp
+  io/dataset.cpp
+  io/mesh_io.cpp
+  io/normalization.cpp
+  io/text_arrays.cpp
+  shapes/primitives.cpp
+  solvers/arap_energy.cpp
+  solvers/block_sparse.cpp
+  solvers/constraints.cpp
+  solvers/geometry.cpp
+  solvers/local_global.cpp
+  solvers/newton.cpp
+  solvers/rotation.cpp
+  solvers/sparse_cholesky.cpp
+)
+target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(glass_core
+  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+  PRIVATE SuiteSparse::CHOLMOD)
+
+add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/args.cpp)
+target_link_libraries(glass PRIVATE glass_core)

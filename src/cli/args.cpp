@@ -1,0 +1,76 @@
+#include "cli/args.h"
+
+#include <charconv>
+#include <cmath>
+
+namespace glass::cli {
+
+Result<Args> Args::Parse(const std::vector<std::string>& argv, const std::set<std::string>& options,
+                         const std::set<std::string>& flags) {
+  Args a;
+  for (size_t k = 0; k < argv.size(); ++k) {
+    const std::string& s = argv[k];
+    if (s.size() > 2 && s.compare(0, 2, "--") == 0) {
+      std::string name = s.substr(2), value;
+      const size_t eq = name.find('=');
+      const bool inline_value = eq != std::string::npos;
+      if (inline_value) {
+        value = name.substr(eq + 1);
+        name.resize(eq);
+      }
+      if (flags.count(name) && !inline_value) {
+        a.flags_.insert(name);
+      } else if (options.count(name)) {
+        if (!inline_value) {
+          if (k + 1 >= argv.size()) return InvalidArgument("option --" + name + " needs a value");
+          value = argv[++k];
+        }
+        a.values_[name] = value;
+      } else {
+        return InvalidArgument("unknown option --" + name);
+      }
+    } else {
+      a.positional_.push_back(s);
+    }
+  }
+  return a;
+}
+
+bool Args::Has(const std::string& name) const {
+  return values_.count(name) > 0 || flags_.count(name) > 0;
+}
+
+std::string Args::Get(const std::string& name, const std::string& fallback) const {
+  auto it = values_.find(name);
+  return it == values_.end() ? fallback : it->second;
+}
+
+Result<double> Args::GetDouble(const std::string& name, double fallback) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  double v;
+  const std::string& s = it->second;
+  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v))
+    return InvalidArgument("option --" + name + ": '" + s + "' is not a number");
+  return v;
+}
+
+Result<int> Args::GetInt(const std::string& name, int fallback) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return fallback;
+  int v;
+  const std::string& s = it->second;
+  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+  if (r.ec != std::errc() || r.ptr != s.data() + s.size())
+    return InvalidArgument("option --" + name + ": '" + s + "' is not an integer");
+  return v;
+}
+
+Result<std::string> Args::Require(const std::string& name) const {
+  auto it = values_.find(name);
+  if (it == values_.end()) return InvalidArgument("missing required option --" + name);
+  return it->second;
+}
+
+}  // namespace glass::cli

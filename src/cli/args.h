@@ -1,0 +1,35 @@
+// Minimal command-line parsing for the glass subcommands: positional arguments, `--key value`
+// options and `--flag` switches; unknown options are errors.
+#pragma once
+
+#include <map>
+#include <set>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+
+namespace glass::cli {
+
+class Args {
+ public:
+  // `options`: names taking a value; `flags`: names without one (both without leading dashes).
+  static Result<Args> Parse(const std::vector<std::string>& argv, const std::set<std::string>& options,
+                            const std::set<std::string>& flags);
+
+  const std::vector<std::string>& positional() const { return positional_; }
+  bool Has(const std::string& name) const;
+  std::string Get(const std::string& name, const std::string& fallback = "") const;
+  // Typed getters: error names the option and the bad value.
+  Result<double> GetDouble(const std::string& name, double fallback) const;
+  Result<int> GetInt(const std::string& name, int fallback) const;
+  // Error unless the option is present.
+  Result<std::string> Require(const std::string& name) const;
+
+ private:
+  std::vector<std::string> positional_;
+  std::map<std::string, std::string> values_;
+  std::set<std::string> flags_;
+};
+
+}  // namespace glass::cli

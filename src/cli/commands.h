@@ -1,0 +1,14 @@
+// The glass subcommands. Each takes the arguments after its name and returns the exit code
+// (0 success, 1 failure with a message on stderr, 2 usage error).
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace glass::cli {
+
+int RunEnergy(const std::vector<std::string>& argv);
+int RunDeform(const std::vector<std::string>& argv);
+int RunDemo(const std::vector<std::string>& argv);
+
+}  // namespace glass::cli

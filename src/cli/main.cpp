@@ -1,0 +1,42 @@
+// glass: GLASS shape augmentation on exact ARAP solvers. Dispatches to the subcommands.
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "cli/commands.h"
+
+namespace {
+
+const char* kUsage = R"(glass — augment a handful of poses of one mesh into many plausible poses
+
+usage: glass <command> [options]
+
+commands:
+  energy REST DEFORMED [--weights W]    print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST
+  deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
+         [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
+                                        constrained ARAP deformation
+  demo [--out DIR]                      the bent-tube problem with every solver (default out/demo)
+  help                                  this text
+
+W: cotan (clamped, default) | cotan-raw | uniform | mean-value
+IDX: text file of vertex indices (0-based, whitespace separated, # comments)
+POS: text file with one "x y z" line per index of --moved, in the same order
+)";
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> args(argv + 1, argv + argc);
+  if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
+    std::cout << kUsage;
+    return args.empty() ? 2 : 0;
+  }
+  const std::string cmd = args[0];
+  args.erase(args.begin());
+  if (cmd == "energy") return glass::cli::RunEnergy(args);
+  if (cmd == "deform") return glass::cli::RunDeform(args);
+  if (cmd == "demo") return glass::cli::RunDemo(args);
+  std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
+  return 2;
+}

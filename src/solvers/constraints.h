@@ -1,0 +1,31 @@
+// Fixed-vertex constraint sets shared by the deformation solvers.
+#pragma once
+
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "solvers/geometry.h"
+
+namespace glass {
+
+// Checks constraint indices (in range, no repeats) and, if given, the targets (#fixed×3, finite).
+Status ValidateConstraints(int num_vertices, const std::vector<int>& fixed,
+                           const MatrixX3d* targets);
+
+// The split of vertices into constrained and free ones. A connected component with no fixed
+// vertex gets its first vertex pinned (a "gauge" vertex, held where the initial guess puts it):
+// ARAP is invariant to translating a component, so this removes the null space without changing
+// the minimum energy.
+struct ConstraintSet {
+  std::vector<int> fixed;        // user constraints, in the user's order
+  std::vector<int> gauge;        // pinned vertices of otherwise unconstrained components
+  std::vector<int> constrained;  // fixed then gauge
+  std::vector<int> free;         // the other vertices, ascending
+  std::vector<int> free_slot;    // vertex → index in `free`, or -1
+
+  // Requires ValidateConstraints(topo.num_vertices, fixed, nullptr) to pass.
+  static ConstraintSet Build(const MeshTopology& topo, const std::vector<int>& fixed);
+};
+
+}  // namespace glass

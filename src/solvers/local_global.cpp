@@ -1,0 +1,185 @@
+#include "solvers/local_global.h"
+
+#include <Eigen/QR>
+#include <chrono>
+#include <cmath>
+#include <deque>
+
+namespace glass {
+
+Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const MatrixX3i& F,
+                                                    const std::vector<int>& fixed,
+                                                    WeightType weights) {
+  const int n = static_cast<int>(V.rows());
+  GLASS_RETURN_IF_ERROR(ValidateConstraints(n, fixed, nullptr));
+  if (!V.allFinite()) return InvalidArgument("rest positions contain NaN or Inf");
+  LocalGlobalSolver s;
+  s.energy_ = std::make_unique<ArapEnergy>(V, F, weights);
+  s.cons_ = ConstraintSet::Build(s.energy_->topology(), fixed);
+  const std::vector<int>& free_slot = s.cons_.free_slot;
+  std::vector<int> constrained_slot(n, -1);
+  for (size_t k = 0; k < s.cons_.constrained.size(); ++k)
+    constrained_slot[s.cons_.constrained[k]] = static_cast<int>(k);
+
+  // Global step matrix: ∂E/∂x = 0 ⇔ Σ_j (w_ij + w_ji)(x_i − x_j) = b_i, i.e. 2L x = b with L the
+  // weighted Laplacian of geometry.h.
+  const Eigen::SparseMatrix<double> A = 2.0 * WeightedLaplacian(s.energy_->topology(), s.energy_->weights());
+  std::vector<Eigen::Triplet<double>> tff, tfc;
+  for (int c = 0; c < A.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(A, c); it; ++it) {
+      const int r = static_cast<int>(it.row());
+      if (free_slot[r] < 0) continue;
+      if (free_slot[c] >= 0)
+        tff.emplace_back(free_slot[r], free_slot[c], it.value());
+      else
+        tfc.emplace_back(free_slot[r], constrained_slot[c], it.value());
+    }
+  const int nf = static_cast<int>(s.cons_.free.size());
+  Eigen::SparseMatrix<double> A_ff(nf, nf);
+  A_ff.setFromTriplets(tff.begin(), tff.end());
+  s.A_fc_.resize(nf, static_cast<int>(s.cons_.constrained.size()));
+  s.A_fc_.setFromTriplets(tfc.begin(), tfc.end());
+  // Simplicial: factorised once, then solved with 3 right-hand sides every iteration, where the
+  // simplicial solve is ~2.5× faster than the supernodal one (bench/bench_solvers.cpp).
+  s.cholesky_ = std::make_unique<SparseCholesky>(CholeskyMethod::kSimplicial);
+  if (nf > 0) {
+    Status st = s.cholesky_->Factorize(A_ff);
+    if (!st.ok())
+      return Status(st.code(), "local-global: global step matrix cannot be factorised: " + st.message());
+  }
+  return s;
+}
+
+Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free) {
+  const ArapEnergy& E = *energy_;
+  const MeshTopology& t = E.topology();
+  const auto& wr = E.slot_weight_reverse();
+  const MatrixX3d& v = E.slot_rest();
+  const int nf = static_cast<int>(cons_.free.size());
+  Eigen::MatrixXd b = rhs_constant_;
+#pragma omp parallel for schedule(static)
+  for (int r = 0; r < nf; ++r) {
+    const int i = cons_.free[r];
+    // b_i = Σ_j (w_ij R_i + w_ji R_j)(v_i − v_j), with the R_i part precomputed up to R_i.
+    Eigen::Vector3d bi = R[i] * E.ring_rest_sum().row(i).transpose();
+    for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k)
+      bi.noalias() += wr[k] * (R[t.ring[k]] * v.row(k).transpose());
+    b.row(r) += bi.transpose();
+  }
+  return cholesky_->Solve(b, free);
+}
+
+SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
+                                     const LocalGlobalOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  SolveReport rep;
+  const ArapEnergy& E = *energy_;
+  const int n = E.num_vertices();
+  if (X->rows() != n || X->cols() != 3) {
+    rep.status = InvalidArgument("initial guess has " + std::to_string(X->rows()) +
+                                 " rows, mesh has " + std::to_string(n) + " vertices");
+    return rep;
+  }
+  rep.status = ValidateConstraints(n, cons_.fixed, &targets);
+  if (rep.status.ok() && !X->allFinite()) rep.status = InvalidArgument("initial guess contains NaN or Inf");
+  if (!rep.status.ok()) return rep;
+
+  for (size_t k = 0; k < cons_.fixed.size(); ++k) X->row(cons_.fixed[k]) = targets.row(k);
+  Eigen::MatrixXd xc(cons_.constrained.size(), 3);
+  for (size_t k = 0; k < cons_.constrained.size(); ++k) xc.row(k) = X->row(cons_.constrained[k]);
+  rhs_constant_ = -(A_fc_ * xc);
+
+  const int nf = static_cast<int>(cons_.free.size());
+  auto scatter = [&](const Eigen::MatrixXd& u) {
+    for (int r = 0; r < nf; ++r) X->row(cons_.free[r]) = u.row(r);
+  };
+  Eigen::MatrixXd u(nf, 3);
+  for (int r = 0; r < nf; ++r) u.row(r) = X->row(cons_.free[r]);
+
+  ArapEnergy::Rotations R;
+  double energy = E.Value(*X, &R, true);
+  if (options.record_energies) rep.energies.push_back(energy);
+
+  const int m = options.anderson_depth;
+  std::deque<Eigen::VectorXd> dG, dF;  // Anderson differences of G(u) and f = G(u) − u
+  Eigen::VectorXd g_prev, f_prev;
+  Eigen::MatrixXd g(nf, 3);
+  bool converged = nf == 0;
+  while (!converged && rep.iterations < options.max_iterations) {
+    Status st = GlobalStep(R, &g);
+    if (!st.ok()) {
+      rep.status = st;
+      break;
+    }
+    ++rep.iterations;
+    Eigen::MatrixXd next = g;
+    if (m > 0) {
+      const Eigen::Map<const Eigen::VectorXd> gv(g.data(), g.size());
+      const Eigen::Map<const Eigen::VectorXd> uv(u.data(), u.size());
+      const Eigen::VectorXd f = gv - uv;
+      if (g_prev.size()) {
+        dG.push_back(gv - g_prev);
+        dF.push_back(f - f_prev);
+        if (static_cast<int>(dG.size()) > m) {
+          dG.pop_front();
+          dF.pop_front();
+        }
+      }
+      g_prev = gv;
+      f_prev = f;
+      if (!dF.empty()) {
+        Eigen::MatrixXd DF(f.size(), dF.size()), DG(f.size(), dG.size());
+        for (size_t c = 0; c < dF.size(); ++c) {
+          DF.col(c) = dF[c];
+          DG.col(c) = dG[c];
+        }
+        const Eigen::VectorXd gamma = DF.colPivHouseholderQr().solve(f);
+        const Eigen::VectorXd accel = gv - DG * gamma;
+        if (accel.allFinite()) next = Eigen::Map<const Eigen::MatrixXd>(accel.data(), nf, 3);
+      }
+    }
+    scatter(next);
+    double e_next = E.Value(*X, &R, true);
+    if (m > 0 && !(e_next <= energy)) {
+      // Safeguard: the accelerated point raised E; take the plain step G(u) instead.
+      next = g;
+      scatter(next);
+      e_next = E.Value(*X, &R, true);
+      dG.clear();
+      dF.clear();
+      g_prev.resize(0);
+    }
+    const double change = energy > 0 ? (energy - e_next) / energy : 0.0;
+    u = next;
+    energy = e_next;
+    if (options.record_energies) rep.energies.push_back(energy);
+    if (!std::isfinite(energy)) {
+      rep.status = Status(StatusCode::kNumericalError, "local-global: energy became non-finite");
+      break;
+    }
+    if (std::abs(change) < options.tolerance) converged = true;
+  }
+  if (rep.status.ok() && !converged)
+    rep.status = Status(StatusCode::kNoConvergence,
+                        "local-global: relative energy change still above " +
+                            std::to_string(options.tolerance) + " after " +
+                            std::to_string(rep.iterations) + " iterations");
+  rep.energy = energy;
+  rep.relative_energy = energy / E.rest_norm();
+  rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+SolveReport ArapDeform(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& fixed,
+                       const MatrixX3d& targets, MatrixX3d* X, const LocalGlobalOptions& options) {
+  Result<LocalGlobalSolver> solver = LocalGlobalSolver::Create(V, F, fixed);
+  if (!solver.ok()) {
+    SolveReport rep;
+    rep.status = solver.status();
+    return rep;
+  }
+  if (X->rows() != V.rows()) *X = V;
+  return solver->Solve(targets, X, options);
+}
+
+}  // namespace glass

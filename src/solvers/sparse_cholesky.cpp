@@ -1,0 +1,150 @@
+#include "solvers/sparse_cholesky.h"
+
+#include <cholmod.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <vector>
+
+namespace glass {
+
+struct SparseCholesky::Impl {
+  cholmod_common common;
+  cholmod_factor* L = nullptr;
+  cholmod_dense* X = nullptr;  // solve workspaces, reused between calls
+  cholmod_dense* Y = nullptr;
+  cholmod_dense* E = nullptr;
+  std::vector<int> outer, inner;  // pattern of the analysed matrix
+  int n = 0;
+  bool factorized = false;
+  int analyses = 0;
+
+  explicit Impl(CholeskyMethod method) {
+    cholmod_start(&common);
+    common.print = 0;
+    common.error_handler = nullptr;  // errors come back as statuses, not printed
+    switch (method) {
+      case CholeskyMethod::kAuto:
+        common.supernodal = CHOLMOD_AUTO;
+        break;
+      case CholeskyMethod::kSimplicial:
+        common.supernodal = CHOLMOD_SIMPLICIAL;
+        break;
+      case CholeskyMethod::kSupernodal:
+        common.supernodal = CHOLMOD_SUPERNODAL;
+        break;
+    }
+  }
+  ~Impl() {
+    if (L) cholmod_free_factor(&L, &common);
+    if (X) cholmod_free_dense(&X, &common);
+    if (Y) cholmod_free_dense(&Y, &common);
+    if (E) cholmod_free_dense(&E, &common);
+    cholmod_finish(&common);
+  }
+};
+
+SparseCholesky::SparseCholesky(CholeskyMethod method) : impl_(std::make_unique<Impl>(method)) {}
+SparseCholesky::~SparseCholesky() = default;
+SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
+SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;
+
+Status SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& A_in) {
+  Impl& s = *impl_;
+  s.factorized = false;
+  if (A_in.rows() != A_in.cols())
+    return InvalidArgument("sparse Cholesky: matrix is " + std::to_string(A_in.rows()) + "×" +
+                           std::to_string(A_in.cols()) + ", not square");
+  const Eigen::SparseMatrix<double>* Ap = &A_in;
+  Eigen::SparseMatrix<double> compressed;
+  if (!A_in.isCompressed()) {
+    compressed = A_in;
+    compressed.makeCompressed();
+    Ap = &compressed;
+  }
+  const Eigen::SparseMatrix<double>& A = *Ap;
+  const int n = static_cast<int>(A.rows());
+  const int nnz = static_cast<int>(A.nonZeros());
+  for (int k = 0; k < nnz; ++k)
+    if (!std::isfinite(A.valuePtr()[k])) {
+      return InvalidArgument("sparse Cholesky: matrix has a non-finite entry (" +
+                             std::to_string(A.valuePtr()[k]) + ")");
+    }
+
+  cholmod_sparse view;
+  std::memset(&view, 0, sizeof(view));
+  view.nrow = view.ncol = n;
+  view.nzmax = nnz;
+  view.p = const_cast<int*>(A.outerIndexPtr());
+  view.i = const_cast<int*>(A.innerIndexPtr());
+  view.x = const_cast<double*>(A.valuePtr());
+  view.stype = 1;  // symmetric, upper triangle used, lower ignored
+  view.itype = CHOLMOD_INT;
+  view.xtype = CHOLMOD_REAL;
+  view.dtype = CHOLMOD_DOUBLE;
+  view.sorted = 1;
+  view.packed = 1;
+
+  const bool same_pattern =
+      s.L && s.n == n && static_cast<int>(s.inner.size()) == nnz &&
+      std::equal(s.outer.begin(), s.outer.end(), A.outerIndexPtr()) &&
+      std::equal(s.inner.begin(), s.inner.end(), A.innerIndexPtr());
+  if (!same_pattern) {
+    if (s.L) cholmod_free_factor(&s.L, &s.common);
+    s.L = cholmod_analyze(&view, &s.common);
+    if (!s.L || s.common.status < CHOLMOD_OK)
+      return Status(StatusCode::kNumericalError,
+                    "sparse Cholesky: symbolic analysis failed (CHOLMOD status " +
+                        std::to_string(s.common.status) + ")");
+    s.n = n;
+    s.outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + n + 1);
+    s.inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + nnz);
+    ++s.analyses;
+  }
+  const int ok = cholmod_factorize(&view, s.L, &s.common);
+  if (s.common.status == CHOLMOD_NOT_POSDEF || (ok && s.L->minor < s.L->n)) {
+    return Status(StatusCode::kNotPositiveDefinite,
+                  "sparse Cholesky: matrix is not positive definite (pivot " +
+                      std::to_string(s.L->minor) + " of " + std::to_string(n) + " failed)");
+  }
+  if (!ok || s.common.status < CHOLMOD_OK)
+    return Status(StatusCode::kNumericalError, "sparse Cholesky: factorisation failed (CHOLMOD status " +
+                                                   std::to_string(s.common.status) + ")");
+  s.factorized = true;
+  return Status::Ok();
+}
+
+Status SparseCholesky::Solve(const Eigen::MatrixXd& B, Eigen::MatrixXd* X) {
+  Impl& s = *impl_;
+  if (!s.factorized) return InvalidArgument("sparse Cholesky: Solve before a successful Factorize");
+  if (B.rows() != s.n)
+    return InvalidArgument("sparse Cholesky: right-hand side has " + std::to_string(B.rows()) +
+                           " rows, matrix has " + std::to_string(s.n));
+  cholmod_dense b;
+  std::memset(&b, 0, sizeof(b));
+  b.nrow = B.rows();
+  b.ncol = B.cols();
+  b.nzmax = B.size();
+  b.d = B.rows();
+  b.x = const_cast<double*>(B.data());
+  b.xtype = CHOLMOD_REAL;
+  b.dtype = CHOLMOD_DOUBLE;
+  if (!cholmod_solve2(CHOLMOD_A, s.L, &b, nullptr, &s.X, nullptr, &s.Y, &s.E, &s.common))
+    return Status(StatusCode::kNumericalError, "sparse Cholesky: solve failed");
+  X->resize(B.rows(), B.cols());
+  std::memcpy(X->data(), s.X->x, sizeof(double) * B.size());
+  return Status::Ok();
+}
+
+int SparseCholesky::rows() const { return impl_->n; }
+bool SparseCholesky::factorized() const { return impl_->factorized; }
+bool SparseCholesky::is_supernodal() const { return impl_->L && impl_->L->is_super; }
+long long SparseCholesky::factor_nonzeros() const {
+  if (!impl_->L) return 0;
+  if (impl_->L->is_super) return static_cast<long long>(impl_->L->xsize);
+  return static_cast<long long>(impl_->L->nzmax);
+}
+int SparseCholesky::analyze_count() const { return impl_->analyses; }
+
+}  // namespace glass
