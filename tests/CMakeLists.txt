@@ -1,1 +1,29 @@
+include(GoogleTest)
 
+# Shared helpers (temporary folders, Debian test meshes, perturbations).
+add_library(glass_test_util STATIC test_util.cpp)
+target_link_libraries(glass_test_util PUBLIC glass_core GTest::gtest)
+target_compile_definitions(glass_test_util PUBLIC
+  GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  GLASS_BINARY="$<TARGET_FILE:glass>")
+
+set(GLASS_TESTS
+  test_mesh_io
+  test_dataset
+  test_normalization
+  test_text_arrays
+  test_geometry
+  test_rotation
+  test_arap_energy
+  test_sparse_cholesky
+  test_local_global
+  test_newton
+  test_primitives
+  test_cli
+)
+foreach(t ${GLASS_TESTS})
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE glass_test_util GTest::gtest_main)
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+add_dependencies(test_cli glass)

@@ -1,6 +1,7 @@
 #include "solvers/newton.h"
 
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 
 namespace glass {
@@ -49,7 +50,8 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     }
     LocalGlobalOptions lgo;
     lgo.max_iterations = options.local_global_warmup;
-    lgo.tolerance = options.tolerance;
+    lgo.tolerance = std::max(options.tolerance, 1e-4);
+    lgo.anderson_depth = 5;
     const SolveReport w = warmup_->Solve(targets, X, lgo);
     if (!w.status.ok() && w.status.code() != StatusCode::kNoConvergence) {
       rep.status = w.status;
@@ -61,7 +63,7 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   const std::vector<int>& free = cons_.free;
   const int nf = static_cast<int>(free.size());
   ArapHessianOptions hopt;
-  hopt.project_psd = options.project_psd;
+  bool use_exact = false;
   MatrixX3d grad;
   double energy = E.Gradient(*X, &grad);
   if (options.record_energies) rep.energies.push_back(energy);
@@ -71,12 +73,24 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   while (!converged && rep.iterations < options.max_iterations) {
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) g(3 * r + c, 0) = grad(free[r], c);
-    E.AssembleHessian(*X, hopt, assembler_.get());
     Eigen::SparseMatrix<double>& H = assembler_->matrix();
-    // Levenberg-style shift if the (projected) Hessian is singular or indefinite.
+    Status st(StatusCode::kNotPositiveDefinite, "");
+    const bool try_exact = options.hessian == NewtonOptions::Hessian::kExact ||
+                           (options.hessian == NewtonOptions::Hessian::kAdaptive && use_exact);
+    if (try_exact) {
+      hopt.project_psd = false;
+      E.AssembleHessian(*X, hopt, assembler_.get());
+      st = cholesky_->Factorize(H);
+    }
+    if (!st.ok() && st.code() == StatusCode::kNotPositiveDefinite &&
+        options.hessian != NewtonOptions::Hessian::kExact) {
+      hopt.project_psd = true;
+      E.AssembleHessian(*X, hopt, assembler_.get());
+      st = cholesky_->Factorize(H);
+    }
+    // Levenberg-style shift if the Hessian is still singular or indefinite.
     double shift = 0.0;
     const double diag_scale = H.diagonal().cwiseAbs().mean();
-    Status st = cholesky_->Factorize(H);
     for (int attempt = 0; !st.ok() && st.code() == StatusCode::kNotPositiveDefinite && attempt < 30;
          ++attempt) {
       const double next = shift == 0.0 ? 1e-10 * diag_scale : 10.0 * shift;
@@ -114,6 +128,7 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
       converged = true;
       break;
     }
+    if (t == 1.0) use_exact = true;
     const double change = (energy - e_trial) / energy;
     const double predicted = -0.5 * slope;
     *X = trial;

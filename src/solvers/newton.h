@@ -20,10 +20,15 @@ struct NewtonOptions {
   // Stop when the relative energy change of a step falls below this, or the step's predicted
   // decrease −gᵀd/2 falls below tolerance·E (whichever first).
   double tolerance = 1e-6;
-  bool project_psd = true;  // per-vertex PSD projection (off: exact Hessian, regularised if needed)
-  // Local-global iterations run first: cheap steps that remove the large rotations which make
-  // the early Newton Hessians far from PSD.
-  int local_global_warmup = 0;
+  // Which Hessian each step factorises. kAdaptive (default): the per-vertex PSD projection until a
+  // full step is accepted, then the exact Hessian wherever it is positive definite (quadratic
+  // convergence at the minimum, where projection alone converges only linearly), with the
+  // projection as fallback. kProjected / kExact: always that one (kExact shifted if indefinite).
+  enum class Hessian { kAdaptive, kProjected, kExact } hessian = Hessian::kAdaptive;
+  // At most this many Anderson-accelerated local-global iterations run first (to relative change
+  // 1e-4): cheap steps (~1 ms on 7k vertices) that remove the large rotations which make the
+  // early Newton Hessians indefinite. 0 disables the warm-up.
+  int local_global_warmup = 100;
   bool record_energies = false;
 };
 

@@ -23,6 +23,9 @@ struct SparseCholesky::Impl {
   explicit Impl(CholeskyMethod method) {
     cholmod_start(&common);
     common.print = 0;
+    // LLᵀ also for simplicial factors: an LDLᵀ factorisation would silently succeed on
+    // indefinite matrices.
+    common.final_ll = 1;
     common.error_handler = nullptr;  // errors come back as statuses, not printed
     switch (method) {
       case CholeskyMethod::kAuto:
@@ -44,6 +47,41 @@ struct SparseCholesky::Impl {
     cholmod_finish(&common);
   }
 };
+
+namespace {
+
+// Column (in the original ordering) of the first pivot with L_jj² ≤ 1e-13·|A_jj|, or -1.
+int TinyPivot(const cholmod_factor* L, const Eigen::SparseMatrix<double>& A) {
+  const Eigen::VectorXd diag = A.diagonal();
+  const int* perm = static_cast<const int*>(L->Perm);
+  const double* x = static_cast<const double*>(L->x);
+  auto check = [&](int k, double ljj) {
+    const int j = perm ? perm[k] : k;
+    return ljj * ljj <= 1e-13 * std::abs(diag(j)) ? j : -1;
+  };
+  if (L->is_super) {
+    const int* super = static_cast<const int*>(L->super);
+    const int* pi = static_cast<const int*>(L->pi);
+    const int* px = static_cast<const int*>(L->px);
+    for (size_t sn = 0; sn < L->nsuper; ++sn) {
+      const int k1 = super[sn], k2 = super[sn + 1], nrows = pi[sn + 1] - pi[sn];
+      for (int k = k1; k < k2; ++k) {
+        const int jj = k - k1;
+        const int j = check(k, x[px[sn] + jj * nrows + jj]);
+        if (j >= 0) return j;
+      }
+    }
+  } else {
+    const int* p = static_cast<const int*>(L->p);
+    for (size_t k = 0; k < L->n; ++k) {
+      const int j = check(static_cast<int>(k), x[p[k]]);  // diagonal first in each column
+      if (j >= 0) return j;
+    }
+  }
+  return -1;
+}
+
+}  // namespace
 
 SparseCholesky::SparseCholesky(CholeskyMethod method) : impl_(std::make_unique<Impl>(method)) {}
 SparseCholesky::~SparseCholesky() = default;
@@ -111,6 +149,13 @@ Status SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& A_in) {
   if (!ok || s.common.status < CHOLMOD_OK)
     return Status(StatusCode::kNumericalError, "sparse Cholesky: factorisation failed (CHOLMOD status " +
                                                    std::to_string(s.common.status) + ")");
+  // A singular PSD matrix can factorise with round-off-sized positive pivots: treat pivots
+  // L_jj² ≤ 1e-13·|A_jj| as failure (numerically singular).
+  const int bad = TinyPivot(s.L, A);
+  if (bad >= 0)
+    return Status(StatusCode::kNotPositiveDefinite,
+                  "sparse Cholesky: matrix is not positive definite (numerically singular at pivot " +
+                      std::to_string(bad) + " of " + std::to_string(n) + ")");
   s.factorized = true;
   return Status::Ok();
 }

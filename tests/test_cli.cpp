@@ -1,0 +1,136 @@
+// The glass command line, run as a user would: output format, files written, and exit codes with
+// messages that name the file and the problem.
+#include <gtest/gtest.h>
+
+#include <array>
+#include <fstream>
+#include <sys/wait.h>
+#include <cstdio>
+#include <sstream>
+
+#include "io/mesh_io.h"
+#include "io/text_arrays.h"
+#include "shapes/primitives.h"
+#include "solvers/arap_energy.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+struct CliRun {
+  int code;
+  std::string output;  // stdout and stderr
+};
+
+CliRun Glass(const std::string& args) {
+  const std::string cmd = std::string(GLASS_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = p ? pclose(p) : -1;
+  return {WEXITSTATUS(status), out};
+}
+
+TEST(Cli, EnergyPrintsExactValues) {
+  const std::string dir = test::TempDir();
+  const Mesh m = CubeSphereMesh(4);
+  const Mesh d{test::Perturb(m.V, 0.03, 1), m.F};
+  ASSERT_TRUE(WriteMesh(dir + "/rest.obj", m).ok());
+  ASSERT_TRUE(WriteMesh(dir + "/def.ply", d).ok());
+  for (const std::string w : {"cotan", "uniform", "mean-value", "cotan-raw"}) {
+    const CliRun r = Glass("energy " + dir + "/rest.obj " + dir + "/def.ply --weights " + w);
+    ASSERT_EQ(r.code, 0) << r.output;
+    std::istringstream in(r.output);
+    std::string k1, k2;
+    double e, rel;
+    in >> k1 >> e >> k2 >> rel;
+    EXPECT_EQ(k1, "energy");
+    EXPECT_EQ(k2, "relative");
+    const ArapEnergy E(m.V, m.F, *WeightTypeFromName(w));
+    EXPECT_EQ(e, E.Value(d.V)) << w;  // %.17g round-trips
+    EXPECT_EQ(rel, E.Value(d.V) / E.rest_norm()) << w;
+  }
+}
+
+TEST(Cli, DeformMovesHandlesAndWritesTheResult) {
+  const std::string dir = test::TempDir();
+  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+  ASSERT_TRUE(WriteMesh(dir + "/tube.off", m).ok());
+  std::string fixed, moved;
+  MatrixX3d to(10, 3);
+  for (int j = 0; j < 10; ++j) {
+    fixed += std::to_string(j) + "\n";
+    moved += std::to_string(110 + j) + " ";
+    to.row(j) = m.V.row(110 + j) + Eigen::RowVector3d(1.0, 0.0, -0.5);
+  }
+  test::WriteText(dir + "/fixed.txt", fixed);
+  test::WriteText(dir + "/moved.txt", moved);
+  ASSERT_TRUE(WritePositionFile(dir + "/to.txt", to).ok());
+  for (const std::string solver : {"newton", "local-global"}) {
+    const std::string out = dir + "/out-" + solver + ".obj";
+    const CliRun r = Glass("deform --mesh " + dir + "/tube.off --fixed " + dir + "/fixed.txt --moved " +
+                        dir + "/moved.txt --to " + dir + "/to.txt --out " + out + " --solver " + solver);
+    ASSERT_EQ(r.code, 0) << r.output;
+    EXPECT_NE(r.output.find("iterations"), std::string::npos);
+    Result<Mesh> res = ReadMesh(out);
+    ASSERT_TRUE(res.ok()) << res.status().message();
+    for (int j = 0; j < 10; ++j) {
+      EXPECT_EQ(res->V.row(j), m.V.row(j));
+      EXPECT_EQ(res->V.row(110 + j), to.row(j));
+    }
+    EXPECT_GT(ArapEnergy(m.V, m.F).Value(res->V), 0.0);
+  }
+}
+
+TEST(CliBadInput, MissingMeshFileIsNamed) {
+  const CliRun r = Glass("energy /nonexistent/rest.obj /nonexistent/def.obj");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("/nonexistent/rest.obj"), std::string::npos) << r.output;
+}
+
+TEST(CliBadInput, VertexCountDiffers) {
+  const std::string dir = test::TempDir();
+  ASSERT_TRUE(WriteMesh(dir + "/a.obj", GridMesh(2, 2)).ok());
+  ASSERT_TRUE(WriteMesh(dir + "/b.obj", GridMesh(3, 2)).ok());
+  const CliRun r = Glass("energy " + dir + "/a.obj " + dir + "/b.obj");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("b.obj"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("vertex count differs"), std::string::npos) << r.output;
+}
+
+TEST(CliBadInput, UnknownOptionAndCommand) {
+  CliRun r = Glass("energy a.obj b.obj --weigths cotan");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--weigths"), std::string::npos) << r.output;
+  r = Glass("frobnicate");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("frobnicate"), std::string::npos);
+}
+
+TEST(CliBadInput, DeformHandleCountMismatchNamesFiles) {
+  const std::string dir = test::TempDir();
+  ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(3, 3)).ok());
+  test::WriteText(dir + "/moved.txt", "1 2 3\n");
+  test::WriteText(dir + "/to.txt", "0 0 0\n1 1 1\n");
+  const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " + dir +
+                      "/to.txt --out " + dir + "/o.obj");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("to.txt"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("moved.txt"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::ifstream(dir + "/o.obj").good());
+}
+
+TEST(CliBadInput, DeformHandleOutOfRange) {
+  const std::string dir = test::TempDir();
+  ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(3, 3)).ok());
+  test::WriteText(dir + "/moved.txt", "99\n");
+  test::WriteText(dir + "/to.txt", "0 0 0\n");
+  const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " + dir +
+                      "/to.txt --out " + dir + "/o.obj");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("out of range"), std::string::npos) << r.output;
+}
+
+}  // namespace
+}  // namespace glass

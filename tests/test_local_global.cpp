@@ -1,0 +1,149 @@
+#include "solvers/local_global.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "shapes/primitives.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+// A smaller bent tube (same construction, 24 rings of 16) for fast property tests.
+DeformationProblem SmallBend() {
+  DeformationProblem p;
+  p.mesh = TubeMesh(24, 16, 1.0, 6.0);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  p.targets.resize(32, 3);
+  for (int j = 0; j < 16; ++j) {
+    p.fixed.push_back(j);
+    p.fixed.push_back(23 * 16 + j);
+  }
+  for (int j = 0; j < 16; ++j) {
+    p.targets.row(2 * j) = p.mesh.V.row(j);
+    p.targets.row(2 * j + 1) =
+        (p.mesh.V.row(23 * 16 + j) - Eigen::RowVector3d(0, 0, 3)) * R.transpose() + Eigen::RowVector3d(0, 0, 3);
+  }
+  p.initial = p.mesh.V;
+  for (size_t k = 0; k < p.fixed.size(); ++k) p.initial.row(p.fixed[k]) = p.targets.row(k);
+  return p;
+}
+
+TEST(LocalGlobal, EnergyDecreasesMonotonically) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  for (int depth : {0, 5}) {
+    MatrixX3d X = p.initial;
+    LocalGlobalOptions o;
+    o.record_energies = true;
+    o.anderson_depth = depth;
+    o.tolerance = 1e-9;
+    const SolveReport r = s->Solve(p.targets, &X, o);
+    ASSERT_TRUE(r.status.ok()) << r.status.message();
+    ASSERT_EQ(static_cast<int>(r.energies.size()), r.iterations + 1);
+    for (size_t k = 1; k < r.energies.size(); ++k)
+      EXPECT_LE(r.energies[k], r.energies[k - 1] * (1 + 1e-14)) << "depth " << depth << " iteration " << k;
+    EXPECT_LT(r.energies.back(), 0.5 * r.energies.front());
+    EXPECT_DOUBLE_EQ(r.energy, s->energy().Value(X));
+    EXPECT_DOUBLE_EQ(r.relative_energy, r.energy / s->energy().rest_norm());
+  }
+}
+
+TEST(LocalGlobal, ConstraintsAreHeldExactly) {
+  const DeformationProblem p = SmallBend();
+  MatrixX3d X = p.mesh.V;
+  const SolveReport r = ArapDeform(p.mesh.V, p.mesh.F, p.fixed, p.targets, &X);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
+}
+
+TEST(LocalGlobal, AndersonReachesPlainFixedPointFaster) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  LocalGlobalOptions plain, accel;
+  plain.tolerance = accel.tolerance = 1e-12;
+  plain.max_iterations = 200000;
+  accel.anderson_depth = 5;
+  MatrixX3d X1 = p.initial, X2 = p.initial;
+  const SolveReport r1 = s->Solve(p.targets, &X1, plain);
+  const SolveReport r2 = s->Solve(p.targets, &X2, accel);
+  ASSERT_TRUE(r1.status.ok() && r2.status.ok());
+  EXPECT_LT(r2.iterations, r1.iterations);
+  EXPECT_NEAR(r2.energy, r1.energy, 1e-8 * r1.energy);
+}
+
+TEST(LocalGlobal, RigidTargetsGiveZeroEnergy) {
+  const Mesh m = CubeSphereMesh(4);
+  const Eigen::Matrix3d Q = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  std::vector<int> fixed;
+  MatrixX3d targets(0, 3);
+  for (int i = 0; i < m.V.rows(); i += 9) fixed.push_back(i);
+  targets.resize(fixed.size(), 3);
+  for (size_t k = 0; k < fixed.size(); ++k) targets.row(k) = m.V.row(fixed[k]) * Q.transpose();
+  MatrixX3d X = m.V;
+  LocalGlobalOptions o;
+  o.tolerance = 1e-14;
+  o.anderson_depth = 5;
+  const SolveReport r = ArapDeform(m.V, m.F, fixed, targets, &X, o);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_LT(r.relative_energy, 1e-20);
+  EXPECT_LT((X - m.V * Q.transpose()).cwiseAbs().maxCoeff(), 1e-9);
+}
+
+TEST(LocalGlobal, UnconstrainedComponentIsPinnedNotSingular) {
+  // No constraint at all: the gauge vertex keeps the system SPD and a rest guess stays at rest.
+  const Mesh m = CubeSphereMesh(3);
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(m.V, m.F, {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->constraints().gauge.size(), 1u);
+  MatrixX3d X = test::Perturb(m.V, 0.05, 3);
+  const Eigen::RowVector3d pinned = X.row(s->constraints().gauge[0]);
+  const SolveReport r = s->Solve(MatrixX3d(0, 3), &X, {});
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_EQ(X.row(s->constraints().gauge[0]), pinned);
+  EXPECT_LT(r.relative_energy, 1e-6);
+}
+
+TEST(LocalGlobal, IterationCapIsReportedAsNoConvergence) {
+  const DeformationProblem p = SmallBend();
+  MatrixX3d X = p.initial;
+  LocalGlobalOptions o;
+  o.max_iterations = 3;
+  o.tolerance = 1e-15;
+  const SolveReport r = ArapDeform(p.mesh.V, p.mesh.F, p.fixed, p.targets, &X, o);
+  EXPECT_EQ(r.status.code(), StatusCode::kNoConvergence);
+  EXPECT_EQ(r.iterations, 3);
+}
+
+TEST(LocalGlobalBadInput, ConstraintIndexOutOfRange) {
+  const Mesh m = GridMesh(3, 3);
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(m.V, m.F, {0, 99});
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("99"), std::string::npos) << s.status().message();
+}
+
+TEST(LocalGlobalBadInput, RepeatedConstraint) {
+  const Mesh m = GridMesh(3, 3);
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(m.V, m.F, {2, 2});
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("twice"), std::string::npos);
+}
+
+TEST(LocalGlobalBadInput, TargetCountAndNanTargets) {
+  const Mesh m = GridMesh(3, 3);
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(m.V, m.F, {0, 1});
+  ASSERT_TRUE(s.ok());
+  MatrixX3d X = m.V;
+  EXPECT_EQ(s->Solve(MatrixX3d::Zero(1, 3), &X).status.code(), StatusCode::kInvalidArgument);
+  MatrixX3d t = MatrixX3d::Zero(2, 3);
+  t(1, 2) = NAN;
+  EXPECT_EQ(s->Solve(t, &X).status.code(), StatusCode::kInvalidArgument);
+  MatrixX3d wrong(3, 3);
+  EXPECT_EQ(s->Solve(MatrixX3d::Zero(2, 3), &wrong).status.code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace glass
