@@ -201,7 +201,7 @@ TEST(ArapEnergy, PsdProjectionIsPsdAndExactWherePossible) {
   const Mesh m = CubeSphereMesh(3);
   const ArapEnergy E(m.V, m.F);
   ArapHessianOptions psd;
-  psd.project_psd = true;
+  psd.psd = PsdMode::kClamp;
   // Far from rest: the exact Hessian is indefinite, the projected one is PSD.
   const MatrixX3d X = test::Perturb(m.V, 0.4, 6);
   const Eigen::MatrixXd H(E.Hessian(X)), P(E.Hessian(X, psd));
@@ -222,7 +222,7 @@ TEST(ArapEnergy, PsdProjectionWithNegativeWeightsUsesDenseFallback) {
   for (double w : E.slot_weight()) negative |= w < 0;
   ASSERT_TRUE(negative) << "test mesh should have a negative raw cotangent weight";
   ArapHessianOptions psd;
-  psd.project_psd = true;
+  psd.psd = PsdMode::kClamp;
   const Eigen::MatrixXd P(E.Hessian(test::Perturb(m.V, 0.1, 2), psd));
   EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff(),
             -1e-12 * P.cwiseAbs().maxCoeff());

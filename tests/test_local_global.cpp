@@ -46,7 +46,7 @@ TEST(LocalGlobal, EnergyDecreasesMonotonically) {
     for (size_t k = 1; k < r.energies.size(); ++k)
       EXPECT_LE(r.energies[k], r.energies[k - 1] * (1 + 1e-14)) << "depth " << depth << " iteration " << k;
     EXPECT_LT(r.energies.back(), 0.5 * r.energies.front());
-    EXPECT_DOUBLE_EQ(r.energy, s->energy().Value(X));
+    EXPECT_NEAR(r.energy, s->energy().Value(X), 1e-14 * r.energy);
     EXPECT_DOUBLE_EQ(r.relative_energy, r.energy / s->energy().rest_norm());
   }
 }

@@ -89,7 +89,7 @@ TEST(Newton, EveryHessianModeReachesTheSameMinimum) {
   Result<NewtonSolver> nt = NewtonSolver::Create(m.V, m.F, fixed);
   ASSERT_TRUE(nt.ok());
   std::vector<double> energies;
-  for (auto mode : {NewtonOptions::Hessian::kAdaptive, NewtonOptions::Hessian::kProjected,
+  for (auto mode : {NewtonOptions::Hessian::kHybrid, NewtonOptions::Hessian::kProjected,
                     NewtonOptions::Hessian::kExact}) {
     MatrixX3d X = m.V;
     NewtonOptions o;

@@ -156,7 +156,7 @@ int RunDemo(const std::vector<std::string>& argv) {
   const SolveReport r3 = nt->Solve(p.targets, &X_nt, NewtonOptions{});
   auto line = [](const char* name, const SolveReport& r) {
     std::cout << "  " << name << ": " << r.iterations << " iterations, " << r.seconds * 1e3
-              << " ms, energy " << Num(r.energy) << " (relative " << Num(r.relative_energy) << ")"
+              << " ms" << (r.inner_iterations ? " (+" + std::to_string(r.inner_iterations) + " local-global)" : std::string()) << ", energy " << Num(r.energy) << " (relative " << Num(r.relative_energy) << ")"
               << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << "\n";
   };
   line("local-global           ", r1);

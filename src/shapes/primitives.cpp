@@ -153,8 +153,8 @@ DeformationProblem SphereCapProblem(int n) {
   }
   MatrixX3d targets(static_cast<Eigen::Index>(t.size()), 3);
   for (size_t k = 0; k < t.size(); ++k) targets.row(k) = t[k];
-  return Finish("sphere-" + std::to_string(mesh.V.rows()), std::move(mesh), std::move(fixed),
-                std::move(targets));
+  std::string name = "sphere-" + std::to_string(mesh.V.rows());
+  return Finish(std::move(name), std::move(mesh), std::move(fixed), std::move(targets));
 }
 
 }  // namespace glass

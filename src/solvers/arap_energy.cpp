@@ -107,7 +107,7 @@ namespace {
 
 // Dense Hessian of the per-vertex term E_i = Σ_j w_ij ‖x_i − x_j − R_i v_ij‖² over the element
 // [i, ring(i)...] (local dof 3p + c), optionally projected to PSD.
-void ElementHessian(const ArapEnergy& E, const MatrixX3d& X, int i, bool project_psd,
+void ElementHessian(const ArapEnergy& E, const MatrixX3d& X, int i, PsdMode mode,
                     Eigen::MatrixXd* H) {
   const MeshTopology& t = E.topology();
   const int b = t.ring_offsets[i], d = t.degree(i), m = d + 1;
@@ -149,21 +149,23 @@ void ElementHessian(const ArapEnergy& E, const MatrixX3d& X, int i, bool project
     }
     G.block<3, 1>(0, q) = sc * g0;
   }
-  if (!project_psd) {
+  if (mode == PsdMode::kNone) {
     H->noalias() -= 2.0 * G * G.transpose();
     return;
   }
   if (negative_weight) {
     H->noalias() -= 2.0 * G * G.transpose();
     Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(*H);
-    *H = eig.eigenvectors() * eig.eigenvalues().cwiseMax(0.0).asDiagonal() *
-         eig.eigenvectors().transpose();
+    const Eigen::VectorXd ev = mode == PsdMode::kAbs
+                                   ? Eigen::VectorXd(eig.eigenvalues().cwiseAbs())
+                                   : Eigen::VectorXd(eig.eigenvalues().cwiseMax(0.0));
+    *H = eig.eigenvectors() * ev.asDiagonal() * eig.eigenvectors().transpose();
     return;
   }
   // With w ≥ 0 the quadratic part is 2I in the coordinates z_j = √w_j (x_i − x_j), where the
   // rotation term is 2 P Pᵀ with PᵀP = N below. So H's eigenvalues on span(P) are 2(1 − θ_l) for
-  // the eigenvalues θ_l of the 3×3 Gram matrix N, and 2 or 0 elsewhere: the PSD projection only
-  // caps θ_l at 1, i.e. scales the direction G f_l by min(1, 1/θ_l).
+  // the eigenvalues θ_l of the 3×3 Gram matrix N, and 2 or 0 elsewhere: only the (at most three)
+  // directions G f_l with θ_l > 1 need changing, a 3×3 eigenproblem instead of a 3m×3m one.
   Eigen::Matrix3d N = Eigen::Matrix3d::Zero();
   for (int p = 1; p <= d; ++p) {
     const int k = b + p - 1;
@@ -172,11 +174,15 @@ void ElementHessian(const ArapEnergy& E, const MatrixX3d& X, int i, bool project
     N.noalias() += Gp.transpose() * Gp / w[k];
   }
   Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(N);
-  Eigen::Vector3d scale = Eigen::Vector3d::Ones();
-  for (int l = 0; l < 3; ++l)
-    if (eig.eigenvalues()(l) > 1.0) scale(l) = std::sqrt(1.0 / eig.eigenvalues()(l));
-  const Eigen::MatrixXd Gs = G * eig.eigenvectors() * scale.asDiagonal();
-  H->noalias() -= 2.0 * Gs * Gs.transpose();
+  // Coefficient c_l of the direction G f_l: eigenvalue 2(1 − c_l θ_l). Clamp: c_l θ_l ≤ 1 (zero
+  // curvature); abs: 1 − c_l θ_l = |1 − θ_l| (negative curvature reflected).
+  Eigen::Vector3d coef = Eigen::Vector3d::Ones();
+  for (int l = 0; l < 3; ++l) {
+    const double theta = eig.eigenvalues()(l);
+    if (theta > 1.0) coef(l) = mode == PsdMode::kAbs ? (2.0 - theta) / theta : 1.0 / theta;
+  }
+  const Eigen::MatrixXd Gf = G * eig.eigenvectors();
+  H->noalias() -= 2.0 * Gf * coef.asDiagonal() * Gf.transpose();
 }
 
 }  // namespace
@@ -203,7 +209,7 @@ void ArapEnergy::AssembleHessian(const MatrixX3d& X, const ArapHessianOptions& o
   for (int start = 0; start < n; start += kChunk) {
     const int end = std::min(n, start + kChunk);
 #pragma omp parallel for schedule(static)
-    for (int i = start; i < end; ++i) ElementHessian(*this, X, i, options.project_psd, &H[i - start]);
+    for (int i = start; i < end; ++i) ElementHessian(*this, X, i, options.psd, &H[i - start]);
     for (int i = start; i < end; ++i) assembler->Add(i, H[i - start]);
   }
 }

@@ -21,10 +21,16 @@
 
 namespace glass {
 
+// How per-vertex Hessian terms (vertex i and its one-ring) are made PSD before summing.
+enum class PsdMode {
+  kNone,   // the exact, possibly indefinite, Hessian
+  kClamp,  // nearest PSD matrix: negative eigenvalues set to 0 (the projection)
+  kAbs,    // negative eigenvalues replaced by their absolute values (faster Newton far from
+           // the minimum, where clamping leaves the model too flat along compressive modes)
+};
+
 struct ArapHessianOptions {
-  // Project each per-vertex term (vertex i and its one-ring) to its nearest PSD matrix before
-  // summing, so the result is PSD (for Newton). Off: the exact, possibly indefinite, Hessian.
-  bool project_psd = false;
+  PsdMode psd = PsdMode::kNone;  // per-vertex PSD modification; the sum is then PSD too
 };
 
 class ArapEnergy {

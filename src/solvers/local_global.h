@@ -29,6 +29,7 @@ struct LocalGlobalOptions {
 struct SolveReport {
   Status status;
   int iterations = 0;
+  int inner_iterations = 0;      // Newton: local-global steps taken besides the Newton steps
   double energy = 0.0;           // E(X | V) at the returned X
   double relative_energy = 0.0;  // E / Σ w ‖v_i − v_j‖²
   double seconds = 0.0;

@@ -1,24 +1,41 @@
 #include "solvers/newton.h"
 
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 namespace glass {
 
 Result<NewtonSolver> NewtonSolver::Create(const MatrixX3d& V, const MatrixX3i& F,
                                           const std::vector<int>& fixed, WeightType weights) {
-  GLASS_RETURN_IF_ERROR(ValidateConstraints(static_cast<int>(V.rows()), fixed, nullptr));
-  if (!V.allFinite()) return InvalidArgument("rest positions contain NaN or Inf");
+  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(V, F, fixed, weights);
+  if (!lg.ok()) return lg.status();
   NewtonSolver s;
   s.energy_ = std::make_unique<ArapEnergy>(V, F, weights);
   s.cons_ = ConstraintSet::Build(s.energy_->topology(), fixed);
   s.assembler_ = std::make_unique<BlockSparseAssembler>(s.energy_->MakeHessianAssembler(
       s.cons_.free_slot, static_cast<int>(s.cons_.free.size())));
   s.cholesky_ = std::make_unique<SparseCholesky>();
-  s.F_ = F;
-  s.weights_ = weights;
+  s.local_global_ = std::make_unique<LocalGlobalSolver>(std::move(lg).value());
   return s;
+}
+
+Status NewtonSolver::FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_until_pd) {
+  ArapHessianOptions o;
+  o.psd = mode;
+  energy_->AssembleHessian(X, o, assembler_.get());
+  Eigen::SparseMatrix<double>& H = assembler_->matrix();
+  Status st = cholesky_->Factorize(H);
+  if (!shift_until_pd) return st;
+  const double scale = H.diagonal().cwiseAbs().mean();
+  double shift = 0.0;
+  for (int attempt = 0; st.code() == StatusCode::kNotPositiveDefinite && attempt < 40; ++attempt) {
+    const double next = shift == 0.0 ? 1e-10 * scale : 4.0 * shift;
+    for (int k = 0; k < H.rows(); ++k) H.coeffRef(k, k) += next - shift;
+    shift = next;
+    st = cholesky_->Factorize(H);
+  }
+  return st;
 }
 
 SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
@@ -38,66 +55,63 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   if (!rep.status.ok()) return rep;
   for (size_t k = 0; k < cons_.fixed.size(); ++k) X->row(cons_.fixed[k]) = targets.row(k);
 
-  if (options.local_global_warmup > 0) {
-    if (!warmup_) {
-      Result<LocalGlobalSolver> lg =
-          LocalGlobalSolver::Create(E.rest(), F_, cons_.fixed, weights_);
-      if (!lg.ok()) {
-        rep.status = lg.status();
-        return rep;
-      }
-      warmup_ = std::make_unique<LocalGlobalSolver>(std::move(lg).value());
-    }
+  // Anderson-accelerated local-global steps; returns false on a hard failure (in rep.status).
+  auto burst = [&](double tolerance, bool* converged) {
     LocalGlobalOptions lgo;
-    lgo.max_iterations = options.local_global_warmup;
-    lgo.tolerance = std::max(options.tolerance, 1e-4);
+    lgo.max_iterations = options.local_global_burst;
+    lgo.tolerance = tolerance;
     lgo.anderson_depth = 5;
-    const SolveReport w = warmup_->Solve(targets, X, lgo);
-    if (!w.status.ok() && w.status.code() != StatusCode::kNoConvergence) {
-      rep.status = w.status;
-      return rep;
+    const SolveReport r = local_global_->Solve(targets, X, lgo);
+    rep.inner_iterations += r.iterations;
+    *converged = r.status.ok();
+    if (!r.status.ok() && r.status.code() != StatusCode::kNoConvergence) {
+      rep.status = r.status;
+      return false;
     }
-    rep.iterations = 0;
-  }
+    return true;
+  };
+  bool lg_converged = false;
+  if (options.local_global_burst > 0 && !burst(std::max(options.tolerance, 1e-4), &lg_converged))
+    return rep;
 
   const std::vector<int>& free = cons_.free;
   const int nf = static_cast<int>(free.size());
-  ArapHessianOptions hopt;
-  bool use_exact = false;
   MatrixX3d grad;
   double energy = E.Gradient(*X, &grad);
   if (options.record_energies) rep.energies.push_back(energy);
   Eigen::MatrixXd g(3 * nf, 1), d;
   MatrixX3d trial;
   bool converged = nf == 0 || energy == 0.0;
+  lg_converged = false;  // the warm-up's looser tolerance says nothing about the final one
   while (!converged && rep.iterations < options.max_iterations) {
+    Status st;
+    switch (options.hessian) {
+      case NewtonOptions::Hessian::kProjected:
+        st = FactorHessian(*X, options.psd, true);
+        break;
+      case NewtonOptions::Hessian::kExact:
+        st = FactorHessian(*X, PsdMode::kNone, true);
+        break;
+      case NewtonOptions::Hessian::kHybrid:
+        st = FactorHessian(*X, PsdMode::kNone, false);
+        if (st.code() == StatusCode::kNotPositiveDefinite) {
+          if (options.local_global_burst > 0 && !lg_converged) {
+            const double before = energy;
+            if (!burst(options.tolerance, &lg_converged)) return rep;
+            energy = E.Gradient(*X, &grad);
+            if (options.record_energies) rep.energies.push_back(energy);
+            if (lg_converged && (before - energy) < options.tolerance * before) {
+              // Local-global has stalled here too; PSD-modified steps take over below.
+            } else {
+              continue;
+            }
+          }
+          st = FactorHessian(*X, options.psd, true);
+        }
+        break;
+    }
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) g(3 * r + c, 0) = grad(free[r], c);
-    Eigen::SparseMatrix<double>& H = assembler_->matrix();
-    Status st(StatusCode::kNotPositiveDefinite, "");
-    const bool try_exact = options.hessian == NewtonOptions::Hessian::kExact ||
-                           (options.hessian == NewtonOptions::Hessian::kAdaptive && use_exact);
-    if (try_exact) {
-      hopt.project_psd = false;
-      E.AssembleHessian(*X, hopt, assembler_.get());
-      st = cholesky_->Factorize(H);
-    }
-    if (!st.ok() && st.code() == StatusCode::kNotPositiveDefinite &&
-        options.hessian != NewtonOptions::Hessian::kExact) {
-      hopt.project_psd = true;
-      E.AssembleHessian(*X, hopt, assembler_.get());
-      st = cholesky_->Factorize(H);
-    }
-    // Levenberg-style shift if the Hessian is still singular or indefinite.
-    double shift = 0.0;
-    const double diag_scale = H.diagonal().cwiseAbs().mean();
-    for (int attempt = 0; !st.ok() && st.code() == StatusCode::kNotPositiveDefinite && attempt < 30;
-         ++attempt) {
-      const double next = shift == 0.0 ? 1e-10 * diag_scale : 10.0 * shift;
-      for (int k = 0; k < H.rows(); ++k) H.coeffRef(k, k) += next - shift;
-      shift = next;
-      st = cholesky_->Factorize(H);
-    }
     if (st.ok()) st = cholesky_->Solve(-g, &d);
     if (!st.ok()) {
       rep.status = Status(st.code(), "Newton: " + st.message());
@@ -105,8 +119,8 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     }
     ++rep.iterations;
     double slope = g.col(0).dot(d.col(0));
-    if (!(slope < 0)) {  // not a descent direction (round-off): fall back to steepest descent
-      d = -g / diag_scale;
+    if (!(slope < 0)) {  // not a descent direction (round-off): steepest descent instead
+      d = -g / assembler_->matrix().diagonal().cwiseAbs().mean();
       slope = g.col(0).dot(d.col(0));
     }
     // Backtracking (Armijo) line search from the full Newton step.
@@ -124,11 +138,10 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
       t *= 0.5;
     }
     if (!accepted) {
-      // No decrease along a descent direction: round-off level, E is at its minimum.
+      // No decrease along a descent direction: E is at its minimum to round-off.
       converged = true;
       break;
     }
-    if (t == 1.0) use_exact = true;
     const double change = (energy - e_trial) / energy;
     const double predicted = -0.5 * slope;
     *X = trial;
@@ -141,9 +154,8 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     if (change < options.tolerance || predicted < options.tolerance * energy) converged = true;
   }
   if (rep.status.ok() && !converged)
-    rep.status = Status(StatusCode::kNoConvergence,
-                        "Newton: not converged after " + std::to_string(rep.iterations) +
-                            " iterations");
+    rep.status = Status(StatusCode::kNoConvergence, "Newton: not converged after " +
+                                                        std::to_string(rep.iterations) + " steps");
   rep.energy = energy;
   rep.relative_energy = energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

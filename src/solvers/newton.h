@@ -1,6 +1,6 @@
-// Newton's method on the exact ARAP Hessian (per-vertex PSD projection, backtracking line search)
-// for the constrained problems the local-global solver handles: few iterations to the minimum, so
-// it validates local-global and, later, the Ceres solvers.
+// Newton's method on the exact ARAP Hessian for the constrained problems the local-global solver
+// handles: quadratic convergence to the minimum, so it validates local-global and, later, the
+// Ceres solvers.
 #pragma once
 
 #include <memory>
@@ -16,20 +16,26 @@
 namespace glass {
 
 struct NewtonOptions {
-  int max_iterations = 200;  // reaching it is status kNoConvergence
-  // Stop when the relative energy change of a step falls below this, or the step's predicted
-  // decrease −gᵀd/2 falls below tolerance·E (whichever first).
+  int max_iterations = 100;  // Newton steps; reaching the cap is status kNoConvergence
+  // Stop when a step's relative energy change, or its predicted decrease −gᵀd/2 relative to E,
+  // falls below this.
   double tolerance = 1e-6;
-  // Which Hessian each step factorises. kAdaptive (default): the per-vertex PSD projection until a
-  // full step is accepted, then the exact Hessian wherever it is positive definite (quadratic
-  // convergence at the minimum, where projection alone converges only linearly), with the
-  // projection as fallback. kProjected / kExact: always that one (kExact shifted if indefinite).
-  enum class Hessian { kAdaptive, kProjected, kExact } hessian = Hessian::kAdaptive;
-  // At most this many Anderson-accelerated local-global iterations run first (to relative change
-  // 1e-4): cheap steps (~1 ms on 7k vertices) that remove the large rotations which make the
-  // early Newton Hessians indefinite. 0 disables the warm-up.
-  int local_global_warmup = 100;
-  bool record_energies = false;
+  // Which matrix a step factorises.
+  //  kHybrid (default): the exact Hessian wherever it is positive definite; where it is not
+  //    (far from the minimum: buckling, large rotations) a burst of Anderson-accelerated
+  //    local-global steps, a monotone descent, moves on instead, and only if local-global has
+  //    converged there does a step use the per-vertex PSD-modified Hessian (`psd`). Exact
+  //    Newton near the minimum converges quadratically; PSD-modified Newton only linearly, and
+  //    far from the minimum it crawls on twisting problems (measured: 60 steps for 8% of the
+  //    energy gap on the 1.5k-vertex twisted sphere, where local-global closes it).
+  //  kProjected: always the PSD-modified Hessian (classic projected Newton).
+  //  kExact: always the exact Hessian, shifted (H + μI) until positive definite.
+  enum class Hessian { kHybrid, kProjected, kExact } hessian = Hessian::kHybrid;
+  PsdMode psd = PsdMode::kAbs;  // the PSD modification of kProjected and the hybrid's fallback
+  // Anderson-accelerated local-global iterations before the first Newton step (to a relative
+  // change of 1e-4) and per burst where the Hessian is indefinite (kHybrid); 0: none.
+  int local_global_burst = 100;
+  bool record_energies = false;  // SolveReport::energies after every step or burst
 };
 
 class NewtonSolver {
@@ -39,20 +45,23 @@ class NewtonSolver {
                                      const std::vector<int>& fixed,
                                      WeightType weights = WeightType::kCotangentClamped);
 
-  // X (#V×3): initial guess in, result out; targets #fixed×3.
+  // X (#V×3): initial guess in, result out; targets #fixed×3. SolveReport::iterations counts
+  // Newton steps; local-global steps are in SolveReport::inner_iterations.
   SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X, const NewtonOptions& options = {});
 
   const ArapEnergy& energy() const { return *energy_; }
 
  private:
   NewtonSolver() = default;
+  // Assembles the Hessian at X (`mode`) and factorises it; with shift_until_pd, adds μI with
+  // growing μ until the factorisation succeeds.
+  Status FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_until_pd);
+
   std::unique_ptr<ArapEnergy> energy_;
   ConstraintSet cons_;
   std::unique_ptr<BlockSparseAssembler> assembler_;  // Hessian on the free vertices
   std::unique_ptr<SparseCholesky> cholesky_;
-  std::unique_ptr<LocalGlobalSolver> warmup_;  // built on first use
-  MatrixX3i F_;
-  WeightType weights_ = WeightType::kCotangentClamped;
+  std::unique_ptr<LocalGlobalSolver> local_global_;  // same constraints, for the bursts
 };
 
 }  // namespace glass

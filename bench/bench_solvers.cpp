@@ -1,0 +1,172 @@
+// Solver benchmarks of the foundation issue: the bent tube (7040 vertices) and cube-spheres of
+// ~1.5k, 7k, 25k and 100k vertices with one cap fixed and the other moved.
+//
+//   build/bench/bench_solvers --benchmark_filter=Tube
+//
+// Setup (mesh generation, factorisation where not measured) is outside the timed loops.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <map>
+#include <memory>
+
+#include "shapes/primitives.h"
+#include "solvers/arap_energy.h"
+#include "solvers/geometry.h"
+#include "solvers/local_global.h"
+#include "solvers/newton.h"
+#include "solvers/sparse_cholesky.h"
+
+namespace glass {
+namespace {
+
+// Problem index: 0 = bent tube, 1..4 = spheres.
+const DeformationProblem& Problem(int k) {
+  static std::map<int, std::unique_ptr<DeformationProblem>> cache;
+  auto& p = cache[k];
+  if (!p) {
+    static const int kSphere[] = {0, 16, 34, 65, 129};
+    p = std::make_unique<DeformationProblem>(k == 0 ? BentTubeProblem() : SphereCapProblem(kSphere[k]));
+  }
+  return *p;
+}
+
+void Label(benchmark::State& state, const DeformationProblem& p) {
+  state.SetLabel(p.name + " (" + std::to_string(p.mesh.V.rows()) + " vertices)");
+}
+
+void BM_LocalGlobalPrecompute(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed));
+  Label(state, p);
+}
+
+// One local-global iteration (local step + energy, right-hand side, 3-column solve), averaged
+// over 50 iterations from the problem's initial guess.
+void BM_LocalGlobalIteration(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  LocalGlobalOptions o;
+  o.max_iterations = 50;
+  o.tolerance = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    MatrixX3d X = p.initial;
+    state.ResumeTiming();
+    const SolveReport r = s->Solve(p.targets, &X, o);
+    benchmark::DoNotOptimize(r.energy);
+    state.SetIterationTime(r.seconds / r.iterations);
+  }
+  Label(state, p);
+}
+
+void BM_HessianAssembly(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  const bool psd = state.range(1) != 0;
+  const ArapEnergy E(p.mesh.V, p.mesh.F);
+  ConstraintSet cs = ConstraintSet::Build(E.topology(), p.fixed);
+  BlockSparseAssembler a = E.MakeHessianAssembler(cs.free_slot, static_cast<int>(cs.free.size()));
+  ArapHessianOptions o;
+  o.psd = psd ? PsdMode::kClamp : PsdMode::kNone;
+  for (auto _ : state) E.AssembleHessian(p.initial, o, &a);
+  Label(state, p);
+  state.counters["nnz"] = static_cast<double>(a.matrix().nonZeros());
+}
+
+// One Newton iteration from the initial guess: gradient, Hessian, (re)factorisation, solve and
+// line search (the symbolic analysis is done once, outside the loop).
+void BM_NewtonStep(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  Result<NewtonSolver> s = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  NewtonOptions o;
+  o.max_iterations = 1;
+  o.local_global_burst = 0;
+  o.hessian = NewtonOptions::Hessian::kProjected;
+  MatrixX3d X0 = p.initial;
+  (void)s->Solve(p.targets, &X0, o);  // symbolic analysis
+  for (auto _ : state) {
+    state.PauseTiming();
+    MatrixX3d X = p.initial;
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(s->Solve(p.targets, &X, o).energy);
+  }
+  Label(state, p);
+}
+
+// Time to a relative energy change below 1e-6. solver: 0 local-global, 1 local-global with
+// Anderson acceleration, 2 Newton (with its default local-global warm-up).
+void BM_SolveTo1e6(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  const int solver = static_cast<int>(state.range(1));
+  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  SolveReport r;
+  for (auto _ : state) {
+    state.PauseTiming();
+    MatrixX3d X = p.initial;
+    state.ResumeTiming();
+    if (solver == 2) {
+      r = nt->Solve(p.targets, &X, NewtonOptions{});
+    } else {
+      LocalGlobalOptions o;
+      o.anderson_depth = solver == 1 ? 5 : 0;
+      o.max_iterations = 100000;
+      r = lg->Solve(p.targets, &X, o);
+    }
+  }
+  static const char* kNames[] = {"local-global", "local-global+Anderson", "Newton"};
+  state.SetLabel(p.name + " " + kNames[solver]);
+  state.counters["iterations"] = r.iterations;
+  state.counters["rel_energy"] = r.relative_energy;
+}
+
+// 3-column solves with the factor of the tube's global-step matrix, by factor type.
+void BM_CholeskySolve3(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  const bool super = state.range(1) != 0;
+  const ArapEnergy E(p.mesh.V, p.mesh.F);
+  const ConstraintSet cs = ConstraintSet::Build(E.topology(), p.fixed);
+  const Eigen::SparseMatrix<double> L = WeightedLaplacian(E.topology(), E.weights());
+  std::vector<Eigen::Triplet<double>> t;
+  for (int c = 0; c < L.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(L, c); it; ++it)
+      if (cs.free_slot[it.row()] >= 0 && cs.free_slot[c] >= 0)
+        t.emplace_back(cs.free_slot[it.row()], cs.free_slot[c], it.value());
+  Eigen::SparseMatrix<double> A(cs.free.size(), cs.free.size());
+  A.setFromTriplets(t.begin(), t.end());
+  SparseCholesky chol(super ? CholeskyMethod::kSupernodal : CholeskyMethod::kSimplicial);
+  if (!chol.Factorize(A).ok()) state.SkipWithError("factorisation failed");
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Ones(A.rows(), 3);
+  Eigen::MatrixXd X;
+  for (auto _ : state) benchmark::DoNotOptimize(chol.Solve(B, &X));
+  state.SetLabel(p.name + (super ? " supernodal" : " simplicial"));
+}
+
+void BM_CholeskyFactorizeHessian(benchmark::State& state) {
+  const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
+  const ArapEnergy E(p.mesh.V, p.mesh.F);
+  ConstraintSet cs = ConstraintSet::Build(E.topology(), p.fixed);
+  BlockSparseAssembler a = E.MakeHessianAssembler(cs.free_slot, static_cast<int>(cs.free.size()));
+  ArapHessianOptions o;
+  o.psd = PsdMode::kClamp;
+  E.AssembleHessian(p.initial, o, &a);
+  SparseCholesky chol;
+  (void)chol.Factorize(a.matrix());
+  for (auto _ : state) benchmark::DoNotOptimize(chol.Factorize(a.matrix()));
+  Label(state, p);
+  state.counters["nnzL"] = static_cast<double>(chol.factor_nonzeros());
+}
+
+BENCHMARK(BM_LocalGlobalPrecompute)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_LocalGlobalIteration)->DenseRange(0, 4)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(BM_HessianAssembly)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_NewtonStep)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_CholeskyFactorizeHessian)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_CholeskySolve3)->ArgsProduct({{0}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveTo1e6)->ArgsProduct({{0, 1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SolveTo1e6)->ArgsProduct({{3, 4}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(1);
+
+}  // namespace
+}  // namespace glass
+
+BENCHMARK_MAIN();

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Sets up a fresh Debian 12 machine (apt packages), builds glass and runs the whole test suite.
+# Usage: scripts/test.sh [--sanitize]   (--sanitize: ASan+UBSan build in build-asan/)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+bash scripts/install-deps.sh
+dir=build
+if [[ "${1:-}" == "--sanitize" ]]; then
+  dir=build-asan
+  bash scripts/build.sh --sanitize
+  # CHOLMOD/OpenMP keep thread-local pools alive at exit: report real errors, not those.
+  export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
+  export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
+else
+  bash scripts/build.sh
+fi
+cd "$dir"
+ctest --output-on-failure --parallel "$(nproc)" --timeout 900
