@@ -19,6 +19,12 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)  # also brings SuiteSparse::CHOLMOD (SuiteSparse 5.12)
 find_package(OpenMesh REQUIRED)
 find_package(OpenMP REQUIRED)
+# LibTorch (Debian's libtorch-dev, CPU) is for src/vae; found here so a missing install fails at
+# configure time, not in a later issue's build.
+find_package(Torch REQUIRED)
+if(Torch_VERSION AND Torch_VERSION VERSION_LESS 1.13)
+  message(FATAL_ERROR "LibTorch ${Torch_VERSION} found, glass needs 1.13 (libtorch-dev)")
+endif()
 find_package(Threads REQUIRED)
 if(NOT TARGET SuiteSparse::CHOLMOD)
   message(FATAL_ERROR "CHOLMOD not found: install libsuitesparse-dev")

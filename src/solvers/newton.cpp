@@ -56,23 +56,20 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   for (size_t k = 0; k < cons_.fixed.size(); ++k) X->row(cons_.fixed[k]) = targets.row(k);
 
   // Anderson-accelerated local-global steps; returns false on a hard failure (in rep.status).
-  auto burst = [&](double tolerance, bool* converged) {
+  auto burst = [&](double tolerance) {
     LocalGlobalOptions lgo;
     lgo.max_iterations = options.local_global_burst;
     lgo.tolerance = tolerance;
     lgo.anderson_depth = 5;
     const SolveReport r = local_global_->Solve(targets, X, lgo);
     rep.inner_iterations += r.iterations;
-    *converged = r.status.ok();
     if (!r.status.ok() && r.status.code() != StatusCode::kNoConvergence) {
       rep.status = r.status;
       return false;
     }
     return true;
   };
-  bool lg_converged = false;
-  if (options.local_global_burst > 0 && !burst(std::max(options.tolerance, 1e-4), &lg_converged))
-    return rep;
+  if (options.local_global_burst > 0 && !burst(std::max(options.tolerance, 1e-4))) return rep;
 
   const std::vector<int>& free = cons_.free;
   const int nf = static_cast<int>(free.size());
@@ -82,7 +79,6 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   Eigen::MatrixXd g(3 * nf, 1), d;
   MatrixX3d trial;
   bool converged = nf == 0 || energy == 0.0;
-  lg_converged = false;  // the warm-up's looser tolerance says nothing about the final one
   while (!converged && rep.iterations < options.max_iterations) {
     Status st;
     switch (options.hessian) {
@@ -95,16 +91,15 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
       case NewtonOptions::Hessian::kHybrid:
         st = FactorHessian(*X, PsdMode::kNone, false);
         if (st.code() == StatusCode::kNotPositiveDefinite) {
-          if (options.local_global_burst > 0 && !lg_converged) {
+          if (options.local_global_burst > 0) {
+            // A full burst (its tolerance is ~0): local-global's own stopping test reads a slow
+            // linear phase as convergence, which says nothing about the distance to the minimum.
             const double before = energy;
-            if (!burst(options.tolerance, &lg_converged)) return rep;
+            if (!burst(1e-15)) return rep;
             energy = E.Gradient(*X, &grad);
             if (options.record_energies) rep.energies.push_back(energy);
-            if (lg_converged && (before - energy) < options.tolerance * before) {
-              // Local-global has stalled here too; PSD-modified steps take over below.
-            } else {
-              continue;
-            }
+            // Progress: try the exact Hessian again. Stalled: a PSD-modified step below.
+            if (before - energy >= options.tolerance * before) continue;
           }
           st = FactorHessian(*X, options.psd, true);
         }
