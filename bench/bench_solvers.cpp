@@ -26,7 +26,8 @@ const DeformationProblem& Problem(int k) {
   auto& p = cache[k];
   if (!p) {
     static const int kSphere[] = {0, 16, 34, 65, 129};
-    p = std::make_unique<DeformationProblem>(k == 0 ? BentTubeProblem() : SphereCapProblem(kSphere[k]));
+    p = std::make_unique<DeformationProblem>(k == 0 ? BentTubeProblem()
+                                                    : SphereCapProblem(kSphere[k]));
   }
   return *p;
 }
@@ -37,7 +38,8 @@ void Label(benchmark::State& state, const DeformationProblem& p) {
 
 void BM_LocalGlobalPrecompute(benchmark::State& state) {
   const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
-  for (auto _ : state) benchmark::DoNotOptimize(LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed));
   Label(state, p);
 }
 
@@ -158,13 +160,26 @@ void BM_CholeskyFactorizeHessian(benchmark::State& state) {
 }
 
 BENCHMARK(BM_LocalGlobalPrecompute)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_LocalGlobalIteration)->DenseRange(0, 4)->UseManualTime()->Unit(benchmark::kMillisecond)->Iterations(10);
+BENCHMARK(BM_LocalGlobalIteration)
+    ->DenseRange(0, 4)
+    ->UseManualTime()
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(10);
 BENCHMARK(BM_HessianAssembly)->ArgsProduct({{0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NewtonStep)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(BM_CholeskyFactorizeHessian)->DenseRange(0, 3)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_CholeskyFactorizeHessian)
+    ->DenseRange(0, 3)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK(BM_CholeskySolve3)->ArgsProduct({{0}, {0, 1}})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_SolveTo1e6)->ArgsProduct({{0, 1, 2}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_SolveTo1e6)->ArgsProduct({{3, 4}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_SolveTo1e6)
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+BENCHMARK(BM_SolveTo1e6)
+    ->ArgsProduct({{3, 4}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 
 }  // namespace
 }  // namespace glass

@@ -9,8 +9,7 @@ dir=build
 if [[ "${1:-}" == "--sanitize" ]]; then
   dir=build-asan
   bash scripts/build.sh --sanitize
-  # CHOLMOD/OpenMP keep thread-local pools alive at exit: report real errors, not those.
-  export ASAN_OPTIONS="detect_leaks=0:abort_on_error=1"
+  export ASAN_OPTIONS="abort_on_error=1"
   export UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1"
 else
   bash scripts/build.sh

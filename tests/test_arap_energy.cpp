@@ -1,5 +1,3 @@
-#include "solvers/arap_energy.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -8,6 +6,7 @@
 
 #include "io/mesh_io.h"
 #include "shapes/primitives.h"
+#include "solvers/arap_energy.h"
 #include "test_util.h"
 
 namespace glass {
@@ -20,7 +19,8 @@ struct Case {
 
 // Small generated meshes: open flat grid (rank-2 covariances at rest), closed sphere, open tube.
 std::vector<Case> SmallMeshes() {
-  return {{"grid", GridMesh(4, 3)}, {"sphere", CubeSphereMesh(3)}, {"tube", TubeMesh(6, 8, 1.0, 3.0)}};
+  return {
+      {"grid", GridMesh(4, 3)}, {"sphere", CubeSphereMesh(3)}, {"tube", TubeMesh(6, 8, 1.0, 3.0)}};
 }
 
 Eigen::Matrix3d Cross(const Eigen::Vector3d& v) {
@@ -91,8 +91,8 @@ void CheckDerivatives(const ArapEnergy& E, const MatrixX3d& X, double h, double 
 
 TEST(ArapEnergy, DerivativesMatchFiniteDifferencesOnGeneratedMeshes) {
   for (const Case& c : SmallMeshes()) {
-    for (WeightType w : {WeightType::kCotangentClamped, WeightType::kCotangent, WeightType::kUniform,
-                         WeightType::kMeanValue}) {
+    for (WeightType w : {WeightType::kCotangentClamped, WeightType::kCotangent,
+                         WeightType::kUniform, WeightType::kMeanValue}) {
       const ArapEnergy E(c.mesh.V, c.mesh.F, w);
       // A genuinely non-rest pose: random rotation-ish bend plus noise.
       const MatrixX3d X = test::Perturb(c.mesh.V, 0.08, 17);
@@ -179,8 +179,10 @@ Eigen::MatrixXd ClosedFormRestHessian(const ArapEnergy& E) {
 }
 
 TEST(ArapEnergy, RestHessianEqualsArapRegClosedFormTimesTwo) {
-  for (const Case& c : {Case{"sphere", CubeSphereMesh(3)}, Case{"tube", TubeMesh(5, 7, 1.0, 2.0)}}) {
-    for (WeightType w : {WeightType::kCotangentClamped, WeightType::kUniform, WeightType::kMeanValue}) {
+  for (const Case& c :
+       {Case{"sphere", CubeSphereMesh(3)}, Case{"tube", TubeMesh(5, 7, 1.0, 2.0)}}) {
+    for (WeightType w :
+         {WeightType::kCotangentClamped, WeightType::kUniform, WeightType::kMeanValue}) {
       const ArapEnergy E(c.mesh.V, c.mesh.F, w);
       const Eigen::MatrixXd H(E.Hessian(c.mesh.V));
       const Eigen::MatrixXd Q = ClosedFormRestHessian(E);
@@ -206,8 +208,10 @@ TEST(ArapEnergy, PsdProjectionIsPsdAndExactWherePossible) {
   const MatrixX3d X = test::Perturb(m.V, 0.4, 6);
   const Eigen::MatrixXd H(E.Hessian(X)), P(E.Hessian(X, psd));
   const double scale = H.cwiseAbs().maxCoeff();
-  EXPECT_LT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues().minCoeff(), -1e-3 * scale);
-  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff(), -1e-12 * scale);
+  EXPECT_LT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues().minCoeff(),
+            -1e-3 * scale);
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(P).eigenvalues().minCoeff(),
+            -1e-12 * scale);
   // At rest every per-vertex term is at its minimum, hence PSD: projection changes nothing.
   const Eigen::MatrixXd H0(E.Hessian(m.V)), P0(E.Hessian(m.V, psd));
   EXPECT_LT((H0 - P0).cwiseAbs().maxCoeff(), 1e-12 * H0.cwiseAbs().maxCoeff());

@@ -1,11 +1,11 @@
 // The glass command line, run as a user would: output format, files written, and exit codes with
 // messages that name the file and the problem.
 #include <gtest/gtest.h>
+#include <sys/wait.h>
 
 #include <array>
-#include <fstream>
-#include <sys/wait.h>
 #include <cstdio>
+#include <fstream>
 #include <sstream>
 
 #include "io/mesh_io.h"
@@ -69,8 +69,9 @@ TEST(Cli, DeformMovesHandlesAndWritesTheResult) {
   ASSERT_TRUE(WritePositionFile(dir + "/to.txt", to).ok());
   for (const std::string solver : {"newton", "local-global"}) {
     const std::string out = dir + "/out-" + solver + ".obj";
-    const CliRun r = Glass("deform --mesh " + dir + "/tube.off --fixed " + dir + "/fixed.txt --moved " +
-                        dir + "/moved.txt --to " + dir + "/to.txt --out " + out + " --solver " + solver);
+    const CliRun r =
+        Glass("deform --mesh " + dir + "/tube.off --fixed " + dir + "/fixed.txt --moved " + dir +
+              "/moved.txt --to " + dir + "/to.txt --out " + out + " --solver " + solver);
     ASSERT_EQ(r.code, 0) << r.output;
     EXPECT_NE(r.output.find("iterations"), std::string::npos);
     Result<Mesh> res = ReadMesh(out);
@@ -113,8 +114,8 @@ TEST(CliBadInput, DeformHandleCountMismatchNamesFiles) {
   ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(3, 3)).ok());
   test::WriteText(dir + "/moved.txt", "1 2 3\n");
   test::WriteText(dir + "/to.txt", "0 0 0\n1 1 1\n");
-  const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " + dir +
-                      "/to.txt --out " + dir + "/o.obj");
+  const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " +
+                         dir + "/to.txt --out " + dir + "/o.obj");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("to.txt"), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("moved.txt"), std::string::npos) << r.output;
@@ -126,8 +127,8 @@ TEST(CliBadInput, DeformHandleOutOfRange) {
   ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(3, 3)).ok());
   test::WriteText(dir + "/moved.txt", "99\n");
   test::WriteText(dir + "/to.txt", "0 0 0\n");
-  const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " + dir +
-                      "/to.txt --out " + dir + "/o.obj");
+  const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " +
+                         dir + "/to.txt --out " + dir + "/o.obj");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("out of range"), std::string::npos) << r.output;
 }

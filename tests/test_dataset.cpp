@@ -1,7 +1,6 @@
-#include "io/dataset.h"
-
 #include <gtest/gtest.h>
 
+#include "io/dataset.h"
 #include "shapes/primitives.h"
 #include "test_util.h"
 
@@ -86,7 +85,8 @@ TEST(Dataset, SharedCactusLoads) {
   EXPECT_NE(ds->files[18].find("cactus18.ply"), std::string::npos);
   // cactusBottomMask.txt is listed, not dropped silently.
   bool mentioned = false;
-  for (const auto& w : ds->warnings) mentioned |= w.find("cactusBottomMask.txt") != std::string::npos;
+  for (const auto& w : ds->warnings)
+    mentioned |= w.find("cactusBottomMask.txt") != std::string::npos;
   EXPECT_TRUE(mentioned);
 }
 

@@ -1,5 +1,3 @@
-#include "solvers/geometry.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
@@ -7,6 +5,7 @@
 #include <cmath>
 
 #include "shapes/primitives.h"
+#include "solvers/geometry.h"
 #include "test_util.h"
 
 namespace glass {
@@ -79,10 +78,12 @@ TEST(Geometry, ClampingRemovesNegativeCotangents) {
   m.F.resize(1, 3);
   m.F << 0, 1, 2;
   const MeshTopology t = BuildTopology(3, m.F);
-  const Eigen::Vector3d a = (m.V.row(0) - m.V.row(2)).transpose(), b = (m.V.row(1) - m.V.row(2)).transpose();
+  const Eigen::Vector3d a = (m.V.row(0) - m.V.row(2)).transpose(),
+                        b = (m.V.row(1) - m.V.row(2)).transpose();
   const double cot = a.dot(b) / a.cross(b).norm();
   ASSERT_LT(cot, 0);
-  EXPECT_NEAR(DirectedWeight(t, EdgeWeights(m.V, m.F, t, WeightType::kCotangent), 0, 1), 0.5 * cot, 1e-15);
+  EXPECT_NEAR(DirectedWeight(t, EdgeWeights(m.V, m.F, t, WeightType::kCotangent), 0, 1), 0.5 * cot,
+              1e-15);
   EXPECT_EQ(DirectedWeight(t, EdgeWeights(m.V, m.F, t, WeightType::kCotangentClamped), 0, 1), 0.0);
   EXPECT_EQ(DirectedWeight(t, EdgeWeights(m.V, m.F, t, WeightType::kUniform), 0, 1), 1.0);
 }
@@ -119,11 +120,13 @@ TEST(Geometry, CotangentLaplacianHasLinearPrecisionOnFlatMeshes) {
   const Eigen::VectorXd f = 2.0 * m.V.col(0) - 3.0 * m.V.col(1) + Eigen::VectorXd::Ones(m.V.rows());
   const Eigen::VectorXd Lf = L * f;
   for (int y = 1; y < 5; ++y)
-    for (int x = 1; x < 6; ++x) EXPECT_NEAR(Lf(y * 7 + x), 0.0, 1e-12) << "interior vertex " << y * 7 + x;
+    for (int x = 1; x < 6; ++x)
+      EXPECT_NEAR(Lf(y * 7 + x), 0.0, 1e-12) << "interior vertex " << y * 7 + x;
 }
 
 TEST(Geometry, VertexAreasSumToSurfaceArea) {
-  for (const Mesh& m : {CubeSphereMesh(6), TubeMesh(8, 10), Mesh{test::Perturb(GridMesh(5, 5).V, 0.05, 1), GridMesh(5, 5).F}}) {
+  for (const Mesh& m : {CubeSphereMesh(6), TubeMesh(8, 10),
+                        Mesh{test::Perturb(GridMesh(5, 5).V, 0.05, 1), GridMesh(5, 5).F}}) {
     double total = 0;
     for (Eigen::Index f = 0; f < m.F.rows(); ++f)
       total += 0.5 * (m.V.row(m.F(f, 1)) - m.V.row(m.F(f, 0)))

@@ -1,10 +1,9 @@
-#include "solvers/local_global.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 
 #include "shapes/primitives.h"
+#include "solvers/local_global.h"
 #include "test_util.h"
 
 namespace glass {
@@ -14,7 +13,8 @@ namespace {
 DeformationProblem SmallBend() {
   DeformationProblem p;
   p.mesh = TubeMesh(24, 16, 1.0, 6.0);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
   p.targets.resize(32, 3);
   for (int j = 0; j < 16; ++j) {
     p.fixed.push_back(j);
@@ -23,7 +23,8 @@ DeformationProblem SmallBend() {
   for (int j = 0; j < 16; ++j) {
     p.targets.row(2 * j) = p.mesh.V.row(j);
     p.targets.row(2 * j + 1) =
-        (p.mesh.V.row(23 * 16 + j) - Eigen::RowVector3d(0, 0, 3)) * R.transpose() + Eigen::RowVector3d(0, 0, 3);
+        (p.mesh.V.row(23 * 16 + j) - Eigen::RowVector3d(0, 0, 3)) * R.transpose() +
+        Eigen::RowVector3d(0, 0, 3);
   }
   p.initial = p.mesh.V;
   for (size_t k = 0; k < p.fixed.size(); ++k) p.initial.row(p.fixed[k]) = p.targets.row(k);
@@ -44,7 +45,8 @@ TEST(LocalGlobal, EnergyDecreasesMonotonically) {
     ASSERT_TRUE(r.status.ok()) << r.status.message();
     ASSERT_EQ(static_cast<int>(r.energies.size()), r.iterations + 1);
     for (size_t k = 1; k < r.energies.size(); ++k)
-      EXPECT_LE(r.energies[k], r.energies[k - 1] * (1 + 1e-14)) << "depth " << depth << " iteration " << k;
+      EXPECT_LE(r.energies[k], r.energies[k - 1] * (1 + 1e-14))
+          << "depth " << depth << " iteration " << k;
     EXPECT_LT(r.energies.back(), 0.5 * r.energies.front());
     EXPECT_NEAR(r.energy, s->energy().Value(X), 1e-14 * r.energy);
     EXPECT_DOUBLE_EQ(r.relative_energy, r.energy / s->energy().rest_norm());
@@ -77,7 +79,8 @@ TEST(LocalGlobal, AndersonReachesPlainFixedPointFaster) {
 
 TEST(LocalGlobal, RigidTargetsGiveZeroEnergy) {
   const Mesh m = CubeSphereMesh(4);
-  const Eigen::Matrix3d Q = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
+  const Eigen::Matrix3d Q =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 1, 0).normalized()).toRotationMatrix();
   std::vector<int> fixed;
   MatrixX3d targets(0, 3);
   for (int i = 0; i < m.V.rows(); i += 9) fixed.push_back(i);

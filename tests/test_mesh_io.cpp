@@ -1,5 +1,3 @@
-#include "io/mesh_io.h"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,6 +5,7 @@
 #include <cstring>
 #include <filesystem>
 
+#include "io/mesh_io.h"
 #include "shapes/primitives.h"
 #include "test_util.h"
 
@@ -106,7 +105,8 @@ TEST(MeshIo, BigEndianBinaryPlyWithExtraProperties) {
   const std::string dir = TempDir();
   std::string s =
       "ply\nformat binary_big_endian 1.0\nelement vertex 3\nproperty float x\nproperty float y\n"
-      "property float z\nproperty uchar red\nelement face 1\nproperty list uchar int vertex_indices\n"
+      "property float z\nproperty uchar red\nelement face 1\nproperty list uchar int "
+      "vertex_indices\n"
       "property float quality\nend_header\n";
   auto be32 = [&](uint32_t v) {
     for (int k = 3; k >= 0; --k) s.push_back(static_cast<char>((v >> (8 * k)) & 0xff));

@@ -1,8 +1,7 @@
-#include "solvers/newton.h"
-
 #include <gtest/gtest.h>
 
 #include "shapes/primitives.h"
+#include "solvers/newton.h"
 #include "test_util.h"
 
 namespace glass {
@@ -31,7 +30,8 @@ TEST(Newton, MatchesLocalGlobalOnTheBentTube) {
   EXPECT_LT(std::abs(r_lg.energy - r_nt.energy) / r_nt.energy, 1e-6);
   EXPECT_LT(r_nt.iterations, 20);
   // Newton's energies decrease monotonically.
-  for (size_t k = 1; k < r_nt.energies.size(); ++k) EXPECT_LE(r_nt.energies[k], r_nt.energies[k - 1]);
+  for (size_t k = 1; k < r_nt.energies.size(); ++k)
+    EXPECT_LE(r_nt.energies[k], r_nt.energies[k - 1]);
   // The gradient vanishes at the free vertices.
   MatrixX3d g;
   nt->energy().Gradient(X_nt, &g);

@@ -1,7 +1,6 @@
-#include "io/normalization.h"
-
 #include <gtest/gtest.h>
 
+#include "io/normalization.h"
 #include "shapes/primitives.h"
 #include "test_util.h"
 
@@ -21,8 +20,8 @@ TEST(Normalization, UnitDiagonalCentredBox) {
 }
 
 TEST(Normalization, InverseRestoresInputUnits) {
-  const MatrixX3d V = test::Perturb(CubeSphereMesh(3, 7.5).V, 0.3, 2).rowwise() +
-                      Eigen::RowVector3d(100, -3, 2);
+  const MatrixX3d V =
+      test::Perturb(CubeSphereMesh(3, 7.5).V, 0.3, 2).rowwise() + Eigen::RowVector3d(100, -3, 2);
   Result<Normalization> n = FitBoundingBox(V);
   ASSERT_TRUE(n.ok());
   EXPECT_LT((n->Inverse(n->Apply(V)) - V).cwiseAbs().maxCoeff(), 1e-12);

@@ -1,9 +1,8 @@
-#include "shapes/primitives.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 
+#include "shapes/primitives.h"
 #include "solvers/geometry.h"
 
 namespace glass {
@@ -37,7 +36,8 @@ TEST(Primitives, BentTubeMatchesTheIssueSpecification) {
   const double angle = std::atan2(p.mesh.V(64 * 5 + 3, 1), p.mesh.V(64 * 5 + 3, 0));
   EXPECT_NEAR(angle, 2 * M_PI * 3.5 / 64, 1e-14);
   ASSERT_EQ(p.fixed.size(), 128u);
-  // Last ring: rotated 60° about +y through (0, 0, 5): its centre moves to (5 sin 60°, 0, 5 + 5 cos 60°).
+  // Last ring: rotated 60° about +y through (0, 0, 5): its centre moves to (5 sin 60°, 0, 5 + 5 cos
+  // 60°).
   Eigen::RowVector3d centre = p.targets.bottomRows(64).colwise().mean();
   EXPECT_NEAR(centre(0), 5 * std::sin(M_PI / 3), 1e-12);
   EXPECT_NEAR(centre(2), 5 + 5 * std::cos(M_PI / 3), 1e-12);

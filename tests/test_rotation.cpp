@@ -1,10 +1,10 @@
-#include "solvers/rotation.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <random>
+
+#include "solvers/rotation.h"
 
 namespace glass {
 namespace {
@@ -31,7 +31,8 @@ void ExpectOptimal(const Eigen::Matrix3d& R, const Eigen::Matrix3d& S) {
   EXPECT_LT((M - M.transpose()).norm(), 1e-13 * S.norm());
   Eigen::Matrix3d H = -0.5 * (M + M.transpose());
   H.diagonal().array() += M.trace();
-  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(H).eigenvalues().minCoeff(), -1e-13 * S.norm());
+  EXPECT_GT(Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(H).eigenvalues().minCoeff(),
+            -1e-13 * S.norm());
 }
 
 TEST(Rotation, SignedSvdReconstructsWithProperRotations) {
@@ -76,7 +77,8 @@ TEST(Rotation, WarmStartGivesTheSameRotationFromAnyGuess) {
     if (trial % 3 == 0) S.col(2) *= 1e-4;  // near rank 2, like a surface one-ring
     const Eigen::Matrix3d ref = OptimalRotation(S);
     // Near guesses (the local-global case) and arbitrary ones (fallback path).
-    const Eigen::Matrix3d near = ref * Eigen::AngleAxisd(1e-3, Eigen::Vector3d(1, 2, 3).normalized());
+    const Eigen::Matrix3d near =
+        ref * Eigen::AngleAxisd(1e-3, Eigen::Vector3d(1, 2, 3).normalized());
     EXPECT_LT((OptimalRotation(S, near) - ref).norm(), 1e-13) << "trial " << trial;
     EXPECT_LT((OptimalRotation(S, RandomRotation(rng)) - ref).norm(), 1e-13) << "trial " << trial;
     EXPECT_LT((OptimalRotation(S, Eigen::Matrix3d::Identity()) - ref).norm(), 1e-13);

@@ -1,5 +1,3 @@
-#include "solvers/sparse_cholesky.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
@@ -7,6 +5,7 @@
 
 #include "shapes/primitives.h"
 #include "solvers/geometry.h"
+#include "solvers/sparse_cholesky.h"
 
 namespace glass {
 namespace {
@@ -24,15 +23,20 @@ TEST(SparseCholesky, SolvesMatchDenseForEveryMethod) {
   const Eigen::SparseMatrix<double> A = SpdMatrix();
   const Eigen::MatrixXd B = Eigen::MatrixXd::Random(A.rows(), 3);
   const Eigen::MatrixXd ref = Eigen::MatrixXd(A).llt().solve(B);
-  for (CholeskyMethod m : {CholeskyMethod::kAuto, CholeskyMethod::kSimplicial, CholeskyMethod::kSupernodal}) {
+  for (CholeskyMethod m :
+       {CholeskyMethod::kAuto, CholeskyMethod::kSimplicial, CholeskyMethod::kSupernodal}) {
     SparseCholesky chol(m);
     ASSERT_TRUE(chol.Factorize(A).ok());
     Eigen::MatrixXd X;
     ASSERT_TRUE(chol.Solve(B, &X).ok());
     EXPECT_LT((X - ref).cwiseAbs().maxCoeff(), 1e-10 * ref.cwiseAbs().maxCoeff());
     EXPECT_LT((A * X - B).cwiseAbs().maxCoeff(), 1e-10);
-    if (m == CholeskyMethod::kSimplicial) EXPECT_FALSE(chol.is_supernodal());
-    if (m == CholeskyMethod::kSupernodal) EXPECT_TRUE(chol.is_supernodal());
+    if (m == CholeskyMethod::kSimplicial) {
+      EXPECT_FALSE(chol.is_supernodal());
+    }
+    if (m == CholeskyMethod::kSupernodal) {
+      EXPECT_TRUE(chol.is_supernodal());
+    }
   }
 }
 

@@ -1,7 +1,6 @@
-#include "io/text_arrays.h"
-
 #include <gtest/gtest.h>
 
+#include "io/text_arrays.h"
 #include "test_util.h"
 
 namespace glass {

@@ -31,7 +31,8 @@ std::string CgalMesh(const std::string& name) {
   const std::string path = dir + "/data/meshes/" + name;
   if (!fs::exists(path)) {
     const std::string cmd = "tar -xzf " + tarball + " -C " + dir + " data/meshes/" + name;
-    if (std::system(cmd.c_str()) != 0) ADD_FAILURE() << "cannot extract " << name << " from " << tarball;
+    if (std::system(cmd.c_str()) != 0)
+      ADD_FAILURE() << "cannot extract " << name << " from " << tarball;
   }
   return path;
 }

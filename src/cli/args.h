@@ -14,7 +14,8 @@ namespace glass::cli {
 class Args {
  public:
   // `options`: names taking a value; `flags`: names without one (both without leading dashes).
-  static Result<Args> Parse(const std::vector<std::string>& argv, const std::set<std::string>& options,
+  static Result<Args> Parse(const std::vector<std::string>& argv,
+                            const std::set<std::string>& options,
                             const std::set<std::string>& flags);
 
   const std::vector<std::string>& positional() const { return positional_; }

@@ -35,7 +35,8 @@ int RunEnergy(const std::vector<std::string>& argv) {
   Result<Args> a = Args::Parse(argv, {"weights"}, {});
   if (!a.ok()) return Fail(a.status());
   if (a->positional().size() != 2)
-    return Fail(InvalidArgument("usage: glass energy REST DEFORMED [--weights cotan|cotan-raw|uniform|mean-value]"));
+    return Fail(InvalidArgument(
+        "usage: glass energy REST DEFORMED [--weights cotan|cotan-raw|uniform|mean-value]"));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
   const std::string& rest_path = a->positional()[0];
@@ -45,8 +46,9 @@ int RunEnergy(const std::vector<std::string>& argv) {
   Result<Mesh> def = ReadMesh(def_path);
   if (!def.ok()) return Fail(def.status());
   if (def->V.rows() != rest->V.rows())
-    return Fail(InvalidArgument(def_path + ": vertex count differs: " + std::to_string(def->V.rows()) +
-                                " vertices, but " + rest_path + " has " + std::to_string(rest->V.rows())));
+    return Fail(
+        InvalidArgument(def_path + ": vertex count differs: " + std::to_string(def->V.rows()) +
+                        " vertices, but " + rest_path + " has " + std::to_string(rest->V.rows())));
   if (def->F != rest->F)
     return Fail(InvalidArgument(def_path + ": face list differs from " + rest_path));
   const ArapEnergy energy(rest->V, rest->F, *w);
@@ -57,13 +59,15 @@ int RunEnergy(const std::vector<std::string>& argv) {
 
 int RunDeform(const std::vector<std::string>& argv) {
   Result<Args> a = Args::Parse(
-      argv, {"mesh", "fixed", "moved", "to", "out", "solver", "tol", "max-iters", "weights", "init"},
-      {});
+      argv,
+      {"mesh", "fixed", "moved", "to", "out", "solver", "tol", "max-iters", "weights", "init"}, {});
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"mesh", "moved", "to", "out"})
-    if (!a->Has(req)) return Fail(InvalidArgument(std::string("glass deform: missing --") + req +
-                                                  "\nusage: glass deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT"
-                                                  " [--solver local-global|newton] [--tol T] [--max-iters N] [--weights W] [--init MESH]"));
+    if (!a->Has(req))
+      return Fail(InvalidArgument(
+          std::string("glass deform: missing --") + req +
+          "\nusage: glass deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT"
+          " [--solver local-global|newton] [--tol T] [--max-iters N] [--weights W] [--init MESH]"));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
   Result<double> tol = a->GetDouble("tol", 1e-6);
@@ -72,7 +76,8 @@ int RunDeform(const std::vector<std::string>& argv) {
   if (!iters.ok()) return Fail(iters.status());
   const std::string solver_name = a->Get("solver", "newton");
   if (solver_name != "newton" && solver_name != "local-global")
-    return Fail(InvalidArgument("unknown --solver '" + solver_name + "' (expected local-global or newton)"));
+    return Fail(InvalidArgument("unknown --solver '" + solver_name +
+                                "' (expected local-global or newton)"));
 
   Result<Mesh> mesh = ReadMesh(a->Get("mesh"));
   if (!mesh.ok()) return Fail(mesh.status());
@@ -87,23 +92,27 @@ int RunDeform(const std::vector<std::string>& argv) {
   Result<MatrixX3d> to = ReadPositionFile(a->Get("to"));
   if (!to.ok()) return Fail(to.status());
   if (to->rows() != static_cast<Eigen::Index>(moved->size()))
-    return Fail(InvalidArgument(a->Get("to") + ": " + std::to_string(to->rows()) + " positions for " +
-                                std::to_string(moved->size()) + " moved vertices in " + a->Get("moved")));
+    return Fail(InvalidArgument(a->Get("to") + ": " + std::to_string(to->rows()) +
+                                " positions for " + std::to_string(moved->size()) +
+                                " moved vertices in " + a->Get("moved")));
   const int n = static_cast<int>(mesh->V.rows());
   std::vector<int> all = fixed;
   all.insert(all.end(), moved->begin(), moved->end());
   MatrixX3d targets(all.size(), 3);
   for (size_t k = 0; k < all.size(); ++k) {
     if (all[k] >= n)
-      return Fail(InvalidArgument((k < fixed.size() ? a->Get("fixed") : a->Get("moved")) + ": vertex " +
-                                  std::to_string(all[k]) + " out of range (mesh has " + std::to_string(n) + ")"));
-    targets.row(k) = k < fixed.size() ? MatrixX3d(mesh->V.row(all[k])) : MatrixX3d(to->row(k - fixed.size()));
+      return Fail(InvalidArgument((k < fixed.size() ? a->Get("fixed") : a->Get("moved")) +
+                                  ": vertex " + std::to_string(all[k]) +
+                                  " out of range (mesh has " + std::to_string(n) + ")"));
+    targets.row(k) =
+        k < fixed.size() ? MatrixX3d(mesh->V.row(all[k])) : MatrixX3d(to->row(k - fixed.size()));
   }
   MatrixX3d X = mesh->V;
   if (a->Has("init")) {
     Result<Mesh> init = ReadMesh(a->Get("init"));
     if (!init.ok()) return Fail(init.status());
-    if (init->V.rows() != n) return Fail(InvalidArgument(a->Get("init") + ": vertex count differs from the mesh"));
+    if (init->V.rows() != n)
+      return Fail(InvalidArgument(a->Get("init") + ": vertex count differs from the mesh"));
     X = init->V;
   }
   SolveReport rep;
@@ -155,16 +164,19 @@ int RunDemo(const std::vector<std::string>& argv) {
   const SolveReport r2 = lg->Solve(p.targets, &X_aa, accel);
   const SolveReport r3 = nt->Solve(p.targets, &X_nt, NewtonOptions{});
   auto line = [](const char* name, const SolveReport& r) {
-    std::cout << "  " << name << ": " << r.iterations << " iterations, " << r.seconds * 1e3
-              << " ms" << (r.inner_iterations ? " (+" + std::to_string(r.inner_iterations) + " local-global)" : std::string()) << ", energy " << Num(r.energy) << " (relative " << Num(r.relative_energy) << ")"
+    std::cout << "  " << name << ": " << r.iterations << " iterations, " << r.seconds * 1e3 << " ms"
+              << (r.inner_iterations ? " (+" + std::to_string(r.inner_iterations) + " local-global)"
+                                     : std::string())
+              << ", energy " << Num(r.energy) << " (relative " << Num(r.relative_energy) << ")"
               << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << "\n";
   };
   line("local-global           ", r1);
   line("local-global + Anderson", r2);
   line("Newton (exact Hessian) ", r3);
-  for (const auto& [name, X] : {std::pair<std::string, const MatrixX3d*>{"tube-rest.obj", &p.mesh.V},
-                                {"tube-newton.obj", &X_nt},
-                                {"tube-local-global.obj", &X_lg}}) {
+  for (const auto& [name, X] :
+       {std::pair<std::string, const MatrixX3d*>{"tube-rest.obj", &p.mesh.V},
+        {"tube-newton.obj", &X_nt},
+        {"tube-local-global.obj", &X_lg}}) {
     Status st = WriteMesh(out + "/" + name, Mesh{*X, p.mesh.F});
     if (!st.ok()) return Fail(st);
   }

@@ -11,12 +11,12 @@ namespace glass {
 
 enum class StatusCode {
   kOk = 0,
-  kInvalidArgument,   // bad arguments or bad input data (NaN, wrong sizes, bad indices)
-  kIoError,           // a file could not be opened, read or written
-  kParseError,        // a file was readable but malformed
+  kInvalidArgument,      // bad arguments or bad input data (NaN, wrong sizes, bad indices)
+  kIoError,              // a file could not be opened, read or written
+  kParseError,           // a file was readable but malformed
   kNotPositiveDefinite,  // a matrix that must be SPD is not
-  kNoConvergence,     // an iterative method hit its cap before its tolerance
-  kNumericalError,    // NaN/Inf produced during a computation
+  kNoConvergence,        // an iterative method hit its cap before its tolerance
+  kNumericalError,       // NaN/Inf produced during a computation
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -38,7 +38,9 @@ class [[nodiscard]] Status {
   std::string message_;
 };
 
-inline Status InvalidArgument(std::string m) { return {StatusCode::kInvalidArgument, std::move(m)}; }
+inline Status InvalidArgument(std::string m) {
+  return {StatusCode::kInvalidArgument, std::move(m)};
+}
 inline Status IoError(std::string m) { return {StatusCode::kIoError, std::move(m)}; }
 inline Status ParseError(std::string m) { return {StatusCode::kParseError, std::move(m)}; }
 
@@ -46,7 +48,7 @@ inline Status ParseError(std::string m) { return {StatusCode::kParseError, std::
 template <typename T>
 class [[nodiscard]] Result {
  public:
-  Result(T value) : value_(std::move(value)) {}  // NOLINT: implicit by design
+  Result(T value) : value_(std::move(value)) {}         // NOLINT: implicit by design
   Result(Status status) : status_(std::move(status)) {  // NOLINT: implicit by design
     assert(!status_.ok() && "Result constructed from an ok Status without a value");
   }
@@ -75,8 +77,8 @@ class [[nodiscard]] Result {
 
 }  // namespace glass
 
-#define GLASS_RETURN_IF_ERROR(expr)          \
-  do {                                       \
-    ::glass::Status _glass_st = (expr);      \
-    if (!_glass_st.ok()) return _glass_st;   \
+#define GLASS_RETURN_IF_ERROR(expr)        \
+  do {                                     \
+    ::glass::Status _glass_st = (expr);    \
+    if (!_glass_st.ok()) return _glass_st; \
   } while (0)

@@ -67,8 +67,7 @@ Result<Dataset> LoadDatasetFiles(const std::vector<std::string>& files,
     if (ds.poses.empty()) {
       ds.F = mesh->F;
     } else {
-      GLASS_RETURN_IF_ERROR(
-          CheckSameTopology(*mesh, file, ds.F, ds.poses[0].rows(), ds.files[0]));
+      GLASS_RETURN_IF_ERROR(CheckSameTopology(*mesh, file, ds.F, ds.poses[0].rows(), ds.files[0]));
     }
     ds.files.push_back(file);
     ds.poses.push_back(std::move(mesh->V));
@@ -88,7 +87,8 @@ Result<Dataset> LoadDataset(const std::string& path, const DatasetOptions& optio
       if (HasMeshExtension(p)) {
         files.push_back(p);
       } else if (options.strict_extensions) {
-        return InvalidArgument(p + ": unknown mesh extension '" + entry.path().extension().string() +
+        return InvalidArgument(p + ": unknown mesh extension '" +
+                               entry.path().extension().string() +
                                "' in dataset folder (glass reads .obj, .ply, .off)");
       } else {
         ignored.push_back(entry.path().filename().string());

@@ -19,9 +19,9 @@ struct DatasetOptions {
 };
 
 struct Dataset {
-  std::vector<std::string> files;  // source path of each pose, in load order
-  MatrixX3i F;                     // #F×3 faces shared by every pose
-  std::vector<MatrixX3d> poses;    // each #V×3, vertex order as in the files
+  std::vector<std::string> files;     // source path of each pose, in load order
+  MatrixX3i F;                        // #F×3 faces shared by every pose
+  std::vector<MatrixX3d> poses;       // each #V×3, vertex order as in the files
   std::vector<std::string> warnings;  // degenerate faces, ignored non-mesh files, ...
 
   int num_poses() const { return static_cast<int>(poses.size()); }

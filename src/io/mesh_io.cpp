@@ -21,7 +21,9 @@ std::string Lower(std::string s) {
   return s;
 }
 
-bool IsSpace(char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
+bool IsSpace(char c) {
+  return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v';
+}
 
 // Splits text into lines and whitespace-separated tokens without allocating per token.
 class LineReader {
@@ -84,7 +86,9 @@ bool ParseInt(std::string_view tok, long long* out) {
   return r.ec == std::errc() && r.ptr == tok.data() + tok.size();
 }
 
-std::string At(const std::string& path, int line) { return path + ":" + std::to_string(line) + ": "; }
+std::string At(const std::string& path, int line) {
+  return path + ":" + std::to_string(line) + ": ";
+}
 
 // Faces as read, before triangulation: corner lists.
 struct RawMesh {
@@ -119,8 +123,8 @@ Result<Mesh> Finish(const std::string& path, const RawMesh& raw, const ReadMeshO
                           std::to_string(nv) + ")");
     }
     if (n > 3 && !options.triangulate)
-      return ParseError(where + "non-triangle face with " + std::to_string(n) +
-                        " corners (face " + std::to_string(f) +
+      return ParseError(where + "non-triangle face with " + std::to_string(n) + " corners (face " +
+                        std::to_string(f) +
                         "); glass needs triangle meshes, or read with triangulation enabled");
     for (int k = b + 1; k + 1 < e; ++k)
       tris.push_back({static_cast<int>(raw.face_corners[b]), static_cast<int>(raw.face_corners[k]),
@@ -213,8 +217,8 @@ Result<Mesh> ReadOff(const std::string& path, std::string_view text, const ReadM
     std::array<double, 3> p;
     for (int c = 0; c < 3; ++c)
       if (!ParseDouble(tok[c], &p[c]))
-        return ParseError(At(path, lines.line_number()) + "bad coordinate '" +
-                          std::string(tok[c]) + "'");
+        return ParseError(At(path, lines.line_number()) + "bad coordinate '" + std::string(tok[c]) +
+                          "'");
     raw.vertices.push_back(p);
   }
   for (long long f = 0; f < nf; ++f) {
@@ -297,15 +301,50 @@ class BinaryCursor {
     pos_ += n;
     if (big_) std::reverse(b, b + n);
     switch (t) {
-      case PlyType::kInt8: *out = static_cast<int8_t>(b[0]); break;
-      case PlyType::kUInt8: *out = b[0]; break;
-      case PlyType::kInt16: { int16_t v; std::memcpy(&v, b, 2); *out = v; break; }
-      case PlyType::kUInt16: { uint16_t v; std::memcpy(&v, b, 2); *out = v; break; }
-      case PlyType::kInt32: { int32_t v; std::memcpy(&v, b, 4); *out = v; break; }
-      case PlyType::kUInt32: { uint32_t v; std::memcpy(&v, b, 4); *out = v; break; }
-      case PlyType::kFloat32: { float v; std::memcpy(&v, b, 4); *out = v; break; }
-      case PlyType::kFloat64: { double v; std::memcpy(&v, b, 8); *out = v; break; }
-      case PlyType::kBad: return false;
+      case PlyType::kInt8:
+        *out = static_cast<int8_t>(b[0]);
+        break;
+      case PlyType::kUInt8:
+        *out = b[0];
+        break;
+      case PlyType::kInt16: {
+        int16_t v;
+        std::memcpy(&v, b, 2);
+        *out = v;
+        break;
+      }
+      case PlyType::kUInt16: {
+        uint16_t v;
+        std::memcpy(&v, b, 2);
+        *out = v;
+        break;
+      }
+      case PlyType::kInt32: {
+        int32_t v;
+        std::memcpy(&v, b, 4);
+        *out = v;
+        break;
+      }
+      case PlyType::kUInt32: {
+        uint32_t v;
+        std::memcpy(&v, b, 4);
+        *out = v;
+        break;
+      }
+      case PlyType::kFloat32: {
+        float v;
+        std::memcpy(&v, b, 4);
+        *out = v;
+        break;
+      }
+      case PlyType::kFloat64: {
+        double v;
+        std::memcpy(&v, b, 8);
+        *out = v;
+        break;
+      }
+      case PlyType::kBad:
+        return false;
     }
     return true;
   }
@@ -334,10 +373,14 @@ Result<Mesh> ReadPly(const std::string& path, std::string_view text, const ReadM
     if (tok[0] == "comment" || tok[0] == "obj_info") continue;
     if (tok[0] == "format") {
       if (tok.size() < 2) return ParseError(where + "bad format line");
-      if (tok[1] == "ascii") encoding = Encoding::kAscii;
-      else if (tok[1] == "binary_little_endian") encoding = Encoding::kBinaryLE;
-      else if (tok[1] == "binary_big_endian") encoding = Encoding::kBinaryBE;
-      else return ParseError(where + "unknown PLY format '" + std::string(tok[1]) + "'");
+      if (tok[1] == "ascii")
+        encoding = Encoding::kAscii;
+      else if (tok[1] == "binary_little_endian")
+        encoding = Encoding::kBinaryLE;
+      else if (tok[1] == "binary_big_endian")
+        encoding = Encoding::kBinaryBE;
+      else
+        return ParseError(where + "unknown PLY format '" + std::string(tok[1]) + "'");
     } else if (tok[0] == "element") {
       long long n;
       if (tok.size() != 3 || !ParseInt(tok[2], &n) || n < 0)
@@ -392,9 +435,7 @@ Result<Mesh> ReadPly(const std::string& path, std::string_view text, const ReadM
     }
     return ParseDouble(values[next_value++], out);
   };
-  auto where = [&]() {
-    return encoding == Encoding::kAscii ? At(path, value_line) : path + ": ";
-  };
+  auto where = [&]() { return encoding == Encoding::kAscii ? At(path, value_line) : path + ": "; };
   bool have_vertices = false;
   for (const PlyElement& el : elements) {
     const bool is_vertex = el.name == "vertex";
@@ -594,8 +635,8 @@ Status WriteMesh(const std::string& path, const Mesh& mesh, const WriteMeshOptio
     case MeshFormat::kPly: {
       const bool binary = options.binary;
       out += "ply\nformat ";
-      out += binary ? (HostIsLittleEndian() ? "binary_little_endian" : "binary_big_endian")
-                    : "ascii";
+      out +=
+          binary ? (HostIsLittleEndian() ? "binary_little_endian" : "binary_big_endian") : "ascii";
       out += " 1.0\ncomment written by glass\nelement vertex ";
       AppendInt(&out, mesh.V.rows());
       out += "\nproperty double x\nproperty double y\nproperty double z\nelement face ";

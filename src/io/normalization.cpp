@@ -1,14 +1,12 @@
 #include "io/normalization.h"
 
+#include <cctype>
 #include <charconv>
 #include <cmath>
-#include <regex>
 
 namespace glass {
 
-MatrixX3d Normalization::Apply(const MatrixX3d& V) const {
-  return (V.rowwise() - center) * scale;
-}
+MatrixX3d Normalization::Apply(const MatrixX3d& V) const { return (V.rowwise() - center) * scale; }
 
 MatrixX3d Normalization::Inverse(const MatrixX3d& V) const {
   return (V / scale).rowwise() + center;
@@ -28,21 +26,28 @@ std::string Normalization::ToJson() const {
 }
 
 Result<Normalization> Normalization::FromJson(const std::string& text, const std::string& name) {
-  static const std::regex re(
-      R"(\{\s*"center"\s*:\s*\[\s*([^,\s]+)\s*,\s*([^,\s]+)\s*,\s*([^\]\s]+)\s*\]\s*,\s*"scale"\s*:\s*([^\s}]+)\s*\})");
-  std::smatch m;
-  if (!std::regex_search(text, m, re))
-    return ParseError(name + ": expected {\"center\": [x, y, z], \"scale\": s}");
+  const Status bad = ParseError(name + ": expected {\"center\": [x, y, z], \"scale\": s}");
+  size_t pos = 0;
+  // Moves past `token` (after optional white space); false if it is not next.
+  auto expect = [&](const std::string& token) {
+    while (pos < text.size() && std::isspace(static_cast<unsigned char>(text[pos]))) ++pos;
+    if (text.compare(pos, token.size(), token) != 0) return false;
+    pos += token.size();
+    return true;
+  };
+  auto number = [&](double* v) {
+    while (pos < text.size() && std::isspace(static_cast<unsigned char>(text[pos]))) ++pos;
+    auto r = std::from_chars(text.data() + pos, text.data() + text.size(), *v);
+    if (r.ec != std::errc() || !std::isfinite(*v)) return false;
+    pos = static_cast<size_t>(r.ptr - text.data());
+    return true;
+  };
   Normalization n;
-  double v[4];
-  for (int k = 0; k < 4; ++k) {
-    const std::string s = m[k + 1].str();
-    auto r = std::from_chars(s.data(), s.data() + s.size(), v[k]);
-    if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v[k]))
-      return ParseError(name + ": bad number '" + s + "'");
-  }
-  n.center << v[0], v[1], v[2];
-  n.scale = v[3];
+  if (!expect("{") || !expect("\"center\"") || !expect(":") || !expect("[")) return bad;
+  for (int c = 0; c < 3; ++c)
+    if (!number(&n.center(c)) || !expect(c < 2 ? "," : "]")) return bad;
+  if (!expect(",") || !expect("\"scale\"") || !expect(":") || !number(&n.scale) || !expect("}"))
+    return bad;
   if (!(n.scale > 0)) return ParseError(name + ": scale must be positive");
   return n;
 }

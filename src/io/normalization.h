@@ -13,7 +13,7 @@ namespace glass {
 // x_normalised = (x − center) · scale, for every vertex x (a row of #V×3 positions).
 struct Normalization {
   Eigen::RowVector3d center = Eigen::RowVector3d::Zero();  // subtracted first
-  double scale = 1.0;                                        // then multiplied; > 0
+  double scale = 1.0;                                      // then multiplied; > 0
 
   MatrixX3d Apply(const MatrixX3d& V) const;    // V: #V×3 in input units → normalised
   MatrixX3d Inverse(const MatrixX3d& V) const;  // V: #V×3 normalised → input units

@@ -58,7 +58,8 @@ Result<MatrixX3d> ReadPositionFile(const std::string& path) {
     std::string t;
     while (ls >> t) tok.push_back(t);
     const std::string where = path + ":" + std::to_string(lines[r].first) + ": ";
-    if (tok.size() != 3) return ParseError(where + "expected 3 numbers (x y z), got " + std::to_string(tok.size()));
+    if (tok.size() != 3)
+      return ParseError(where + "expected 3 numbers (x y z), got " + std::to_string(tok.size()));
     for (int c = 0; c < 3; ++c) {
       double v;
       auto res = std::from_chars(tok[c].data(), tok[c].data() + tok[c].size(), v);

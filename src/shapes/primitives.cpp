@@ -11,8 +11,7 @@ Mesh GridMesh(int nx, int ny, double width, double height) {
   Mesh m;
   m.V.resize((nx + 1) * (ny + 1), 3);
   for (int y = 0; y <= ny; ++y)
-    for (int x = 0; x <= nx; ++x)
-      m.V.row(y * (nx + 1) + x) << width * x / nx, height * y / ny, 0.0;
+    for (int x = 0; x <= nx; ++x) m.V.row(y * (nx + 1) + x) << width * x / nx, height * y / ny, 0.0;
   m.F.resize(2 * nx * ny, 3);
   int f = 0;
   for (int y = 0; y < ny; ++y)
@@ -120,7 +119,8 @@ DeformationProblem Finish(std::string name, Mesh mesh, std::vector<int> fixed, M
 DeformationProblem BentTubeProblem() {
   const int rings = 110, per_ring = 64;
   Mesh mesh = TubeMesh(rings, per_ring, 1.0, 10.0);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 3.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 3.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
   const Eigen::RowVector3d center(0.0, 0.0, 5.0);
   std::vector<int> fixed;
   MatrixX3d targets(2 * per_ring, 3);
@@ -138,7 +138,8 @@ DeformationProblem BentTubeProblem() {
 
 DeformationProblem SphereCapProblem(int n) {
   Mesh mesh = CubeSphereMesh(n, 1.0);
-  const Eigen::Matrix3d R = Eigen::AngleAxisd(M_PI / 2.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 2.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   std::vector<int> fixed;
   std::vector<Eigen::RowVector3d> t;
   for (int i = 0; i < mesh.V.rows(); ++i) {

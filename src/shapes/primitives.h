@@ -25,10 +25,10 @@ Mesh TubeMesh(int rings = 110, int per_ring = 64, double radius = 1.0, double le
 // A constrained deformation: move `fixed` vertices to `targets` (#fixed×3) and find the rest.
 struct DeformationProblem {
   std::string name;
-  Mesh mesh;                 // rest mesh
-  std::vector<int> fixed;    // constrained vertex indices
-  MatrixX3d targets;         // #fixed×3 their prescribed positions
-  MatrixX3d initial;         // #V×3 initial guess: rest positions with the targets substituted
+  Mesh mesh;               // rest mesh
+  std::vector<int> fixed;  // constrained vertex indices
+  MatrixX3d targets;       // #fixed×3 their prescribed positions
+  MatrixX3d initial;       // #V×3 initial guess: rest positions with the targets substituted
 };
 
 // The bent tube: TubeMesh() with ring 0 fixed in place and ring 109 rotated by 60° about the +y

@@ -137,8 +137,8 @@ void ElementHessian(const ArapEnergy& E, const MatrixX3d& X, int i, PsdMode mode
   Eigen::MatrixXd G(3 * m, 3);
   for (int q = 0; q < 3; ++q) {
     const int a = kPairs[q][0], c = kPairs[q][1];
-    const Eigen::Matrix3d T = svd.U.col(a) * svd.V.col(c).transpose() -
-                              svd.U.col(c) * svd.V.col(a).transpose();
+    const Eigen::Matrix3d T =
+        svd.U.col(a) * svd.V.col(c).transpose() - svd.U.col(c) * svd.V.col(a).transpose();
     const double sc = std::sqrt(1.0 / std::max(svd.sigma(a) + svd.sigma(c), floor));
     Eigen::Vector3d g0 = Eigen::Vector3d::Zero();
     for (int p = 1; p <= d; ++p) {
@@ -223,8 +223,8 @@ Eigen::SparseMatrix<double> ArapEnergy::Hessian(const MatrixX3d& X,
   return assembler.matrix();
 }
 
-double ArapEnergyValue(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
-                       double* relative, WeightType weights) {
+double ArapEnergyValue(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X, double* relative,
+                       WeightType weights) {
   const ArapEnergy energy(V, F, weights);
   const double e = energy.Value(X);
   if (relative) *relative = e / energy.rest_norm();

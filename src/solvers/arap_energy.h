@@ -83,7 +83,8 @@ class ArapEnergy {
                        BlockSparseAssembler* assembler) const;
 
   // Per directed edge, in one-ring (CSR) order of `topology()`: slot k of vertex i is neighbour
-  // j = ring[k], with w_ij = slot_weight(k), w_ji = slot_weight_reverse(k), v_i − v_j = slot_rest(k).
+  // j = ring[k], with w_ij = slot_weight(k), w_ji = slot_weight_reverse(k), v_i − v_j =
+  // slot_rest(k).
   const std::vector<double>& slot_weight() const { return slot_w_; }
   const std::vector<double>& slot_weight_reverse() const { return slot_wr_; }
   const MatrixX3d& slot_rest() const { return slot_v_; }

@@ -24,7 +24,8 @@ BlockSparseAssembler::BlockSparseAssembler(const std::vector<std::vector<int>>& 
     auto& rows = col_blocks[c];
     std::sort(rows.begin(), rows.end());
     rows.erase(std::unique(rows.begin(), rows.end()), rows.end());
-    for (int b = 0; b < 3; ++b) outer[3 * c + b + 1] = outer[3 * c + b] + 3 * static_cast<int>(rows.size());
+    for (int b = 0; b < 3; ++b)
+      outer[3 * c + b + 1] = outer[3 * c + b] + 3 * static_cast<int>(rows.size());
   }
   const int n = 3 * num_blocks;
   matrix_.resize(n, n);
@@ -52,7 +53,8 @@ BlockSparseAssembler::BlockSparseAssembler(const std::vector<std::vector<int>>& 
       for (int p = 0; p < m; ++p) {
         const int r = block_of_vertex_[el[p]];
         if (r < 0) continue;
-        const int pos = static_cast<int>(std::lower_bound(rows.begin(), rows.end(), r) - rows.begin());
+        const int pos =
+            static_cast<int>(std::lower_bound(rows.begin(), rows.end(), r) - rows.begin());
         for (int b = 0; b < 3; ++b) off[3 * (p * m + q) + b] = outer[3 * c + b] + 3 * pos;
       }
     }

@@ -11,7 +11,8 @@ Status ValidateConstraints(int num_vertices, const std::vector<int>& fixed,
     if (v < 0 || v >= num_vertices)
       return InvalidArgument("constraint vertex " + std::to_string(v) + " out of range [0, " +
                              std::to_string(num_vertices) + ")");
-    if (seen[v]++) return InvalidArgument("constraint vertex " + std::to_string(v) + " listed twice");
+    if (seen[v]++)
+      return InvalidArgument("constraint vertex " + std::to_string(v) + " listed twice");
   }
   if (targets) {
     if (targets->rows() != static_cast<Eigen::Index>(fixed.size()))

@@ -155,8 +155,7 @@ Eigen::VectorXd VertexAreas(const MatrixX3d& V, const MatrixX3i& F, AreaType typ
     }
     // Corner dot products: > 0 acute, < 0 obtuse.
     double dots[3];
-    for (int c = 0; c < 3; ++c)
-      dots[c] = (p[(c + 1) % 3] - p[c]).dot(p[(c + 2) % 3] - p[c]);
+    for (int c = 0; c < 3; ++c) dots[c] = (p[(c + 1) % 3] - p[c]).dot(p[(c + 2) % 3] - p[c]);
     const int obtuse = dots[0] < 0 ? 0 : dots[1] < 0 ? 1 : dots[2] < 0 ? 2 : -1;
     if (obtuse >= 0) {
       for (int c = 0; c < 3; ++c) A(idx[c]) += (c == obtuse ? 0.5 : 0.25) * area;
@@ -167,7 +166,8 @@ Eigen::VectorXd VertexAreas(const MatrixX3d& V, const MatrixX3i& F, AreaType typ
       const int c1 = (c + 1) % 3, c2 = (c + 2) % 3;
       const double cot1 = dots[c1] / (2.0 * area);
       const double cot2 = dots[c2] / (2.0 * area);
-      A(idx[c]) += ((p[c1] - p[c]).squaredNorm() * cot2 + (p[c2] - p[c]).squaredNorm() * cot1) / 8.0;
+      A(idx[c]) +=
+          ((p[c1] - p[c]).squaredNorm() * cot2 + (p[c2] - p[c]).squaredNorm() * cot1) / 8.0;
     }
   }
   return A;

@@ -18,8 +18,8 @@ enum class WeightType {
   // w_ij = max(0, ½(cot α_ij + cot β_ij)), the default: clamping keeps the energy's quadratic part
   // PSD on meshes with obtuse triangles.
   kCotangentClamped,
-  kCotangent,   // ½(cot α_ij + cot β_ij), may be negative
-  kUniform,     // 1 for every edge
+  kCotangent,  // ½(cot α_ij + cot β_ij), may be negative
+  kUniform,    // 1 for every edge
   // Floater's mean-value weights (tan(θ/2) summed over the two corners at i) / |v_i − v_j|, the
   // authors' choice. NOT symmetric: w_ij ≠ w_ji.
   kMeanValue,

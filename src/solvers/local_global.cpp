@@ -23,7 +23,8 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
 
   // Global step matrix: ∂E/∂x = 0 ⇔ Σ_j (w_ij + w_ji)(x_i − x_j) = b_i, i.e. 2L x = b with L the
   // weighted Laplacian of geometry.h.
-  const Eigen::SparseMatrix<double> A = 2.0 * WeightedLaplacian(s.energy_->topology(), s.energy_->weights());
+  const Eigen::SparseMatrix<double> A =
+      2.0 * WeightedLaplacian(s.energy_->topology(), s.energy_->weights());
   std::vector<Eigen::Triplet<double>> tff, tfc;
   for (int c = 0; c < A.outerSize(); ++c)
     for (Eigen::SparseMatrix<double>::InnerIterator it(A, c); it; ++it) {
@@ -45,7 +46,8 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
   if (nf > 0) {
     Status st = s.cholesky_->Factorize(A_ff);
     if (!st.ok())
-      return Status(st.code(), "local-global: global step matrix cannot be factorised: " + st.message());
+      return Status(st.code(),
+                    "local-global: global step matrix cannot be factorised: " + st.message());
   }
   return s;
 }
@@ -81,7 +83,8 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     return rep;
   }
   rep.status = ValidateConstraints(n, cons_.fixed, &targets);
-  if (rep.status.ok() && !X->allFinite()) rep.status = InvalidArgument("initial guess contains NaN or Inf");
+  if (rep.status.ok() && !X->allFinite())
+    rep.status = InvalidArgument("initial guess contains NaN or Inf");
   if (!rep.status.ok()) return rep;
 
   for (size_t k = 0; k < cons_.fixed.size(); ++k) X->row(cons_.fixed[k]) = targets.row(k);
@@ -160,10 +163,10 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     if (std::abs(change) < options.tolerance) converged = true;
   }
   if (rep.status.ok() && !converged)
-    rep.status = Status(StatusCode::kNoConvergence,
-                        "local-global: relative energy change still above " +
-                            std::to_string(options.tolerance) + " after " +
-                            std::to_string(rep.iterations) + " iterations");
+    rep.status =
+        Status(StatusCode::kNoConvergence, "local-global: relative energy change still above " +
+                                               std::to_string(options.tolerance) + " after " +
+                                               std::to_string(rep.iterations) + " iterations");
   rep.energy = energy;
   rep.relative_energy = energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -49,8 +49,7 @@ class LocalGlobalSolver {
 
   // Deforms: X (#V×3) holds the initial guess on entry and the result on return; `targets`
   // (#fixed×3) are the positions of the fixed vertices, in the order given to Create.
-  SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X,
-                    const LocalGlobalOptions& options = {});
+  SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X, const LocalGlobalOptions& options = {});
 
   const ArapEnergy& energy() const { return *energy_; }
   const ConstraintSet& constraints() const { return cons_; }
@@ -64,7 +63,7 @@ class LocalGlobalSolver {
   std::unique_ptr<ArapEnergy> energy_;
   ConstraintSet cons_;
   Eigen::SparseMatrix<double> A_fc_;  // coupling of free rows to constrained columns
-    std::unique_ptr<SparseCholesky> cholesky_;
+  std::unique_ptr<SparseCholesky> cholesky_;
   Eigen::MatrixXd rhs_constant_;  // −A_fc x_c for the current solve
 };
 

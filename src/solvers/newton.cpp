@@ -13,8 +13,8 @@ Result<NewtonSolver> NewtonSolver::Create(const MatrixX3d& V, const MatrixX3i& F
   NewtonSolver s;
   s.energy_ = std::make_unique<ArapEnergy>(V, F, weights);
   s.cons_ = ConstraintSet::Build(s.energy_->topology(), fixed);
-  s.assembler_ = std::make_unique<BlockSparseAssembler>(s.energy_->MakeHessianAssembler(
-      s.cons_.free_slot, static_cast<int>(s.cons_.free.size())));
+  s.assembler_ = std::make_unique<BlockSparseAssembler>(
+      s.energy_->MakeHessianAssembler(s.cons_.free_slot, static_cast<int>(s.cons_.free.size())));
   s.cholesky_ = std::make_unique<SparseCholesky>();
   s.local_global_ = std::make_unique<LocalGlobalSolver>(std::move(lg).value());
   return s;
@@ -149,8 +149,8 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     if (change < options.tolerance || predicted < options.tolerance * energy) converged = true;
   }
   if (rep.status.ok() && !converged)
-    rep.status = Status(StatusCode::kNoConvergence, "Newton: not converged after " +
-                                                        std::to_string(rep.iterations) + " steps");
+    rep.status = Status(StatusCode::kNoConvergence,
+                        "Newton: not converged after " + std::to_string(rep.iterations) + " steps");
   rep.energy = energy;
   rep.relative_energy = energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -62,10 +62,10 @@ Eigen::Matrix3d OptimalRotation(const Eigen::Matrix3d& S, const Eigen::Matrix3d&
     const double c12 = H(0, 1) * H(2, 0) - H(0, 0) * H(2, 1);
     const double c22 = m2;
     // H is symmetric, so its cofactor matrix is too.
-    const Eigen::Vector3d w = Eigen::Vector3d(c00 * a(0) + c01 * a(1) + c02 * a(2),
-                                              c01 * a(0) + c11 * a(1) + c12 * a(2),
-                                              c02 * a(0) + c12 * a(1) + c22 * a(2)) /
-                              det;
+    const Eigen::Vector3d w =
+        Eigen::Vector3d(c00 * a(0) + c01 * a(1) + c02 * a(2), c01 * a(0) + c11 * a(1) + c12 * a(2),
+                        c02 * a(0) + c12 * a(1) + c22 * a(2)) /
+        det;
     const double step2 = w.squaredNorm();
     if (step2 < 1e-30) return R;  // converged at this iterate (checked PD above)
     R = R * SmallRotation(w);

@@ -124,10 +124,9 @@ Status SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& A_in) {
   view.sorted = 1;
   view.packed = 1;
 
-  const bool same_pattern =
-      s.L && s.n == n && static_cast<int>(s.inner.size()) == nnz &&
-      std::equal(s.outer.begin(), s.outer.end(), A.outerIndexPtr()) &&
-      std::equal(s.inner.begin(), s.inner.end(), A.innerIndexPtr());
+  const bool same_pattern = s.L && s.n == n && static_cast<int>(s.inner.size()) == nnz &&
+                            std::equal(s.outer.begin(), s.outer.end(), A.outerIndexPtr()) &&
+                            std::equal(s.inner.begin(), s.inner.end(), A.innerIndexPtr());
   if (!same_pattern) {
     if (s.L) cholmod_free_factor(&s.L, &s.common);
     s.L = cholmod_analyze(&view, &s.common);
@@ -147,15 +146,17 @@ Status SparseCholesky::Factorize(const Eigen::SparseMatrix<double>& A_in) {
                       std::to_string(s.L->minor) + " of " + std::to_string(n) + " failed)");
   }
   if (!ok || s.common.status < CHOLMOD_OK)
-    return Status(StatusCode::kNumericalError, "sparse Cholesky: factorisation failed (CHOLMOD status " +
-                                                   std::to_string(s.common.status) + ")");
+    return Status(StatusCode::kNumericalError,
+                  "sparse Cholesky: factorisation failed (CHOLMOD status " +
+                      std::to_string(s.common.status) + ")");
   // A singular PSD matrix can factorise with round-off-sized positive pivots: treat pivots
   // L_jj² ≤ 1e-13·|A_jj| as failure (numerically singular).
   const int bad = TinyPivot(s.L, A);
   if (bad >= 0)
-    return Status(StatusCode::kNotPositiveDefinite,
-                  "sparse Cholesky: matrix is not positive definite (numerically singular at pivot " +
-                      std::to_string(bad) + " of " + std::to_string(n) + ")");
+    return Status(
+        StatusCode::kNotPositiveDefinite,
+        "sparse Cholesky: matrix is not positive definite (numerically singular at pivot " +
+            std::to_string(bad) + " of " + std::to_string(n) + ")");
   s.factorized = true;
   return Status::Ok();
 }

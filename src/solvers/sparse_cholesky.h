@@ -37,9 +37,9 @@ class SparseCholesky {
 
   int rows() const;
   bool factorized() const;
-  bool is_supernodal() const;   // the method actually used by the last factorisation
+  bool is_supernodal() const;  // the method actually used by the last factorisation
   long long factor_nonzeros() const;
-  int analyze_count() const;    // symbolic analyses done so far (1 while the pattern is reused)
+  int analyze_count() const;  // symbolic analyses done so far (1 while the pattern is reused)
 
  private:
   struct Impl;
