@@ -7,8 +7,10 @@ add_library(glass_core
   io/normalization.cpp
   io/text_arrays.cpp
   shapes/primitives.cpp
+  solvers/anderson.cpp
   solvers/arap_energy.cpp
   solvers/block_sparse.cpp
+  solvers/ceres_arap.cpp
   solvers/constraints.cpp
   solvers/geometry.cpp
   solvers/local_global.cpp
@@ -19,7 +21,7 @@ add_library(glass_core
 target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(glass_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE SuiteSparse::CHOLMOD)
+  PRIVATE SuiteSparse::CHOLMOD Ceres::ceres)
 
 add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/args.cpp)
 target_link_libraries(glass PRIVATE glass_core)

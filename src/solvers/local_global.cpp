@@ -3,7 +3,9 @@
 #include <Eigen/QR>
 #include <chrono>
 #include <cmath>
-#include <deque>
+#include <functional>
+
+#include "solvers/anderson.h"
 
 namespace glass {
 
@@ -71,6 +73,47 @@ Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::Matr
   return cholesky_->Solve(b, free);
 }
 
+bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& objective,
+                        const std::function<Status(Eigen::MatrixXd*)>& global_step,
+                        const LocalGlobalOptions& options, Eigen::MatrixXd* u, double* energy,
+                        SolveReport* rep) {
+  AndersonAccelerator anderson(options.anderson_depth);
+  const bool accelerate = options.anderson_depth > 0;
+  Eigen::MatrixXd g(u->rows(), u->cols());
+  if (u->size() == 0) return true;
+  while (rep->iterations < options.max_iterations) {
+    Status st = global_step(&g);
+    if (!st.ok()) {
+      rep->status = st;
+      return false;
+    }
+    ++rep->iterations;
+    Eigen::MatrixXd next = g;
+    if (accelerate) {
+      const Eigen::Map<const Eigen::VectorXd> gv(g.data(), g.size()), uv(u->data(), u->size());
+      const Eigen::VectorXd a = anderson.Step(uv, gv);
+      next = Eigen::Map<const Eigen::MatrixXd>(a.data(), g.rows(), g.cols());
+    }
+    double e_next = objective(next);
+    if (accelerate && !(e_next <= *energy)) {
+      // Safeguard: the accelerated point raised the objective; take the plain step instead.
+      next = g;
+      e_next = objective(next);
+      anderson.Reset();
+    }
+    const double change = *energy > 0 ? (*energy - e_next) / *energy : 0.0;
+    *u = next;
+    *energy = e_next;
+    if (options.record_energies) rep->energies.push_back(e_next);
+    if (!std::isfinite(e_next)) {
+      rep->status = Status(StatusCode::kNumericalError, "local-global: energy became non-finite");
+      return false;
+    }
+    if (std::abs(change) < options.tolerance) return true;
+  }
+  return false;
+}
+
 SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
                                      const LocalGlobalOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -103,65 +146,13 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   double energy = E.Value(*X, &R, true);
   if (options.record_energies) rep.energies.push_back(energy);
 
-  const int m = options.anderson_depth;
-  std::deque<Eigen::VectorXd> dG, dF;  // Anderson differences of G(u) and f = G(u) − u
-  Eigen::VectorXd g_prev, f_prev;
-  Eigen::MatrixXd g(nf, 3);
-  bool converged = nf == 0;
-  while (!converged && rep.iterations < options.max_iterations) {
-    Status st = GlobalStep(R, &g);
-    if (!st.ok()) {
-      rep.status = st;
-      break;
-    }
-    ++rep.iterations;
-    Eigen::MatrixXd next = g;
-    if (m > 0) {
-      const Eigen::Map<const Eigen::VectorXd> gv(g.data(), g.size());
-      const Eigen::Map<const Eigen::VectorXd> uv(u.data(), u.size());
-      const Eigen::VectorXd f = gv - uv;
-      if (g_prev.size()) {
-        dG.push_back(gv - g_prev);
-        dF.push_back(f - f_prev);
-        if (static_cast<int>(dG.size()) > m) {
-          dG.pop_front();
-          dF.pop_front();
-        }
-      }
-      g_prev = gv;
-      f_prev = f;
-      if (!dF.empty()) {
-        Eigen::MatrixXd DF(f.size(), dF.size()), DG(f.size(), dG.size());
-        for (size_t c = 0; c < dF.size(); ++c) {
-          DF.col(c) = dF[c];
-          DG.col(c) = dG[c];
-        }
-        const Eigen::VectorXd gamma = DF.colPivHouseholderQr().solve(f);
-        const Eigen::VectorXd accel = gv - DG * gamma;
-        if (accel.allFinite()) next = Eigen::Map<const Eigen::MatrixXd>(accel.data(), nf, 3);
-      }
-    }
-    scatter(next);
-    double e_next = E.Value(*X, &R, true);
-    if (m > 0 && !(e_next <= energy)) {
-      // Safeguard: the accelerated point raised E; take the plain step G(u) instead.
-      next = g;
-      scatter(next);
-      e_next = E.Value(*X, &R, true);
-      dG.clear();
-      dF.clear();
-      g_prev.resize(0);
-    }
-    const double change = energy > 0 ? (energy - e_next) / energy : 0.0;
-    u = next;
-    energy = e_next;
-    if (options.record_energies) rep.energies.push_back(energy);
-    if (!std::isfinite(energy)) {
-      rep.status = Status(StatusCode::kNumericalError, "local-global: energy became non-finite");
-      break;
-    }
-    if (std::abs(change) < options.tolerance) converged = true;
-  }
+  auto objective = [&](const Eigen::MatrixXd& v) {
+    scatter(v);
+    return E.Value(*X, &R, true);
+  };
+  auto global = [&](Eigen::MatrixXd* g) { return GlobalStep(R, g); };
+  const bool converged = RunLocalGlobalLoop(objective, global, options, &u, &energy, &rep);
+  scatter(u);
   if (rep.status.ok() && !converged)
     rep.status =
         Status(StatusCode::kNoConvergence, "local-global: relative energy change still above " +

@@ -2,6 +2,7 @@
 // constraint set is factorised once on construction, then any number of solves reuse it.
 #pragma once
 
+#include <functional>
 #include <memory>
 #include <vector>
 
@@ -72,5 +73,16 @@ class LocalGlobalSolver {
 SolveReport ArapDeform(const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& fixed,
                        const MatrixX3d& targets, MatrixX3d* X,
                        const LocalGlobalOptions& options = {});
+
+// The iteration shared by every local-global method (plain ARAP here, proximal ARAP in
+// projection.h): u ← global_step(rotations of u), Anderson-accelerated when options ask, with
+// the objective's monotone decrease as safeguard. objective(v) evaluates the objective at the
+// free positions v (and refits the rotations the next global step uses); *energy holds its value
+// at *u on entry. Returns true when the relative change fell below options.tolerance; counts
+// iterations (and energies, if recorded) into rep, and failures into rep->status.
+bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& objective,
+                        const std::function<Status(Eigen::MatrixXd*)>& global_step,
+                        const LocalGlobalOptions& options, Eigen::MatrixXd* u, double* energy,
+                        SolveReport* rep);
 
 }  // namespace glass

@@ -1,0 +1,85 @@
+// ARAP as a Ceres problem: one residual block per directed edge,
+//   r_ij = s·√w_ij ((x_i − x_j) − R(q_i)(v_i − v_j))        (3 residuals; blocks x_i, x_j, q_i),
+// per-vertex rotations as unit quaternions on Ceres' QuaternionManifold, solved by
+// Levenberg–Marquardt. Ceres minimises ½Σ‖r‖², i.e. ½E(X, R) for s = 1, so its minimiser is
+// ARAP's. No Ceres type appears in this header.
+//
+// Constrained form: fixed vertices' position blocks are held constant. Proximal form (the
+// projection of projection.h): minimise ‖X − A‖² + μ E(X | V) with one extra residual block x_i − a_i
+// per vertex and s = √μ on the edge blocks; the proximity term removes the rigid-motion gauge.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "solvers/arap_energy.h"
+#include "solvers/local_global.h"
+
+namespace glass {
+
+struct CeresArapOptions {
+  // Jacobians of the edge residuals: hand-written (default, measured faster) or automatic
+  // differentiation of the templated functor; both are checked against each other in the tests.
+  enum class Jacobian { kAnalytic, kAutodiff } jacobian = Jacobian::kAnalytic;
+  // The LM linear solver. kSparseSchur eliminates the 3×3 rotation blocks first — the
+  // Schur complement on the positions is then the Gauss–Newton analogue of the reduced ARAP
+  // Hessian — and factorises it with SuiteSparse. kSparseNormalCholesky factorises all unknowns
+  // at once; kIterativeSchur uses preconditioned CG on the Schur complement.
+  // Default kIterativeSchur: on the bent tube it takes 0.44 s to the minimum against 0.97 s for
+  // kSparseSchur and 0.97 s for kSparseNormalCholesky, same energy to 1e-8 (bench_solvers).
+  enum class Linear { kSparseSchur, kSparseNormalCholesky, kIterativeSchur } linear =
+      Linear::kIterativeSchur;
+  int max_iterations = 50;          // LM iterations; reaching the cap is kNoConvergence
+  double function_tolerance = 1e-8;  // Ceres' relative cost change stop
+  // Anderson-accelerated local-global iterations first (at most this many, to a relative energy
+  // change of warmup_tolerance). Measured on the bent tube: an LM iteration costs ~0.4 s (the
+  // Schur complement on 21k positions is factorised each time) and, being Gauss–Newton on a
+  // non-zero-residual problem, gains about as much as one 1 ms local-global step; so the cheap
+  // steps do the bulk and LM polishes. 0 disables.
+  int local_global_warmup = 1000;
+  double warmup_tolerance = 1e-9;
+  int threads = 0;  // Ceres threads; 0: all cores
+};
+
+class CeresArapSolver {
+ public:
+  // V #V×3 rest, F #F×3, `fixed` vertex indices held at the targets of Solve (may be empty for
+  // SolveProximal only).
+  static Result<CeresArapSolver> Create(const MatrixX3d& V, const MatrixX3i& F,
+                                        const std::vector<int>& fixed,
+                                        WeightType weights = WeightType::kCotangentClamped);
+  CeresArapSolver(CeresArapSolver&&) noexcept;
+  CeresArapSolver& operator=(CeresArapSolver&&) noexcept;
+  ~CeresArapSolver();
+
+  // Constrained ARAP: X (#V×3) initial guess in, result out; targets #fixed×3.
+  SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X, const CeresArapOptions& options = {});
+
+  // Proximal ARAP: minimises ‖X − anchor‖² + μ E(X | V) over all vertices (fixed ones ignored).
+  // X: initial guess in, result out. SolveReport::energy is E(X | V) at the result.
+  SolveReport SolveProximal(const MatrixX3d& anchor, double mu, MatrixX3d* X,
+                            const CeresArapOptions& options = {});
+
+  const ArapEnergy& energy() const;
+
+ private:
+  CeresArapSolver();
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+// For tests: evaluates the edge residual r = √w ((x_i − x_j) − R(q) v) (q = (w, x, y, z), unit)
+// and its Jacobians (3×3, 3×3, 3×4, row-major) with the analytic or the autodiff cost function,
+// and runs Ceres' GradientChecker on the analytic one (returns its max relative error).
+struct EdgeResidualCheck {
+  double residual[3];
+  double jacobian_xi[9], jacobian_xj[9], jacobian_q[12];
+  double gradient_checker_error = 0;  // max relative error, analytic vs numeric, reported by Ceres
+  bool gradient_checker_ok = false;
+};
+EdgeResidualCheck EvaluateEdgeResidual(bool autodiff, double weight, const double v[3],
+                                       const double xi[3], const double xj[3], const double q[4]);
+
+}  // namespace glass
