@@ -15,6 +15,7 @@ add_library(glass_core
   solvers/geometry.cpp
   solvers/local_global.cpp
   solvers/newton.cpp
+  solvers/projection.cpp
   solvers/rotation.cpp
   solvers/sparse_cholesky.cpp
 )

@@ -1,0 +1,323 @@
+#include "solvers/projection.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "solvers/arap_energy.h"
+#include "solvers/ceres_arap.h"
+#include "solvers/local_global.h"
+#include "solvers/sparse_cholesky.h"
+
+namespace glass {
+
+Result<ProjectionSolver> ProjectionSolverFromName(const std::string& name) {
+  if (name == "newton") return ProjectionSolver::kNewton;
+  if (name == "local-global") return ProjectionSolver::kLocalGlobal;
+  if (name == "ceres") return ProjectionSolver::kCeres;
+  return InvalidArgument("unknown solver '" + name + "' (expected newton, local-global or ceres)");
+}
+
+const char* ProjectionSolverName(ProjectionSolver s) {
+  switch (s) {
+    case ProjectionSolver::kNewton:
+      return "newton";
+    case ProjectionSolver::kLocalGlobal:
+      return "local-global";
+    case ProjectionSolver::kCeres:
+      return "ceres";
+  }
+  return "?";
+}
+
+const char* ProjectionOutcomeName(ProjectionOutcome o) {
+  switch (o) {
+    case ProjectionOutcome::kProjected:
+      return "projected";
+    case ProjectionOutcome::kAlreadyFeasible:
+      return "already feasible";
+    case ProjectionOutcome::kRejected:
+      return "rejected";
+    case ProjectionOutcome::kFailed:
+      return "failed";
+  }
+  return "?";
+}
+
+struct ArapProjector::Impl {
+  ProjectionOptions options;
+  std::unique_ptr<ArapEnergy> energy;
+  Eigen::SparseMatrix<double> A;  // 2L: the global-step matrix of ARAP (all vertices)
+  SparseCholesky lg_cholesky{CholeskyMethod::kSimplicial};
+  std::unique_ptr<BlockSparseAssembler> hessian;
+  SparseCholesky newton_cholesky;
+  std::unique_ptr<CeresArapSolver> ceres;
+  MatrixX3i F;
+
+  double Objective(const MatrixX3d& X, const MatrixX3d& C, double mu, ArapEnergy::Rotations* R,
+                   bool warm, double* e) const {
+    *e = energy->Value(X, R, warm);
+    return (X - C).squaredNorm() + mu * *e;
+  }
+
+  // Local-global on F(X) = ‖X − C‖² + μE: global step (I + μA) X = C + μ b(R).
+  Status LocalGlobal(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
+    const int n = energy->num_vertices();
+    Eigen::SparseMatrix<double> M = mu * A;
+    for (int k = 0; k < n; ++k) M.coeffRef(k, k) += 1.0;
+    GLASS_RETURN_IF_ERROR(lg_cholesky.Factorize(M));
+    const MeshTopology& t = energy->topology();
+    const auto& wr = energy->slot_weight_reverse();
+    const MatrixX3d& v = energy->slot_rest();
+    ArapEnergy::Rotations R;
+    double e = 0;
+    Eigen::MatrixXd u = *X;
+    double f = Objective(*X, C, mu, &R, false, &e);
+    auto objective = [&](const Eigen::MatrixXd& next) {
+      *X = next;
+      return Objective(*X, C, mu, &R, true, &e);
+    };
+    auto global = [&](Eigen::MatrixXd* g) {
+      Eigen::MatrixXd b(n, 3);
+#pragma omp parallel for schedule(static)
+      for (int i = 0; i < n; ++i) {
+        Eigen::Vector3d bi = R[i] * energy->ring_rest_sum().row(i).transpose();
+        for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k)
+          bi.noalias() += wr[k] * (R[t.ring[k]] * v.row(k).transpose());
+        b.row(i) = C.row(i) + mu * bi.transpose();
+      }
+      return lg_cholesky.Solve(b, g);
+    };
+    LocalGlobalOptions o;
+    o.anderson_depth = 5;
+    o.tolerance = 1e-12;
+    o.max_iterations = 5000;
+    SolveReport rep;
+    const bool converged = RunLocalGlobalLoop(objective, global, o, &u, &f, &rep);
+    *X = u;
+    *iterations += rep.iterations;
+    if (!rep.status.ok()) return rep.status;
+    if (!converged) return Status(StatusCode::kNoConvergence, "projection: local-global did not converge");
+    return Status::Ok();
+  }
+
+  // Newton on F: Hessian 2I + μ∇²E (exact if PD, else |λ|-modified per vertex), Armijo search.
+  Status Newton(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
+    const int n = energy->num_vertices();
+    if (!hessian) {
+      std::vector<int> blocks(n);
+      for (int i = 0; i < n; ++i) blocks[i] = i;
+      hessian = std::make_unique<BlockSparseAssembler>(energy->MakeHessianAssembler(blocks, n));
+    }
+    MatrixX3d grad;
+    double e = energy->Gradient(*X, &grad);
+    double f = (*X - C).squaredNorm() + mu * e;
+    Eigen::VectorXd g(3 * n), d;
+    for (int it = 0; it < 200; ++it) {
+      for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c) g(3 * i + c) = 2.0 * ((*X)(i, c) - C(i, c)) + mu * grad(i, c);
+      Status st(StatusCode::kNotPositiveDefinite, "");
+      for (PsdMode mode : {PsdMode::kNone, PsdMode::kAbs}) {
+        ArapHessianOptions ho;
+        ho.psd = mode;
+        energy->AssembleHessian(*X, ho, hessian.get());
+        Eigen::SparseMatrix<double>& H = hessian->matrix();
+        double* val = H.valuePtr();
+        for (int k = 0; k < H.nonZeros(); ++k) val[k] *= mu;
+        for (int k = 0; k < 3 * n; ++k) H.coeffRef(k, k) += 2.0;
+        st = newton_cholesky.Factorize(H);
+        if (st.ok() || st.code() != StatusCode::kNotPositiveDefinite) break;
+      }
+      if (!st.ok()) return st;
+      Eigen::MatrixXd dm;
+      GLASS_RETURN_IF_ERROR(newton_cholesky.Solve(-g, &dm));
+      d = dm.col(0);
+      ++*iterations;
+      const double slope = g.dot(d);
+      if (!(slope < 0)) return Status::Ok();  // gradient at round-off level
+      double t = 1.0, f_trial = f, e_trial = e;
+      MatrixX3d trial;
+      bool accepted = false;
+      for (int ls = 0; ls < 40; ++ls) {
+        trial = *X;
+        for (int i = 0; i < n; ++i)
+          for (int c = 0; c < 3; ++c) trial(i, c) += t * d(3 * i + c);
+        e_trial = energy->Value(trial);
+        f_trial = (trial - C).squaredNorm() + mu * e_trial;
+        if (f_trial <= f + 1e-4 * t * slope) {
+          accepted = true;
+          break;
+        }
+        t *= 0.5;
+      }
+      if (!accepted) return Status::Ok();  // no decrease left: at the minimum to round-off
+      const double change = (f - f_trial) / std::max(f, 1e-300);
+      *X = trial;
+      e = energy->Gradient(*X, &grad);
+      f = (*X - C).squaredNorm() + mu * e;
+      if (change < 1e-14 || -0.5 * slope < 1e-14 * f) return Status::Ok();
+    }
+    return Status(StatusCode::kNoConvergence, "projection: Newton did not converge in 200 steps");
+  }
+
+  Status Ceres(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
+    CeresArapOptions o;
+    o.function_tolerance = 1e-14;
+    o.max_iterations = 200;
+    const SolveReport r = ceres->SolveProximal(C, mu, X, o);
+    *iterations += r.iterations;
+    return r.status;
+  }
+};
+
+ArapProjector::ArapProjector() : impl_(std::make_unique<Impl>()) {}
+ArapProjector::ArapProjector(ArapProjector&&) noexcept = default;
+ArapProjector& ArapProjector::operator=(ArapProjector&&) noexcept = default;
+ArapProjector::~ArapProjector() = default;
+
+Result<ArapProjector> ArapProjector::Create(const MatrixX3d& W, const MatrixX3i& F,
+                                            const ProjectionOptions& options) {
+  if (!W.allFinite()) return InvalidArgument("projection: seed has non-finite coordinates");
+  if (F.size() && (F.minCoeff() < 0 || F.maxCoeff() >= W.rows()))
+    return InvalidArgument("projection: face index out of range for the seed's vertices");
+  if (!(options.tolerance > 0) || !(options.reject_threshold >= options.tolerance))
+    return InvalidArgument("projection: need 0 < tolerance <= reject threshold");
+  ArapProjector p;
+  Impl& s = *p.impl_;
+  s.options = options;
+  s.F = F;
+  s.energy = std::make_unique<ArapEnergy>(W, F, options.weights);
+  if (!(s.energy->rest_norm() > 0)) return InvalidArgument("projection: seed mesh has no edges");
+  s.A = 2.0 * WeightedLaplacian(s.energy->topology(), s.energy->weights());
+  if (options.solver == ProjectionSolver::kCeres) {
+    Result<CeresArapSolver> c = CeresArapSolver::Create(W, F, {}, options.weights);
+    if (!c.ok()) return c.status();
+    s.ceres = std::make_unique<CeresArapSolver>(std::move(c).value());
+  }
+  return p;
+}
+
+Result<double> ArapProjector::SolveForWeight(const MatrixX3d& candidate, double mu, MatrixX3d* X,
+                                             int* iterations) {
+  Impl& s = *impl_;
+  int local = 0;
+  int* it = iterations ? iterations : &local;
+  Status st;
+  switch (s.options.solver) {
+    case ProjectionSolver::kNewton:
+      st = s.Newton(candidate, mu, X, it);
+      break;
+    case ProjectionSolver::kLocalGlobal:
+      st = s.LocalGlobal(candidate, mu, X, it);
+      break;
+    case ProjectionSolver::kCeres:
+      st = s.Ceres(candidate, mu, X, it);
+      break;
+  }
+  if (!st.ok()) return st;
+  return s.energy->RelativeValue(*X);
+}
+
+ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X) {
+  const auto t0 = std::chrono::steady_clock::now();
+  Impl& s = *impl_;
+  const ProjectionOptions& o = s.options;
+  ProjectionReport rep;
+  auto finish = [&]() {
+    rep.distance_to_candidate = (*X - candidate).norm();
+    rep.distance_seed = (s.energy->rest() - candidate).norm();
+    rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  *X = candidate;
+  if (candidate.rows() != s.energy->num_vertices() || !candidate.allFinite()) {
+    rep.status = InvalidArgument("projection: candidate has " + std::to_string(candidate.rows()) +
+                                 " vertices (seed has " +
+                                 std::to_string(s.energy->num_vertices()) + ") or non-finite values");
+    return finish();
+  }
+  rep.energy_before = s.energy->RelativeValue(candidate);
+  rep.energy_after = rep.energy_before;
+  if (rep.energy_before <= o.tolerance) {
+    rep.outcome = ProjectionOutcome::kAlreadyFeasible;
+    return finish();
+  }
+  if (rep.energy_before > o.reject_threshold) {
+    rep.outcome = ProjectionOutcome::kRejected;
+    return finish();
+  }
+  // Search on log μ: E_rel(μ) falls from energy_before (μ = 0) towards 0. Bracket by factors of 10
+  // from μ₀ = #V / Σw‖v_ij‖² (balances the two terms for unit displacements), then safeguarded
+  // secant steps on (log μ, log E_rel), warm-starting every solve from the previous X.
+  // Aim inside the band [τ(1 − acc), τ] so the result is feasible (E_rel ≤ τ) and within acc.
+  const double target = std::log(o.tolerance * (1.0 - 0.5 * o.relative_accuracy));
+  double lo = -INFINITY, hi = INFINITY;  // log μ with E_rel above / below τ
+  double f_lo = std::log(rep.energy_before), f_hi = -INFINITY;
+  double log_mu = std::log(s.energy->num_vertices() / s.energy->rest_norm());
+  MatrixX3d best = candidate;
+  double best_err = INFINITY;
+  MatrixX3d Xk = candidate;
+  for (int step = 0; step < o.max_search_steps; ++step) {
+    ++rep.search_steps;
+    const double mu = std::exp(log_mu);
+    Result<double> e = SolveForWeight(candidate, mu, &Xk, &rep.solver_iterations);
+    if (!e.ok()) {
+      rep.status = e.status();
+      *X = candidate;
+      return finish();
+    }
+    const double err = 1.0 - *e / o.tolerance;  // ≥ 0 when feasible
+    if (err >= 0 && err < best_err) {
+      best = Xk;  // keep the best feasible iterate
+      best_err = err;
+      rep.mu = mu;
+      rep.energy_after = *e;
+    }
+    if (err >= 0 && err < o.relative_accuracy) break;
+    const double fe = std::log(std::max(*e, 1e-300));
+    if (fe > target) {
+      lo = log_mu;
+      f_lo = fe;
+    } else {
+      hi = log_mu;
+      f_hi = fe;
+    }
+    if (!std::isfinite(hi)) {
+      log_mu += std::log(10.0);
+    } else if (!std::isfinite(lo)) {
+      log_mu -= std::log(10.0);
+    } else {
+      // Secant between the bracket ends, kept inside the middle 90% of the bracket.
+      double next = lo + (target - f_lo) * (hi - lo) / (f_hi - f_lo);
+      if (!std::isfinite(next)) next = 0.5 * (lo + hi);
+      next = std::clamp(next, lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo));
+      log_mu = next;
+    }
+  }
+  if (best_err == INFINITY) {
+    rep.status = Status(StatusCode::kNoConvergence,
+                        "projection: no weight μ brought the energy below the tolerance");
+    return finish();
+  }
+  *X = best;
+  rep.outcome = ProjectionOutcome::kProjected;
+  if (best_err >= o.relative_accuracy)
+    rep.status = Status(StatusCode::kNoConvergence,
+                        "projection: E_rel within " + std::to_string(best_err) +
+                            " of τ, not " + std::to_string(o.relative_accuracy));
+  return finish();
+}
+
+ProjectionReport ProjectShape(const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& candidate,
+                              MatrixX3d* X, const ProjectionOptions& options) {
+  Result<ArapProjector> p = ArapProjector::Create(W, F, options);
+  if (!p.ok()) {
+    ProjectionReport rep;
+    rep.status = p.status();
+    *X = candidate;
+    return rep;
+  }
+  return p->Project(candidate, X);
+}
+
+}  // namespace glass
