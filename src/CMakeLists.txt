@@ -6,6 +6,8 @@ add_library(glass_core
   io/mesh_io.cpp
   io/normalization.cpp
   io/text_arrays.cpp
+  resolution/decimate.cpp
+  resolution/transfer.cpp
   shapes/primitives.cpp
   solvers/anderson.cpp
   solvers/arap_energy.cpp
@@ -22,7 +24,7 @@ add_library(glass_core
 target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(glass_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE SuiteSparse::CHOLMOD Ceres::ceres)
+  PRIVATE SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools)
 
 add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/args.cpp)
 target_link_libraries(glass PRIVATE glass_core)
