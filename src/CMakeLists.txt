@@ -26,5 +26,5 @@ target_link_libraries(glass_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools)
 
-add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/args.cpp)
+add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp cli/args.cpp)
 target_link_libraries(glass PRIVATE glass_core)

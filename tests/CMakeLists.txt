@@ -18,6 +18,10 @@ set(GLASS_TESTS
   test_sparse_cholesky
   test_local_global
   test_newton
+  test_ceres_arap
+  test_projection
+  test_decimate
+  test_transfer
   test_primitives
   test_cli
 )

@@ -10,5 +10,8 @@ namespace glass::cli {
 int RunEnergy(const std::vector<std::string>& argv);
 int RunDeform(const std::vector<std::string>& argv);
 int RunDemo(const std::vector<std::string>& argv);
+int RunProject(const std::vector<std::string>& argv);
+int RunDecimate(const std::vector<std::string>& argv);
+int RunTransfer(const std::vector<std::string>& argv);
 
 }  // namespace glass::cli

@@ -16,6 +16,15 @@ commands:
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
          [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
                                         constrained ARAP deformation
+  project --rest W --input WSTAR --out OUT [--solver local-global|newton|ceres] [--tol 1e-5]
+          [--reject 1e-3] [--weights W]
+                                        nearest shape to WSTAR with relative energy <= tol w.r.t. W;
+                                        WSTAR may be a folder (W: one file, or a folder paired by name)
+  decimate --data DIR --vertices N --out DIR [--max-normal-deviation DEG] [--triangulate]
+                                        decimate the first pose keeping a vertex subset; writes every
+                                        pose at low resolution and map.txt (low vertex -> original)
+  transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR [--tol T] [--max-iters N]
+                                        carry low-res shapes back to the high-res mesh
   demo [--out DIR]                      the bent-tube problem with every solver (default out/demo)
   help                                  this text
 
@@ -37,6 +46,9 @@ int main(int argc, char** argv) {
   if (cmd == "energy") return glass::cli::RunEnergy(args);
   if (cmd == "deform") return glass::cli::RunDeform(args);
   if (cmd == "demo") return glass::cli::RunDemo(args);
+  if (cmd == "project") return glass::cli::RunProject(args);
+  if (cmd == "decimate") return glass::cli::RunDecimate(args);
+  if (cmd == "transfer") return glass::cli::RunTransfer(args);
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }

@@ -311,8 +311,16 @@ EdgeResidualCheck EvaluateEdgeResidual(bool autodiff, double weight, const doubl
   ceres::NumericDiffOptions nd;
   ceres::GradientChecker checker(cost.get(), &manifolds, nd);
   ceres::GradientChecker::ProbeResults results;
-  out.gradient_checker_ok = checker.Probe(params, 1e-7, &results);
-  out.gradient_checker_error = results.maximum_relative_error;
+  checker.Probe(params, 1e-7, &results);
+  // Ceres' relative error blows up on entries that are zero up to round-off (1e-16 vs 5e-16 is
+  // "relative error 1.5"), so judge by the absolute difference against the Jacobian's scale.
+  double worst = 0, scale = 0;
+  for (size_t b = 0; b < results.local_jacobians.size(); ++b) {
+    worst = std::max(worst, (results.local_jacobians[b] - results.local_numeric_jacobians[b]).cwiseAbs().maxCoeff());
+    scale = std::max(scale, results.local_jacobians[b].cwiseAbs().maxCoeff());
+  }
+  out.gradient_checker_error = worst / std::max(scale, 1e-300);
+  out.gradient_checker_ok = results.return_value && out.gradient_checker_error < 1e-7;
   return out;
 }
 

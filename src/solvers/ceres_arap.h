@@ -72,12 +72,13 @@ class CeresArapSolver {
 
 // For tests: evaluates the edge residual r = √w ((x_i − x_j) − R(q) v) (q = (w, x, y, z), unit)
 // and its Jacobians (3×3, 3×3, 3×4, row-major) with the analytic or the autodiff cost function,
-// and runs Ceres' GradientChecker on the analytic one (returns its max relative error).
+// and runs Ceres' GradientChecker on it (numeric differences on the quaternion manifold).
 struct EdgeResidualCheck {
   double residual[3];
   double jacobian_xi[9], jacobian_xj[9], jacobian_q[12];
-  double gradient_checker_error = 0;  // max relative error, analytic vs numeric, reported by Ceres
-  bool gradient_checker_ok = false;
+  // max |J − J_numeric| / max |J| over the tangent-space Jacobians of Ceres' GradientChecker
+  double gradient_checker_error = 0;
+  bool gradient_checker_ok = false;  // evaluation succeeded and the error is below 1e-7
 };
 EdgeResidualCheck EvaluateEdgeResidual(bool autodiff, double weight, const double v[3],
                                        const double xi[3], const double xj[3], const double q[4]);

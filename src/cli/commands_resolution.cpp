@@ -1,0 +1,224 @@
+// glass project / decimate / transfer: projection onto low ARAP energy, decimation keeping a
+// vertex subset, and the high-res transfer back.
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "io/dataset.h"
+#include "io/mesh_io.h"
+#include "resolution/decimate.h"
+#include "resolution/transfer.h"
+#include "solvers/projection.h"
+
+namespace glass::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+int Fail(const Status& s) {
+  std::cerr << "glass: " << s.message() << "\n";
+  return s.code() == StatusCode::kInvalidArgument ? 2 : 1;
+}
+
+// Meshes named by `path`: the file itself, or every mesh file of the folder (one topology).
+Result<Dataset> Inputs(const std::string& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) return LoadDataset(path);
+  return LoadDatasetFiles({path});
+}
+
+Status MakeDir(const std::string& dir) {
+  std::error_code ec;
+  fs::create_directories(dir, ec);
+  if (ec) return IoError(dir + ": cannot create folder (" + ec.message() + ")");
+  return Status::Ok();
+}
+
+std::string Stem(const std::string& path) { return fs::path(path).stem().string(); }
+
+}  // namespace
+
+int RunProject(const std::vector<std::string>& argv) {
+  Result<Args> a = Args::Parse(argv, {"rest", "input", "out", "solver", "tol", "reject", "weights"}, {});
+  if (!a.ok()) return Fail(a.status());
+  for (const char* req : {"rest", "input", "out"})
+    if (!a->Has(req))
+      return Fail(InvalidArgument(std::string("glass project: missing --") + req +
+                                  "\nusage: glass project --rest W --input WSTAR --out OUT "
+                                  "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
+  ProjectionOptions o;
+  Result<ProjectionSolver> solver = ProjectionSolverFromName(a->Get("solver", "local-global"));
+  if (!solver.ok()) return Fail(solver.status());
+  o.solver = *solver;
+  Result<double> tol = a->GetDouble("tol", o.tolerance), reject = a->GetDouble("reject", o.reject_threshold);
+  if (!tol.ok()) return Fail(tol.status());
+  if (!reject.ok()) return Fail(reject.status());
+  o.tolerance = *tol;
+  o.reject_threshold = *reject;
+  Result<WeightType> w = WeightTypeFromName(a->Get("weights", "cotan"));
+  if (!w.ok()) return Fail(w.status());
+  o.weights = *w;
+
+  Result<Dataset> inputs = Inputs(a->Get("input"));
+  if (!inputs.ok()) return Fail(inputs.status());
+  const bool many = fs::is_directory(a->Get("input"));
+  const bool rest_folder = fs::is_directory(a->Get("rest"));
+  if (many) {
+    Status st = MakeDir(a->Get("out"));
+    if (!st.ok()) return Fail(st);
+  }
+  const int n = inputs->num_poses();
+  int projected = 0, feasible = 0, rejected = 0, failed = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  std::unique_ptr<ArapProjector> shared;  // one rest for all: precompute once
+  for (int k = 0; k < n; ++k) {
+    const std::string& in = inputs->files[k];
+    std::string rest_path = a->Get("rest");
+    if (rest_folder) {
+      // Paired by name: the rest folder's file with the candidate's stem (any mesh extension).
+      rest_path.clear();
+      for (const char* ext : {".obj", ".ply", ".off"}) {
+        const fs::path p = fs::path(a->Get("rest")) / (Stem(in) + ext);
+        if (fs::exists(p)) rest_path = p.string();
+      }
+      if (rest_path.empty()) return Fail(InvalidArgument(in + ": no rest mesh named " + Stem(in) + ".* in " + a->Get("rest")));
+    }
+    std::unique_ptr<ArapProjector> own;
+    ArapProjector* projector = shared.get();
+    if (!projector) {
+      Result<Mesh> rest = ReadMesh(rest_path);
+      if (!rest.ok()) return Fail(rest.status());
+      Status same = CheckSameTopology(inputs->mesh(k), in, rest->F, rest->V.rows(), rest_path);
+      if (!same.ok()) return Fail(same);
+      Result<ArapProjector> p = ArapProjector::Create(rest->V, rest->F, o);
+      if (!p.ok()) return Fail(p.status());
+      (rest_folder ? own : shared) = std::make_unique<ArapProjector>(std::move(p).value());
+      projector = rest_folder ? own.get() : shared.get();
+    }
+    MatrixX3d X;
+    const ProjectionReport r = projector->Project(inputs->poses[k], &X);
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    char line[512];
+    std::snprintf(line, sizeof(line),
+                  "[%d/%d] %s: %s, energy %.4g -> %.4g, distance to input %.4g (seed %.4g), "
+                  "%d solves, %.3f s, ETA %.0f s",
+                  k + 1, n, fs::path(in).filename().c_str(), ProjectionOutcomeName(r.outcome),
+                  r.energy_before, r.energy_after, r.distance_to_candidate, r.distance_seed,
+                  r.search_steps, r.seconds, elapsed / (k + 1) * (n - k - 1));
+    std::cout << line << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << std::endl;
+    switch (r.outcome) {
+      case ProjectionOutcome::kProjected: ++projected; break;
+      case ProjectionOutcome::kAlreadyFeasible: ++feasible; break;
+      case ProjectionOutcome::kRejected: ++rejected; continue;
+      case ProjectionOutcome::kFailed: ++failed; continue;
+    }
+    const std::string out = many ? (fs::path(a->Get("out")) / (Stem(in) + ".obj")).string() : a->Get("out");
+    Status st = WriteMesh(out, Mesh{X, inputs->F});
+    if (!st.ok()) return Fail(st);
+  }
+  std::cout << "projected " << projected << ", already feasible " << feasible << ", rejected "
+            << rejected << ", failed " << failed << "\n";
+  if (failed > 0) return 1;
+  return (!many && rejected > 0) ? 1 : 0;
+}
+
+int RunDecimate(const std::vector<std::string>& argv) {
+  Result<Args> a = Args::Parse(argv, {"data", "vertices", "out", "max-normal-deviation"}, {"triangulate"});
+  if (!a.ok()) return Fail(a.status());
+  for (const char* req : {"data", "vertices", "out"})
+    if (!a->Has(req))
+      return Fail(InvalidArgument(std::string("glass decimate: missing --") + req +
+                                  "\nusage: glass decimate --data DIR --vertices N --out DIR"));
+  DecimationOptions o;
+  Result<int> nv = a->GetInt("vertices", o.target_vertices);
+  if (!nv.ok()) return Fail(nv.status());
+  o.target_vertices = *nv;
+  Result<double> dev = a->GetDouble("max-normal-deviation", o.max_normal_deviation_deg);
+  if (!dev.ok()) return Fail(dev.status());
+  o.max_normal_deviation_deg = *dev;
+  DatasetOptions dopt;
+  dopt.triangulate = a->Has("triangulate");
+  Result<Dataset> ds = LoadDataset(a->Get("data"), dopt);
+  if (!ds.ok()) return Fail(ds.status());
+  for (const auto& w : ds->warnings) std::cerr << "glass: warning: " << w << "\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  Result<Decimation> d = DecimateKeepingVertices(ds->mesh(0), o);
+  if (!d.ok()) return Fail(Status(d.status().code(), ds->files[0] + ": " + d.status().message()));
+  std::cout << "decimated " << ds->files[0] << ": " << ds->num_vertices() << " -> " << d->low.V.rows()
+            << " vertices, " << d->low.F.rows() << " faces in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+  const std::string out = a->Get("out");
+  Status st = MakeDir(out);
+  if (!st.ok()) return Fail(st);
+  for (int k = 0; k < ds->num_poses(); ++k) {
+    const std::string path = (fs::path(out) / (Stem(ds->files[k]) + ".obj")).string();
+    st = WriteMesh(path, Mesh{RestrictToSubset(ds->poses[k], d->to_original), d->low.F});
+    if (!st.ok()) return Fail(st);
+  }
+  st = WriteIndexMap((fs::path(out) / "map.txt").string(), d->to_original);
+  if (!st.ok()) return Fail(st);
+  std::cout << "wrote " << ds->num_poses() << " poses and map.txt to " << out << "\n";
+  return 0;
+}
+
+int RunTransfer(const std::vector<std::string>& argv) {
+  Result<Args> a = Args::Parse(argv, {"rest", "map", "input", "out", "tol", "max-iters", "weights"}, {});
+  if (!a.ok()) return Fail(a.status());
+  for (const char* req : {"rest", "map", "input", "out"})
+    if (!a->Has(req))
+      return Fail(InvalidArgument(std::string("glass transfer: missing --") + req +
+                                  "\nusage: glass transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR"));
+  TransferOptions o;
+  Result<double> tol = a->GetDouble("tol", o.tolerance);
+  if (!tol.ok()) return Fail(tol.status());
+  o.tolerance = *tol;
+  Result<int> iters = a->GetInt("max-iters", o.max_iterations);
+  if (!iters.ok()) return Fail(iters.status());
+  o.max_iterations = *iters;
+  Result<WeightType> w = WeightTypeFromName(a->Get("weights", "cotan"));
+  if (!w.ok()) return Fail(w.status());
+  Result<Mesh> rest = ReadMesh(a->Get("rest"));
+  if (!rest.ok()) return Fail(rest.status());
+  Result<std::vector<int>> map = ReadIndexMap(a->Get("map"));
+  if (!map.ok()) return Fail(map.status());
+  for (int v : *map)
+    if (v >= rest->V.rows())
+      return Fail(InvalidArgument(a->Get("map") + ": vertex " + std::to_string(v) + " out of range for " +
+                                  a->Get("rest") + " (" + std::to_string(rest->V.rows()) + " vertices)"));
+  Result<Dataset> inputs = Inputs(a->Get("input"));
+  if (!inputs.ok()) return Fail(inputs.status());
+  if (inputs->num_vertices() != static_cast<int>(map->size()))
+    return Fail(InvalidArgument(inputs->files[0] + ": " + std::to_string(inputs->num_vertices()) +
+                                " vertices, but " + a->Get("map") + " maps " + std::to_string(map->size())));
+  const auto t0 = std::chrono::steady_clock::now();
+  Result<HighResTransfer> tr = HighResTransfer::Create(*rest, *map, *w);
+  if (!tr.ok()) return Fail(tr.status());
+  std::cout << "factorised " << rest->V.rows() << "-vertex rest with " << map->size() << " constraints in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+  Status st = MakeDir(a->Get("out"));
+  if (!st.ok()) return Fail(st);
+  const int n = inputs->num_poses();
+  int unconverged = 0;
+  for (int k = 0; k < n; ++k) {
+    MatrixX3d high;
+    const SolveReport r = tr->Transfer(inputs->poses[k], &high, o);
+    if (!r.status.ok() && r.status.code() != StatusCode::kNoConvergence) return Fail(r.status);
+    unconverged += !r.status.ok();
+    const std::string out = (fs::path(a->Get("out")) / (Stem(inputs->files[k]) + ".obj")).string();
+    st = WriteMesh(out, Mesh{high, rest->F});
+    if (!st.ok()) return Fail(st);
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    char line[256];
+    std::snprintf(line, sizeof(line), "[%d/%d] %s: %d iterations, relative energy %.4g, %.3f s, ETA %.0f s",
+                  k + 1, n, fs::path(out).filename().c_str(), r.iterations, r.relative_energy, r.seconds,
+                  elapsed / (k + 1) * (n - k - 1));
+    std::cout << line << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << std::endl;
+  }
+  return unconverged ? 1 : 0;
+}
+
+}  // namespace glass::cli

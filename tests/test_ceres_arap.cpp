@@ -1,0 +1,151 @@
+#include "solvers/ceres_arap.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <random>
+
+#include "io/mesh_io.h"
+#include "shapes/primitives.h"
+#include "solvers/local_global.h"
+#include "solvers/newton.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+TEST(CeresArap, AnalyticJacobiansPassGradientCheckerAndMatchAutodiff) {
+  std::mt19937 rng(4);
+  std::normal_distribution<double> n(0, 1);
+  for (int trial = 0; trial < 20; ++trial) {
+    double v[3], xi[3], xj[3], q[4];
+    for (int k = 0; k < 3; ++k) {
+      v[k] = n(rng);
+      xi[k] = n(rng);
+      xj[k] = n(rng);
+    }
+    Eigen::Quaterniond quat(n(rng), n(rng), n(rng), n(rng));
+    quat.normalize();
+    q[0] = quat.w();
+    q[1] = quat.x();
+    q[2] = quat.y();
+    q[3] = quat.z();
+    const double w = 0.3 + std::abs(n(rng));
+    const EdgeResidualCheck an = EvaluateEdgeResidual(false, w, v, xi, xj, q);
+    const EdgeResidualCheck ad = EvaluateEdgeResidual(true, w, v, xi, xj, q);
+    EXPECT_TRUE(an.gradient_checker_ok) << "max relative error " << an.gradient_checker_error;
+    EXPECT_TRUE(ad.gradient_checker_ok) << "max relative error " << ad.gradient_checker_error;
+    // The residual is √w ((x_i − x_j) − R v).
+    const Eigen::Vector3d rv = quat.toRotationMatrix() * Eigen::Vector3d(v[0], v[1], v[2]);
+    for (int k = 0; k < 3; ++k) {
+      EXPECT_NEAR(an.residual[k], std::sqrt(w) * (xi[k] - xj[k] - rv(k)), 1e-14);
+      EXPECT_NEAR(an.residual[k], ad.residual[k], 1e-14);
+    }
+    for (int k = 0; k < 9; ++k) {
+      EXPECT_NEAR(an.jacobian_xi[k], ad.jacobian_xi[k], 1e-14);
+      EXPECT_NEAR(an.jacobian_xj[k], ad.jacobian_xj[k], 1e-14);
+    }
+    for (int k = 0; k < 12; ++k) EXPECT_NEAR(an.jacobian_q[k], ad.jacobian_q[k], 1e-13);
+  }
+}
+
+void ExpectAllSolversAgree(const DeformationProblem& p, double rel) {
+  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(lg.ok() && nt.ok() && cs.ok());
+  LocalGlobalOptions lo;
+  lo.anderson_depth = 5;
+  lo.tolerance = 1e-13;
+  lo.max_iterations = 50000;
+  NewtonOptions no;
+  no.tolerance = 1e-12;
+  MatrixX3d X1 = p.initial, X2 = p.initial;
+  const SolveReport r1 = lg->Solve(p.targets, &X1, lo);
+  const SolveReport r2 = nt->Solve(p.targets, &X2, no);
+  ASSERT_TRUE(r1.status.ok()) << r1.status.message();
+  ASSERT_TRUE(r2.status.ok()) << r2.status.message();
+  for (auto jac : {CeresArapOptions::Jacobian::kAnalytic, CeresArapOptions::Jacobian::kAutodiff}) {
+    for (auto lin : {CeresArapOptions::Linear::kIterativeSchur, CeresArapOptions::Linear::kSparseSchur}) {
+      MatrixX3d X = p.initial;
+      CeresArapOptions co;
+      co.jacobian = jac;
+      co.linear = lin;
+      const SolveReport r = cs->Solve(p.targets, &X, co);
+      ASSERT_TRUE(r.status.ok()) << r.status.message();
+      EXPECT_LT(std::abs(r.energy - r2.energy) / r2.energy, rel) << p.name;
+      for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
+    }
+  }
+  EXPECT_LT(std::abs(r1.energy - r2.energy) / r2.energy, rel) << p.name;
+}
+
+TEST(CeresArap, AgreesWithLocalGlobalAndNewtonOnTheBentTube) {
+  ExpectAllSolversAgree(BentTubeProblem(), 1e-6);
+}
+
+TEST(CeresArap, AgreesWithLocalGlobalAndNewtonOnARealMesh) {
+  Result<Mesh> m = ReadMesh(test::CgalMesh("elephant.off"));
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  // Hold the vertices of the lowest 15% in place and lift and turn the top 15% (a bend).
+  DeformationProblem p;
+  p.name = "elephant";
+  p.mesh = *m;
+  const double lo = m->V.col(1).minCoeff(), hi = m->V.col(1).maxCoeff();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(0.4, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  std::vector<Eigen::RowVector3d> t;
+  for (int i = 0; i < m->V.rows(); ++i) {
+    const double y = (m->V(i, 1) - lo) / (hi - lo);
+    if (y < 0.15 || y > 0.85) {
+      p.fixed.push_back(i);
+      t.push_back(y < 0.15 ? Eigen::RowVector3d(m->V.row(i)) : Eigen::RowVector3d(m->V.row(i) * R.transpose()));
+    }
+  }
+  p.targets.resize(t.size(), 3);
+  for (size_t k = 0; k < t.size(); ++k) p.targets.row(k) = t[k];
+  p.initial = p.mesh.V;
+  for (size_t k = 0; k < p.fixed.size(); ++k) p.initial.row(p.fixed[k]) = p.targets.row(k);
+  ExpectAllSolversAgree(p, 1e-6);
+}
+
+TEST(CeresArap, ProximalFormMatchesTheProximalOptimality) {
+  // At the minimiser of ‖X − A‖² + μE, 2(X − A) + μ∇E(X) = 0.
+  const Mesh m = CubeSphereMesh(5);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(m.V, m.F, {});
+  ASSERT_TRUE(cs.ok());
+  const MatrixX3d A = test::Perturb(m.V, 0.02, 9);
+  MatrixX3d X = A;
+  CeresArapOptions o;
+  o.function_tolerance = 1e-15;
+  o.max_iterations = 500;
+  const double mu = 3.0;
+  const SolveReport r = cs->SolveProximal(A, mu, &X, o);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  MatrixX3d g;
+  cs->energy().Gradient(X, &g);
+  const MatrixX3d opt = 2.0 * (X - A) + mu * g;
+  EXPECT_LT(opt.norm(), 1e-6 * (2.0 * (A - m.V)).norm());
+  EXPECT_LT(r.energy, cs->energy().Value(A));
+}
+
+TEST(CeresArapBadInput, NegativeWeightsAreRejected) {
+  Mesh m = GridMesh(4, 4);
+  m.V = test::Perturb(m.V, 0.08, 12);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(m.V, m.F, {0}, WeightType::kCotangent);
+  ASSERT_FALSE(cs.ok());
+  EXPECT_NE(cs.status().message().find("negative"), std::string::npos);
+}
+
+TEST(CeresArapBadInput, WrongSizes) {
+  const Mesh m = GridMesh(3, 3);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(m.V, m.F, {0});
+  ASSERT_TRUE(cs.ok());
+  MatrixX3d X(3, 3);
+  EXPECT_EQ(cs->Solve(MatrixX3d::Zero(1, 3), &X).status.code(), StatusCode::kInvalidArgument);
+  MatrixX3d Y = m.V;
+  EXPECT_EQ(cs->Solve(MatrixX3d::Zero(2, 3), &Y).status.code(), StatusCode::kInvalidArgument);
+  EXPECT_EQ(cs->SolveProximal(m.V, -1.0, &Y).status.code(), StatusCode::kInvalidArgument);
+}
+
+}  // namespace
+}  // namespace glass
