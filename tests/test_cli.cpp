@@ -10,6 +10,7 @@
 
 #include "io/mesh_io.h"
 #include "io/text_arrays.h"
+#include "resolution/decimate.h"
 #include "shapes/primitives.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
@@ -82,6 +83,85 @@ TEST(Cli, DeformMovesHandlesAndWritesTheResult) {
     }
     EXPECT_GT(ArapEnergy(m.V, m.F).Value(res->V), 0.0);
   }
+}
+
+// Two poses of a sphere: rest and a smooth bulge (relative energy ~1e-4).
+std::string SphereDataset(Mesh* rest) {
+  const std::string dir = test::TempDir();
+  *rest = CubeSphereMesh(10);
+  MatrixX3d bulge = rest->V;
+  for (Eigen::Index i = 0; i < bulge.rows(); ++i) bulge.row(i) *= 1.0 + 0.01 * std::sin(3 * bulge(i, 0));
+  EXPECT_TRUE(WriteMesh(dir + "/1.obj", *rest).ok());
+  EXPECT_TRUE(WriteMesh(dir + "/2.obj", Mesh{bulge, rest->F}).ok());
+  return dir;
+}
+
+TEST(Cli, DecimateThenTransferRoundTrip) {
+  Mesh rest;
+  const std::string data = SphereDataset(&rest), out = test::TempDir();
+  CliRun r = Glass("decimate --data " + data + " --vertices 200 --out " + out + "/low");
+  ASSERT_EQ(r.code, 0) << r.output;
+  Result<std::vector<int>> map = ReadIndexMap(out + "/low/map.txt");
+  ASSERT_TRUE(map.ok());
+  ASSERT_EQ(map->size(), 200u);
+  Result<Mesh> low2 = ReadMesh(out + "/low/2.obj");
+  ASSERT_TRUE(low2.ok());
+  ASSERT_EQ(low2->V.rows(), 200);
+  r = Glass("transfer --rest " + data + "/1.obj --map " + out + "/low/map.txt --input " + out +
+            "/low --out " + out + "/high");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("[2/2]"), std::string::npos) << r.output;
+  Result<Mesh> high2 = ReadMesh(out + "/high/2.obj");
+  Result<Mesh> orig2 = ReadMesh(data + "/2.obj");
+  ASSERT_TRUE(high2.ok() && orig2.ok());
+  EXPECT_EQ(high2->F, rest.F);
+  for (size_t k = 0; k < map->size(); ++k) EXPECT_EQ(high2->V.row((*map)[k]), orig2->V.row((*map)[k]));
+  EXPECT_LT((high2->V - orig2->V).rowwise().norm().mean(), 2e-3);
+}
+
+TEST(Cli, ProjectFileAndFolder) {
+  Mesh rest;
+  const std::string data = SphereDataset(&rest), out = test::TempDir();
+  CliRun r = Glass("project --rest " + data + "/1.obj --input " + data + "/2.obj --out " + out + "/p.obj");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("projected"), std::string::npos) << r.output;
+  Result<Mesh> p = ReadMesh(out + "/p.obj");
+  ASSERT_TRUE(p.ok());
+  EXPECT_LE(ArapEnergy(rest.V, rest.F).RelativeValue(p->V), 1e-5);
+  r = Glass("project --rest " + data + "/1.obj --input " + data + " --out " + out + "/all --solver newton");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("already feasible 1"), std::string::npos) << r.output;
+  EXPECT_TRUE(ReadMesh(out + "/all/1.obj").ok());
+  EXPECT_TRUE(ReadMesh(out + "/all/2.obj").ok());
+}
+
+TEST(CliBadInput, ProjectRejectsAHighEnergyCandidate) {
+  Mesh rest;
+  const std::string data = SphereDataset(&rest), out = test::TempDir();
+  const CliRun r = Glass("project --rest " + data + "/1.obj --input " + data + "/2.obj --out " + out +
+                         "/p.obj --reject 1.5e-5");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("rejected"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::ifstream(out + "/p.obj").good());
+}
+
+TEST(CliBadInput, DecimateTargetTooLarge) {
+  Mesh rest;
+  const std::string data = SphereDataset(&rest);
+  const CliRun r = Glass("decimate --data " + data + " --vertices 100000 --out " + test::TempDir());
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("1.obj"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not below"), std::string::npos) << r.output;
+}
+
+TEST(CliBadInput, TransferMapDoesNotMatchInput) {
+  Mesh rest;
+  const std::string data = SphereDataset(&rest), dir = test::TempDir();
+  test::WriteText(dir + "/map.txt", "0\n1\n2\n");
+  const CliRun r = Glass("transfer --rest " + data + "/1.obj --map " + dir + "/map.txt --input " + data +
+                         "/2.obj --out " + dir + "/o");
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("map.txt"), std::string::npos) << r.output;
 }
 
 TEST(CliBadInput, MissingMeshFileIsNamed) {

@@ -175,6 +175,11 @@ struct CeresArapSolver::Impl {
     ceres::Problem& problem = GetProblem(proximal, options.jacobian);
     x = *X;
     SetRotations();
+    if (!x.allFinite() || !q.allFinite()) {
+      // Ceres aborts the process on non-finite parameter blocks: refuse them here instead.
+      rep.status = InvalidArgument("Ceres: initial positions or rotations are not finite");
+      return rep;
+    }
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
