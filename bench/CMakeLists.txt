@@ -1,2 +1,4 @@
 add_executable(bench_solvers bench_solvers.cpp)
 target_link_libraries(bench_solvers PRIVATE glass_core benchmark::benchmark)
+add_executable(bench_resolution bench_resolution.cpp)
+target_link_libraries(bench_resolution PRIVATE glass_core benchmark::benchmark)

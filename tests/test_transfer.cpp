@@ -20,7 +20,7 @@ double TransferError(const MatrixX3d& A, const MatrixX3d& B, const MatrixX3i& F,
   Result<Decimation> d = DecimateKeepingVertices(Mesh{A, F}, o);
   EXPECT_TRUE(d.ok()) << d.status().message();
   if (!d.ok()) return INFINITY;
-  Result<HighResTransfer> t = HighResTransfer::Create(Mesh{A, F}, d->to_original);
+  Result<HighResTransfer> t = HighResTransfer::Create(Mesh{A, F}, d->to_original, d->low.F);
   EXPECT_TRUE(t.ok());
   MatrixX3d high;
   const SolveReport r = t->Transfer(RestrictToSubset(B, d->to_original), &high);

@@ -195,7 +195,7 @@ int RunTransfer(const std::vector<std::string>& argv) {
     return Fail(InvalidArgument(inputs->files[0] + ": " + std::to_string(inputs->num_vertices()) +
                                 " vertices, but " + a->Get("map") + " maps " + std::to_string(map->size())));
   const auto t0 = std::chrono::steady_clock::now();
-  Result<HighResTransfer> tr = HighResTransfer::Create(*rest, *map, *w);
+  Result<HighResTransfer> tr = HighResTransfer::Create(*rest, *map, inputs->F, *w);
   if (!tr.ok()) return Fail(tr.status());
   std::cout << "factorised " << rest->V.rows() << "-vertex rest with " << map->size() << " constraints in "
             << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";

@@ -192,6 +192,7 @@ struct CeresArapSolver::Impl {
     so.parameter_tolerance = 1e-12;
     so.num_threads = options.threads > 0 ? options.threads
                                          : std::max(1u, std::thread::hardware_concurrency());
+    if (options.linear == CeresArapOptions::Linear::kIterativeSchur) so.num_threads = 1;
     so.logging_type = ceres::SILENT;
     if (options.linear != CeresArapOptions::Linear::kSparseNormalCholesky) {
       // Rotations first: they form an independent set (each residual has one), so Schur

@@ -27,8 +27,10 @@ struct CeresArapOptions {
   // Schur complement on the positions is then the Gauss–Newton analogue of the reduced ARAP
   // Hessian — and factorises it with SuiteSparse. kSparseNormalCholesky factorises all unknowns
   // at once; kIterativeSchur uses preconditioned CG on the Schur complement.
-  // Default kIterativeSchur: on the bent tube it takes 0.44 s to the minimum against 0.97 s for
-  // kSparseSchur and 0.97 s for kSparseNormalCholesky, same energy to 1e-8 (bench_solvers).
+  // Default kIterativeSchur: fastest on the bent tube (0.44 s against 1.0–1.4 s, same energy;
+  // bench_resolution). It always runs single-threaded: with 2 threads Ceres 2.1 twice aborted the
+  // process inside it (a garbage parameter state failing its PlusJacobian check, not reproducible
+  // on demand).
   enum class Linear { kSparseSchur, kSparseNormalCholesky, kIterativeSchur } linear =
       Linear::kIterativeSchur;
   int max_iterations = 50;          // LM iterations; reaching the cap is kNoConvergence

@@ -115,7 +115,8 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
 }
 
 SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
-                                     const LocalGlobalOptions& options) {
+                                     const LocalGlobalOptions& options,
+                                     const ArapEnergy::Rotations* initial_rotations) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
   const ArapEnergy& E = *energy_;
@@ -140,9 +141,14 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     for (int r = 0; r < nf; ++r) X->row(cons_.free[r]) = u.row(r);
   };
   Eigen::MatrixXd u(nf, 3);
-  for (int r = 0; r < nf; ++r) u.row(r) = X->row(cons_.free[r]);
-
   ArapEnergy::Rotations R;
+  if (initial_rotations && static_cast<int>(initial_rotations->size()) == n && nf > 0) {
+    R = *initial_rotations;
+    rep.status = GlobalStep(R, &u);
+    if (!rep.status.ok()) return rep;
+    scatter(u);
+  }
+  for (int r = 0; r < nf; ++r) u.row(r) = X->row(cons_.free[r]);
   double energy = E.Value(*X, &R, true);
   if (options.record_energies) rep.energies.push_back(energy);
 

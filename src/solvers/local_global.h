@@ -50,7 +50,11 @@ class LocalGlobalSolver {
 
   // Deforms: X (#V×3) holds the initial guess on entry and the result on return; `targets`
   // (#fixed×3) are the positions of the fixed vertices, in the order given to Create.
-  SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X, const LocalGlobalOptions& options = {});
+  //
+  // initial_rotations (#V, optional): instead of starting from X's own rotations, the first global
+  // step uses these (e.g. rotations propagated from a coarser mesh), which replaces X's free part.
+  SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X, const LocalGlobalOptions& options = {},
+                    const ArapEnergy::Rotations* initial_rotations = nullptr);
 
   const ArapEnergy& energy() const { return *energy_; }
   const ConstraintSet& constraints() const { return cons_; }

@@ -1,0 +1,199 @@
+// Benchmarks of the Ceres / projection / decimation / transfer issue.
+//
+//   build/bench/bench_resolution                     (uses ../shared/data where present)
+//
+// Setup (mesh loading, decimation, factorisation where not measured) is outside the timed loops.
+#include <benchmark/benchmark.h>
+
+#include <Eigen/Geometry>
+#include <filesystem>
+#include <map>
+#include <memory>
+
+#include "io/dataset.h"
+#include "resolution/decimate.h"
+#include "resolution/transfer.h"
+#include "shapes/primitives.h"
+#include "solvers/arap_energy.h"
+#include "solvers/ceres_arap.h"
+#include "solvers/projection.h"
+
+namespace glass {
+namespace {
+
+std::string SharedData() {
+  for (const char* p : {"../shared/data", "../../shared/data", "../../../shared/data"})
+    if (std::filesystem::is_directory(p)) return p;
+  return "";
+}
+
+// Bent tube with Ceres: jacobian 0 analytic / 1 autodiff; linear 0 sparse Schur, 1 sparse normal
+// Cholesky, 2 iterative Schur. Includes the local-global warm-up and the problem construction.
+void BM_CeresTube(benchmark::State& state) {
+  const DeformationProblem p = BentTubeProblem();
+  CeresArapOptions o;
+  o.jacobian = state.range(0) ? CeresArapOptions::Jacobian::kAutodiff : CeresArapOptions::Jacobian::kAnalytic;
+  o.linear = static_cast<CeresArapOptions::Linear>(state.range(1));
+  SolveReport r;
+  for (auto _ : state) {
+    state.PauseTiming();
+    Result<CeresArapSolver> s = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+    MatrixX3d X = p.initial;
+    state.ResumeTiming();
+    r = s->Solve(p.targets, &X, o);
+  }
+  static const char* kLin[] = {"sparse-schur", "sparse-normal-cholesky", "iterative-schur"};
+  state.SetLabel(std::string(state.range(0) ? "autodiff " : "analytic ") + kLin[state.range(1)]);
+  state.counters["lm_iterations"] = r.iterations;
+  state.counters["lg_iterations"] = r.inner_iterations;
+  state.counters["energy"] = r.energy;
+}
+
+// LM alone from the local-global warm-up's end state is what the warm-up buys; this measures LM
+// from a short warm-up (20 accelerated local-global steps), capped at 30 LM iterations.
+void BM_CeresTubeShortWarmup(benchmark::State& state) {
+  const DeformationProblem p = BentTubeProblem();
+  Result<CeresArapSolver> s = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  CeresArapOptions o;
+  o.local_global_warmup = 20;
+  o.max_iterations = 30;
+  o.jacobian = state.range(0) ? CeresArapOptions::Jacobian::kAutodiff : CeresArapOptions::Jacobian::kAnalytic;
+  state.SetLabel(state.range(0) ? "autodiff" : "analytic");
+  SolveReport r;
+  for (auto _ : state) {
+    MatrixX3d X = p.initial;
+    r = s->Solve(p.targets, &X, o);
+  }
+  state.counters["lm_iterations"] = r.iterations;
+  state.counters["energy"] = r.energy;
+}
+
+struct ProjectionCase {
+  std::string name;
+  MatrixX3d W, C;
+  MatrixX3i F;
+};
+
+// Seed = pose 1 of a dataset, at full resolution or decimated to 1000 vertices; candidate = the
+// real next pose (range 1 = 1) or the point on the segment towards it with E_rel = 5e-4, below the
+// reject threshold like a GLASS candidate (range 1 = 0).
+const ProjectionCase* Case(int which, bool real) {
+  static std::map<int, std::unique_ptr<ProjectionCase>> cache;
+  const int key = 2 * which + real;
+  if (cache.count(key)) return cache[key].get();
+  const std::string dir = SharedData();
+  if (dir.empty()) return nullptr;
+  Result<Dataset> ds = LoadDataset(dir + "/cat-poses");
+  if (!ds.ok()) return nullptr;
+  auto c = std::make_unique<ProjectionCase>();
+  MatrixX3d A = ds->poses[0], B = ds->poses[1];
+  c->F = ds->F;
+  if (which == 0) {
+    DecimationOptions o;
+    Result<Decimation> d = DecimateKeepingVertices(ds->mesh(0), o);
+    if (!d.ok()) return nullptr;
+    A = RestrictToSubset(A, d->to_original);
+    B = RestrictToSubset(B, d->to_original);
+    c->F = d->low.F;
+  }
+  c->W = A;
+  c->C = B;
+  if (!real) {
+    const ArapEnergy E(A, c->F);
+    double lo = 0, hi = 1;
+    for (int it = 0; it < 60; ++it) {
+      const double t = 0.5 * (lo + hi);
+      (E.RelativeValue(A + t * (B - A)) > 5e-4 ? hi : lo) = t;
+    }
+    c->C = A + lo * (B - A);
+  }
+  c->name = std::string("cat ") + (which == 0 ? "1000" : std::to_string(A.rows())) + " vertices, " +
+            (real ? "real pose" : "candidate at E_rel 5e-4");
+  cache[key] = std::move(c);
+  return cache[key].get();
+}
+
+// range(0): 0 = 1k vertices, 1 = 7k; range(1): solver; range(2): 1 = real pose as candidate.
+void BM_Projection(benchmark::State& state) {
+  const ProjectionCase* c = Case(static_cast<int>(state.range(0)), state.range(2) != 0);
+  if (!c) {
+    state.SkipWithError("needs ../shared/data/cat-poses");
+    return;
+  }
+  ProjectionOptions o;
+  o.solver = static_cast<ProjectionSolver>(state.range(1));
+  o.reject_threshold = 1.0;
+  Result<ArapProjector> p = ArapProjector::Create(c->W, c->F, o);
+  ProjectionReport r;
+  for (auto _ : state) {
+    MatrixX3d X;
+    r = p->Project(c->C, &X);
+  }
+  state.SetLabel(c->name + ", " + ProjectionSolverName(o.solver));
+  state.counters["solves"] = r.search_steps;
+  state.counters["iterations"] = r.solver_iterations;
+  state.counters["E_rel"] = r.energy_after;
+}
+
+struct TransferCase {
+  Mesh rest;
+  Decimation dec;
+  MatrixX3d low;  // deformed low-res pose
+};
+
+// Cube-spheres of ~8k, 15k and 25k vertices (n = 37, 50, 65) decimated to 1000 vertices, the
+// deformed pose a smooth twist about z growing with height.
+const TransferCase& Transfer(int n) {
+  static std::map<int, std::unique_ptr<TransferCase>> cache;
+  auto& c = cache[n];
+  if (c) return *c;
+  c = std::make_unique<TransferCase>();
+  c->rest = CubeSphereMesh(n);
+  DecimationOptions o;
+  c->dec = *DecimateKeepingVertices(c->rest, o);
+  MatrixX3d B = c->rest.V;
+  for (Eigen::Index i = 0; i < B.rows(); ++i) {
+    const double s = 0.5 * (B(i, 2) + 1.0);
+    B.row(i) = B.row(i) * Eigen::AngleAxisd(0.8 * s * s, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
+  }
+  c->low = RestrictToSubset(B, c->dec.to_original);
+  return *c;
+}
+
+void BM_TransferFactorize(benchmark::State& state) {
+  const TransferCase& c = Transfer(static_cast<int>(state.range(0)));
+  for (auto _ : state) benchmark::DoNotOptimize(HighResTransfer::Create(c.rest, c.dec.to_original, c.dec.low.F));
+  state.SetLabel(std::to_string(c.rest.V.rows()) + " vertices");
+}
+
+void BM_TransferPerShape(benchmark::State& state) {
+  const TransferCase& c = Transfer(static_cast<int>(state.range(0)));
+  Result<HighResTransfer> t = HighResTransfer::Create(c.rest, c.dec.to_original, c.dec.low.F);
+  SolveReport r;
+  for (auto _ : state) {
+    MatrixX3d high;
+    r = t->Transfer(c.low, &high);
+  }
+  state.SetLabel(std::to_string(c.rest.V.rows()) + " vertices");
+  state.counters["iterations"] = r.iterations;
+}
+
+void BM_Decimate(benchmark::State& state) {
+  const Mesh m = CubeSphereMesh(static_cast<int>(state.range(0)));
+  DecimationOptions o;
+  for (auto _ : state) benchmark::DoNotOptimize(DecimateKeepingVertices(m, o));
+  state.SetLabel(std::to_string(m.V.rows()) + " -> 1000 vertices");
+}
+
+BENCHMARK(BM_CeresTube)->ArgsProduct({{0, 1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Projection)->ArgsProduct({{0}, {0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Projection)->ArgsProduct({{1}, {0, 1}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_TransferFactorize)->Arg(37)->Arg(50)->Arg(65)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_TransferPerShape)->Arg(37)->Arg(50)->Arg(65)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Decimate)->Arg(37)->Arg(65)->Unit(benchmark::kMillisecond)->Iterations(3);
+
+}  // namespace
+}  // namespace glass
+
+BENCHMARK_MAIN();
