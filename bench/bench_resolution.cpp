@@ -121,7 +121,9 @@ void BM_Projection(benchmark::State& state) {
     return;
   }
   ProjectionOptions o;
-  o.solver = static_cast<ProjectionSolver>(state.range(1));
+  // range(1): 0 Newton, 1 local-global, 2 Ceres analytic, 3 Ceres autodiff.
+  o.solver = static_cast<ProjectionSolver>(std::min<int64_t>(state.range(1), 2));
+  o.ceres_autodiff = state.range(1) == 3;
   o.reject_threshold = 1.0;
   Result<ArapProjector> p = ArapProjector::Create(c->W, c->F, o);
   ProjectionReport r;
@@ -129,7 +131,8 @@ void BM_Projection(benchmark::State& state) {
     MatrixX3d X;
     r = p->Project(c->C, &X);
   }
-  state.SetLabel(c->name + ", " + ProjectionSolverName(o.solver));
+  state.SetLabel(c->name + ", " + ProjectionSolverName(o.solver) +
+                 (o.solver == ProjectionSolver::kCeres ? (o.ceres_autodiff ? " autodiff" : " analytic") : ""));
   state.counters["solves"] = r.search_steps;
   state.counters["iterations"] = r.solver_iterations;
   state.counters["E_rel"] = r.energy_after;
@@ -187,8 +190,8 @@ void BM_Decimate(benchmark::State& state) {
 
 BENCHMARK(BM_CeresTube)->ArgsProduct({{0, 1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_Projection)->ArgsProduct({{0}, {0, 1, 2}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(BM_Projection)->ArgsProduct({{1}, {0, 1}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Projection)->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_Projection)->ArgsProduct({{1}, {0, 1, 2, 3}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_TransferFactorize)->Arg(37)->Arg(50)->Arg(65)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TransferPerShape)->Arg(37)->Arg(50)->Arg(65)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Decimate)->Arg(37)->Arg(65)->Unit(benchmark::kMillisecond)->Iterations(3);

@@ -128,6 +128,23 @@ TEST(CeresArap, ProximalFormMatchesTheProximalOptimality) {
   EXPECT_LT(r.energy, cs->energy().Value(A));
 }
 
+TEST(CeresArap, FreeFormRelaxesToAZeroEnergyShape) {
+  // No fixed vertex: the rigid-motion gauge is free, LM's damping handles the null space.
+  const Mesh m = TubeMesh(8, 10, 1.0, 3.0);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(m.V, m.F, {});
+  ASSERT_TRUE(cs.ok());
+  MatrixX3d X = test::Perturb(m.V, 0.02, 5);
+  const double before = cs->energy().RelativeValue(X);
+  CeresArapOptions o;
+  o.local_global_warmup = 0;  // Ceres alone
+  o.max_iterations = 200;
+  o.function_tolerance = 1e-14;
+  const SolveReport r = cs->Solve(MatrixX3d(0, 3), &X, o);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_LT(r.relative_energy, 1e-6 * before);
+  EXPECT_TRUE(X.allFinite());
+}
+
 TEST(CeresArapBadInput, NegativeWeightsAreRejected) {
   Mesh m = GridMesh(4, 4);
   m.V = test::Perturb(m.V, 0.08, 12);

@@ -5,6 +5,7 @@
 
 #include <array>
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 
@@ -133,6 +134,29 @@ TEST(Cli, ProjectFileAndFolder) {
   EXPECT_NE(r.output.find("already feasible 1"), std::string::npos) << r.output;
   EXPECT_TRUE(ReadMesh(out + "/all/1.obj").ok());
   EXPECT_TRUE(ReadMesh(out + "/all/2.obj").ok());
+}
+
+TEST(Cli, ProjectFolderPairedByName) {
+  Mesh rest;
+  const std::string seeds = SphereDataset(&rest), cands = test::TempDir(), out = test::TempDir();
+  // Candidates a.obj, b.obj: bulges of seeds a.obj (= rest) and b.obj (= the first bulge).
+  Result<Mesh> b = ReadMesh(seeds + "/2.obj");
+  ASSERT_TRUE(b.ok());
+  std::filesystem::rename(seeds + "/1.obj", seeds + "/a.obj");
+  std::filesystem::rename(seeds + "/2.obj", seeds + "/b.obj");
+  for (const auto& [name, base] : {std::pair<std::string, MatrixX3d>{"a", rest.V}, {"b", b->V}}) {
+    MatrixX3d c = base;
+    for (Eigen::Index i = 0; i < c.rows(); ++i) c.row(i) *= 1.0 + 0.01 * std::cos(4 * c(i, 1));
+    ASSERT_TRUE(WriteMesh(cands + "/" + name + ".obj", Mesh{c, rest.F}).ok());
+  }
+  const CliRun r = Glass("project --rest " + seeds + " --input " + cands + " --out " + out);
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("[2/2]"), std::string::npos);
+  Result<Mesh> pb = ReadMesh(out + "/b.obj");
+  ASSERT_TRUE(pb.ok());
+  // Paired with seed b, not a: its energy w.r.t. b is at the tolerance.
+  EXPECT_LE(ArapEnergy(b->V, rest.F).RelativeValue(pb->V), 1e-5);
+  EXPECT_GT(ArapEnergy(b->V, rest.F).RelativeValue(pb->V), 0.99e-5);
 }
 
 TEST(CliBadInput, ProjectRejectsAHighEnergyCandidate) {

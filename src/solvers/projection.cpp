@@ -162,6 +162,8 @@ struct ArapProjector::Impl {
 
   Status Ceres(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
     CeresArapOptions o;
+    o.jacobian = options.ceres_autodiff ? CeresArapOptions::Jacobian::kAutodiff
+                                        : CeresArapOptions::Jacobian::kAnalytic;
     o.function_tolerance = 1e-14;
     o.max_iterations = 200;
     const SolveReport r = ceres->SolveProximal(C, mu, X, o);

@@ -34,6 +34,7 @@ struct ProjectionOptions {
   // Stop the μ search once τ(1 − relative_accuracy) ≤ E_rel ≤ τ.
   double relative_accuracy = 1e-3;
   ProjectionSolver solver = ProjectionSolver::kLocalGlobal;
+  bool ceres_autodiff = false;      // kCeres: autodiff instead of analytic edge Jacobians
   WeightType weights = WeightType::kCotangentClamped;
   int max_search_steps = 60;        // μ evaluations (bracketing + secant)
 };
