@@ -32,7 +32,8 @@ std::string SharedData() {
 void BM_CeresTube(benchmark::State& state) {
   const DeformationProblem p = BentTubeProblem();
   CeresArapOptions o;
-  o.jacobian = state.range(0) ? CeresArapOptions::Jacobian::kAutodiff : CeresArapOptions::Jacobian::kAnalytic;
+  o.jacobian = state.range(0) ? CeresArapOptions::Jacobian::kAutodiff
+                              : CeresArapOptions::Jacobian::kAnalytic;
   o.linear = static_cast<CeresArapOptions::Linear>(state.range(1));
   SolveReport r;
   for (auto _ : state) {
@@ -57,7 +58,8 @@ void BM_CeresTubeShortWarmup(benchmark::State& state) {
   CeresArapOptions o;
   o.local_global_warmup = 20;
   o.max_iterations = 30;
-  o.jacobian = state.range(0) ? CeresArapOptions::Jacobian::kAutodiff : CeresArapOptions::Jacobian::kAnalytic;
+  o.jacobian = state.range(0) ? CeresArapOptions::Jacobian::kAutodiff
+                              : CeresArapOptions::Jacobian::kAnalytic;
   state.SetLabel(state.range(0) ? "autodiff" : "analytic");
   SolveReport r;
   for (auto _ : state) {
@@ -131,8 +133,9 @@ void BM_Projection(benchmark::State& state) {
     MatrixX3d X;
     r = p->Project(c->C, &X);
   }
-  state.SetLabel(c->name + ", " + ProjectionSolverName(o.solver) +
-                 (o.solver == ProjectionSolver::kCeres ? (o.ceres_autodiff ? " autodiff" : " analytic") : ""));
+  state.SetLabel(
+      c->name + ", " + ProjectionSolverName(o.solver) +
+      (o.solver == ProjectionSolver::kCeres ? (o.ceres_autodiff ? " autodiff" : " analytic") : ""));
   state.counters["solves"] = r.search_steps;
   state.counters["iterations"] = r.solver_iterations;
   state.counters["E_rel"] = r.energy_after;
@@ -157,7 +160,9 @@ const TransferCase& Transfer(int n) {
   MatrixX3d B = c->rest.V;
   for (Eigen::Index i = 0; i < B.rows(); ++i) {
     const double s = 0.5 * (B(i, 2) + 1.0);
-    B.row(i) = B.row(i) * Eigen::AngleAxisd(0.8 * s * s, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
+    B.row(i) =
+        B.row(i) *
+        Eigen::AngleAxisd(0.8 * s * s, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
   }
   c->low = RestrictToSubset(B, c->dec.to_original);
   return *c;
@@ -165,7 +170,8 @@ const TransferCase& Transfer(int n) {
 
 void BM_TransferFactorize(benchmark::State& state) {
   const TransferCase& c = Transfer(static_cast<int>(state.range(0)));
-  for (auto _ : state) benchmark::DoNotOptimize(HighResTransfer::Create(c.rest, c.dec.to_original, c.dec.low.F));
+  for (auto _ : state)
+    benchmark::DoNotOptimize(HighResTransfer::Create(c.rest, c.dec.to_original, c.dec.low.F));
   state.SetLabel(std::to_string(c.rest.V.rows()) + " vertices");
 }
 
@@ -188,10 +194,19 @@ void BM_Decimate(benchmark::State& state) {
   state.SetLabel(std::to_string(m.V.rows()) + " -> 1000 vertices");
 }
 
-BENCHMARK(BM_CeresTube)->ArgsProduct({{0, 1}, {0, 1, 2}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_CeresTube)
+    ->ArgsProduct({{0, 1}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_Projection)->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(BM_Projection)->ArgsProduct({{1}, {0, 1, 2, 3}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Projection)
+    ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK(BM_Projection)
+    ->ArgsProduct({{1}, {0, 1, 2, 3}, {0}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_TransferFactorize)->Arg(37)->Arg(50)->Arg(65)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_TransferPerShape)->Arg(37)->Arg(50)->Arg(65)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Decimate)->Arg(37)->Arg(65)->Unit(benchmark::kMillisecond)->Iterations(3);

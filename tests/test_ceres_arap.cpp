@@ -1,5 +1,3 @@
-#include "solvers/ceres_arap.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -7,6 +5,7 @@
 
 #include "io/mesh_io.h"
 #include "shapes/primitives.h"
+#include "solvers/ceres_arap.h"
 #include "solvers/local_global.h"
 #include "solvers/newton.h"
 #include "test_util.h"
@@ -66,7 +65,8 @@ void ExpectAllSolversAgree(const DeformationProblem& p, double rel) {
   ASSERT_TRUE(r1.status.ok()) << r1.status.message();
   ASSERT_TRUE(r2.status.ok()) << r2.status.message();
   for (auto jac : {CeresArapOptions::Jacobian::kAnalytic, CeresArapOptions::Jacobian::kAutodiff}) {
-    for (auto lin : {CeresArapOptions::Linear::kIterativeSchur, CeresArapOptions::Linear::kSparseSchur}) {
+    for (auto lin :
+         {CeresArapOptions::Linear::kIterativeSchur, CeresArapOptions::Linear::kSparseSchur}) {
       MatrixX3d X = p.initial;
       CeresArapOptions co;
       co.jacobian = jac;
@@ -98,7 +98,8 @@ TEST(CeresArap, AgreesWithLocalGlobalAndNewtonOnARealMesh) {
     const double y = (m->V(i, 1) - lo) / (hi - lo);
     if (y < 0.15 || y > 0.85) {
       p.fixed.push_back(i);
-      t.push_back(y < 0.15 ? Eigen::RowVector3d(m->V.row(i)) : Eigen::RowVector3d(m->V.row(i) * R.transpose()));
+      t.push_back(y < 0.15 ? Eigen::RowVector3d(m->V.row(i))
+                           : Eigen::RowVector3d(m->V.row(i) * R.transpose()));
     }
   }
   p.targets.resize(t.size(), 3);

@@ -91,7 +91,8 @@ std::string SphereDataset(Mesh* rest) {
   const std::string dir = test::TempDir();
   *rest = CubeSphereMesh(10);
   MatrixX3d bulge = rest->V;
-  for (Eigen::Index i = 0; i < bulge.rows(); ++i) bulge.row(i) *= 1.0 + 0.01 * std::sin(3 * bulge(i, 0));
+  for (Eigen::Index i = 0; i < bulge.rows(); ++i)
+    bulge.row(i) *= 1.0 + 0.01 * std::sin(3 * bulge(i, 0));
   EXPECT_TRUE(WriteMesh(dir + "/1.obj", *rest).ok());
   EXPECT_TRUE(WriteMesh(dir + "/2.obj", Mesh{bulge, rest->F}).ok());
   return dir;
@@ -116,20 +117,23 @@ TEST(Cli, DecimateThenTransferRoundTrip) {
   Result<Mesh> orig2 = ReadMesh(data + "/2.obj");
   ASSERT_TRUE(high2.ok() && orig2.ok());
   EXPECT_EQ(high2->F, rest.F);
-  for (size_t k = 0; k < map->size(); ++k) EXPECT_EQ(high2->V.row((*map)[k]), orig2->V.row((*map)[k]));
+  for (size_t k = 0; k < map->size(); ++k)
+    EXPECT_EQ(high2->V.row((*map)[k]), orig2->V.row((*map)[k]));
   EXPECT_LT((high2->V - orig2->V).rowwise().norm().mean(), 2e-3);
 }
 
 TEST(Cli, ProjectFileAndFolder) {
   Mesh rest;
   const std::string data = SphereDataset(&rest), out = test::TempDir();
-  CliRun r = Glass("project --rest " + data + "/1.obj --input " + data + "/2.obj --out " + out + "/p.obj");
+  CliRun r =
+      Glass("project --rest " + data + "/1.obj --input " + data + "/2.obj --out " + out + "/p.obj");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("projected"), std::string::npos) << r.output;
   Result<Mesh> p = ReadMesh(out + "/p.obj");
   ASSERT_TRUE(p.ok());
   EXPECT_LE(ArapEnergy(rest.V, rest.F).RelativeValue(p->V), 1e-5);
-  r = Glass("project --rest " + data + "/1.obj --input " + data + " --out " + out + "/all --solver newton");
+  r = Glass("project --rest " + data + "/1.obj --input " + data + " --out " + out +
+            "/all --solver newton");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("already feasible 1"), std::string::npos) << r.output;
   EXPECT_TRUE(ReadMesh(out + "/all/1.obj").ok());
@@ -162,8 +166,8 @@ TEST(Cli, ProjectFolderPairedByName) {
 TEST(CliBadInput, ProjectRejectsAHighEnergyCandidate) {
   Mesh rest;
   const std::string data = SphereDataset(&rest), out = test::TempDir();
-  const CliRun r = Glass("project --rest " + data + "/1.obj --input " + data + "/2.obj --out " + out +
-                         "/p.obj --reject 1.5e-5");
+  const CliRun r = Glass("project --rest " + data + "/1.obj --input " + data + "/2.obj --out " +
+                         out + "/p.obj --reject 1.5e-5");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("rejected"), std::string::npos) << r.output;
   EXPECT_FALSE(std::ifstream(out + "/p.obj").good());
@@ -182,8 +186,8 @@ TEST(CliBadInput, TransferMapDoesNotMatchInput) {
   Mesh rest;
   const std::string data = SphereDataset(&rest), dir = test::TempDir();
   test::WriteText(dir + "/map.txt", "0\n1\n2\n");
-  const CliRun r = Glass("transfer --rest " + data + "/1.obj --map " + dir + "/map.txt --input " + data +
-                         "/2.obj --out " + dir + "/o");
+  const CliRun r = Glass("transfer --rest " + data + "/1.obj --map " + dir + "/map.txt --input " +
+                         data + "/2.obj --out " + dir + "/o");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("map.txt"), std::string::npos) << r.output;
 }

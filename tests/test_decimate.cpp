@@ -1,11 +1,10 @@
-#include "resolution/decimate.h"
-
 #include <gtest/gtest.h>
 
 #include <set>
 
 #include "io/dataset.h"
 #include "io/mesh_io.h"
+#include "resolution/decimate.h"
 #include "shapes/primitives.h"
 #include "solvers/geometry.h"
 #include "test_util.h"

@@ -1,5 +1,3 @@
-#include "solvers/projection.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -8,6 +6,7 @@
 #include "io/mesh_io.h"
 #include "shapes/primitives.h"
 #include "solvers/arap_energy.h"
+#include "solvers/projection.h"
 #include "test_util.h"
 
 namespace glass {
@@ -26,13 +25,15 @@ MatrixX3d SmoothBulge(const MatrixX3d& V, double amount) {
 
 void CheckProjection(const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& C, double reject) {
   std::vector<MatrixX3d> results;
-  for (ProjectionSolver s : {ProjectionSolver::kLocalGlobal, ProjectionSolver::kNewton, ProjectionSolver::kCeres}) {
+  for (ProjectionSolver s :
+       {ProjectionSolver::kLocalGlobal, ProjectionSolver::kNewton, ProjectionSolver::kCeres}) {
     ProjectionOptions o;
     o.solver = s;
     o.reject_threshold = reject;
     MatrixX3d X;
     const ProjectionReport r = ProjectShape(W, F, C, &X, o);
-    ASSERT_EQ(r.outcome, ProjectionOutcome::kProjected) << ProjectionSolverName(s) << ": " << r.status.message();
+    ASSERT_EQ(r.outcome, ProjectionOutcome::kProjected)
+        << ProjectionSolverName(s) << ": " << r.status.message();
     EXPECT_TRUE(r.status.ok()) << r.status.message();
     const double e = ArapEnergy(W, F).RelativeValue(X);
     EXPECT_NEAR(e, 1e-5, 1e-7) << ProjectionSolverName(s);  // E_rel = τ within 1%
@@ -65,7 +66,8 @@ TEST(Projection, RealPoseOntoAnotherPose) {
 TEST(Projection, FeasibleCandidateIsReturnedUnchanged) {
   const Mesh m = CubeSphereMesh(5);
   const Eigen::Matrix3d R = Eigen::AngleAxisd(0.5, Eigen::Vector3d::UnitX()).toRotationMatrix();
-  const MatrixX3d C = (m.V * R.transpose()).rowwise() + Eigen::RowVector3d(1, 2, 3);  // rigid: E = 0
+  const MatrixX3d C =
+      (m.V * R.transpose()).rowwise() + Eigen::RowVector3d(1, 2, 3);  // rigid: E = 0
   MatrixX3d X;
   const ProjectionReport r = ProjectShape(m.V, m.F, C, &X);
   EXPECT_EQ(r.outcome, ProjectionOutcome::kAlreadyFeasible);
@@ -85,7 +87,8 @@ TEST(Projection, HighEnergyCandidateIsRejected) {
 }
 
 TEST(Projection, SolverNames) {
-  for (ProjectionSolver s : {ProjectionSolver::kLocalGlobal, ProjectionSolver::kNewton, ProjectionSolver::kCeres})
+  for (ProjectionSolver s :
+       {ProjectionSolver::kLocalGlobal, ProjectionSolver::kNewton, ProjectionSolver::kCeres})
     EXPECT_EQ(*ProjectionSolverFromName(ProjectionSolverName(s)), s);
   EXPECT_FALSE(ProjectionSolverFromName("adam").ok());
 }

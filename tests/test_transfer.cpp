@@ -1,5 +1,3 @@
-#include "resolution/transfer.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -7,6 +5,7 @@
 #include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "resolution/decimate.h"
+#include "resolution/transfer.h"
 #include "test_util.h"
 
 namespace glass {
@@ -25,7 +24,8 @@ double TransferError(const MatrixX3d& A, const MatrixX3d& B, const MatrixX3i& F,
   MatrixX3d high;
   const SolveReport r = t->Transfer(RestrictToSubset(B, d->to_original), &high);
   EXPECT_TRUE(r.status.ok()) << r.status.message();
-  for (size_t k = 0; k < d->to_original.size(); ++k) EXPECT_EQ(high.row(d->to_original[k]), B.row(d->to_original[k]));
+  for (size_t k = 0; k < d->to_original.size(); ++k)
+    EXPECT_EQ(high.row(d->to_original[k]), B.row(d->to_original[k]));
   const double diag = (B.colwise().maxCoeff() - B.colwise().minCoeff()).norm();
   return (high - B).rowwise().norm().mean() / diag;
 }
@@ -56,7 +56,9 @@ TEST(Transfer, SmoothBendOfACgalMeshIsRecovered) {
   MatrixX3d B = m->V;
   for (Eigen::Index i = 0; i < B.rows(); ++i) {
     const double s = (m->V(i, 1) - lo) / (hi - lo);
-    B.row(i) = m->V.row(i) * Eigen::AngleAxisd(0.6 * s * s, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
+    B.row(i) =
+        m->V.row(i) *
+        Eigen::AngleAxisd(0.6 * s * s, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose();
   }
   EXPECT_LT(TransferError(m->V, B, m->F, 600), 2e-3);
 }

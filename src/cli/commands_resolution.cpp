@@ -43,18 +43,21 @@ std::string Stem(const std::string& path) { return fs::path(path).stem().string(
 }  // namespace
 
 int RunProject(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv, {"rest", "input", "out", "solver", "tol", "reject", "weights"}, {});
+  Result<Args> a =
+      Args::Parse(argv, {"rest", "input", "out", "solver", "tol", "reject", "weights"}, {});
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"rest", "input", "out"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(std::string("glass project: missing --") + req +
-                                  "\nusage: glass project --rest W --input WSTAR --out OUT "
-                                  "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
+      return Fail(
+          InvalidArgument(std::string("glass project: missing --") + req +
+                          "\nusage: glass project --rest W --input WSTAR --out OUT "
+                          "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
   ProjectionOptions o;
   Result<ProjectionSolver> solver = ProjectionSolverFromName(a->Get("solver", "local-global"));
   if (!solver.ok()) return Fail(solver.status());
   o.solver = *solver;
-  Result<double> tol = a->GetDouble("tol", o.tolerance), reject = a->GetDouble("reject", o.reject_threshold);
+  Result<double> tol = a->GetDouble("tol", o.tolerance),
+                 reject = a->GetDouble("reject", o.reject_threshold);
   if (!tol.ok()) return Fail(tol.status());
   if (!reject.ok()) return Fail(reject.status());
   o.tolerance = *tol;
@@ -85,7 +88,9 @@ int RunProject(const std::vector<std::string>& argv) {
         const fs::path p = fs::path(a->Get("rest")) / (Stem(in) + ext);
         if (fs::exists(p)) rest_path = p.string();
       }
-      if (rest_path.empty()) return Fail(InvalidArgument(in + ": no rest mesh named " + Stem(in) + ".* in " + a->Get("rest")));
+      if (rest_path.empty())
+        return Fail(
+            InvalidArgument(in + ": no rest mesh named " + Stem(in) + ".* in " + a->Get("rest")));
     }
     std::unique_ptr<ArapProjector> own;
     ArapProjector* projector = shared.get();
@@ -101,7 +106,8 @@ int RunProject(const std::vector<std::string>& argv) {
     }
     MatrixX3d X;
     const ProjectionReport r = projector->Project(inputs->poses[k], &X);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     char line[512];
     std::snprintf(line, sizeof(line),
                   "[%d/%d] %s: %s, energy %.4g -> %.4g, distance to input %.4g (seed %.4g), "
@@ -111,12 +117,21 @@ int RunProject(const std::vector<std::string>& argv) {
                   r.search_steps, r.seconds, elapsed / (k + 1) * (n - k - 1));
     std::cout << line << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << std::endl;
     switch (r.outcome) {
-      case ProjectionOutcome::kProjected: ++projected; break;
-      case ProjectionOutcome::kAlreadyFeasible: ++feasible; break;
-      case ProjectionOutcome::kRejected: ++rejected; continue;
-      case ProjectionOutcome::kFailed: ++failed; continue;
+      case ProjectionOutcome::kProjected:
+        ++projected;
+        break;
+      case ProjectionOutcome::kAlreadyFeasible:
+        ++feasible;
+        break;
+      case ProjectionOutcome::kRejected:
+        ++rejected;
+        continue;
+      case ProjectionOutcome::kFailed:
+        ++failed;
+        continue;
     }
-    const std::string out = many ? (fs::path(a->Get("out")) / (Stem(in) + ".obj")).string() : a->Get("out");
+    const std::string out =
+        many ? (fs::path(a->Get("out")) / (Stem(in) + ".obj")).string() : a->Get("out");
     Status st = WriteMesh(out, Mesh{X, inputs->F});
     if (!st.ok()) return Fail(st);
   }
@@ -127,7 +142,8 @@ int RunProject(const std::vector<std::string>& argv) {
 }
 
 int RunDecimate(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv, {"data", "vertices", "out", "max-normal-deviation"}, {"triangulate"});
+  Result<Args> a =
+      Args::Parse(argv, {"data", "vertices", "out", "max-normal-deviation"}, {"triangulate"});
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"data", "vertices", "out"})
     if (!a->Has(req))
@@ -148,9 +164,10 @@ int RunDecimate(const std::vector<std::string>& argv) {
   const auto t0 = std::chrono::steady_clock::now();
   Result<Decimation> d = DecimateKeepingVertices(ds->mesh(0), o);
   if (!d.ok()) return Fail(Status(d.status().code(), ds->files[0] + ": " + d.status().message()));
-  std::cout << "decimated " << ds->files[0] << ": " << ds->num_vertices() << " -> " << d->low.V.rows()
-            << " vertices, " << d->low.F.rows() << " faces in "
-            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+  std::cout << "decimated " << ds->files[0] << ": " << ds->num_vertices() << " -> "
+            << d->low.V.rows() << " vertices, " << d->low.F.rows() << " faces in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+            << " s\n";
   const std::string out = a->Get("out");
   Status st = MakeDir(out);
   if (!st.ok()) return Fail(st);
@@ -166,12 +183,14 @@ int RunDecimate(const std::vector<std::string>& argv) {
 }
 
 int RunTransfer(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv, {"rest", "map", "input", "out", "tol", "max-iters", "weights"}, {});
+  Result<Args> a =
+      Args::Parse(argv, {"rest", "map", "input", "out", "tol", "max-iters", "weights"}, {});
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"rest", "map", "input", "out"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(std::string("glass transfer: missing --") + req +
-                                  "\nusage: glass transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR"));
+      return Fail(InvalidArgument(
+          std::string("glass transfer: missing --") + req +
+          "\nusage: glass transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR"));
   TransferOptions o;
   Result<double> tol = a->GetDouble("tol", o.tolerance);
   if (!tol.ok()) return Fail(tol.status());
@@ -187,18 +206,22 @@ int RunTransfer(const std::vector<std::string>& argv) {
   if (!map.ok()) return Fail(map.status());
   for (int v : *map)
     if (v >= rest->V.rows())
-      return Fail(InvalidArgument(a->Get("map") + ": vertex " + std::to_string(v) + " out of range for " +
-                                  a->Get("rest") + " (" + std::to_string(rest->V.rows()) + " vertices)"));
+      return Fail(InvalidArgument(a->Get("map") + ": vertex " + std::to_string(v) +
+                                  " out of range for " + a->Get("rest") + " (" +
+                                  std::to_string(rest->V.rows()) + " vertices)"));
   Result<Dataset> inputs = Inputs(a->Get("input"));
   if (!inputs.ok()) return Fail(inputs.status());
   if (inputs->num_vertices() != static_cast<int>(map->size()))
     return Fail(InvalidArgument(inputs->files[0] + ": " + std::to_string(inputs->num_vertices()) +
-                                " vertices, but " + a->Get("map") + " maps " + std::to_string(map->size())));
+                                " vertices, but " + a->Get("map") + " maps " +
+                                std::to_string(map->size())));
   const auto t0 = std::chrono::steady_clock::now();
   Result<HighResTransfer> tr = HighResTransfer::Create(*rest, *map, inputs->F, *w);
   if (!tr.ok()) return Fail(tr.status());
-  std::cout << "factorised " << rest->V.rows() << "-vertex rest with " << map->size() << " constraints in "
-            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() << " s\n";
+  std::cout << "factorised " << rest->V.rows() << "-vertex rest with " << map->size()
+            << " constraints in "
+            << std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()
+            << " s\n";
   Status st = MakeDir(a->Get("out"));
   if (!st.ok()) return Fail(st);
   const int n = inputs->num_poses();
@@ -211,10 +234,12 @@ int RunTransfer(const std::vector<std::string>& argv) {
     const std::string out = (fs::path(a->Get("out")) / (Stem(inputs->files[k]) + ".obj")).string();
     st = WriteMesh(out, Mesh{high, rest->F});
     if (!st.ok()) return Fail(st);
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double elapsed =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     char line[256];
-    std::snprintf(line, sizeof(line), "[%d/%d] %s: %d iterations, relative energy %.4g, %.3f s, ETA %.0f s",
-                  k + 1, n, fs::path(out).filename().c_str(), r.iterations, r.relative_energy, r.seconds,
+    std::snprintf(line, sizeof(line),
+                  "[%d/%d] %s: %d iterations, relative energy %.4g, %.3f s, ETA %.0f s", k + 1, n,
+                  fs::path(out).filename().c_str(), r.iterations, r.relative_energy, r.seconds,
                   elapsed / (k + 1) * (n - k - 1));
     std::cout << line << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << std::endl;
   }

@@ -8,7 +8,6 @@
 #include <OpenMesh/Tools/Decimater/DecimaterT.hh>
 #include <OpenMesh/Tools/Decimater/ModNormalFlippingT.hh>
 #include <OpenMesh/Tools/Decimater/ModQuadricT.hh>
-
 #include <algorithm>
 #include <iostream>
 #include <numeric>
@@ -38,7 +37,8 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
                            " vertices is not below the mesh's " + std::to_string(n));
   OMesh om;
   std::vector<OMesh::VertexHandle> vh(n);
-  for (int i = 0; i < n; ++i) vh[i] = om.add_vertex(OMesh::Point(mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2)));
+  for (int i = 0; i < n; ++i)
+    vh[i] = om.add_vertex(OMesh::Point(mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2)));
   int rejected = 0, first = -1;
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     // OpenMesh prints a line per rejected face; the count below is what the caller needs.
@@ -50,9 +50,10 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
     }
   }
   if (rejected > 0)
-    return InvalidArgument("decimation: mesh is not a manifold triangulation: " +
-                           std::to_string(rejected) + " face(s) rejected by OpenMesh (first: face " +
-                           std::to_string(first) + "), so it cannot be decimated");
+    return InvalidArgument(
+        "decimation: mesh is not a manifold triangulation: " + std::to_string(rejected) +
+        " face(s) rejected by OpenMesh (first: face " + std::to_string(first) +
+        "), so it cannot be decimated");
   OpenMesh::VPropHandleT<int> original;
   om.add_property(original);
   for (int i = 0; i < n; ++i) om.property(original, vh[i]) = i;
@@ -66,7 +67,8 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
   decimater.add(flipping);
   decimater.module(quadric).unset_max_err();
   decimater.module(flipping).set_max_normal_deviation(options.max_normal_deviation_deg);
-  if (!decimater.initialize()) return InvalidArgument("decimation: OpenMesh decimater failed to initialise");
+  if (!decimater.initialize())
+    return InvalidArgument("decimation: OpenMesh decimater failed to initialise");
   decimater.decimate_to(static_cast<size_t>(options.target_vertices));
   om.garbage_collection();
   const int reached = static_cast<int>(om.n_vertices());
@@ -121,7 +123,8 @@ MatrixX3d RestrictToSubset(const MatrixX3d& pose, const std::vector<int>& to_ori
 }
 
 Status WriteIndexMap(const std::string& path, const std::vector<int>& to_original) {
-  std::string s = "# glass decimation map: line k (after this header) = original index of low-res vertex k\n";
+  std::string s =
+      "# glass decimation map: line k (after this header) = original index of low-res vertex k\n";
   for (int v : to_original) s += std::to_string(v) + "\n";
   return WriteFileAtomic(path, s);
 }

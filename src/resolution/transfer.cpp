@@ -2,7 +2,8 @@
 
 namespace glass {
 
-Result<HighResTransfer> HighResTransfer::Create(const Mesh& rest, const std::vector<int>& to_original,
+Result<HighResTransfer> HighResTransfer::Create(const Mesh& rest,
+                                                const std::vector<int>& to_original,
                                                 const MatrixX3i& low_faces, WeightType weights) {
   if (to_original.empty()) return InvalidArgument("transfer: empty index map");
   Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(rest.V, rest.F, to_original, weights);

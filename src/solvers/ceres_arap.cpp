@@ -63,9 +63,9 @@ class ArapEdgeCost : public ceres::SizedCostFunction<3, 3, 3, 4> {
       Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>> Jq(J[2]);
       Eigen::Matrix3d vx;
       vx << 0, -v_(2), v_(1), v_(2), 0, -v_(0), -v_(1), v_(0), 0;
-      const Eigen::Matrix3d du = -2.0 * w * vx + 2.0 * (u * v_.transpose() +
-                                                         u.dot(v_) * Eigen::Matrix3d::Identity() -
-                                                         2.0 * v_ * u.transpose());
+      const Eigen::Matrix3d du =
+          -2.0 * w * vx + 2.0 * (u * v_.transpose() + u.dot(v_) * Eigen::Matrix3d::Identity() -
+                                 2.0 * v_ * u.transpose());
       Jq.col(0) = -s * 2.0 * uv;
       Jq.rightCols<3>() = -s * du;
     }
@@ -115,7 +115,7 @@ struct CeresArapSolver::Impl {
   std::unique_ptr<ArapEnergy> energy;
   std::unique_ptr<LocalGlobalSolver> warmup;  // constrained form only
   std::vector<int> fixed;
-  MatrixX3d x;                                  // positions, row-major: vertex i at x.data()+3i
+  MatrixX3d x;  // positions, row-major: vertex i at x.data()+3i
   Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> q;  // (w, x, y, z) per vertex
   MatrixX3d anchor;
   double scale = 1.0;  // √μ on the edge residuals
@@ -190,8 +190,8 @@ struct CeresArapSolver::Impl {
     so.function_tolerance = options.function_tolerance;
     so.gradient_tolerance = 1e-14;
     so.parameter_tolerance = 1e-12;
-    so.num_threads = options.threads > 0 ? options.threads
-                                         : std::max(1u, std::thread::hardware_concurrency());
+    so.num_threads =
+        options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
     if (options.linear == CeresArapOptions::Linear::kIterativeSchur) so.num_threads = 1;
     so.logging_type = ceres::SILENT;
     if (options.linear != CeresArapOptions::Linear::kSparseNormalCholesky) {
@@ -201,7 +201,8 @@ struct CeresArapSolver::Impl {
       const int n = energy->num_vertices();
       for (int i = 0; i < n; ++i) {
         if (has_rotation[i]) ordering->AddElementToGroup(q.data() + 4 * i, 0);
-        if (problem.HasParameterBlock(x.data() + 3 * i)) ordering->AddElementToGroup(x.data() + 3 * i, 1);
+        if (problem.HasParameterBlock(x.data() + 3 * i))
+          ordering->AddElementToGroup(x.data() + 3 * i, 1);
       }
       so.linear_solver_ordering = ordering;
     }
@@ -231,8 +232,7 @@ CeresArapSolver& CeresArapSolver::operator=(CeresArapSolver&&) noexcept = defaul
 CeresArapSolver::~CeresArapSolver() = default;
 
 Result<CeresArapSolver> CeresArapSolver::Create(const MatrixX3d& V, const MatrixX3i& F,
-                                                const std::vector<int>& fixed,
-                                                WeightType weights) {
+                                                const std::vector<int>& fixed, WeightType weights) {
   Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(V, F, fixed, weights);
   if (!lg.ok()) return lg.status();
   CeresArapSolver s;
@@ -322,7 +322,9 @@ EdgeResidualCheck EvaluateEdgeResidual(bool autodiff, double weight, const doubl
   // "relative error 1.5"), so judge by the absolute difference against the Jacobian's scale.
   double worst = 0, scale = 0;
   for (size_t b = 0; b < results.local_jacobians.size(); ++b) {
-    worst = std::max(worst, (results.local_jacobians[b] - results.local_numeric_jacobians[b]).cwiseAbs().maxCoeff());
+    worst = std::max(
+        worst,
+        (results.local_jacobians[b] - results.local_numeric_jacobians[b]).cwiseAbs().maxCoeff());
     scale = std::max(scale, results.local_jacobians[b].cwiseAbs().maxCoeff());
   }
   out.gradient_checker_error = worst / std::max(scale, 1e-300);

@@ -5,8 +5,8 @@
 // ARAP's. No Ceres type appears in this header.
 //
 // Constrained form: fixed vertices' position blocks are held constant. Proximal form (the
-// projection of projection.h): minimise ‖X − A‖² + μ E(X | V) with one extra residual block x_i − a_i
-// per vertex and s = √μ on the edge blocks; the proximity term removes the rigid-motion gauge.
+// projection of projection.h): minimise ‖X − A‖² + μ E(X | V) with one extra residual block x_i −
+// a_i per vertex and s = √μ on the edge blocks; the proximity term removes the rigid-motion gauge.
 #pragma once
 
 #include <memory>
@@ -31,9 +31,12 @@ struct CeresArapOptions {
   // bench_resolution). It always runs single-threaded: with 2 threads Ceres 2.1 twice aborted the
   // process inside it (a garbage parameter state failing its PlusJacobian check, not reproducible
   // on demand).
-  enum class Linear { kSparseSchur, kSparseNormalCholesky, kIterativeSchur } linear =
-      Linear::kIterativeSchur;
-  int max_iterations = 50;          // LM iterations; reaching the cap is kNoConvergence
+  enum class Linear {
+    kSparseSchur,
+    kSparseNormalCholesky,
+    kIterativeSchur
+  } linear = Linear::kIterativeSchur;
+  int max_iterations = 50;           // LM iterations; reaching the cap is kNoConvergence
   double function_tolerance = 1e-8;  // Ceres' relative cost change stop
   // Anderson-accelerated local-global iterations first (at most this many, to a relative energy
   // change of warmup_tolerance). Measured on the bent tube: an LM iteration costs ~0.4 s (the

@@ -97,7 +97,8 @@ struct ArapProjector::Impl {
     *X = u;
     *iterations += rep.iterations;
     if (!rep.status.ok()) return rep.status;
-    if (!converged) return Status(StatusCode::kNoConvergence, "projection: local-global did not converge");
+    if (!converged)
+      return Status(StatusCode::kNoConvergence, "projection: local-global did not converge");
     return Status::Ok();
   }
 
@@ -234,8 +235,8 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
   *X = candidate;
   if (candidate.rows() != s.energy->num_vertices() || !candidate.allFinite()) {
     rep.status = InvalidArgument("projection: candidate has " + std::to_string(candidate.rows()) +
-                                 " vertices (seed has " +
-                                 std::to_string(s.energy->num_vertices()) + ") or non-finite values");
+                                 " vertices (seed has " + std::to_string(s.energy->num_vertices()) +
+                                 ") or non-finite values");
     return finish();
   }
   rep.energy_before = s.energy->RelativeValue(candidate);
@@ -304,9 +305,9 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
   *X = best;
   rep.outcome = ProjectionOutcome::kProjected;
   if (best_err >= o.relative_accuracy)
-    rep.status = Status(StatusCode::kNoConvergence,
-                        "projection: E_rel within " + std::to_string(best_err) +
-                            " of τ, not " + std::to_string(o.relative_accuracy));
+    rep.status =
+        Status(StatusCode::kNoConvergence, "projection: E_rel within " + std::to_string(best_err) +
+                                               " of τ, not " + std::to_string(o.relative_accuracy));
   return finish();
 }
 

@@ -23,20 +23,21 @@ namespace glass {
 enum class ProjectionSolver {
   kNewton,       // Newton on 2I + μ∇²E (exact where PD, else |λ|-modified per vertex)
   kLocalGlobal,  // (I + 2μL) X = W* + μ b(R), Anderson-accelerated: the default, measured fastest
-  kCeres,        // Ceres LM: proximity residuals and √μ-scaled ARAP edge residuals in one problem
+  kCeres,  // Ceres LM: proximity residuals and √μ-scaled ARAP edge residuals in one problem
 };
-Result<ProjectionSolver> ProjectionSolverFromName(const std::string& name);  // newton|local-global|ceres
+Result<ProjectionSolver> ProjectionSolverFromName(
+    const std::string& name);  // newton|local-global|ceres
 const char* ProjectionSolverName(ProjectionSolver s);
 
 struct ProjectionOptions {
-  double tolerance = 1e-5;          // τ on the relative energy (the paper's 1e-5)
-  double reject_threshold = 1e-3;   // candidates with E_rel(W*) above this are rejected (authors')
+  double tolerance = 1e-5;         // τ on the relative energy (the paper's 1e-5)
+  double reject_threshold = 1e-3;  // candidates with E_rel(W*) above this are rejected (authors')
   // Stop the μ search once τ(1 − relative_accuracy) ≤ E_rel ≤ τ.
   double relative_accuracy = 1e-3;
   ProjectionSolver solver = ProjectionSolver::kLocalGlobal;
-  bool ceres_autodiff = false;      // kCeres: autodiff instead of analytic edge Jacobians
+  bool ceres_autodiff = false;  // kCeres: autodiff instead of analytic edge Jacobians
   WeightType weights = WeightType::kCotangentClamped;
-  int max_search_steps = 60;        // μ evaluations (bracketing + secant)
+  int max_search_steps = 60;  // μ evaluations (bracketing + secant)
 };
 
 enum class ProjectionOutcome {
