@@ -2,8 +2,14 @@
 
 #include <charconv>
 #include <cmath>
+#include <iostream>
 
 namespace glass::cli {
+
+int Fail(const Status& s) {
+  std::cerr << "glass: " << s.message() << "\n";
+  return s.code() == StatusCode::kInvalidArgument ? 2 : 1;
+}
 
 Result<Args> Args::Parse(const std::vector<std::string>& argv, const std::set<std::string>& options,
                          const std::set<std::string>& flags) {

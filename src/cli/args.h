@@ -33,4 +33,7 @@ class Args {
   std::set<std::string> flags_;
 };
 
+// Prints "glass: <message>" to stderr; returns 2 for invalid arguments (usage), 1 otherwise.
+int Fail(const Status& s);
+
 }  // namespace glass::cli

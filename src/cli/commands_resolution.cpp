@@ -19,11 +19,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-int Fail(const Status& s) {
-  std::cerr << "glass: " << s.message() << "\n";
-  return s.code() == StatusCode::kInvalidArgument ? 2 : 1;
-}
-
 // Meshes named by `path`: the file itself, or every mesh file of the folder (one topology).
 Result<Dataset> Inputs(const std::string& path) {
   std::error_code ec;

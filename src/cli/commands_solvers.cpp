@@ -16,11 +16,6 @@ namespace glass::cli {
 
 namespace {
 
-int Fail(const Status& s) {
-  std::cerr << "glass: " << s.message() << "\n";
-  return s.code() == StatusCode::kInvalidArgument ? 2 : 1;
-}
-
 std::string Num(double v) {
   char buf[40];
   std::snprintf(buf, sizeof(buf), "%.17g", v);

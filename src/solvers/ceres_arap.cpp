@@ -8,6 +8,8 @@
 #include <chrono>
 #include <thread>
 
+#include "solvers/constraints.h"
+
 namespace glass {
 
 namespace {
@@ -258,14 +260,8 @@ SolveReport CeresArapSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   SolveReport rep;
   Impl& s = *impl_;
   const int n = s.energy->num_vertices();
-  if (X->rows() != n) {
-    rep.status = InvalidArgument("initial guess has " + std::to_string(X->rows()) +
-                                 " rows, mesh has " + std::to_string(n) + " vertices");
-    return rep;
-  }
-  rep.status = ValidateConstraints(n, s.fixed, &targets);
+  rep.status = ApplyConstraints(s.fixed, targets, X, n);
   if (!rep.status.ok()) return rep;
-  for (size_t k = 0; k < s.fixed.size(); ++k) X->row(s.fixed[k]) = targets.row(k);
   if (options.local_global_warmup > 0) {
     LocalGlobalOptions lgo;
     lgo.anderson_depth = 5;

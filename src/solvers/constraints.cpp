@@ -23,6 +23,17 @@ Status ValidateConstraints(int num_vertices, const std::vector<int>& fixed,
   return Status::Ok();
 }
 
+Status ApplyConstraints(const std::vector<int>& fixed, const MatrixX3d& targets, MatrixX3d* X,
+                        int num_vertices) {
+  if (X->rows() != num_vertices)
+    return InvalidArgument("initial guess has " + std::to_string(X->rows()) + " rows, mesh has " +
+                           std::to_string(num_vertices) + " vertices");
+  GLASS_RETURN_IF_ERROR(ValidateConstraints(num_vertices, fixed, &targets));
+  if (!X->allFinite()) return InvalidArgument("initial guess contains NaN or Inf");
+  for (size_t k = 0; k < fixed.size(); ++k) X->row(fixed[k]) = targets.row(k);
+  return Status::Ok();
+}
+
 ConstraintSet ConstraintSet::Build(const MeshTopology& topo, const std::vector<int>& fixed) {
   const int n = topo.num_vertices;
   ConstraintSet s;

@@ -13,6 +13,11 @@ namespace glass {
 Status ValidateConstraints(int num_vertices, const std::vector<int>& fixed,
                            const MatrixX3d* targets);
 
+// Checks an initial guess X (#V×3, finite) and the targets against `fixed`, then writes the
+// targets into X's fixed rows: the common start of every constrained solve.
+Status ApplyConstraints(const std::vector<int>& fixed, const MatrixX3d& targets, MatrixX3d* X,
+                        int num_vertices);
+
 // The split of vertices into constrained and free ones. A connected component with no fixed
 // vertex gets its first vertex pinned (a "gauge" vertex, held where the initial guess puts it):
 // ARAP is invariant to translating a component, so this removes the null space without changing

@@ -121,17 +121,8 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   SolveReport rep;
   const ArapEnergy& E = *energy_;
   const int n = E.num_vertices();
-  if (X->rows() != n || X->cols() != 3) {
-    rep.status = InvalidArgument("initial guess has " + std::to_string(X->rows()) +
-                                 " rows, mesh has " + std::to_string(n) + " vertices");
-    return rep;
-  }
-  rep.status = ValidateConstraints(n, cons_.fixed, &targets);
-  if (rep.status.ok() && !X->allFinite())
-    rep.status = InvalidArgument("initial guess contains NaN or Inf");
+  rep.status = ApplyConstraints(cons_.fixed, targets, X, n);
   if (!rep.status.ok()) return rep;
-
-  for (size_t k = 0; k < cons_.fixed.size(); ++k) X->row(cons_.fixed[k]) = targets.row(k);
   Eigen::MatrixXd xc(cons_.constrained.size(), 3);
   for (size_t k = 0; k < cons_.constrained.size(); ++k) xc.row(k) = X->row(cons_.constrained[k]);
   rhs_constant_ = -(A_fc_ * xc);
