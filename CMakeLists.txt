@@ -35,6 +35,11 @@ if(GLASS_NATIVE)
   add_compile_options(-march=native)
 endif()
 if(GLASS_SANITIZE)
+  # Under ASan, Eigen switches to its own aligned malloc (handmade offsets), while Debian's Ceres
+  # was built with plain malloc: Eigen objects allocated inside libceres and freed in glass (e.g.
+  # ceres::GradientChecker::ProbeResults) would be freed with the wrong scheme. Keep the
+  # library's ABI; x86-64 malloc, ASan's included, returns 16-byte-aligned blocks.
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
