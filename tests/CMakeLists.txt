@@ -31,3 +31,7 @@ foreach(t ${GLASS_TESTS})
   gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 endforeach()
 add_dependencies(test_cli glass)
+
+add_executable(test_arap_hessian_torch test_arap_hessian_torch.cpp)
+target_link_libraries(test_arap_hessian_torch PRIVATE glass_test_util glass_vae GTest::gtest_main)
+gtest_discover_tests(test_arap_hessian_torch DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

@@ -1,0 +1,46 @@
+// The rest-pose ARAP Hessian as a differentiable torch computation (ARAPReg; GLASS Sec. 3.2 and
+// eq. 5): at a pose X taken as the rest pose,
+//   H(X) = 2 (L − B C⁻¹ Bᵀ),   the exact Hessian of E(· | X) at X (solvers/arap_energy.h),
+// with uᵀ L u = Σ_i Σ_j w_ij ‖u_i − u_j‖², B the cross-product coupling of positions and per-vertex
+// rotations, C_i = Σ_j w_ij (‖e_ij‖² I − e_ij e_ijᵀ). H is never formed: Apply multiplies it with a
+// stack of displacement fields (e.g. the decoder Jacobian's K columns), differentiably in X.
+// Tensors are double or float, on any device; shapes are (N, 3) for poses, (N, 3, K) for fields.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "common/mesh.h"
+#include "solvers/geometry.h"
+
+namespace glass {
+
+class TorchArapHessian {
+ public:
+  // F #F×3 faces of the fixed topology with N vertices; weights as in ArapEnergy (clamped
+  // cotangent by default, recomputed from X on every call).
+  TorchArapHessian(const MatrixX3i& F, int num_vertices,
+                   WeightType weights = WeightType::kCotangentClamped);
+
+  // Directed edge weights w_ij at pose X (N, 3), one per one-ring slot (CSR order of
+  // BuildTopology): shape (2#E).
+  torch::Tensor SlotWeights(const torch::Tensor& X) const;
+
+  // H(X) U for U (N, 3, K): (N, 3, K).
+  torch::Tensor Apply(const torch::Tensor& X, const torch::Tensor& U) const;
+
+  // The latent Hessian H̄ = Jᵀ H(X) J for J (N, 3, K): (K, K), symmetric PSD up to round-off.
+  torch::Tensor LatentHessian(const torch::Tensor& X, const torch::Tensor& J) const;
+
+  int num_vertices() const { return num_vertices_; }
+
+ private:
+  int num_vertices_;
+  WeightType weights_;
+  torch::Tensor slot_i_, slot_j_;  // (S) int64: slot k is the directed edge i → j
+  // Per face corner c of face f (opposite edge (b, d)): the slots b→d and d→b it weighs
+  // (cotangent), or a→b and a→d (mean value); -1 where absent.
+  torch::Tensor corner_a_, corner_b_, corner_d_;  // (3#F) vertex ids
+  torch::Tensor corner_slot1_, corner_slot2_;     // (3#F) slot ids
+};
+
+}  // namespace glass
