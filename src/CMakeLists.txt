@@ -30,5 +30,5 @@ add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/commands_resoluti
 target_link_libraries(glass PRIVATE glass_core)
 
 # glass_vae: the LibTorch half (issue 4, in progress): differentiable ARAP Hessian so far.
-add_library(glass_vae vae/arap_hessian_torch.cpp)
+add_library(glass_vae vae/arap_hessian_torch.cpp vae/model.cpp)
 target_link_libraries(glass_vae PUBLIC glass_core torch)

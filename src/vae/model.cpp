@@ -1,0 +1,80 @@
+#include "vae/model.h"
+
+namespace glass {
+
+VaeImpl::VaeImpl(const VaeOptions& o) : options_(o) {
+  const int64_t n3 = 3 * o.num_vertices, K = o.latent_dim;
+  int64_t features = 0;
+  if (o.architecture == VaeArchitecture::kFlat) {
+    encoder_ = torch::nn::Sequential();
+    int64_t in = n3;
+    for (int64_t h : o.encoder_hidden) {
+      encoder_->push_back(torch::nn::Linear(in, h));
+      encoder_->push_back(torch::nn::ReLU());
+      in = h;
+    }
+    features = in;
+    register_module("encoder", encoder_);
+  } else {
+    // Per-point shared MLP with batch normalisation, as in the authors' release.
+    point_encoder_ = torch::nn::Sequential(
+        torch::nn::Linear(3, 256), torch::nn::BatchNorm1d(256), torch::nn::ReLU(),
+        torch::nn::Linear(256, 512), torch::nn::BatchNorm1d(512), torch::nn::ReLU(),
+        torch::nn::Linear(512, K), torch::nn::BatchNorm1d(K), torch::nn::ReLU());
+    pool_fc_ = torch::nn::Linear(K, K);
+    features = K;
+    register_module("point_encoder", point_encoder_);
+    register_module("pool_fc", pool_fc_);
+  }
+  mean_head_ = register_module("mean_head", torch::nn::Linear(features, K));
+  log_std_head_ = register_module("log_std_head", torch::nn::Linear(features, K));
+  int64_t in = K;
+  std::vector<int64_t> widths = o.decoder_hidden;
+  widths.push_back(n3);
+  for (size_t l = 0; l < widths.size(); ++l) {
+    decoder_.push_back(
+        register_module("decoder" + std::to_string(l), torch::nn::Linear(in, widths[l])));
+    in = widths[l];
+  }
+}
+
+VaeEncoding VaeImpl::Encode(const torch::Tensor& x) {
+  const int64_t B = x.size(0);
+  torch::Tensor f;
+  if (options_.architecture == VaeArchitecture::kFlat) {
+    f = encoder_->forward(x.reshape({B, -1}));
+  } else {
+    // BatchNorm1d over all points of the batch: (B·N, C).
+    const torch::Tensor p = point_encoder_->forward(x.reshape({-1, 3}));
+    f = pool_fc_->forward(std::get<0>(p.reshape({B, options_.num_vertices, -1}).max(1)));
+  }
+  return {mean_head_->forward(f), log_std_head_->forward(f)};
+}
+
+torch::Tensor VaeImpl::Decode(const torch::Tensor& z) {
+  torch::Tensor h = z;
+  for (size_t l = 0; l < decoder_.size(); ++l) {
+    h = decoder_[l]->forward(h);
+    if (l + 1 < decoder_.size()) h = torch::relu(h);
+  }
+  return h.reshape({z.size(0), options_.num_vertices, 3});
+}
+
+torch::Tensor VaeImpl::DecoderJacobian(const torch::Tensor& z) {
+  // J_l = W_l diag(mask_{l−1}) J_{l−1}, starting from J_0 = I (B, K, K).
+  const int64_t B = z.size(0), K = z.size(1);
+  torch::Tensor h = z;
+  torch::Tensor J = torch::eye(K, z.options()).expand({B, K, K});
+  for (size_t l = 0; l < decoder_.size(); ++l) {
+    const torch::Tensor a = decoder_[l]->forward(h);
+    J = torch::matmul(decoder_[l]->weight, J);  // (B, out, K)
+    if (l + 1 < decoder_.size()) {
+      const torch::Tensor mask = (a > 0).to(z.scalar_type());
+      J = J * mask.unsqueeze(2);
+      h = torch::relu(a);
+    }
+  }
+  return J.reshape({B, options_.num_vertices, 3, K});
+}
+
+}  // namespace glass
