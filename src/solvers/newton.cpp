@@ -48,9 +48,12 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   if (!rep.status.ok()) return rep;
 
   // Anderson-accelerated local-global steps; returns false on a hard failure (in rep.status).
+  // Burst length doubles after every indefinite exact Hessian (reset when one factorises), so
+  // far from the minimum the expensive failed factorisations stay a small share of the time.
+  int burst_length = options.local_global_burst;
   auto burst = [&](double tolerance) {
     LocalGlobalOptions lgo;
-    lgo.max_iterations = options.local_global_burst;
+    lgo.max_iterations = burst_length;
     lgo.tolerance = tolerance;
     lgo.anderson_depth = 5;
     const SolveReport r = local_global_->Solve(targets, X, lgo);
@@ -82,12 +85,14 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
         break;
       case NewtonOptions::Hessian::kHybrid:
         st = FactorHessian(*X, PsdMode::kNone, false);
+        if (st.ok()) burst_length = options.local_global_burst;
         if (st.code() == StatusCode::kNotPositiveDefinite) {
           if (options.local_global_burst > 0) {
             // A full burst (its tolerance is ~0): local-global's own stopping test reads a slow
             // linear phase as convergence, which says nothing about the distance to the minimum.
             const double before = energy;
             if (!burst(1e-15)) return rep;
+            burst_length = std::min(2 * burst_length, 100 * options.local_global_burst);
             energy = E.Gradient(*X, &grad);
             if (options.record_energies) rep.energies.push_back(energy);
             // Progress: try the exact Hessian again. Stalled: a PSD-modified step below.
