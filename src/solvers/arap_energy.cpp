@@ -86,21 +86,17 @@ double ArapEnergy::Value(const MatrixX3d& X, Rotations* R, bool warm_start) cons
 
 double ArapEnergy::Gradient(const MatrixX3d& X, MatrixX3d* grad) const {
   Rotations R;
-  FitRotations(X, &R);
+  const double e = Value(X, &R);
   const int n = topo_.num_vertices;
   grad->resize(n, 3);
 #pragma omp parallel for schedule(static)
   for (int i = 0; i < n; ++i) {
-    Eigen::Vector3d g = Eigen::Vector3d::Zero();
-    for (int k = topo_.ring_offsets[i]; k < topo_.ring_offsets[i + 1]; ++k) {
-      const int j = topo_.ring[k];
-      const Eigen::Vector3d x = (X.row(i) - X.row(j)).transpose();
-      const Eigen::Vector3d v = slot_v_.row(k).transpose();
-      g += (slot_w_[k] + slot_wr_[k]) * x - (slot_w_[k] * R[i] + slot_wr_[k] * R[j]) * v;
-    }
-    grad->row(i) = 2.0 * g.transpose();
+    Eigen::Vector3d lx = Eigen::Vector3d::Zero();
+    for (int k = topo_.ring_offsets[i]; k < topo_.ring_offsets[i + 1]; ++k)
+      lx += (slot_w_[k] + slot_wr_[k]) * (X.row(i) - X.row(topo_.ring[k])).transpose();
+    grad->row(i) = 2.0 * (lx - GlobalStepRhs(R, i)).transpose();
   }
-  return EnergyWithRotations(X, R);
+  return e;
 }
 
 namespace {

@@ -91,6 +91,16 @@ class ArapEnergy {
   // #V×3: row i is Σ_j w_ij (v_i − v_j), constant per rest pose (the R_i term of the global step).
   const MatrixX3d& ring_rest_sum() const { return ring_sum_; }
 
+  // The global step's right-hand side at vertex i for rotations R (#V):
+  // b_i = Σ_j (w_ij R_i + w_ji R_j)(v_i − v_j), so that ∂E/∂x_i = 2[Σ_j (w_ij + w_ji)(x_i − x_j) −
+  // b_i].
+  Eigen::Vector3d GlobalStepRhs(const Rotations& R, int i) const {
+    Eigen::Vector3d b = R[i] * ring_sum_.row(i).transpose();
+    for (int k = topo_.ring_offsets[i]; k < topo_.ring_offsets[i + 1]; ++k)
+      b.noalias() += slot_wr_[k] * (R[topo_.ring[k]] * slot_v_.row(k).transpose());
+    return b;
+  }
+
  private:
   MatrixX3d V_;
   MeshTopology topo_;

@@ -56,19 +56,12 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
 
 Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free) {
   const ArapEnergy& E = *energy_;
-  const MeshTopology& t = E.topology();
-  const auto& wr = E.slot_weight_reverse();
-  const MatrixX3d& v = E.slot_rest();
   const int nf = static_cast<int>(cons_.free.size());
   Eigen::MatrixXd b = rhs_constant_;
 #pragma omp parallel for schedule(static)
   for (int r = 0; r < nf; ++r) {
     const int i = cons_.free[r];
-    // b_i = Σ_j (w_ij R_i + w_ji R_j)(v_i − v_j), with the R_i part precomputed up to R_i.
-    Eigen::Vector3d bi = R[i] * E.ring_rest_sum().row(i).transpose();
-    for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k)
-      bi.noalias() += wr[k] * (R[t.ring[k]] * v.row(k).transpose());
-    b.row(r) += bi.transpose();
+    b.row(r) += E.GlobalStepRhs(R, i).transpose();
   }
   return cholesky_->Solve(b, free);
 }

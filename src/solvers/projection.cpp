@@ -66,9 +66,6 @@ struct ArapProjector::Impl {
     Eigen::SparseMatrix<double> M = mu * A;
     for (int k = 0; k < n; ++k) M.coeffRef(k, k) += 1.0;
     GLASS_RETURN_IF_ERROR(lg_cholesky.Factorize(M));
-    const MeshTopology& t = energy->topology();
-    const auto& wr = energy->slot_weight_reverse();
-    const MatrixX3d& v = energy->slot_rest();
     ArapEnergy::Rotations R;
     double e = 0;
     Eigen::MatrixXd u = *X;
@@ -81,10 +78,7 @@ struct ArapProjector::Impl {
       Eigen::MatrixXd b(n, 3);
 #pragma omp parallel for schedule(static)
       for (int i = 0; i < n; ++i) {
-        Eigen::Vector3d bi = R[i] * energy->ring_rest_sum().row(i).transpose();
-        for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k)
-          bi.noalias() += wr[k] * (R[t.ring[k]] * v.row(k).transpose());
-        b.row(i) = C.row(i) + mu * bi.transpose();
+        b.row(i) = C.row(i) + mu * energy->GlobalStepRhs(R, i).transpose();
       }
       return lg_cholesky.Solve(b, g);
     };
