@@ -19,6 +19,7 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Ceres 2.1 REQUIRED)  # also brings SuiteSparse::CHOLMOD (SuiteSparse 5.12)
 find_package(OpenMesh REQUIRED)
 find_package(OpenMP REQUIRED)
+find_package(nlohmann_json 3.10 REQUIRED)
 # LibTorch (Debian's libtorch-dev, CPU) is for src/vae; found here so a missing install fails at
 # configure time, not in a later issue's build.
 find_package(Torch REQUIRED)

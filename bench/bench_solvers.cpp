@@ -165,7 +165,9 @@ BENCHMARK(BM_LocalGlobalIteration)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
     ->Iterations(10);
-BENCHMARK(BM_HessianAssembly)->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_HessianAssembly)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_NewtonStep)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_CholeskyFactorizeHessian)
     ->DenseRange(0, 3)

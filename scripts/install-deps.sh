@@ -7,7 +7,7 @@ PKGS=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsuitesparse-dev libceres-dev libopenmesh-dev libtorch-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  libcgal-demo
+  libcgal-demo nlohmann-json3-dev
 )
 
 missing=()

@@ -2,6 +2,7 @@
 add_library(glass_core
   common/status.cpp
   io/atomic_file.cpp
+  io/config.cpp
   io/dataset.cpp
   io/mesh_io.cpp
   io/normalization.cpp
@@ -24,11 +25,14 @@ add_library(glass_core
 target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(glass_core
   PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools)
+  PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools)
 
-add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp cli/args.cpp)
-target_link_libraries(glass PRIVATE glass_core)
 
-# glass_vae: the LibTorch half (issue 4, in progress): differentiable ARAP Hessian so far.
-add_library(glass_vae vae/arap_hessian_torch.cpp vae/model.cpp)
+# glass_vae: the LibTorch half: differentiable ARAP Hessian, the VAE, its losses and training.
+add_library(glass_vae vae/arap_hessian_torch.cpp vae/model.cpp vae/losses.cpp vae/trainer.cpp
+  vae/shape_vae.cpp)
 target_link_libraries(glass_vae PUBLIC glass_core torch)
+
+add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
+  cli/commands_vae.cpp cli/config.cpp cli/args.cpp)
+target_link_libraries(glass PRIVATE glass_core glass_vae)

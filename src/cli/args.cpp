@@ -2,6 +2,8 @@
 
 #include <charconv>
 #include <cmath>
+#include <cstdio>
+#include <filesystem>
 #include <iostream>
 
 namespace glass::cli {
@@ -77,6 +79,35 @@ Result<std::string> Args::Require(const std::string& name) const {
   auto it = values_.find(name);
   if (it == values_.end()) return InvalidArgument("missing required option --" + name);
   return it->second;
+}
+
+Result<Dataset> Inputs(const std::string& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) return LoadDataset(path);
+  return LoadDatasetFiles({path});
+}
+
+Status MakeDir(const std::string& dir) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) return IoError(dir + ": cannot create folder (" + ec.message() + ")");
+  return Status::Ok();
+}
+
+std::string Stem(const std::string& path) { return std::filesystem::path(path).stem().string(); }
+
+std::string FormatDuration(double seconds) {
+  char buf[32];
+  if (seconds < 60) {
+    std::snprintf(buf, sizeof(buf), "%.1fs", seconds);
+  } else if (seconds < 3600) {
+    const int s = static_cast<int>(seconds + 0.5);
+    std::snprintf(buf, sizeof(buf), "%dm%02ds", s / 60, s % 60);
+  } else {
+    const int m = static_cast<int>(seconds / 60 + 0.5);
+    std::snprintf(buf, sizeof(buf), "%dh%02dm", m / 60, m % 60);
+  }
+  return buf;
 }
 
 }  // namespace glass::cli

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "common/status.h"
+#include "io/dataset.h"
 
 namespace glass::cli {
 
@@ -35,5 +36,14 @@ class Args {
 
 // Prints "glass: <message>" to stderr; returns 2 for invalid arguments (usage), 1 otherwise.
 int Fail(const Status& s);
+
+// Meshes named by `path`: the file itself, or every mesh file of the folder (one topology).
+Result<Dataset> Inputs(const std::string& path);
+// Creates `dir` and its parents; error names the folder.
+Status MakeDir(const std::string& dir);
+// "a/b/pose.obj" → "pose".
+std::string Stem(const std::string& path);
+// "3m12s", "1h02m", "45.2s": durations in progress lines.
+std::string FormatDuration(double seconds);
 
 }  // namespace glass::cli

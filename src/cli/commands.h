@@ -13,5 +13,9 @@ int RunDemo(const std::vector<std::string>& argv);
 int RunProject(const std::vector<std::string>& argv);
 int RunDecimate(const std::vector<std::string>& argv);
 int RunTransfer(const std::vector<std::string>& argv);
+int RunTrain(const std::vector<std::string>& argv);
+int RunSample(const std::vector<std::string>& argv);
+int RunInterpolate(const std::vector<std::string>& argv);
+int RunEncode(const std::vector<std::string>& argv);
 
 }  // namespace glass::cli

@@ -17,26 +17,6 @@ namespace glass::cli {
 
 namespace fs = std::filesystem;
 
-namespace {
-
-// Meshes named by `path`: the file itself, or every mesh file of the folder (one topology).
-Result<Dataset> Inputs(const std::string& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) return LoadDataset(path);
-  return LoadDatasetFiles({path});
-}
-
-Status MakeDir(const std::string& dir) {
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  if (ec) return IoError(dir + ": cannot create folder (" + ec.message() + ")");
-  return Status::Ok();
-}
-
-std::string Stem(const std::string& path) { return fs::path(path).stem().string(); }
-
-}  // namespace
-
 int RunProject(const std::vector<std::string>& argv) {
   Result<Args> a =
       Args::Parse(argv, {"rest", "input", "out", "solver", "tol", "reject", "weights"}, {});

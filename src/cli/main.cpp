@@ -25,9 +25,22 @@ commands:
                                         pose at low resolution and map.txt (low vertex -> original)
   transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR [--tol T] [--max-iters N]
                                         carry low-res shapes back to the high-res mesh
+  train --data DIR --out MODEL [--config FILE] [--epochs N] [--latent K] [--sigma S]
+        [--architecture flat|point-mlp] [--batch B] [--lr LR] [--patience P]
+        [--energy-samples M] [--seed S] [--init MODEL]
+                                        train the VAE (reconstruction + batch Gaussian + sigma*ARAPReg);
+                                        progress per epoch; Ctrl-C stops after saving the last epoch
+  sample --model MODEL --count N --out DIR [--seed S] [--scale 1] [--format obj|ply|off]
+                                        decode z ~ N(0, scale^2 I); writes meshes and codes.csv
+  interpolate --model MODEL --from A --to B --frames N --out DIR [--format F]
+                                        decode the latent segment between the codes of meshes A and B
+  encode --model MODEL --data DIR --out codes.csv
+                                        code means of every mesh in DIR (or one file)
   demo [--out DIR]                      the bent-tube problem with every solver (default out/demo)
   help                                  this text
 
+VAE commands also take --config FILE (JSON, sections "vae" and "train"; unknown keys are
+errors), --device cpu|cuda and --threads T (0 = all cores).
 W: cotan (clamped, default) | cotan-raw | uniform | mean-value
 IDX: text file of vertex indices (0-based, whitespace separated, # comments)
 POS: text file with one "x y z" line per index of --moved, in the same order
@@ -49,6 +62,10 @@ int main(int argc, char** argv) {
   if (cmd == "project") return glass::cli::RunProject(args);
   if (cmd == "decimate") return glass::cli::RunDecimate(args);
   if (cmd == "transfer") return glass::cli::RunTransfer(args);
+  if (cmd == "train") return glass::cli::RunTrain(args);
+  if (cmd == "sample") return glass::cli::RunSample(args);
+  if (cmd == "interpolate") return glass::cli::RunInterpolate(args);
+  if (cmd == "encode") return glass::cli::RunEncode(args);
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }

@@ -19,8 +19,9 @@ torch::Tensor Long(const std::vector<int64_t>& v) {
 
 }  // namespace
 
-TorchArapHessian::TorchArapHessian(const MatrixX3i& F, int num_vertices, WeightType weights)
-    : num_vertices_(num_vertices), weights_(weights) {
+TorchArapHessian::TorchArapHessian(const MatrixX3i& F, int num_vertices, WeightType weights,
+                                   double damping)
+    : num_vertices_(num_vertices), weights_(weights), damping_(damping) {
   const MeshTopology t = BuildTopology(num_vertices, F);
   std::vector<int64_t> si, sj;
   for (int i = 0; i < num_vertices; ++i)
@@ -30,6 +31,10 @@ TorchArapHessian::TorchArapHessian(const MatrixX3i& F, int num_vertices, WeightT
     }
   slot_i_ = Long(si);
   slot_j_ = Long(sj);
+  std::vector<int64_t> rev(si.size());
+  for (size_t k = 0; k < si.size(); ++k)
+    rev[k] = Slot(t, static_cast<int>(sj[k]), static_cast<int>(si[k]));
+  slot_reverse_ = Long(rev);
   std::vector<int64_t> ca, cb, cd, s1, s2;
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
@@ -53,59 +58,139 @@ TorchArapHessian::TorchArapHessian(const MatrixX3i& F, int num_vertices, WeightT
   corner_slot2_ = Long(s2);
 }
 
+namespace {
+
+// idx (M) int64 indices into one pose of n vertices → (B·M) indices into B stacked poses.
+torch::Tensor Stacked(const torch::Tensor& idx, int64_t B, int64_t n, const torch::Device& dev) {
+  const torch::Tensor i = idx.to(dev);
+  if (B == 1) return i;
+  const torch::Tensor offsets = torch::arange(B, i.options()).mul_(n).unsqueeze(1);
+  return (i.unsqueeze(0) + offsets).reshape({-1});
+}
+
+}  // namespace
+
 torch::Tensor TorchArapHessian::SlotWeights(const torch::Tensor& X) const {
+  const bool batched = X.dim() == 3;
+  const int64_t B = batched ? X.size(0) : 1, n = num_vertices_;
   const auto dev = X.device();
   const int64_t S = slot_i_.size(0);
-  if (weights_ == WeightType::kUniform) return torch::ones({S}, X.options());
-  const torch::Tensor pa = X.index_select(0, corner_a_.to(dev));
-  const torch::Tensor eb = X.index_select(0, corner_b_.to(dev)) - pa;
-  const torch::Tensor ed = X.index_select(0, corner_d_.to(dev)) - pa;
+  if (weights_ == WeightType::kUniform)
+    return batched ? torch::ones({B, S}, X.options()) : torch::ones({S}, X.options());
+  const torch::Tensor P = X.reshape({B * n, 3});
+  const torch::Tensor pa = P.index_select(0, Stacked(corner_a_, B, n, dev));
+  const torch::Tensor eb = P.index_select(0, Stacked(corner_b_, B, n, dev)) - pa;
+  const torch::Tensor ed = P.index_select(0, Stacked(corner_d_, B, n, dev)) - pa;
   const torch::Tensor cross = torch::linalg_cross(eb, ed, 1).norm(2, 1);
   const torch::Tensor dot = (eb * ed).sum(1);
-  torch::Tensor w = torch::zeros({S}, X.options());
+  const torch::Tensor s1 = Stacked(corner_slot1_, B, S, dev),
+                      s2 = Stacked(corner_slot2_, B, S, dev);
+  torch::Tensor w = torch::zeros({B * S}, X.options());
   if (weights_ == WeightType::kMeanValue) {
     const torch::Tensor lb = eb.norm(2, 1), ld = ed.norm(2, 1);
     const torch::Tensor tan_half = cross / (lb * ld + dot);
-    w = w.index_add(0, corner_slot1_.to(dev), tan_half / lb);
-    w = w.index_add(0, corner_slot2_.to(dev), tan_half / ld);
-    return w;
+    w = w.index_add(0, s1, tan_half / lb).index_add(0, s2, tan_half / ld);
+  } else {
+    const torch::Tensor half_cot = 0.5 * dot / cross;
+    w = w.index_add(0, s1, half_cot).index_add(0, s2, half_cot);
+    if (weights_ == WeightType::kCotangentClamped) w = w.clamp_min(0.0);
   }
-  const torch::Tensor half_cot = 0.5 * dot / cross;
-  w = w.index_add(0, corner_slot1_.to(dev), half_cot);
-  w = w.index_add(0, corner_slot2_.to(dev), half_cot);
-  return weights_ == WeightType::kCotangentClamped ? w.clamp_min(0.0) : w;
+  return batched ? w.reshape({B, S}) : w;
 }
 
+namespace {
+
+// a × b per row for a (M, 3) and fields b (M, 3, K): (M, 3, K).
+torch::Tensor Cross(const torch::Tensor& a, const torch::Tensor& b) {
+  const torch::Tensor a0 = a.select(1, 0).unsqueeze(1), a1 = a.select(1, 1).unsqueeze(1),
+                      a2 = a.select(1, 2).unsqueeze(1);
+  const torch::Tensor b0 = b.select(1, 0), b1 = b.select(1, 1), b2 = b.select(1, 2);
+  return torch::stack({a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0}, 1);
+}
+
+}  // namespace
+
 torch::Tensor TorchArapHessian::Apply(const torch::Tensor& X, const torch::Tensor& U) const {
+  const bool batched = X.dim() == 3;
+  const int64_t B = batched ? X.size(0) : 1, n = num_vertices_, K = U.size(-1);
   const auto dev = X.device();
-  const torch::Tensor si = slot_i_.to(dev), sj = slot_j_.to(dev);
-  const torch::Tensor w = SlotWeights(X);                                 // (S)
-  const torch::Tensor e = X.index_select(0, si) - X.index_select(0, sj);  // (S, 3)
-  const torch::Tensor d = U.index_select(0, si) - U.index_select(0, sj);  // (S, 3, K)
-  const torch::Tensor wd = w.view({-1, 1, 1}) * d;
-  // L U: slot i → j adds w (U_i − U_j) to row i and its negative to row j.
-  torch::Tensor LU = torch::zeros_like(U).index_add(0, si, wd).index_add(0, sj, -wd);
-  // Bᵀ U (rotation space): row i gets Σ w [e]×ᵀ (U_i − U_j) = −Σ w e × (U_i − U_j).
-  const torch::Tensor ex = e.unsqueeze(2).expand_as(d);
-  const torch::Tensor BtU = torch::zeros_like(U).index_add(0, si, -torch::linalg_cross(ex, wd, 1));
-  // C_i = Σ w (‖e‖² I − e eᵀ).
-  const torch::Tensor eye = torch::eye(3, X.options());
-  const torch::Tensor Ck = w.view({-1, 1, 1}) * ((e * e).sum(1).view({-1, 1, 1}) * eye -
-                                                 e.unsqueeze(2) * e.unsqueeze(1));
-  const torch::Tensor C = torch::zeros({num_vertices_, 3, 3}, X.options()).index_add(0, si, Ck);
-  const torch::Tensor Z = torch::linalg_solve(C, BtU);  // (N, 3, K)
-  // B Z: slot i → j adds w e × Z_i to row i and subtracts it from row j.
-  const torch::Tensor bz = torch::linalg_cross(ex, w.view({-1, 1, 1}) * Z.index_select(0, si), 1);
-  const torch::Tensor BZ = torch::zeros_like(U).index_add(0, si, bz).index_add(0, sj, -bz);
-  return 2.0 * (LU - BZ);
+  const int64_t S = slot_i_.size(0);
+  const torch::Tensor si = Stacked(slot_i_, B, n, dev), sj = Stacked(slot_j_, B, n, dev);
+  const torch::Tensor rev = Stacked(slot_reverse_, B, S, dev);
+  const torch::Tensor P = X.reshape({B * n, 3});
+  const torch::Tensor V = U.reshape({B * n, 3, K});
+  const torch::Tensor w = SlotWeights(X).reshape({B * S});
+  const torch::Tensor e = P.index_select(0, si) - P.index_select(0, sj);  // (B·S, 3)
+  // Slot i → j adds w(U_i − U_j) to row i of L U and its negative to row j, so row i is
+  // Σ_j s_ij (U_i − U_j) with s_ij = w_ij + w_ji; Bᵀ U row i is −Σ_j w_ij e_ij × (U_i − U_j)
+  // = −g_i × U_i + Σ_j q_ij × U_j with q_ij = w_ij e_ij, g_i = Σ_j q_ij. Written this way both
+  // share one gather of U_j and one scatter, the only work on (slots × 3 × K) tensors.
+  const torch::Tensor sw = w + w.index_select(0, rev);
+  const torch::Tensor q = w.unsqueeze(1) * e;
+  const torch::Tensor g = torch::zeros({B * n, 3}, X.options()).index_add(0, si, q);
+  const torch::Tensor deg = torch::zeros({B * n}, X.options()).index_add(0, si, sw);
+  const torch::Tensor Uj = V.index_select(0, sj);  // (B·S, 3, K)
+  const torch::Tensor acc =
+      torch::zeros({B * n, 6, K}, X.options())
+          .index_add(0, si, torch::cat({sw.view({-1, 1, 1}) * Uj, Cross(q, Uj)}, 1));
+  const torch::Tensor LU = deg.view({-1, 1, 1}) * V - acc.narrow(1, 0, 3);
+  const torch::Tensor BtU = acc.narrow(1, 3, 3) - Cross(g, V);
+  // C_i = Σ w (‖e‖² I − e eᵀ), symmetric: its six entries as (B·N) vectors.
+  const torch::Tensor ee = e.unsqueeze(2) * e.unsqueeze(1);  // (B·S, 3, 3)
+  const torch::Tensor sq = ee.diagonal(0, 1, 2).sum(1);      // (B·S)
+  torch::Tensor Cs =
+      torch::zeros({B * n, 6}, X.options())
+          .index_add(0, si,
+                     w.unsqueeze(1) *
+                         torch::stack(
+                             {sq - ee.select(1, 0).select(1, 0), sq - ee.select(1, 1).select(1, 1),
+                              sq - ee.select(1, 2).select(1, 2), -ee.select(1, 0).select(1, 1),
+                              -ee.select(1, 0).select(1, 2), -ee.select(1, 1).select(1, 2)},
+                             1));
+  if (damping_ > 0) {
+    const torch::Tensor tr = Cs.narrow(1, 0, 3).sum(1, true);
+    Cs = Cs + torch::cat({damping_ * (tr / 3.0 + 1e-30) * torch::ones({1, 3}, X.options()),
+                          torch::zeros({B * n, 3}, X.options())},
+                         1);
+  }
+  // Z = C⁻¹ Bᵀ U by the adjugate: far cheaper than a batched LAPACK solve of 3×3 systems.
+  const torch::Tensor a = Cs.select(1, 0), b = Cs.select(1, 1), c = Cs.select(1, 2),
+                      d = Cs.select(1, 3), f = Cs.select(1, 4), h = Cs.select(1, 5);
+  const torch::Tensor A00 = b * c - h * h, A01 = f * h - d * c, A02 = d * h - f * b;
+  const torch::Tensor A11 = a * c - f * f, A12 = d * f - a * h, A22 = a * b - d * d;
+  const torch::Tensor inv_det = 1.0 / (a * A00 + d * A01 + f * A02);
+  const torch::Tensor Cinv =
+      (torch::stack({A00, A01, A02, A01, A11, A12, A02, A12, A22}, 1) * inv_det.unsqueeze(1))
+          .view({B * n, 3, 3});
+  const torch::Tensor Z = torch::matmul(Cinv, BtU);  // (B·N, 3, K)
+  // B Z: slot i → j adds q_ij × Z_i to row i and subtracts it from row j, so row j is
+  // g_j × Z_j − Σ_i q_ij × Z_i, the sum taken over j's own slots j → i through q's reverse.
+  const torch::Tensor BZ =
+      Cross(g, Z) -
+      torch::zeros_like(V).index_add(0, si, Cross(q.index_select(0, rev), Z.index_select(0, sj)));
+  return (2.0 * (LU - BZ)).reshape(U.sizes());
+}
+
+torch::Tensor TorchArapHessian::RestNorm(const torch::Tensor& X) const {
+  const bool batched = X.dim() == 3;
+  const int64_t B = batched ? X.size(0) : 1, n = num_vertices_;
+  const auto dev = X.device();
+  const torch::Tensor P = X.reshape({B * n, 3});
+  const torch::Tensor e = P.index_select(0, Stacked(slot_i_, B, n, dev)) -
+                          P.index_select(0, Stacked(slot_j_, B, n, dev));
+  const torch::Tensor r =
+      (SlotWeights(X).reshape({B, -1}) * (e * e).sum(1).reshape({B, -1})).sum(1);
+  return batched ? r : r.squeeze(0);
 }
 
 torch::Tensor TorchArapHessian::LatentHessian(const torch::Tensor& X,
                                               const torch::Tensor& J) const {
-  const int64_t K = J.size(2);
-  const torch::Tensor HJ = Apply(X, J);
-  const torch::Tensor Hbar = J.reshape({-1, K}).t().matmul(HJ.reshape({-1, K}));
-  return 0.5 * (Hbar + Hbar.t());
+  const bool batched = X.dim() == 3;
+  const int64_t B = batched ? X.size(0) : 1, K = J.size(-1);
+  const torch::Tensor HJ = Apply(X, J).reshape({B, -1, K});
+  const torch::Tensor Hbar = torch::matmul(J.reshape({B, -1, K}).transpose(1, 2), HJ);
+  const torch::Tensor sym = 0.5 * (Hbar + Hbar.transpose(1, 2));
+  return batched ? sym : sym.squeeze(0);
 }
 
 }  // namespace glass

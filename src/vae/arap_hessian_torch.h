@@ -4,7 +4,8 @@
 // with uᵀ L u = Σ_i Σ_j w_ij ‖u_i − u_j‖², B the cross-product coupling of positions and per-vertex
 // rotations, C_i = Σ_j w_ij (‖e_ij‖² I − e_ij e_ijᵀ). H is never formed: Apply multiplies it with a
 // stack of displacement fields (e.g. the decoder Jacobian's K columns), differentiably in X.
-// Tensors are double or float, on any device; shapes are (N, 3) for poses, (N, 3, K) for fields.
+// Tensors are double or float, on any device; shapes are (N, 3) for poses, (N, 3, K) for fields,
+// or batched: (B, N, 3) poses with (B, N, 3, K) fields, every result then gaining a leading B.
 #pragma once
 
 #include <torch/torch.h>
@@ -18,8 +19,11 @@ class TorchArapHessian {
  public:
   // F #F×3 faces of the fixed topology with N vertices; weights as in ArapEnergy (clamped
   // cotangent by default, recomputed from X on every call).
+  // `damping` δ ≥ 0 replaces C_i by C_i + δ (tr C_i / 3 + 1e-30) I: 0 (default) is exact; training
+  // uses a small δ because a poorly decoded shape can have vertices whose clamped weights all
+  // vanish (C_i singular). Damping only increases H in the PSD order.
   TorchArapHessian(const MatrixX3i& F, int num_vertices,
-                   WeightType weights = WeightType::kCotangentClamped);
+                   WeightType weights = WeightType::kCotangentClamped, double damping = 0.0);
 
   // Directed edge weights w_ij at pose X (N, 3), one per one-ring slot (CSR order of
   // BuildTopology): shape (2#E).
@@ -31,12 +35,18 @@ class TorchArapHessian {
   // The latent Hessian H̄ = Jᵀ H(X) J for J (N, 3, K): (K, K), symmetric PSD up to round-off.
   torch::Tensor LatentHessian(const torch::Tensor& X, const torch::Tensor& J) const;
 
+  // Σ_i Σ_j w_ij ‖x_i − x_j‖² at X (ArapEnergy::rest_norm): the normaliser that makes
+  // E(· | X) / RestNorm(X), and its Hessian, free of scale and resolution. Scalar, or (B).
+  torch::Tensor RestNorm(const torch::Tensor& X) const;
+
   int num_vertices() const { return num_vertices_; }
 
  private:
   int num_vertices_;
   WeightType weights_;
+  double damping_;
   torch::Tensor slot_i_, slot_j_;  // (S) int64: slot k is the directed edge i → j
+  torch::Tensor slot_reverse_;     // (S) int64: the slot of j → i
   // Per face corner c of face f (opposite edge (b, d)): the slots b→d and d→b it weighs
   // (cotangent), or a→b and a→d (mean value); -1 where absent.
   torch::Tensor corner_a_, corner_b_, corner_d_;  // (3#F) vertex ids

@@ -2,6 +2,17 @@
 
 namespace glass {
 
+Status VaeOptions::Validate() const {
+  if (num_vertices < 3) return InvalidArgument("VAE needs at least 3 vertices");
+  if (latent_dim < 1) return InvalidArgument("vae.latent_dim must be >= 1");
+  for (int64_t h : encoder_hidden)
+    if (h < 1) return InvalidArgument("vae.encoder_hidden widths must be >= 1");
+  if (decoder_hidden.empty()) return InvalidArgument("vae.decoder_hidden must not be empty");
+  for (int64_t h : decoder_hidden)
+    if (h < 1) return InvalidArgument("vae.decoder_hidden widths must be >= 1");
+  return Status::Ok();
+}
+
 VaeImpl::VaeImpl(const VaeOptions& o) : options_(o) {
   const int64_t n3 = 3 * o.num_vertices, K = o.latent_dim;
   int64_t features = 0;
@@ -52,7 +63,7 @@ VaeEncoding VaeImpl::Encode(const torch::Tensor& x) {
 }
 
 torch::Tensor VaeImpl::Decode(const torch::Tensor& z) {
-  torch::Tensor h = z;
+  torch::Tensor h = options_.normalize_codes ? z / z.norm(2, 1, true) : z;
   for (size_t l = 0; l < decoder_.size(); ++l) {
     h = decoder_[l]->forward(h);
     if (l + 1 < decoder_.size()) h = torch::relu(h);
@@ -65,6 +76,11 @@ torch::Tensor VaeImpl::DecoderJacobian(const torch::Tensor& z) {
   const int64_t B = z.size(0), K = z.size(1);
   torch::Tensor h = z;
   torch::Tensor J = torch::eye(K, z.options()).expand({B, K, K});
+  if (options_.normalize_codes) {
+    const torch::Tensor r = z.norm(2, 1, true);  // (B, 1)
+    h = z / r;
+    J = (J - h.unsqueeze(2) * h.unsqueeze(1)) / r.unsqueeze(2);
+  }
   for (size_t l = 0; l < decoder_.size(); ++l) {
     const torch::Tensor a = decoder_[l]->forward(h);
     J = torch::matmul(decoder_[l]->weight, J);  // (B, out, K)

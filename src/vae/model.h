@@ -1,26 +1,15 @@
 // The GLASS variational autoencoder over the vertex positions of one fixed topology (paper
-// Sec. 3.2). Work in progress (issue 4): architectures, encode/decode and the decoder's exact
-// Jacobian; training, checkpoints and the CLI are not built yet.
+// Sec. 3.2): the torch module. Training is in vae/trainer.h, the torch-free API (checkpoints,
+// encode/decode/sample/interpolate) in vae/shape_vae.h.
 #pragma once
 
 #include <torch/torch.h>
 
 #include <vector>
 
+#include "vae/options.h"
+
 namespace glass {
-
-enum class VaeArchitecture {
-  kFlat,      // FC on the flattened 3N coordinates (the cheap default for a fixed topology)
-  kPointMlp,  // the authors' encoder: shared per-point MLP 3→256→512→K, max-pool, FC K→K
-};
-
-struct VaeOptions {
-  int64_t num_vertices = 0;  // N
-  int64_t latent_dim = 32;   // K
-  VaeArchitecture architecture = VaeArchitecture::kFlat;
-  std::vector<int64_t> encoder_hidden = {512, 256};  // kFlat encoder widths
-  std::vector<int64_t> decoder_hidden = {512, 1024};  // decoder K → … → 3N (ReLU, linear output)
-};
 
 struct VaeEncoding {
   torch::Tensor mean;     // (B, K)
@@ -33,11 +22,12 @@ class VaeImpl : public torch::nn::Module {
 
   // x (B, N, 3) normalised shapes → code distribution.
   VaeEncoding Encode(const torch::Tensor& x);
-  // z (B, K) → shapes (B, N, 3).
+  // z (B, K) → shapes (B, N, 3) (z is first projected to the unit sphere if normalize_codes).
   torch::Tensor Decode(const torch::Tensor& z);
   // The decoder's Jacobian ∂D/∂z at z (B, K): (B, N, 3, K), in closed form for the ReLU MLP
   // (W_L diag(1[a_{L−1} > 0]) W_{L−1} … W_1), differentiable in the weights: one forward pass
-  // instead of K backward passes.
+  // instead of K backward passes. With normalize_codes it includes the sphere projection's
+  // Jacobian (I − ẑẑᵀ)/‖z‖.
   torch::Tensor DecoderJacobian(const torch::Tensor& z);
 
   const VaeOptions& options() const { return options_; }

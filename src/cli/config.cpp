@@ -1,0 +1,67 @@
+#include "cli/config.h"
+
+namespace glass::cli {
+
+Result<GlassConfig> LoadGlassConfig(const Args& args) {
+  GlassConfig c;
+  if (!args.Has("config")) return c;
+  Result<ConfigNode> root = ConfigNode::ReadFile(args.Get("config"));
+  if (!root.ok()) return root.status();
+  Result<ConfigNode> vae = root->Section("vae");
+  if (!vae.ok()) return vae.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*vae, &c.vae));
+  Result<ConfigNode> train = root->Section("train");
+  if (!train.ok()) return train.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*train, &c.train));
+  GLASS_RETURN_IF_ERROR(root->CheckAllRead());
+  return c;
+}
+
+std::string DumpGlassConfig(const GlassConfig& c) {
+  ConfigNode root, vae, train;
+  WriteConfig(c.vae, &vae);
+  WriteConfig(c.train, &train);
+  root.SetSection("vae", vae);
+  root.SetSection("train", train);
+  return root.Dump();
+}
+
+Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
+  auto int_flag = [&](const char* name, auto* target) -> Status {
+    if (!a.Has(name)) return Status::Ok();
+    Result<int> v = a.GetInt(name, 0);
+    if (!v.ok()) return v.status();
+    *target = *v;
+    return Status::Ok();
+  };
+  auto double_flag = [&](const char* name, double* target) -> Status {
+    if (!a.Has(name)) return Status::Ok();
+    Result<double> v = a.GetDouble(name, 0);
+    if (!v.ok()) return v.status();
+    *target = *v;
+    return Status::Ok();
+  };
+  GLASS_RETURN_IF_ERROR(int_flag("epochs", &c->train.epochs));
+  GLASS_RETURN_IF_ERROR(int_flag("latent", &c->vae.latent_dim));
+  GLASS_RETURN_IF_ERROR(int_flag("batch", &c->train.batch_size));
+  GLASS_RETURN_IF_ERROR(int_flag("seed", &c->train.seed));
+  GLASS_RETURN_IF_ERROR(int_flag("threads", &c->train.threads));
+  GLASS_RETURN_IF_ERROR(int_flag("patience", &c->train.patience));
+  GLASS_RETURN_IF_ERROR(int_flag("energy-samples", &c->train.energy_samples));
+  GLASS_RETURN_IF_ERROR(double_flag("sigma", &c->train.sigma));
+  GLASS_RETURN_IF_ERROR(double_flag("lr", &c->train.learning_rate));
+  if (a.Has("device")) c->train.device = a.Get("device");
+  if (a.Has("architecture")) {
+    const std::string arch = a.Get("architecture");
+    bool found = false;
+    for (const auto& [name, value] : ArchitectureNames())
+      if (arch == name) {
+        c->vae.architecture = value;
+        found = true;
+      }
+    if (!found) return InvalidArgument("--architecture '" + arch + "': use flat or point-mlp");
+  }
+  return c->train.Validate();
+}
+
+}  // namespace glass::cli

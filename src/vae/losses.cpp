@@ -1,0 +1,32 @@
+#include "vae/losses.h"
+
+namespace glass {
+
+torch::Tensor ReconstructionLoss(const torch::Tensor& decoded, const torch::Tensor& target) {
+  return torch::mse_loss(decoded, target);
+}
+
+torch::Tensor GaussianMomentLoss(const torch::Tensor& z) {
+  const int64_t B = z.size(0), K = z.size(1);
+  const torch::Tensor mu = z.mean(0);
+  const torch::Tensor c = z - mu;
+  const torch::Tensor cov = c.t().matmul(c) / static_cast<double>(B - 1);
+  return mu.pow(2).mean() + (cov - torch::eye(K, z.options())).pow(2).mean();
+}
+
+torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                          EnergyPenalty penalty, double exponent) {
+  const torch::Tensor X = vae.Decode(z);           // (M, N, 3): each its own rest pose
+  const torch::Tensor J = vae.DecoderJacobian(z);  // (M, N, 3, K)
+  const torch::Tensor norm = hessian.RestNorm(X);  // (M)
+  if (penalty == EnergyPenalty::kTrace) {
+    // tr(Jᵀ H J) = Σ_k J_k · (H J)_k: no K×K product or eigendecomposition needed.
+    const torch::Tensor tr = (J * hessian.Apply(X, J)).sum({1, 2, 3});
+    return (tr / norm).mean();
+  }
+  const torch::Tensor Hbar = hessian.LatentHessian(X, J) / norm.view({-1, 1, 1});
+  const torch::Tensor ev = torch::linalg_eigvalsh(Hbar).clamp_min(0.0);
+  return ev.pow(exponent).sum(1).mean();
+}
+
+}  // namespace glass

@@ -1,0 +1,28 @@
+// The three terms of the GLASS VAE loss (paper Sec. 3.2, eq. 3–5). All are means, so their scale
+// does not depend on the batch size.
+#pragma once
+
+#include <torch/torch.h>
+
+#include "vae/arap_hessian_torch.h"
+#include "vae/model.h"
+#include "vae/options.h"
+
+namespace glass {
+
+// Mean squared error between decoded (B, N, 3) and target (B, N, 3) normalised shapes.
+torch::Tensor ReconstructionLoss(const torch::Tensor& decoded, const torch::Tensor& target);
+
+// Batch moment matching of codes z (B, K), B ≥ 2: mean_k(μ_k²) + mean_kl((Σ − I)_kl²) with μ the
+// batch mean and Σ the unbiased batch covariance. With B ≤ K, Σ has rank ≤ B − 1 and the minimum
+// is (K − B + 1)/K², not 0.
+torch::Tensor GaussianMomentLoss(const torch::Tensor& z);
+
+// ARAPReg: for each code z_b (M, K), H̄_b = J_bᵀ H(D(z_b)) J_b / RestNorm(D(z_b)), the latent
+// Hessian of the relative energy z ↦ E(D(z) | D(z_b)) / Σw‖e‖² at z_b, with J_b the exact decoder
+// Jacobian; penalty tr(H̄_b) (kTrace) or Σ max(λ_i, 0)^p (kPower), averaged over b.
+// Differentiable in the decoder's weights (through J and through the rest pose D(z_b)).
+torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                          EnergyPenalty penalty, double exponent);
+
+}  // namespace glass

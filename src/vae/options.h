@@ -1,0 +1,120 @@
+// Options of the GLASS VAE and of its training (paper Sec. 3.2), torch-free so that the public API
+// (vae/shape_vae.h) and the config files can name them. Every field is a config key: section "vae"
+// for VaeOptions, "train" for TrainOptions.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "common/status.h"
+#include "io/config.h"
+
+namespace glass {
+
+enum class VaeArchitecture {
+  kFlat,      // FC on the flattened 3N coordinates (the cheap default for a fixed topology)
+  kPointMlp,  // the authors' encoder: shared per-point MLP 3→256→512→K, max-pool, FC K→K
+};
+
+// Config names of the architectures.
+inline const EnumNames<VaeArchitecture>& ArchitectureNames() {
+  static const EnumNames<VaeArchitecture> names = {{"flat", VaeArchitecture::kFlat},
+                                                   {"point-mlp", VaeArchitecture::kPointMlp}};
+  return names;
+}
+
+struct VaeOptions {
+  int64_t num_vertices = 0;  // N (from the data, not a config key)
+  int64_t latent_dim = 32;   // K
+  VaeArchitecture architecture = VaeArchitecture::kFlat;
+  std::vector<int64_t> encoder_hidden = {512, 256};  // kFlat encoder widths
+  std::vector<int64_t> decoder_hidden = {512, 1024};  // decoder K → … → 3N (ReLU, linear output)
+  // The authors' L2 normalisation of codes onto the unit sphere before decoding. Off: on the
+  // sphere the batch covariance has trace 1 and can never reach the identity target (README).
+  bool normalize_codes = false;
+
+  template <class V>
+  void VisitFields(V& v) {
+    v.Field("latent_dim", latent_dim, "K, the code size");
+    v.Enum("architecture", architecture, ArchitectureNames(), "encoder");
+    v.Field("encoder_hidden", encoder_hidden, "flat encoder widths");
+    v.Field("decoder_hidden", decoder_hidden, "decoder widths");
+    v.Field("normalize_codes", normalize_codes, "unit-sphere codes (authors)");
+  }
+  // Error naming the bad field (sizes ≥ 1, N ≥ 3).
+  Status Validate() const;
+};
+
+enum class EnergyPenalty {
+  kTrace,  // Σ λ_i = tr(H̄): GLASS's "L2" ARAPReg (default)
+  kPower,  // Σ max(λ_i, 0)^p with p = energy_exponent (the authors' code uses p = 2)
+};
+
+struct TrainOptions {
+  int epochs = 300;              // upper bound; early stopping may end sooner
+  int batch_size = 16;           // shapes per Adam step (the last batch of an epoch may be smaller)
+  double learning_rate = 1e-3;   // Adam
+  double gaussian_weight = 1.0;  // weight of the batch moment loss (mean → 0, covariance → I)
+  // σ: weight of ARAPReg on the RELATIVE energy E(·|X)/Σw‖e‖² (scale- and resolution-free), so
+  // one value serves every mesh. 0 trains a vanilla VAE.
+  double sigma = 1e-3;
+  EnergyPenalty energy_penalty = EnergyPenalty::kTrace;
+  double energy_exponent = 2.0;  // p for kPower
+  // Shapes of each batch whose latent Hessian enters ARAPReg (a random subset, seeded); 0 = all.
+  // The exact Jacobian costs 3N·K·width multiply-adds per shape: the dominant cost (README).
+  int energy_samples = 4;
+  // Early stopping: stop when the epoch's reconstruction loss has not improved by a factor
+  // (1 − min_improvement) for `patience` epochs; 0 disables.
+  int patience = 100;
+  double min_improvement = 1e-3;
+  int64_t seed = 0;            // torch and shuffling; runs with one seed are identical on CPU
+  int threads = 0;             // torch intra-op threads; 0 = the cores available
+  std::string device = "cpu";  // "cpu" or "cuda" (needs a CUDA build of LibTorch)
+  int checkpoint_every = 10;   // epochs between checkpoint writes (and at the end)
+  std::string arap_weights = "cotan";  // edge weights of ARAPReg's Hessian (cotan|uniform|…)
+
+  template <class V>
+  void VisitFields(V& v) {
+    v.Field("epochs", epochs, "maximum epochs");
+    v.Field("batch_size", batch_size, "shapes per step");
+    v.Field("learning_rate", learning_rate, "Adam step size");
+    v.Field("gaussian_weight", gaussian_weight, "batch moment loss weight");
+    v.Field("sigma", sigma, "ARAPReg weight on the relative energy");
+    v.Enum("energy_penalty", energy_penalty,
+           EnumNames<EnergyPenalty>{{"trace", EnergyPenalty::kTrace},
+                                    {"power", EnergyPenalty::kPower}},
+           "trace = sum of eigenvalues; power = sum of eigenvalues^p");
+    v.Field("energy_exponent", energy_exponent, "p of the power penalty");
+    v.Field("energy_samples", energy_samples, "shapes per batch in ARAPReg (0 = all)");
+    v.Field("patience", patience, "early stopping patience in epochs (0 = off)");
+    v.Field("min_improvement", min_improvement, "relative reconstruction improvement");
+    v.Field("seed", seed, "random seed");
+    v.Field("threads", threads, "torch threads (0 = all cores)");
+    v.Field("device", device, "cpu or cuda");
+    v.Field("checkpoint_every", checkpoint_every, "epochs between checkpoints");
+    v.Field("arap_weights", arap_weights, "ARAPReg edge weights");
+  }
+  Status Validate() const;
+};
+
+struct EpochReport {
+  int epoch = 0;                // 1-based
+  int epochs = 0;               // the planned maximum
+  double reconstruction = 0.0;  // means over the epoch's steps
+  double gaussian = 0.0;
+  double energy = 0.0;  // ARAPReg penalty (before σ)
+  double total = 0.0;
+  double seconds = 0.0;      // this epoch
+  double eta_seconds = 0.0;  // to the planned maximum at the mean pace so far
+};
+
+struct TrainSummary {
+  int epochs_run = 0;
+  bool early_stopped = false;  // the reconstruction plateaued (TrainOptions::patience)
+  bool interrupted = false;    // on_epoch returned false or the stop flag was raised
+  EpochReport last;            // the last completed epoch
+  double seconds = 0.0;
+};
+
+}  // namespace glass

@@ -1,0 +1,274 @@
+#include "vae/shape_vae.h"
+
+#include <torch/torch.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "io/config.h"
+#include "vae/arap_hessian_torch.h"
+#include "vae/model.h"
+#include "vae/trainer.h"
+
+namespace glass {
+
+namespace {
+
+constexpr const char* kFormat = "glass-vae-1";
+
+// Poses (each #V×3, double) → (S, N, 3) tensor of `dtype`.
+torch::Tensor Stack(const std::vector<MatrixX3d>& poses, torch::Dtype dtype) {
+  const int64_t S = static_cast<int64_t>(poses.size()), n = S ? poses[0].rows() : 0;
+  torch::Tensor t = torch::empty({S, n, 3}, torch::kDouble);
+  for (int64_t s = 0; s < S; ++s)
+    std::memcpy(t[s].data_ptr<double>(), poses[s].data(), sizeof(double) * n * 3);
+  return t.to(dtype);
+}
+
+MatrixX3d ToPose(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kCPU, torch::kDouble).contiguous();
+  MatrixX3d X(c.size(0), 3);
+  std::memcpy(X.data(), c.data_ptr<double>(), sizeof(double) * X.size());
+  return X;
+}
+
+torch::Tensor ToTensor(const Eigen::MatrixXd& Z) {
+  // Eigen's default is column-major: copy row by row into a row-major tensor.
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> R = Z;
+  torch::Tensor t = torch::empty({R.rows(), R.cols()}, torch::kDouble);
+  std::memcpy(t.data_ptr<double>(), R.data(), sizeof(double) * R.size());
+  return t;
+}
+
+Eigen::MatrixXd ToMatrix(const torch::Tensor& t) {
+  const torch::Tensor c = t.to(torch::kCPU, torch::kDouble).contiguous();
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> R(c.size(0), c.size(1));
+  std::memcpy(R.data(), c.data_ptr<double>(), sizeof(double) * R.size());
+  return R;
+}
+
+}  // namespace
+
+void SetVaeThreads(int threads) { SetTorchThreads(threads); }
+
+struct ShapeVae::Impl {
+  VaeOptions options;
+  MatrixX3i F;
+  Normalization normalization;
+  torch::Device device = torch::kCPU;
+  Vae vae{nullptr};
+  int epochs_trained = 0;
+};
+
+Result<ShapeVae> ShapeVae::Create(const VaeOptions& options_in, const MatrixX3i& F,
+                                  int num_vertices, const Normalization& normalization,
+                                  int64_t seed, const std::string& device) {
+  VaeOptions options = options_in;
+  options.num_vertices = num_vertices;
+  GLASS_RETURN_IF_ERROR(options.Validate());
+  if (F.rows() == 0) return InvalidArgument("VAE template has no faces");
+  if (F.minCoeff() < 0 || F.maxCoeff() >= num_vertices)
+    return InvalidArgument("VAE template faces index outside the " + std::to_string(num_vertices) +
+                           " vertices");
+  Result<torch::Device> d = ParseDevice(device);
+  if (!d.ok()) return d.status();
+  ShapeVae m;
+  m.impl_ = std::make_shared<Impl>();
+  m.impl_->options = options;
+  m.impl_->F = F;
+  m.impl_->normalization = normalization;
+  m.impl_->device = *d;
+  torch::manual_seed(static_cast<uint64_t>(seed));
+  m.impl_->vae = Vae(options);
+  m.impl_->vae->to(*d);
+  m.impl_->vae->eval();
+  return m;
+}
+
+Status ShapeVae::Save(const std::string& path) const {
+  Impl& m = *impl_;  // torch modules have no const forward
+  ConfigNode config, vae_section;
+  WriteConfig(m.options, &vae_section);
+  config.SetSection("vae", vae_section);
+  config.Write("num_vertices", m.options.num_vertices);
+  config.Write("epochs_trained", m.epochs_trained);
+  torch::Tensor faces = torch::empty({m.F.rows(), 3}, torch::kInt32);
+  std::memcpy(faces.data_ptr<int>(), m.F.data(), sizeof(int) * m.F.size());
+  const std::string tmp = path + ".tmp";
+  try {
+    torch::serialize::OutputArchive archive, weights;
+    archive.write("format", c10::IValue(std::string(kFormat)));
+    archive.write("config", c10::IValue(config.Dump()));
+    archive.write("normalization", c10::IValue(m.normalization.ToJson()));
+    archive.write("faces", faces);
+    m.vae->save(weights);
+    archive.write("model", weights);
+    archive.save_to(tmp);
+  } catch (const c10::Error& e) {
+    std::remove(tmp.c_str());
+    return IoError(path + ": cannot write model: " + e.what_without_backtrace());
+  }
+  std::error_code ec;
+  std::filesystem::rename(tmp, path, ec);
+  if (ec) {
+    std::remove(tmp.c_str());
+    return IoError(path + ": cannot write model: " + ec.message());
+  }
+  return Status::Ok();
+}
+
+Result<ShapeVae> ShapeVae::Load(const std::string& path, const std::string& device) {
+  if (!std::filesystem::is_regular_file(path)) return IoError(path + ": no such model file");
+  Result<torch::Device> d = ParseDevice(device);
+  if (!d.ok()) return d.status();
+  try {
+    torch::serialize::InputArchive archive;
+    archive.load_from(path, *d);
+    c10::IValue format, config_text, norm_text;
+    if (!archive.try_read("format", format) || !format.isString() ||
+        format.toStringRef() != kFormat)
+      return ParseError(path + ": not a glass model file (format " + kFormat + ")");
+    archive.read("config", config_text);
+    archive.read("normalization", norm_text);
+    Result<ConfigNode> config = ConfigNode::Parse(config_text.toStringRef(), path + " [config]");
+    if (!config.ok()) return config.status();
+    VaeOptions options;
+    Result<ConfigNode> vae_section = config->Section("vae");
+    if (!vae_section.ok()) return vae_section.status();
+    GLASS_RETURN_IF_ERROR(ReadConfig(*vae_section, &options));
+    int64_t n = 0, epochs = 0;
+    GLASS_RETURN_IF_ERROR(config->Read("num_vertices", &n));
+    GLASS_RETURN_IF_ERROR(config->Read("epochs_trained", &epochs));
+    GLASS_RETURN_IF_ERROR(config->CheckAllRead());
+    Result<Normalization> norm =
+        Normalization::FromJson(norm_text.toStringRef(), path + " [normalization]");
+    if (!norm.ok()) return norm.status();
+    torch::Tensor faces;
+    archive.read("faces", faces);
+    faces = faces.to(torch::kCPU, torch::kInt32).contiguous();
+    if (faces.dim() != 2 || faces.size(1) != 3) return ParseError(path + ": bad face table");
+    MatrixX3i F(faces.size(0), 3);
+    std::memcpy(F.data(), faces.data_ptr<int>(), sizeof(int) * F.size());
+    Result<ShapeVae> m = Create(options, F, static_cast<int>(n), *norm, 0, device);
+    if (!m.ok()) return Status(m.status().code(), path + ": " + m.status().message());
+    torch::serialize::InputArchive weights;
+    archive.read("model", weights);
+    m->impl_->vae->load(weights);
+    m->impl_->vae->to(*d);
+    m->impl_->vae->eval();
+    m->impl_->epochs_trained = static_cast<int>(epochs);
+    return m;
+  } catch (const c10::Error& e) {
+    return ParseError(path + ": unreadable or truncated model file: " + e.what_without_backtrace());
+  }
+}
+
+Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
+                                     const TrainOptions& options,
+                                     const std::function<bool(const EpochReport&)>& on_epoch,
+                                     const std::string& checkpoint_path,
+                                     const std::atomic<bool>* stop) {
+  Impl& m = *impl_;
+  for (size_t s = 0; s < poses.size(); ++s)
+    if (poses[s].rows() != m.options.num_vertices)
+      return InvalidArgument("training pose " + std::to_string(s) + " has " +
+                             std::to_string(poses[s].rows()) + " vertices, the model " +
+                             std::to_string(m.options.num_vertices));
+  std::vector<MatrixX3d> normalized;
+  normalized.reserve(poses.size());
+  for (const MatrixX3d& P : poses) normalized.push_back(m.normalization.Apply(P));
+  Result<torch::Device> d = ParseDevice(options.device);
+  if (!d.ok()) return d.status();
+  m.vae->to(*d);
+  m.device = *d;
+  SetTorchThreads(options.threads);
+  const int start_epochs = m.epochs_trained;
+  TrainCallbacks cb;
+  cb.on_epoch = on_epoch;
+  cb.stop = stop;
+  if (!checkpoint_path.empty())
+    cb.on_checkpoint = [&](int epoch) {
+      m.epochs_trained = start_epochs + epoch;
+      return Save(checkpoint_path);
+    };
+  const auto dtype = m.vae->parameters().front().scalar_type();
+  Result<TrainSummary> r = TrainVae(m.vae, Stack(normalized, dtype), m.F, options, cb);
+  if (r.ok()) m.epochs_trained = start_epochs + r->epochs_run;
+  m.vae->eval();
+  return r;
+}
+
+Result<Eigen::MatrixXd> ShapeVae::Encode(const std::vector<MatrixX3d>& poses) const {
+  Impl& m = *impl_;  // torch modules have no const forward
+  std::vector<MatrixX3d> normalized;
+  for (size_t s = 0; s < poses.size(); ++s) {
+    if (poses[s].rows() != m.options.num_vertices)
+      return InvalidArgument("pose " + std::to_string(s) + " has " +
+                             std::to_string(poses[s].rows()) + " vertices, the model " +
+                             std::to_string(m.options.num_vertices));
+    normalized.push_back(m.normalization.Apply(poses[s]));
+  }
+  if (poses.empty()) return Eigen::MatrixXd(0, m.options.latent_dim);
+  torch::NoGradGuard g;
+  const auto dtype = m.vae->parameters().front().scalar_type();
+  return ToMatrix(m.vae->Encode(Stack(normalized, dtype).to(m.device)).mean);
+}
+
+std::vector<MatrixX3d> ShapeVae::DecodeNormalized(const Eigen::MatrixXd& Z) const {
+  Impl& m = *impl_;  // torch modules have no const forward
+  assert(Z.cols() == m.options.latent_dim);
+  std::vector<MatrixX3d> out;
+  if (Z.rows() == 0) return out;
+  torch::NoGradGuard g;
+  const auto dtype = m.vae->parameters().front().scalar_type();
+  const torch::Tensor X = m.vae->Decode(ToTensor(Z).to(m.device, dtype));
+  for (int64_t s = 0; s < X.size(0); ++s) out.push_back(ToPose(X[s]));
+  return out;
+}
+
+std::vector<MatrixX3d> ShapeVae::Decode(const Eigen::MatrixXd& Z) const {
+  std::vector<MatrixX3d> out = DecodeNormalized(Z);
+  for (MatrixX3d& X : out) X = impl_->normalization.Inverse(X);
+  return out;
+}
+
+Eigen::MatrixXd ShapeVae::SampleCodes(int count, uint64_t seed, double scale) const {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<double> normal(0.0, scale);
+  Eigen::MatrixXd Z(count, impl_->options.latent_dim);
+  for (int i = 0; i < count; ++i)
+    for (int k = 0; k < Z.cols(); ++k) Z(i, k) = normal(rng);
+  return Z;
+}
+
+Eigen::MatrixXd ShapeVae::InterpolateCodes(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                           int frames) {
+  assert(frames >= 2 && a.size() == b.size());
+  Eigen::MatrixXd Z(frames, a.size());
+  for (int f = 0; f < frames; ++f) {
+    const double t = static_cast<double>(f) / (frames - 1);
+    Z.row(f) = ((1.0 - t) * a + t * b).transpose();
+  }
+  return Z;
+}
+
+Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType weights) const {
+  Impl& m = *impl_;  // torch modules have no const forward
+  torch::NoGradGuard g;
+  const auto dtype = m.vae->parameters().front().scalar_type();
+  const torch::Tensor z = ToTensor(z0.transpose()).to(m.device, dtype);
+  const torch::Tensor X = m.vae->Decode(z)[0].to(torch::kDouble);
+  const torch::Tensor J = m.vae->DecoderJacobian(z)[0].to(torch::kDouble);
+  const TorchArapHessian h(m.F, static_cast<int>(m.options.num_vertices), weights);
+  return ToMatrix(h.LatentHessian(X, J) / h.RestNorm(X));
+}
+
+const VaeOptions& ShapeVae::options() const { return impl_->options; }
+const MatrixX3i& ShapeVae::faces() const { return impl_->F; }
+const Normalization& ShapeVae::normalization() const { return impl_->normalization; }
+int ShapeVae::num_vertices() const { return static_cast<int>(impl_->options.num_vertices); }
+int ShapeVae::latent_dim() const { return static_cast<int>(impl_->options.latent_dim); }
+int ShapeVae::epochs_trained() const { return impl_->epochs_trained; }
+
+}  // namespace glass

@@ -1,0 +1,79 @@
+// The GLASS VAE as a torch-free object: create or load a model, train it on poses of one mesh,
+// encode, decode, sample and interpolate (paper Sec. 3.2). A model file holds the weights, the
+// options, the normalisation and the template faces, so it alone decodes meshes.
+//
+// Units: Encode takes and Decode returns positions in the training data's units; internally the
+// model works on poses normalised by ONE transform for the whole dataset (bounding box of all
+// training poses centred, its diagonal scaled to 1), so relative size and placement of poses
+// survive — per-pose scaling (the authors' choice) would change ARAP energies between poses.
+#pragma once
+
+#include <Eigen/Core>
+#include <atomic>
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "io/normalization.h"
+#include "solvers/geometry.h"
+#include "vae/options.h"
+
+namespace glass {
+
+// Sets torch's intra-op threads (0 = the cores available).
+void SetVaeThreads(int threads);
+
+class ShapeVae {
+ public:
+  // A freshly initialised model (weights from `seed`) for poses with faces F (#F×3) of
+  // `num_vertices` vertices; `normalization` maps data units to the model's space.
+  static Result<ShapeVae> Create(const VaeOptions& options, const MatrixX3i& F, int num_vertices,
+                                 const Normalization& normalization, int64_t seed = 0,
+                                 const std::string& device = "cpu");
+  // Reads a model file written by Save; errors name the file (missing, not a glass model,
+  // truncated, wrong format version).
+  static Result<ShapeVae> Load(const std::string& path, const std::string& device = "cpu");
+  // Writes atomically (temporary + rename): the file is complete or unchanged.
+  Status Save(const std::string& path) const;
+
+  // Trains on `poses` (each #V×3, data units) warm-starting from the current weights.
+  // on_epoch gets each epoch's report (return false to stop); if checkpoint_path is not empty the
+  // model is saved there every options.checkpoint_every epochs, at the end, and after a NaN with
+  // the last good weights. `stop` (optional) is polled every step.
+  Result<TrainSummary> Train(const std::vector<MatrixX3d>& poses, const TrainOptions& options,
+                             const std::function<bool(const EpochReport&)>& on_epoch = {},
+                             const std::string& checkpoint_path = "",
+                             const std::atomic<bool>* stop = nullptr);
+
+  // Code means of `poses` (each #V×3, data units): #poses×K.
+  Result<Eigen::MatrixXd> Encode(const std::vector<MatrixX3d>& poses) const;
+  // Decodes codes Z (#codes×K) to poses in data units.
+  std::vector<MatrixX3d> Decode(const Eigen::MatrixXd& Z) const;
+  // As Decode, in the model's normalised space.
+  std::vector<MatrixX3d> DecodeNormalized(const Eigen::MatrixXd& Z) const;
+  // `count` codes z ~ N(0, scale² I) from a generator seeded with `seed`: count×K.
+  Eigen::MatrixXd SampleCodes(int count, uint64_t seed, double scale = 1.0) const;
+  // `frames` codes on the segment a → b (K each), endpoints included (frames ≥ 2): frames×K.
+  static Eigen::MatrixXd InterpolateCodes(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                                          int frames);
+  // The latent Hessian H̄ = Jᵀ H J / Σw‖e‖² of the relative energy z ↦ E(D(z) | D(z0)) / Σw‖e‖² at
+  // z0 (K), in double precision with the exact decoder Jacobian: K×K, symmetric PSD.
+  Eigen::MatrixXd LatentHessian(const Eigen::VectorXd& z0,
+                                WeightType weights = WeightType::kCotangentClamped) const;
+
+  const VaeOptions& options() const;
+  const MatrixX3i& faces() const;
+  const Normalization& normalization() const;
+  int num_vertices() const;
+  int latent_dim() const;
+  int epochs_trained() const;  // over every Train call, recorded in the model file
+
+ private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace glass

@@ -1,0 +1,245 @@
+#include "vae/trainer.h"
+
+#include <dlfcn.h>
+#include <malloc.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <random>
+#include <thread>
+#include <vector>
+
+#include "solvers/geometry.h"
+#include "vae/losses.h"
+
+namespace glass {
+
+Status TrainOptions::Validate() const {
+  if (epochs < 1) return InvalidArgument("train.epochs must be >= 1");
+  if (batch_size < 1) return InvalidArgument("train.batch_size must be >= 1");
+  if (!(learning_rate > 0)) return InvalidArgument("train.learning_rate must be > 0");
+  if (!(gaussian_weight >= 0)) return InvalidArgument("train.gaussian_weight must be >= 0");
+  if (!(sigma >= 0) || !std::isfinite(sigma)) return InvalidArgument("train.sigma must be >= 0");
+  if (!(energy_exponent > 0)) return InvalidArgument("train.energy_exponent must be > 0");
+  if (energy_samples < 0) return InvalidArgument("train.energy_samples must be >= 0");
+  if (patience < 0) return InvalidArgument("train.patience must be >= 0");
+  if (!(min_improvement >= 0 && min_improvement < 1))
+    return InvalidArgument("train.min_improvement must be in [0, 1)");
+  if (threads < 0) return InvalidArgument("train.threads must be >= 0");
+  if (checkpoint_every < 1) return InvalidArgument("train.checkpoint_every must be >= 1");
+  if (Result<WeightType> w = WeightTypeFromName(arap_weights); !w.ok())
+    return InvalidArgument("train.arap_weights: " + w.status().message());
+  if (Result<torch::Device> d = ParseDevice(device); !d.ok()) return d.status();
+  return Status::Ok();
+}
+
+Result<torch::Device> ParseDevice(const std::string& name) {
+  try {
+    const torch::Device d(name);
+    if (d.is_cuda() && !torch::cuda::is_available())
+      return InvalidArgument("device '" + name +
+                             "': this LibTorch has no CUDA device (Debian's is CPU-only; build "
+                             "glass against a CUDA LibTorch to use one)");
+    if (!d.is_cpu() && !d.is_cuda())
+      return InvalidArgument("device '" + name + "': use cpu or cuda");
+    return d;
+  } catch (const c10::Error&) {
+    return InvalidArgument("device '" + name + "': not a device name (cpu, cuda, cuda:1)");
+  }
+}
+
+void SetTorchThreads(int threads) {
+  const int n =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  torch::set_num_threads(n);
+  // Torch's OpenMP pool and OpenBLAS's own threads would each take every core and then spin
+  // against each other between ops: with torch threaded, OpenBLAS runs single-threaded.
+  using SetBlasThreads = void (*)(int);
+  if (auto f = reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
+    f(n > 1 ? 1 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+  // glibc returns large blocks (> 32 MiB, or above its sliding threshold) to the kernel on every
+  // free, so each new gradient or Adam temporary pays its page faults again; a 1 GiB threshold
+  // keeps them in the heap (measured: Adam step 70 ms → 11 ms at N = 1000).
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+}
+
+namespace {
+
+// Copies of a module's parameters and buffers, to roll back to after a NaN or an interrupt.
+struct Snapshot {
+  std::vector<torch::Tensor> tensors;
+  void Take(torch::nn::Module& m) {
+    torch::NoGradGuard g;
+    tensors.clear();
+    for (const auto& p : m.parameters()) tensors.push_back(p.detach().clone());
+    for (const auto& b : m.buffers()) tensors.push_back(b.detach().clone());
+  }
+  void Restore(torch::nn::Module& m) const {
+    torch::NoGradGuard g;
+    size_t i = 0;
+    for (auto& p : m.parameters()) p.copy_(tensors[i++]);
+    for (auto& b : m.buffers()) b.copy_(tensors[i++]);
+  }
+};
+
+double Seconds(std::chrono::steady_clock::time_point since) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+}
+
+}  // namespace
+
+// Relative damping of ARAPReg's rotation block during training (TorchArapHessian): large enough
+// to keep C_i invertible on the noise an untrained decoder emits, far below the weights' effect.
+constexpr double kTrainingDamping = 1e-6;
+
+VaeStepper::VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options, WeightType weights)
+    : vae_(vae),
+      o_(options),
+      hessian_(F, static_cast<int>(vae->options().num_vertices), weights, kTrainingDamping),
+      adam_(vae->parameters(), torch::optim::AdamOptions(options.learning_rate)) {}
+
+StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
+  const int64_t B = x.size(0);
+  const VaeEncoding enc = vae_->Encode(x);
+  const torch::Tensor z =
+      enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) * torch::randn_like(enc.mean);
+  const torch::Tensor rec = ReconstructionLoss(vae_->Decode(z), x);
+  torch::Tensor total = rec;
+  torch::Tensor gauss = torch::zeros({}, rec.options());
+  if (B >= 2 && o_.gaussian_weight > 0) {
+    gauss = GaussianMomentLoss(z);
+    total = total + o_.gaussian_weight * gauss;
+  }
+  torch::Tensor energy = torch::zeros({}, rec.options());
+  if (o_.sigma > 0) {
+    torch::Tensor zs = z;
+    if (o_.energy_samples > 0 && o_.energy_samples < B) {
+      std::vector<int64_t> pick(B);
+      std::iota(pick.begin(), pick.end(), 0);
+      std::shuffle(pick.begin(), pick.end(), *rng);
+      pick.resize(o_.energy_samples);
+      zs = z.index_select(0, torch::tensor(pick, torch::kInt64).to(x.device()));
+    }
+    energy = ArapRegLoss(*vae_, hessian_, zs, o_.energy_penalty, o_.energy_exponent);
+    total = total + o_.sigma * energy;
+  }
+  StepLosses l{rec.item<double>(), gauss.item<double>(), energy.item<double>(),
+               total.item<double>()};
+  const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
+                                                  {l.gaussian, "gaussian"},
+                                                  {l.energy, "energy (ARAPReg)"},
+                                                  {l.total, "total"}};
+  for (const auto& [v, name] : terms)
+    if (!std::isfinite(v)) {
+      l.non_finite = name;
+      return l;
+    }
+  adam_.zero_grad();
+  total.backward();
+  adam_.step();
+  return l;
+}
+
+Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const MatrixX3i& F,
+                              const TrainOptions& o, const TrainCallbacks& cb) {
+  GLASS_RETURN_IF_ERROR(o.Validate());
+  const int64_t S = shapes_in.size(0);
+  if (S < 1) return InvalidArgument("training needs at least one shape");
+  if (shapes_in.size(1) != vae->options().num_vertices)
+    return InvalidArgument("training shapes have " + std::to_string(shapes_in.size(1)) +
+                           " vertices, the model " + std::to_string(vae->options().num_vertices));
+  Result<torch::Device> device = ParseDevice(o.device);
+  if (!device.ok()) return device.status();
+  Result<WeightType> weights = WeightTypeFromName(o.arap_weights);
+  if (!weights.ok()) return weights.status();
+  const auto dtype = vae->parameters().front().scalar_type();
+  vae->to(*device);
+  const torch::Tensor shapes = shapes_in.to(*device, dtype);
+  torch::manual_seed(static_cast<uint64_t>(o.seed));
+  std::mt19937 rng(static_cast<uint32_t>(o.seed));
+  VaeStepper stepper(vae, F, o, *weights);
+  vae->train();
+
+  TrainSummary summary;
+  Snapshot good;
+  good.Take(*vae);
+  std::vector<int64_t> order(S);
+  std::iota(order.begin(), order.end(), 0);
+  double best = INFINITY;
+  int since_best = 0;
+  const auto start = std::chrono::steady_clock::now();
+  auto stop_requested = [&] { return cb.stop && cb.stop->load(); };
+
+  for (int epoch = 1; epoch <= o.epochs; ++epoch) {
+    const auto epoch_start = std::chrono::steady_clock::now();
+    std::shuffle(order.begin(), order.end(), rng);
+    EpochReport r;
+    r.epoch = epoch;
+    r.epochs = o.epochs;
+    int steps = 0;
+    for (int64_t b0 = 0; b0 < S; b0 += o.batch_size) {
+      if (stop_requested()) {
+        good.Restore(*vae);
+        summary.interrupted = true;
+        break;
+      }
+      const int64_t B = std::min<int64_t>(o.batch_size, S - b0);
+      const torch::Tensor idx =
+          torch::tensor(std::vector<int64_t>(order.begin() + b0, order.begin() + b0 + B),
+                        torch::kInt64)
+              .to(*device);
+      const torch::Tensor x = shapes.index_select(0, idx);
+      const StepLosses l = stepper.Step(x, &rng);
+      if (l.non_finite) {
+        good.Restore(*vae);
+        if (cb.on_checkpoint && epoch > 1) GLASS_RETURN_IF_ERROR(cb.on_checkpoint(epoch - 1));
+        return Status(StatusCode::kNumericalError,
+                      std::string("non-finite ") + l.non_finite + " loss at epoch " +
+                          std::to_string(epoch) + ", step " + std::to_string(steps + 1) +
+                          "; training stopped, the model keeps the weights of epoch " +
+                          std::to_string(epoch - 1) + " (try a smaller learning_rate or sigma)");
+      }
+      r.reconstruction += l.reconstruction;
+      r.gaussian += l.gaussian;
+      r.energy += l.energy;
+      r.total += l.total;
+      ++steps;
+    }
+    if (summary.interrupted) {
+      if (cb.on_checkpoint && summary.epochs_run > 0)
+        GLASS_RETURN_IF_ERROR(cb.on_checkpoint(summary.epochs_run));
+      break;
+    }
+    r.reconstruction /= steps;
+    r.gaussian /= steps;
+    r.energy /= steps;
+    r.total /= steps;
+    r.seconds = Seconds(epoch_start);
+    const double elapsed = Seconds(start);
+    r.eta_seconds = elapsed / epoch * (o.epochs - epoch);
+    good.Take(*vae);
+    summary.epochs_run = epoch;
+    summary.last = r;
+    if (r.reconstruction < best * (1.0 - o.min_improvement)) {
+      best = r.reconstruction;
+      since_best = 0;
+    } else {
+      ++since_best;
+    }
+    summary.early_stopped = o.patience > 0 && since_best >= o.patience;
+    const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
+    if (!go_on || stop_requested()) summary.interrupted = true;
+    const bool last = epoch == o.epochs || summary.early_stopped || summary.interrupted;
+    if (cb.on_checkpoint && (epoch % o.checkpoint_every == 0 || last))
+      GLASS_RETURN_IF_ERROR(cb.on_checkpoint(epoch));
+    if (last) break;
+  }
+  vae->eval();
+  summary.seconds = Seconds(start);
+  return summary;
+}
+
+}  // namespace glass

@@ -1,0 +1,67 @@
+// Training of the GLASS VAE (paper Sec. 3.2): Adam on reconstruction + gaussian_weight · batch
+// moments + σ · ARAPReg, with early stopping on the reconstruction plateau, progress per epoch,
+// periodic checkpoints and a clean stop on NaN/Inf. Torch-level; the torch-free entry point is
+// ShapeVae::Train (vae/shape_vae.h).
+#pragma once
+
+#include <torch/torch.h>
+
+#include <atomic>
+#include <functional>
+#include <random>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "vae/arap_hessian_torch.h"
+#include "vae/model.h"
+#include "vae/options.h"
+
+namespace glass {
+
+struct TrainCallbacks {
+  // After every epoch; returning false stops training (interrupted) after that epoch.
+  std::function<bool(const EpochReport&)> on_epoch;
+  // Persists the model as of completed epoch `epoch`: every checkpoint_every epochs, at the end,
+  // and, after a NaN, once more with the restored weights of the last good epoch.
+  std::function<Status(int epoch)> on_checkpoint;
+  // Polled before every step (e.g. set by a SIGINT handler): stops after restoring the weights
+  // of the last completed epoch.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+// One Adam step's loss values.
+struct StepLosses {
+  double reconstruction = 0, gaussian = 0, energy = 0, total = 0;
+  const char* non_finite = nullptr;  // the first term that is NaN/Inf (the step was not applied)
+};
+
+// The optimiser state and loss of training: one Step per mini-batch. Train below drives it.
+class VaeStepper {
+ public:
+  // vae already on its device; F the faces; options validated by the caller.
+  VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options, WeightType weights);
+  // One Adam step on x (B, N, 3) (on the model's device and dtype); `rng` picks the ARAPReg
+  // subset. A non-finite loss leaves the weights unchanged.
+  StepLosses Step(const torch::Tensor& x, std::mt19937* rng);
+
+ private:
+  Vae vae_;
+  TrainOptions o_;
+  TorchArapHessian hessian_;
+  torch::optim::Adam adam_;
+};
+
+// Trains `vae` in place on `shapes` (S, N, 3) normalised poses (moved to options.device) with
+// faces F. A NaN/Inf loss restores the last completed epoch's weights, checkpoints them and
+// returns kNumericalError naming the term, the epoch and the step.
+Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes, const MatrixX3i& F,
+                              const TrainOptions& options, const TrainCallbacks& callbacks = {});
+
+// "cpu" or "cuda[:i]"; an error when CUDA is asked for but this LibTorch has none.
+Result<torch::Device> ParseDevice(const std::string& name);
+
+// Applies TrainOptions::threads (0 = the cores available) to torch's intra-op pool, keeps
+// OpenBLAS from competing with it, and stops glibc from unmapping large freed blocks.
+void SetTorchThreads(int threads);
+
+}  // namespace glass
