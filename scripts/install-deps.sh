@@ -8,6 +8,7 @@ PKGS=(
   libeigen3-dev libsuitesparse-dev libceres-dev libopenmesh-dev libtorch-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libcgal-demo nlohmann-json3-dev
+  libopenblas0-pthread
 )
 
 missing=()

@@ -32,9 +32,19 @@ foreach(t ${GLASS_TESTS})
 endforeach()
 add_dependencies(test_cli glass)
 
-add_executable(test_arap_hessian_torch test_arap_hessian_torch.cpp)
-target_link_libraries(test_arap_hessian_torch PRIVATE glass_test_util glass_vae GTest::gtest_main)
-gtest_discover_tests(test_arap_hessian_torch DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-add_executable(test_model test_model.cpp)
-target_link_libraries(test_model PRIVATE glass_test_util glass_vae GTest::gtest_main)
-gtest_discover_tests(test_model DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+# Tests of the LibTorch layer (and the config, whose options structs live there).
+set(GLASS_VAE_TESTS
+  test_arap_hessian_torch
+  test_model
+  test_config
+  test_losses
+  test_trainer
+  test_shape_vae
+  test_cli_vae
+)
+foreach(t ${GLASS_VAE_TESTS})
+  add_executable(${t} ${t}.cpp)
+  target_link_libraries(${t} PRIVATE glass_test_util glass_vae GTest::gtest_main)
+  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+endforeach()
+add_dependencies(test_cli_vae glass)

@@ -19,20 +19,8 @@
 namespace glass {
 namespace {
 
-struct CliRun {
-  int code;
-  std::string output;  // stdout and stderr
-};
-
-CliRun Glass(const std::string& args) {
-  const std::string cmd = std::string(GLASS_BINARY) + " " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
-  std::string out;
-  std::array<char, 4096> buf;
-  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
-  const int status = p ? pclose(p) : -1;
-  return {WEXITSTATUS(status), out};
-}
+using test::CliRun;
+CliRun Glass(const std::string& args) { return test::RunGlass(args); }
 
 TEST(Cli, EnergyPrintsExactValues) {
   const std::string dir = test::TempDir();

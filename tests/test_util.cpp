@@ -1,12 +1,20 @@
 #include "test_util.h"
 
 #include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
 
 #include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <random>
+
+#include "shapes/primitives.h"
 
 namespace glass::test {
 
@@ -54,6 +62,37 @@ MatrixX3d Perturb(const MatrixX3d& V, double scale, unsigned seed) {
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
+}
+
+std::vector<MatrixX3d> BentTubePoses(const std::vector<double>& angles, int rings, int per_ring,
+                                     MatrixX3i* F) {
+  const Mesh tube = TubeMesh(rings, per_ring, 1.0, 4.0);
+  *F = tube.F;
+  std::vector<MatrixX3d> poses;
+  for (double angle : angles) {
+    MatrixX3d X = tube.V;
+    // z in [0, 4]: the half z > 2 rotates by `angle` about the y axis through (0, 0, 2), blended
+    // over a short band so the bend is smooth.
+    for (Eigen::Index v = 0; v < X.rows(); ++v) {
+      const double z = tube.V(v, 2);
+      const double t = std::clamp((z - 1.5) / 1.0, 0.0, 1.0), a = angle * t * t * (3 - 2 * t);
+      const double x = tube.V(v, 0), dz = z - 2.0;
+      X(v, 0) = std::cos(a) * x + std::sin(a) * dz;
+      X(v, 2) = 2.0 - std::sin(a) * x + std::cos(a) * dz;
+    }
+    poses.push_back(X);
+  }
+  return poses;
+}
+
+CliRun RunGlass(const std::string& args) {
+  const std::string cmd = std::string(GLASS_BINARY) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  std::array<char, 4096> buf;
+  while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
+  const int status = p ? pclose(p) : -1;
+  return {WEXITSTATUS(status), out};
 }
 
 }  // namespace glass::test

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "common/mesh.h"
 
@@ -23,5 +24,17 @@ MatrixX3d Perturb(const MatrixX3d& V, double scale, unsigned seed);
 
 // Writes `text` to `path` (test fixtures).
 void WriteText(const std::string& path, const std::string& text);
+
+// A tube (rings × per_ring vertices, radius 1, length 4) bent about +y through its middle by each
+// angle (radians): an articulated pose family for training tests that must run anywhere.
+std::vector<MatrixX3d> BentTubePoses(const std::vector<double>& angles, int rings, int per_ring,
+                                     MatrixX3i* F);
+
+// Runs the glass binary with `args` (a shell command line fragment); stdout and stderr together.
+struct CliRun {
+  int code;
+  std::string output;
+};
+CliRun RunGlass(const std::string& args);
 
 }  // namespace glass::test

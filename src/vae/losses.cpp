@@ -14,10 +14,8 @@ torch::Tensor GaussianMomentLoss(const torch::Tensor& z) {
   return mu.pow(2).mean() + (cov - torch::eye(K, z.options())).pow(2).mean();
 }
 
-torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
-                          EnergyPenalty penalty, double exponent) {
-  const torch::Tensor X = vae.Decode(z);           // (M, N, 3): each its own rest pose
-  const torch::Tensor J = vae.DecoderJacobian(z);  // (M, N, 3, K)
+torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
+                            const torch::Tensor& J, EnergyPenalty penalty, double exponent) {
   const torch::Tensor norm = hessian.RestNorm(X);  // (M)
   if (penalty == EnergyPenalty::kTrace) {
     // tr(Jᵀ H J) = Σ_k J_k · (H J)_k: no K×K product or eigendecomposition needed.
@@ -27,6 +25,13 @@ torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const t
   const torch::Tensor Hbar = hessian.LatentHessian(X, J) / norm.view({-1, 1, 1});
   const torch::Tensor ev = torch::linalg_eigvalsh(Hbar).clamp_min(0.0);
   return ev.pow(exponent).sum(1).mean();
+}
+
+torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                          EnergyPenalty penalty, double exponent) {
+  // The rest pose enters as a constant (see header): the gradient flows through J only.
+  return ArapRegPenalty(hessian, vae.Decode(z).detach(), vae.DecoderJacobian(z), penalty,
+                        exponent);
 }
 
 }  // namespace glass

@@ -21,7 +21,14 @@ torch::Tensor GaussianMomentLoss(const torch::Tensor& z);
 // ARAPReg: for each code z_b (M, K), H̄_b = J_bᵀ H(D(z_b)) J_b / RestNorm(D(z_b)), the latent
 // Hessian of the relative energy z ↦ E(D(z) | D(z_b)) / Σw‖e‖² at z_b, with J_b the exact decoder
 // Jacobian; penalty tr(H̄_b) (kTrace) or Σ max(λ_i, 0)^p (kPower), averaged over b.
-// Differentiable in the decoder's weights (through J and through the rest pose D(z_b)).
+// Differentiable in the decoder's weights through J; H and the normaliser are evaluated at D(z_b)
+// but not differentiated. Differentiating them lets the decoder lower the penalty by reshaping
+// its output instead of its Jacobian: on 5 horse poses (σ = 1e-3) samples came out 23% larger
+// than the poses (the normaliser grows with size) and 30× further from them in ARAP energy.
+// The penalty for given rest poses X (M, N, 3) and Jacobians J (M, N, 3, K).
+torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
+                             const torch::Tensor& J, EnergyPenalty penalty, double exponent);
+
 torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                           EnergyPenalty penalty, double exponent);
 

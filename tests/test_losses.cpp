@@ -1,0 +1,128 @@
+// The VAE loss terms against values computed by hand or by independent routes.
+#include "vae/losses.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "shapes/primitives.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+torch::Tensor ToTorch(const MatrixX3d& V) {
+  torch::Tensor t = torch::empty({V.rows(), 3}, torch::kDouble);
+  std::memcpy(t.data_ptr<double>(), V.data(), sizeof(double) * V.size());
+  return t;
+}
+
+Vae SmallVae(int64_t n, int64_t k) {
+  torch::manual_seed(3);
+  VaeOptions o;
+  o.num_vertices = n;
+  o.latent_dim = k;
+  o.encoder_hidden = {16};
+  o.decoder_hidden = {24, 32};
+  Vae vae(o);
+  vae->to(torch::kDouble);
+  return vae;
+}
+
+TEST(Losses, ReconstructionIsTheMeanSquaredError) {
+  const torch::Tensor a = torch::zeros({2, 2, 3}, torch::kDouble);
+  torch::Tensor b = a.clone();
+  b[0][0][0] = 2.0;  // one squared error of 4 over 12 entries
+  EXPECT_DOUBLE_EQ(ReconstructionLoss(a, b).item<double>(), 4.0 / 12.0);
+}
+
+TEST(Losses, GaussianMomentsByHand) {
+  // z = (1, 0), (−1, 0): mean 0, unbiased covariance diag(2, 0); (Σ − I)² = diag(1, 1) → 2/4.
+  const torch::Tensor z = torch::tensor({1.0, 0.0, -1.0, 0.0}, torch::kDouble).view({2, 2});
+  EXPECT_DOUBLE_EQ(GaussianMomentLoss(z).item<double>(), 0.5);
+  // Shifting every code by (1, 1) adds mean_k μ_k² = 1 and leaves the covariance.
+  EXPECT_DOUBLE_EQ(GaussianMomentLoss(z + 1.0).item<double>(), 1.5);
+  // Codes whose unbiased covariance is exactly I (±e_k scaled by √(B−1)/√2 … here B = 4, K = 2):
+  // rows (a, 0), (−a, 0), (0, a), (0, −a) give Σ = diag(2a², 2a²)/3 = I for a² = 3/2.
+  const double s = std::sqrt(1.5);
+  const torch::Tensor w =
+      torch::tensor({s, 0.0, -s, 0.0, 0.0, s, 0.0, -s}, torch::kDouble).view({4, 2});
+  EXPECT_NEAR(GaussianMomentLoss(w).item<double>(), 0.0, 1e-15);
+}
+
+TEST(Losses, ArapRegTraceEqualsTraceOfTheRelativeLatentHessian) {
+  const Mesh m = CubeSphereMesh(3);
+  const int64_t n = m.V.rows(), K = 5;
+  Vae vae = SmallVae(n, K);
+  const TorchArapHessian h(m.F, static_cast<int>(n));
+  torch::manual_seed(4);
+  const torch::Tensor z = torch::randn({3, K}, torch::kDouble);
+  torch::NoGradGuard g;
+  double expected_trace = 0, expected_sq = 0;
+  for (int b = 0; b < 3; ++b) {
+    const torch::Tensor zb = z.slice(0, b, b + 1);
+    const torch::Tensor X = vae->Decode(zb)[0];
+    const torch::Tensor Hbar = h.LatentHessian(X, vae->DecoderJacobian(zb)[0]) / h.RestNorm(X);
+    expected_trace += Hbar.trace().item<double>() / 3;
+    expected_sq += Hbar.pow(2).sum().item<double>() / 3;  // Σλ² = ‖H̄‖²_F for symmetric H̄
+  }
+  const double trace = ArapRegLoss(*vae, h, z, EnergyPenalty::kTrace, 1).item<double>();
+  EXPECT_NEAR(trace, expected_trace, 1e-12 * expected_trace);
+  EXPECT_NEAR(ArapRegLoss(*vae, h, z, EnergyPenalty::kPower, 1).item<double>(), expected_trace,
+              1e-9 * expected_trace);
+  EXPECT_NEAR(ArapRegLoss(*vae, h, z, EnergyPenalty::kPower, 2).item<double>(), expected_sq,
+              1e-9 * expected_sq);
+}
+
+// Scaling a shape leaves the relative latent Hessian unchanged: J scales by c, H(cX) = H(X) for
+// cotangent weights, Σw‖e‖² scales by c². This is why one σ serves every mesh size.
+TEST(Losses, RelativeLatentHessianIsScaleFree) {
+  const Mesh m = CubeSphereMesh(3);
+  const TorchArapHessian h(m.F, static_cast<int>(m.V.rows()));
+  const torch::Tensor X = ToTorch(test::Perturb(m.V, 0.05, 2));
+  torch::manual_seed(5);
+  const torch::Tensor J = torch::randn({m.V.rows(), 3, 4}, torch::kDouble);
+  const torch::Tensor a = h.LatentHessian(X, J) / h.RestNorm(X);
+  const torch::Tensor b = h.LatentHessian(7.0 * X, 7.0 * J) / h.RestNorm(7.0 * X);
+  EXPECT_LT((a - b).abs().max().item<double>(), 1e-12 * a.abs().max().item<double>());
+}
+
+// The loss's gradient in the decoder weights matches central differences of the penalty with the
+// rest poses held at D(z): the rest pose is a constant of the loss by design (losses.h).
+TEST(Losses, ArapRegGradientMatchesFiniteDifferences) {
+  const Mesh m = CubeSphereMesh(2);
+  const int64_t n = m.V.rows(), K = 3;
+  Vae vae = SmallVae(n, K);
+  const TorchArapHessian h(m.F, static_cast<int>(n));
+  torch::manual_seed(6);
+  const torch::Tensor z = torch::randn({2, K}, torch::kDouble);
+  torch::Tensor X0;
+  {
+    torch::NoGradGuard g;
+    X0 = vae->Decode(z);
+  }
+  for (EnergyPenalty p : {EnergyPenalty::kTrace, EnergyPenalty::kPower}) {
+    for (const char* name : {"decoder0.weight", "decoder2.weight"}) {
+      vae->zero_grad();
+      ArapRegLoss(*vae, h, z, p, 2.0).backward();
+      torch::Tensor W = vae->named_parameters()[name];
+      const torch::Tensor grad = W.grad().clone();
+      torch::NoGradGuard g;
+      std::mt19937 rng(7);
+      for (int trial = 0; trial < 6; ++trial) {
+        const int64_t r = rng() % W.size(0), c = rng() % W.size(1);
+        const double w0 = W[r][c].item<double>(), eps = 1e-6;
+        W[r][c] = w0 + eps;
+        const double up = ArapRegPenalty(h, X0, vae->DecoderJacobian(z), p, 2.0).item<double>();
+        W[r][c] = w0 - eps;
+        const double down = ArapRegPenalty(h, X0, vae->DecoderJacobian(z), p, 2.0).item<double>();
+        W[r][c] = w0;
+        const double fd = (up - down) / (2 * eps), an = grad[r][c].item<double>();
+        EXPECT_NEAR(an, fd, 1e-6 * std::max(1.0, std::abs(fd))) << name << " " << r << "," << c;
+      }
+    }
+  }
+}
+
+}  // namespace
+}  // namespace glass

@@ -1,0 +1,184 @@
+// The torch-free VAE API: model files, units, sampling, interpolation, the latent Hessian, and
+// one test per bad input.
+#include "vae/shape_vae.h"
+
+#include <gtest/gtest.h>
+#include <torch/torch.h>
+
+#include <Eigen/Eigenvalues>
+
+#include <filesystem>
+#include <fstream>
+
+#include "solvers/arap_energy.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+struct Fixture {
+  MatrixX3i F;
+  std::vector<MatrixX3d> poses;
+  ShapeVae model;
+};
+
+Fixture Make(VaeArchitecture arch = VaeArchitecture::kFlat) {
+  Fixture f{MatrixX3i(), {}, ShapeVae()};
+  f.poses = test::BentTubePoses({0.0, 0.5, 1.0}, 10, 8, &f.F);
+  for (MatrixX3d& P : f.poses) P = (P * 3.0).rowwise() + Eigen::RowVector3d(1, 2, 3);
+  VaeOptions o;
+  o.latent_dim = 4;
+  o.architecture = arch;
+  o.encoder_hidden = {32};
+  o.decoder_hidden = {32, 64};
+  Result<ShapeVae> m = ShapeVae::Create(o, f.F, 80, *FitBoundingBox(f.poses), 5);
+  EXPECT_TRUE(m.ok()) << m.status().message();
+  f.model = *m;
+  return f;
+}
+
+TEST(ShapeVae, SaveLoadKeepsEverythingAndDecodesBitIdentically) {
+  for (VaeArchitecture arch : {VaeArchitecture::kFlat, VaeArchitecture::kPointMlp}) {
+    Fixture f = Make(arch);
+    TrainOptions t;
+    t.epochs = 3;
+    ASSERT_TRUE(f.model.Train(f.poses, t).ok());
+    const std::string path = test::TempDir() + "/model.pt";
+    ASSERT_TRUE(f.model.Save(path).ok());
+    Result<ShapeVae> back = ShapeVae::Load(path);
+    ASSERT_TRUE(back.ok()) << back.status().message();
+    EXPECT_EQ(back->faces(), f.F);
+    EXPECT_EQ(back->num_vertices(), 80);
+    EXPECT_EQ(back->latent_dim(), 4);
+    EXPECT_EQ(back->options().architecture, arch);
+    EXPECT_EQ(back->options().decoder_hidden, (std::vector<int64_t>{32, 64}));
+    EXPECT_EQ(back->normalization().center, f.model.normalization().center);
+    EXPECT_EQ(back->normalization().scale, f.model.normalization().scale);
+    EXPECT_EQ(back->epochs_trained(), 3);
+    const Eigen::MatrixXd Z = f.model.SampleCodes(4, 9);
+    const std::vector<MatrixX3d> a = f.model.Decode(Z), b = back->Decode(Z);
+    for (size_t i = 0; i < a.size(); ++i) EXPECT_EQ(a[i], b[i]);
+    EXPECT_EQ(*f.model.Encode(f.poses), *back->Encode(f.poses));
+    EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
+  }
+}
+
+TEST(ShapeVae, DecodeIsInDataUnits) {
+  Fixture f = Make();
+  const Eigen::MatrixXd Z = f.model.SampleCodes(2, 1);
+  const std::vector<MatrixX3d> data = f.model.Decode(Z), norm = f.model.DecodeNormalized(Z);
+  for (size_t i = 0; i < data.size(); ++i)
+    EXPECT_LT((f.model.normalization().Apply(data[i]) - norm[i]).cwiseAbs().maxCoeff(), 1e-12);
+  // The dataset transform: union bounding box centred, diagonal 1.
+  const MatrixX3d n0 = f.model.normalization().Apply(f.poses[0]);
+  EXPECT_LE(n0.cwiseAbs().maxCoeff(), 0.5);
+}
+
+TEST(ShapeVae, SampleCodesAreSeededAndScaled) {
+  Fixture f = Make();
+  EXPECT_EQ(f.model.SampleCodes(3, 7), f.model.SampleCodes(3, 7));
+  EXPECT_NE(f.model.SampleCodes(3, 7), f.model.SampleCodes(3, 8));
+  const Eigen::MatrixXd Z = f.model.SampleCodes(20000, 1, 0.1);
+  EXPECT_NEAR(Z.mean(), 0.0, 3e-3);
+  EXPECT_NEAR(std::sqrt(Z.array().square().mean()), 0.1, 2e-3);
+}
+
+TEST(ShapeVae, InterpolationHasExactEndpointsAndEqualSteps) {
+  Eigen::VectorXd a(3), b(3);
+  a << 1, 2, 3;
+  b << -1, 0, 5;
+  const Eigen::MatrixXd Z = ShapeVae::InterpolateCodes(a, b, 5);
+  EXPECT_EQ(Z.row(0).transpose(), a);
+  EXPECT_EQ(Z.row(4).transpose(), b);
+  for (int i = 0; i < 4; ++i)
+    EXPECT_NEAR((Z.row(i + 1) - Z.row(i)).norm(), (b - a).norm() / 4, 1e-15);
+}
+
+// H̄ of the relative energy, from the API: z ↦ E(D(z) | D(z0)) / Σw‖e‖² has it as Hessian.
+TEST(ShapeVae, LatentHessianIsTheHessianOfTheRelativeEnergy) {
+  Fixture f = Make();
+  const Eigen::VectorXd z0 = f.model.SampleCodes(1, 2).row(0).transpose();
+  const Eigen::MatrixXd H = f.model.LatentHessian(z0);
+  ASSERT_EQ(H.rows(), 4);
+  EXPECT_LT((H - H.transpose()).cwiseAbs().maxCoeff(), 1e-14 * H.cwiseAbs().maxCoeff());
+  const MatrixX3d X0 = f.model.DecodeNormalized(z0.transpose())[0];
+  const ArapEnergy E(X0, f.F);
+  // Float weights limit the decode to ~1e-7 relative, so the stencil cannot be tiny; at h = 0.01
+  // the quartic term and float noise stay below 0.2%.
+  for (int a = 0; a < 4; ++a) {
+    const double h = 0.01;
+    Eigen::MatrixXd Zp = z0.transpose(), Zm = z0.transpose();
+    Zp(0, a) += h;
+    Zm(0, a) -= h;
+    const double fd = (E.RelativeValue(f.model.DecodeNormalized(Zp)[0]) +
+                       E.RelativeValue(f.model.DecodeNormalized(Zm)[0])) /
+                      (h * h);
+    EXPECT_NEAR(fd, H(a, a), 2e-3 * H(a, a)) << "axis " << a;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
+  EXPECT_GT(es.eigenvalues().minCoeff(), -1e-9 * es.eigenvalues().maxCoeff())
+      << es.eigenvalues().transpose();
+}
+
+TEST(ShapeVaeBadInput, MissingModelFileIsNamed) {
+  const Result<ShapeVae> m = ShapeVae::Load("/nonexistent/model.pt");
+  EXPECT_EQ(m.status().code(), StatusCode::kIoError);
+  EXPECT_NE(m.status().message().find("/nonexistent/model.pt"), std::string::npos);
+}
+
+TEST(ShapeVaeBadInput, NotAModelFile) {
+  const std::string path = test::TempDir() + "/model.pt";
+  test::WriteText(path, "v 0 0 0\n");
+  const Result<ShapeVae> m = ShapeVae::Load(path);
+  EXPECT_EQ(m.status().code(), StatusCode::kParseError);
+  EXPECT_NE(m.status().message().find(path), std::string::npos);
+}
+
+TEST(ShapeVaeBadInput, TruncatedModelFile) {
+  Fixture f = Make();
+  const std::string path = test::TempDir() + "/model.pt";
+  ASSERT_TRUE(f.model.Save(path).ok());
+  std::filesystem::resize_file(path, std::filesystem::file_size(path) / 2);
+  const Result<ShapeVae> m = ShapeVae::Load(path);
+  EXPECT_EQ(m.status().code(), StatusCode::kParseError);
+  EXPECT_NE(m.status().message().find("truncated"), std::string::npos) << m.status().message();
+}
+
+TEST(ShapeVaeBadInput, TorchFileThatIsNotAGlassModel) {
+  const std::string path = test::TempDir() + "/other.pt";
+  torch::serialize::OutputArchive a;
+  a.write("x", torch::ones({2}));
+  a.save_to(path);
+  const Result<ShapeVae> m = ShapeVae::Load(path);
+  EXPECT_NE(m.status().message().find("not a glass model file"), std::string::npos)
+      << m.status().message();
+}
+
+TEST(ShapeVaeBadInput, EncodeWithTheWrongVertexCount) {
+  Fixture f = Make();
+  const Result<Eigen::MatrixXd> z = f.model.Encode({MatrixX3d::Zero(10, 3)});
+  EXPECT_EQ(z.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(z.status().message().find("has 10 vertices, the model 80"), std::string::npos);
+}
+
+TEST(ShapeVaeBadInput, CreateRejectsBadOptionsAndFaces) {
+  Fixture f = Make();
+  VaeOptions o;
+  o.latent_dim = 0;
+  EXPECT_FALSE(ShapeVae::Create(o, f.F, 80, {}).ok());
+  o = VaeOptions();
+  o.decoder_hidden = {};
+  EXPECT_FALSE(ShapeVae::Create(o, f.F, 80, {}).ok());
+  EXPECT_FALSE(ShapeVae::Create(VaeOptions(), f.F, 50, {}).ok()) << "faces index past 50";
+  EXPECT_FALSE(ShapeVae::Create(VaeOptions(), f.F, 80, {}, 0, "cuda:x").ok());
+}
+
+TEST(ShapeVaeBadInput, SaveIntoAMissingFolderLeavesNothing) {
+  Fixture f = Make();
+  const Status s = f.model.Save("/nonexistent/dir/model.pt");
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_NE(s.message().find("/nonexistent/dir/model.pt"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace glass

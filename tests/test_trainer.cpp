@@ -1,0 +1,270 @@
+// Training: it learns real poses, the energy term does what it is for, runs are reproducible,
+// and failures (NaN, interrupts, bad options) are reported and leave a usable model.
+#include "vae/trainer.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "io/dataset.h"
+#include "resolution/decimate.h"
+#include "solvers/arap_energy.h"
+#include "test_util.h"
+#include "vae/shape_vae.h"
+
+namespace glass {
+namespace {
+
+// The first `count` horse poses decimated to `vertices` (one vertex subset for all).
+bool HorsePoses(int count, int vertices, std::vector<MatrixX3d>* poses, MatrixX3i* F) {
+  const std::string dir = test::SharedDataDir();
+  if (dir.empty()) return false;
+  Result<Dataset> d = LoadDataset(dir + "/horse-poses");
+  EXPECT_TRUE(d.ok()) << d.status().message();
+  DecimationOptions o;
+  o.target_vertices = vertices;
+  Result<Decimation> dec = DecimateKeepingVertices(d->mesh(0), o);
+  EXPECT_TRUE(dec.ok()) << dec.status().message();
+  *F = dec->low.F;
+  for (int k = 0; k < count; ++k) poses->push_back(RestrictToSubset(d->poses[k], dec->to_original));
+  return true;
+}
+
+VaeOptions Small() {
+  VaeOptions o;
+  o.latent_dim = 8;
+  o.encoder_hidden = {128, 64};
+  o.decoder_hidden = {64, 256};
+  return o;
+}
+
+ShapeVae Make(const std::vector<MatrixX3d>& poses, const MatrixX3i& F, const VaeOptions& o,
+              int64_t seed = 0) {
+  Result<ShapeVae> m = ShapeVae::Create(o, F, static_cast<int>(poses[0].rows()),
+                                        *FitBoundingBox(poses), seed);
+  EXPECT_TRUE(m.ok()) << m.status().message();
+  return *m;
+}
+
+// Mean relative ARAP energy of decoded samples, each against its nearest training pose.
+double SampleEnergy(const ShapeVae& m, const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
+  const std::vector<MatrixX3d> samples = m.Decode(m.SampleCodes(32, 11));
+  double sum = 0;
+  for (const MatrixX3d& X : samples) {
+    size_t best = 0;
+    for (size_t p = 1; p < poses.size(); ++p)
+      if ((poses[p] - X).squaredNorm() < (poses[best] - X).squaredNorm()) best = p;
+    sum += ArapEnergy(poses[best], F).RelativeValue(X);
+  }
+  return sum / samples.size();
+}
+
+double Reconstruction(const ShapeVae& m, const std::vector<MatrixX3d>& poses) {
+  const std::vector<MatrixX3d> rec = m.DecodeNormalized(*m.Encode(poses));
+  double mse = 0;
+  for (size_t p = 0; p < poses.size(); ++p)
+    mse += (rec[p] - m.normalization().Apply(poses[p])).squaredNorm() / (3.0 * poses[p].rows());
+  return mse / poses.size();
+}
+
+TEST(Trainer, LearnsFiveRealPosesBelowTheMeasuredBound) {
+  std::vector<MatrixX3d> poses;
+  MatrixX3i F;
+  if (!HorsePoses(5, 400, &poses, &F)) GTEST_SKIP() << "../shared/data absent";
+  ShapeVae m = Make(poses, F, Small());
+  const double before = Reconstruction(m, poses);
+  TrainOptions t;
+  t.epochs = 800;
+  t.sigma = 0;
+  t.patience = 0;
+  Result<TrainSummary> r = m.Train(poses, t);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  const double after = Reconstruction(m, poses);
+  std::printf("reconstruction MSE (unit-diagonal units): %.3e before, %.3e after %d epochs\n",
+              before, after, r->epochs_run);
+  EXPECT_LT(after, 0.05 * before);
+  // Measured 3.3e-4 (seed 0, 2.2e-2 untrained): RMS error 1.8% of the bounding-box diagonal. The
+  // bound leaves 3x headroom for other BLAS builds.
+  EXPECT_LT(after, 1e-3);
+}
+
+TEST(Trainer, EnergyTermLowersTheEnergyOfSamples) {
+  std::vector<MatrixX3d> poses;
+  MatrixX3i F;
+  if (!HorsePoses(5, 400, &poses, &F)) GTEST_SKIP() << "../shared/data absent";
+  double energy[2];
+  for (int with : {0, 1}) {
+    ShapeVae m = Make(poses, F, Small());
+    TrainOptions t;
+    t.epochs = 300;
+    t.sigma = with ? 1e-2 : 0.0;
+    ASSERT_TRUE(m.Train(poses, t).ok());
+    energy[with] = SampleEnergy(m, poses, F);
+  }
+  std::printf("mean relative ARAP energy of 32 samples: %.3e (sigma 0), %.3e (sigma 1e-2)\n",
+              energy[0], energy[1]);
+  EXPECT_LT(energy[1], 0.5 * energy[0]);
+}
+
+TEST(Trainer, OneSeedGivesIdenticalWeights) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.3, 0.6, 0.9}, 12, 10, &F);
+  std::vector<std::string> files;
+  for (int run = 0; run < 2; ++run) {
+    ShapeVae m = Make(poses, F, Small(), 42);
+    TrainOptions t;
+    t.epochs = 5;
+    t.batch_size = 3;
+    t.sigma = 1e-3;
+    t.seed = 42;
+    ASSERT_TRUE(m.Train(poses, t).ok());
+    files.push_back(test::TempDir() + "/m.pt");
+    ASSERT_TRUE(m.Save(files.back()).ok());
+  }
+  Result<ShapeVae> a = ShapeVae::Load(files[0]), b = ShapeVae::Load(files[1]);
+  const Eigen::MatrixXd Z = a->SampleCodes(5, 1);
+  const std::vector<MatrixX3d> da = a->Decode(Z), db = b->Decode(Z);
+  for (size_t i = 0; i < da.size(); ++i) EXPECT_EQ(da[i], db[i]);  // bit-identical
+  // And a different seed gives different weights.
+  ShapeVae c = Make(poses, F, Small(), 43);
+  TrainOptions t;
+  t.epochs = 5;
+  t.seed = 43;
+  ASSERT_TRUE(c.Train(poses, t).ok());
+  EXPECT_NE(c.Decode(Z)[0], da[0]);
+}
+
+TEST(TrainerFailure, NanStopsAndKeepsTheLastGoodCheckpoint) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
+  ShapeVae m = Make(poses, F, Small());
+  TrainOptions t;
+  t.epochs = 200;
+  t.learning_rate = 1e12;  // diverges within a few steps
+  t.checkpoint_every = 1;
+  const std::string path = test::TempDir() + "/m.pt";
+  int last_epoch = 0;
+  double last_total = 0;
+  Result<TrainSummary> r = m.Train(
+      poses, t,
+      [&](const EpochReport& e) {
+        last_epoch = e.epoch;
+        last_total = e.total;
+        return true;
+      },
+      path);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.status().code(), StatusCode::kNumericalError);
+  EXPECT_NE(r.status().message().find("non-finite"), std::string::npos) << r.status().message();
+  EXPECT_NE(r.status().message().find("epoch " + std::to_string(last_epoch + 1)),
+            std::string::npos)
+      << r.status().message();
+  ASSERT_GE(last_epoch, 1) << "the model must survive at least one epoch for this test";
+  Result<ShapeVae> saved = ShapeVae::Load(path);
+  ASSERT_TRUE(saved.ok()) << saved.status().message();
+  EXPECT_EQ(saved->epochs_trained(), last_epoch);
+  EXPECT_TRUE(std::isfinite(last_total)) << "the checkpointed epoch had finite losses";
+  // The in-memory model was rolled back too.
+  EXPECT_EQ(m.Decode(m.SampleCodes(1, 1))[0], saved->Decode(saved->SampleCodes(1, 1))[0]);
+}
+
+TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
+  ShapeVae m = Make(poses, F, Small());
+  TrainOptions t;
+  t.epochs = 100;
+  t.learning_rate = 1e-12;  // nothing improves: only the sampling noise moves the loss
+  t.patience = 5;
+  t.min_improvement = 0.9;  // far beyond that noise
+  Result<TrainSummary> r = m.Train(poses, t);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->early_stopped);
+  EXPECT_EQ(r->epochs_run, 6);  // epoch 1 sets the best, 2..6 do not improve it
+}
+
+TEST(Trainer, CallbackStopsAndTheCheckpointHoldsTheLastEpoch) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
+  ShapeVae m = Make(poses, F, Small());
+  TrainOptions t;
+  t.epochs = 50;
+  const std::string path = test::TempDir() + "/m.pt";
+  std::vector<double> eta;
+  Result<TrainSummary> r = m.Train(
+      poses, t,
+      [&](const EpochReport& e) {
+        eta.push_back(e.eta_seconds);
+        EXPECT_TRUE(std::isfinite(e.reconstruction) && e.reconstruction > 0);
+        return e.epoch < 3;
+      },
+      path);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->interrupted);
+  EXPECT_EQ(r->epochs_run, 3);
+  EXPECT_EQ(eta.size(), 3u);
+  EXPECT_GT(eta[0], 0);
+  EXPECT_EQ(ShapeVae::Load(path)->epochs_trained(), 3);
+  // Warm start: training again continues the count.
+  t.epochs = 2;
+  ASSERT_TRUE(m.Train(poses, t, {}, path).ok());
+  EXPECT_EQ(ShapeVae::Load(path)->epochs_trained(), 5);
+}
+
+TEST(Trainer, RaisedStopFlagEndsBeforeTheFirstStep) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4}, 12, 10, &F);
+  ShapeVae m = Make(poses, F, Small());
+  const Eigen::MatrixXd Z = m.SampleCodes(1, 3);
+  const MatrixX3d before = m.Decode(Z)[0];
+  std::atomic<bool> stop{true};
+  TrainOptions t;
+  Result<TrainSummary> r = m.Train(poses, t, {}, "", &stop);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->interrupted);
+  EXPECT_EQ(r->epochs_run, 0);
+  EXPECT_EQ(m.Decode(Z)[0], before);
+}
+
+TEST(TrainerBadInput, EachBadOptionIsNamed) {
+  const std::vector<std::pair<std::function<void(TrainOptions*)>, std::string>> cases = {
+      {[](TrainOptions* t) { t->epochs = 0; }, "train.epochs"},
+      {[](TrainOptions* t) { t->batch_size = 0; }, "train.batch_size"},
+      {[](TrainOptions* t) { t->learning_rate = -1; }, "train.learning_rate"},
+      {[](TrainOptions* t) { t->sigma = -1; }, "train.sigma"},
+      {[](TrainOptions* t) { t->energy_exponent = 0; }, "train.energy_exponent"},
+      {[](TrainOptions* t) { t->energy_samples = -2; }, "train.energy_samples"},
+      {[](TrainOptions* t) { t->min_improvement = 1; }, "train.min_improvement"},
+      {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
+      {[](TrainOptions* t) { t->arap_weights = "harmonic"; }, "train.arap_weights"},
+      {[](TrainOptions* t) { t->device = "tpu"; }, "tpu"},
+  };
+  for (const auto& [mutate, name] : cases) {
+    TrainOptions t;
+    mutate(&t);
+    const Status s = t.Validate();
+    EXPECT_EQ(s.code(), StatusCode::kInvalidArgument) << name;
+    EXPECT_NE(s.message().find(name), std::string::npos) << s.message();
+  }
+}
+
+TEST(TrainerBadInput, CudaWithoutCudaIsAClearError) {
+  if (torch::cuda::is_available()) GTEST_SKIP() << "this LibTorch has CUDA";
+  Result<torch::Device> d = ParseDevice("cuda");
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.status().message().find("no CUDA"), std::string::npos);
+}
+
+TEST(TrainerBadInput, VertexCountDiffers) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4}, 12, 10, &F);
+  ShapeVae m = Make(poses, F, Small());
+  std::vector<MatrixX3d> bad = poses;
+  bad[1] = bad[1].topRows(100).eval();
+  const Result<TrainSummary> r = m.Train(bad, TrainOptions{});
+  EXPECT_EQ(r.status().code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(r.status().message().find("pose 1 has 100 vertices"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace glass
