@@ -64,6 +64,7 @@ void BM_TrainStep(benchmark::State& state) {
   vae->train();
   VaeStepper stepper(vae, s.mesh.F, t, WeightType::kCotangentClamped);
   std::mt19937 rng(1);
+  stepper.Step(s.shapes, &rng);  // Adam's state is allocated on the first step: not timed
   for (auto _ : state) benchmark::DoNotOptimize(stepper.Step(s.shapes, &rng).total);
   Label(state, s, point, t.sigma);
 }
@@ -82,6 +83,7 @@ void BM_TrainEpoch(benchmark::State& state) {
   TrainOptions t;
   t.epochs = 1;
   t.sigma = energy ? 1e-3 : 0.0;
+  t.energy_every = static_cast<int>(state.range(2));
   t.checkpoint_every = 1;
   for (auto _ : state) {
     state.PauseTiming();
@@ -92,7 +94,12 @@ void BM_TrainEpoch(benchmark::State& state) {
   }
   Label(state, s, point, t.sigma);
 }
-BENCHMARK(BM_TrainEpoch)->ArgsProduct({{0, 1}, {0, 1}})->Unit(benchmark::kMillisecond);
+// Args: point-MLP?, ARAPReg?, energy_every.
+BENCHMARK(BM_TrainEpoch)
+    ->ArgsProduct({{0, 1}, {0, 1}, {1}})
+    ->Args({0, 1, 4})
+    ->Iterations(1)
+    ->Unit(benchmark::kMillisecond);
 
 // Parts of the ARAPReg term for 4 shapes, K = 32, flat decoder.
 void BM_ArapRegParts(benchmark::State& state) {

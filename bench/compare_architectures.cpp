@@ -55,7 +55,8 @@ int main(int argc, char** argv) {
   const int epochs = argc > 1 ? std::atoi(argv[1]) : 300;
   const double sigma = argc > 2 ? std::atof(argv[2]) : 1e-3;
   const std::string root = std::string(GLASS_SOURCE_DIR) + "/../shared/data/";
-  Result<Dataset> train = LoadDataset(root + "horse-poses"), hold = LoadDataset(root + "horse-gallop");
+  Result<Dataset> train = LoadDataset(root + "horse-poses"),
+                  hold = LoadDataset(root + "horse-gallop");
   if (!train.ok() || !hold.ok()) {
     std::fprintf(stderr, "needs ../shared/data/horse-poses and horse-gallop\n");
     return 1;
@@ -67,8 +68,9 @@ int main(int argc, char** argv) {
   for (const MatrixX3d& P : train->poses) poses.push_back(RestrictToSubset(P, dec->to_original));
   for (const MatrixX3d& P : hold->poses) gallop.push_back(RestrictToSubset(P, dec->to_original));
   const Normalization norm = *FitBoundingBox(poses);
-  std::printf("| encoder | codes | train MSE | gallop MSE | coverage s=1 | coverage s=0.1 | "
-              "sample energy s=1 | Gaussian loss | s/epoch |\n|---|---|---|---|---|---|---|---|---|\n");
+  std::printf(
+      "| encoder | codes | train MSE | gallop MSE | coverage s=1 | coverage s=0.1 | "
+      "sample energy s=1 | Gaussian loss | s/epoch |\n|---|---|---|---|---|---|---|---|---|\n");
   for (int config = 0; config < 3; ++config) {
     VaeOptions o;
     o.architecture = config == 2 ? VaeArchitecture::kPointMlp : VaeArchitecture::kFlat;
@@ -84,7 +86,8 @@ int main(int argc, char** argv) {
       gauss = e.gaussian;
       return true;
     });
-    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!r.ok()) {
       std::fprintf(stderr, "%s\n", r.status().message().c_str());
       return 1;

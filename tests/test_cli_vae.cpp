@@ -26,7 +26,8 @@ std::string Poses() {
   return dir;
 }
 
-const char* kSmall = R"({"vae": {"latent_dim": 4, "encoder_hidden": [32], "decoder_hidden": [32, 64]},
+const char* kSmall =
+    R"({"vae": {"latent_dim": 4, "encoder_hidden": [32], "decoder_hidden": [32, 64]},
   "train": {"epochs": 4, "batch_size": 2, "sigma": 1e-3, "seed": 3}})";
 
 TEST(CliVae, TrainSampleInterpolateEncode) {
@@ -54,7 +55,8 @@ TEST(CliVae, TrainSampleInterpolateEncode) {
   // GEMM kernel path; within a process decodes are bit-identical, test_shape_vae).
   const std::vector<MatrixX3d> lib = m->Decode(m->SampleCodes(3, 5));
   for (int i = 0; i < 3; ++i)
-    EXPECT_LT((samples->poses[i] - lib[i]).cwiseAbs().maxCoeff(), 1e-5 * lib[i].cwiseAbs().maxCoeff());
+    EXPECT_LT((samples->poses[i] - lib[i]).cwiseAbs().maxCoeff(),
+              1e-5 * lib[i].cwiseAbs().maxCoeff());
 
   const auto interp = RunGlass("interpolate --model " + dir + "/m.pt --from " + data +
                                "/0.obj --to " + data + "/3.obj --frames 5 --out " + dir + "/i");
@@ -63,8 +65,8 @@ TEST(CliVae, TrainSampleInterpolateEncode) {
   ASSERT_TRUE(frames.ok());
   EXPECT_EQ(frames->num_poses(), 5);
 
-  const auto enc = RunGlass("encode --model " + dir + "/m.pt --data " + data + " --out " + dir +
-                            "/codes.csv");
+  const auto enc =
+      RunGlass("encode --model " + dir + "/m.pt --data " + data + " --out " + dir + "/codes.csv");
   ASSERT_EQ(enc.code, 0) << enc.output;
   std::ifstream in(dir + "/codes.csv");
   std::string header, row;
@@ -83,8 +85,8 @@ TEST(CliVae, TrainSampleInterpolateEncode) {
 TEST(CliVaeBadInput, UnknownConfigKeyIsNamed) {
   const std::string dir = test::TempDir();
   test::WriteText(dir + "/c.json", R"({"train": {"epocs": 3}})");
-  const auto r = RunGlass("train --data " + Poses() + " --out " + dir + "/m.pt --config " + dir +
-                          "/c.json");
+  const auto r =
+      RunGlass("train --data " + Poses() + " --out " + dir + "/m.pt --config " + dir + "/c.json");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("c.json: train: unknown key 'epocs'"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir + "/m.pt"));

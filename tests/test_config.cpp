@@ -1,9 +1,8 @@
 // Config files: typed reads, unknown keys and bad values are errors naming the file and key, and
 // the resolved config round-trips.
-#include "io/config.h"
-
 #include <gtest/gtest.h>
 
+#include "io/config.h"
 #include "test_util.h"
 #include "vae/options.h"
 

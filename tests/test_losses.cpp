@@ -1,12 +1,11 @@
 // The VAE loss terms against values computed by hand or by independent routes.
-#include "vae/losses.h"
-
 #include <gtest/gtest.h>
 
 #include <random>
 
 #include "shapes/primitives.h"
 #include "test_util.h"
+#include "vae/losses.h"
 
 namespace glass {
 namespace {

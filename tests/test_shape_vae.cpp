@@ -1,17 +1,15 @@
 // The torch-free VAE API: model files, units, sampling, interpolation, the latent Hessian, and
 // one test per bad input.
-#include "vae/shape_vae.h"
-
 #include <gtest/gtest.h>
 #include <torch/torch.h>
 
 #include <Eigen/Eigenvalues>
-
 #include <filesystem>
 #include <fstream>
 
 #include "solvers/arap_energy.h"
 #include "test_util.h"
+#include "vae/shape_vae.h"
 
 namespace glass {
 namespace {

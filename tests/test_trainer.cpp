@@ -1,7 +1,5 @@
 // Training: it learns real poses, the energy term does what it is for, runs are reproducible,
 // and failures (NaN, interrupts, bad options) are reported and leave a usable model.
-#include "vae/trainer.h"
-
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -11,6 +9,7 @@
 #include "solvers/arap_energy.h"
 #include "test_util.h"
 #include "vae/shape_vae.h"
+#include "vae/trainer.h"
 
 namespace glass {
 namespace {
@@ -40,8 +39,8 @@ VaeOptions Small() {
 
 ShapeVae Make(const std::vector<MatrixX3d>& poses, const MatrixX3i& F, const VaeOptions& o,
               int64_t seed = 0) {
-  Result<ShapeVae> m = ShapeVae::Create(o, F, static_cast<int>(poses[0].rows()),
-                                        *FitBoundingBox(poses), seed);
+  Result<ShapeVae> m =
+      ShapeVae::Create(o, F, static_cast<int>(poses[0].rows()), *FitBoundingBox(poses), seed);
   EXPECT_TRUE(m.ok()) << m.status().message();
   return *m;
 }
@@ -156,8 +155,7 @@ TEST(TrainerFailure, NanStopsAndKeepsTheLastGoodCheckpoint) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.status().code(), StatusCode::kNumericalError);
   EXPECT_NE(r.status().message().find("non-finite"), std::string::npos) << r.status().message();
-  EXPECT_NE(r.status().message().find("epoch " + std::to_string(last_epoch + 1)),
-            std::string::npos)
+  EXPECT_NE(r.status().message().find("epoch " + std::to_string(last_epoch + 1)), std::string::npos)
       << r.status().message();
   ASSERT_GE(last_epoch, 1) << "the model must survive at least one epoch for this test";
   Result<ShapeVae> saved = ShapeVae::Load(path);
@@ -226,6 +224,31 @@ TEST(Trainer, RaisedStopFlagEndsBeforeTheFirstStep) {
   EXPECT_EQ(m.Decode(Z)[0], before);
 }
 
+TEST(Trainer, EnergyEveryEvaluatesArapRegOnEveryNthStep) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
+  VaeOptions v = Small();
+  v.num_vertices = poses[0].rows();
+  torch::manual_seed(1);
+  Vae vae(v);
+  TrainOptions t;
+  t.energy_every = 2;
+  VaeStepper stepper(vae, F, t, WeightType::kCotangentClamped);
+  torch::Tensor x = torch::empty({3, v.num_vertices, 3}, torch::kDouble);
+  for (int p = 0; p < 3; ++p)
+    std::memcpy(x[p].data_ptr<double>(), poses[p].data(), sizeof(double) * poses[p].size());
+  x = (0.2 * x).to(torch::kFloat);
+  std::mt19937 rng(1);
+  for (int step = 0; step < 4; ++step) {
+    const StepLosses l = stepper.Step(x, &rng);
+    if (step % 2 == 0) {
+      EXPECT_GT(l.energy, 0) << "step " << step;
+    } else {
+      EXPECT_EQ(l.energy, 0) << "step " << step;
+    }
+  }
+}
+
 TEST(TrainerBadInput, EachBadOptionIsNamed) {
   const std::vector<std::pair<std::function<void(TrainOptions*)>, std::string>> cases = {
       {[](TrainOptions* t) { t->epochs = 0; }, "train.epochs"},
@@ -234,6 +257,7 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->sigma = -1; }, "train.sigma"},
       {[](TrainOptions* t) { t->energy_exponent = 0; }, "train.energy_exponent"},
       {[](TrainOptions* t) { t->energy_samples = -2; }, "train.energy_samples"},
+      {[](TrainOptions* t) { t->energy_every = 0; }, "train.energy_every"},
       {[](TrainOptions* t) { t->min_improvement = 1; }, "train.min_improvement"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
       {[](TrainOptions* t) { t->arap_weights = "harmonic"; }, "train.arap_weights"},

@@ -5,10 +5,9 @@
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
-
-#include <atomic>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>

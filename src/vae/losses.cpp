@@ -15,7 +15,7 @@ torch::Tensor GaussianMomentLoss(const torch::Tensor& z) {
 }
 
 torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
-                            const torch::Tensor& J, EnergyPenalty penalty, double exponent) {
+                             const torch::Tensor& J, EnergyPenalty penalty, double exponent) {
   const torch::Tensor norm = hessian.RestNorm(X);  // (M)
   if (penalty == EnergyPenalty::kTrace) {
     // tr(Jᵀ H J) = Σ_k J_k · (H J)_k: no K×K product or eigendecomposition needed.
@@ -30,8 +30,7 @@ torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tenso
 torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                           EnergyPenalty penalty, double exponent) {
   // The rest pose enters as a constant (see header): the gradient flows through J only.
-  return ArapRegPenalty(hessian, vae.Decode(z).detach(), vae.DecoderJacobian(z), penalty,
-                        exponent);
+  return ArapRegPenalty(hessian, vae.Decode(z).detach(), vae.DecoderJacobian(z), penalty, exponent);
 }
 
 }  // namespace glass

@@ -64,6 +64,8 @@ struct TrainOptions {
   // Shapes of each batch whose latent Hessian enters ARAPReg (a random subset, seeded); 0 = all.
   // The exact Jacobian costs 3N·K·width multiply-adds per shape: the dominant cost (README).
   int energy_samples = 4;
+  // ARAPReg on every energy_every-th step only (1 = every step): the other speed knob (README).
+  int energy_every = 1;
   // Early stopping: stop when the epoch's reconstruction loss has not improved by a factor
   // (1 − min_improvement) for `patience` epochs; 0 disables.
   int patience = 100;
@@ -87,6 +89,7 @@ struct TrainOptions {
            "trace = sum of eigenvalues; power = sum of eigenvalues^p");
     v.Field("energy_exponent", energy_exponent, "p of the power penalty");
     v.Field("energy_samples", energy_samples, "shapes per batch in ARAPReg (0 = all)");
+    v.Field("energy_every", energy_every, "ARAPReg on every n-th step");
     v.Field("patience", patience, "early stopping patience in epochs (0 = off)");
     v.Field("min_improvement", min_improvement, "relative reconstruction improvement");
     v.Field("seed", seed, "random seed");

@@ -24,6 +24,7 @@ Status TrainOptions::Validate() const {
   if (!(sigma >= 0) || !std::isfinite(sigma)) return InvalidArgument("train.sigma must be >= 0");
   if (!(energy_exponent > 0)) return InvalidArgument("train.energy_exponent must be > 0");
   if (energy_samples < 0) return InvalidArgument("train.energy_samples must be >= 0");
+  if (energy_every < 1) return InvalidArgument("train.energy_every must be >= 1");
   if (patience < 0) return InvalidArgument("train.patience must be >= 0");
   if (!(min_improvement >= 0 && min_improvement < 1))
     return InvalidArgument("train.min_improvement must be in [0, 1)");
@@ -114,7 +115,7 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
     total = total + o_.gaussian_weight * gauss;
   }
   torch::Tensor energy = torch::zeros({}, rec.options());
-  if (o_.sigma > 0) {
+  if (o_.sigma > 0 && step_++ % o_.energy_every == 0) {
     torch::Tensor zs = z;
     if (o_.energy_samples > 0 && o_.energy_samples < B) {
       std::vector<int64_t> pick(B);

@@ -49,6 +49,7 @@ class VaeStepper {
   TrainOptions o_;
   TorchArapHessian hessian_;
   torch::optim::Adam adam_;
+  int64_t step_ = 0;
 };
 
 // Trains `vae` in place on `shapes` (S, N, 3) normalised poses (moved to options.device) with
