@@ -76,9 +76,10 @@ BENCHMARK(BM_TrainStep)
     ->Args({13, 0, 1, 1, 1})
     ->Unit(benchmark::kMillisecond);
 
-// One epoch over 1000 shapes (63 steps of 16) at N ≈ 1000: the unit of the 300-epoch target.
+// One epoch over 1000 shapes (63 steps of 16) at N ≈ 1000 (the unit of the 300-epoch target) and
+// N ≈ 7000.
 void BM_TrainEpoch(benchmark::State& state) {
-  const Setup s = MakeSetup(13, 1000);
+  const Setup s = MakeSetup(state.range(3), 1000);
   const bool point = state.range(0), energy = state.range(1);
   TrainOptions t;
   t.epochs = 1;
@@ -94,10 +95,10 @@ void BM_TrainEpoch(benchmark::State& state) {
   }
   Label(state, s, point, t.sigma);
 }
-// Args: point-MLP?, ARAPReg?, energy_every.
+// Args: point-MLP?, ARAPReg?, energy_every, sphere n.
 BENCHMARK(BM_TrainEpoch)
-    ->ArgsProduct({{0, 1}, {0, 1}, {1}})
-    ->Args({0, 1, 4})
+    ->ArgsProduct({{0, 1}, {0, 1}, {1}, {13, 34}})
+    ->Args({0, 1, 4, 13})
     ->Iterations(1)
     ->Unit(benchmark::kMillisecond);
 

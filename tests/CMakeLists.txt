@@ -25,11 +25,17 @@ set(GLASS_TESTS
   test_primitives
   test_cli
 )
-foreach(t ${GLASS_TESTS})
-  add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE glass_test_util GTest::gtest_main)
-  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-endforeach()
+# One executable per test file, linked with the layer it tests.
+function(glass_add_tests)
+  cmake_parse_arguments(ARG "" "" "TESTS;LIBS" ${ARGN})
+  foreach(t ${ARG_TESTS})
+    add_executable(${t} ${t}.cpp)
+    target_link_libraries(${t} PRIVATE glass_test_util ${ARG_LIBS} GTest::gtest_main)
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+  endforeach()
+endfunction()
+
+glass_add_tests(TESTS ${GLASS_TESTS})
 add_dependencies(test_cli glass)
 
 # Tests of the LibTorch layer (and the config, whose options structs live there).
@@ -42,9 +48,5 @@ set(GLASS_VAE_TESTS
   test_shape_vae
   test_cli_vae
 )
-foreach(t ${GLASS_VAE_TESTS})
-  add_executable(${t} ${t}.cpp)
-  target_link_libraries(${t} PRIVATE glass_test_util glass_vae GTest::gtest_main)
-  gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
-endforeach()
+glass_add_tests(TESTS ${GLASS_VAE_TESTS} LIBS glass_vae)
 add_dependencies(test_cli_vae glass)

@@ -24,6 +24,7 @@ Vae SmallVae(int64_t n, int64_t k, VaeArchitecture arch = VaeArchitecture::kFlat
   o.architecture = arch;
   o.encoder_hidden = {64, 32};
   o.decoder_hidden = {64, 128};
+  o.point_hidden = {16, 24};
   Vae vae(o);
   vae->to(torch::kDouble);
   return vae;

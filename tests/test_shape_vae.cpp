@@ -167,6 +167,11 @@ TEST(ShapeVaeBadInput, CreateRejectsBadOptionsAndFaces) {
   o = VaeOptions();
   o.decoder_hidden = {};
   EXPECT_FALSE(ShapeVae::Create(o, f.F, 80, {}).ok());
+  o = VaeOptions();
+  o.architecture = VaeArchitecture::kPointMlp;
+  o.point_hidden = {16, 0};
+  EXPECT_NE(ShapeVae::Create(o, f.F, 80, {}).status().message().find("vae.point_hidden"),
+            std::string::npos);
   EXPECT_FALSE(ShapeVae::Create(VaeOptions(), f.F, 50, {}).ok()) << "faces index past 50";
   EXPECT_FALSE(ShapeVae::Create(VaeOptions(), f.F, 80, {}, 0, "cuda:x").ok());
 }

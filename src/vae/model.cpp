@@ -7,6 +7,8 @@ Status VaeOptions::Validate() const {
   if (latent_dim < 1) return InvalidArgument("vae.latent_dim must be >= 1");
   for (int64_t h : encoder_hidden)
     if (h < 1) return InvalidArgument("vae.encoder_hidden widths must be >= 1");
+  for (int64_t h : point_hidden)
+    if (h < 1) return InvalidArgument("vae.point_hidden widths must be >= 1");
   if (decoder_hidden.empty()) return InvalidArgument("vae.decoder_hidden must not be empty");
   for (int64_t h : decoder_hidden)
     if (h < 1) return InvalidArgument("vae.decoder_hidden widths must be >= 1");
@@ -28,10 +30,16 @@ VaeImpl::VaeImpl(const VaeOptions& o) : options_(o) {
     register_module("encoder", encoder_);
   } else {
     // Per-point shared MLP with batch normalisation, as in the authors' release.
-    point_encoder_ = torch::nn::Sequential(
-        torch::nn::Linear(3, 256), torch::nn::BatchNorm1d(256), torch::nn::ReLU(),
-        torch::nn::Linear(256, 512), torch::nn::BatchNorm1d(512), torch::nn::ReLU(),
-        torch::nn::Linear(512, K), torch::nn::BatchNorm1d(K), torch::nn::ReLU());
+    point_encoder_ = torch::nn::Sequential();
+    int64_t in = 3;
+    std::vector<int64_t> widths = o.point_hidden;
+    widths.push_back(K);
+    for (int64_t h : widths) {
+      point_encoder_->push_back(torch::nn::Linear(in, h));
+      point_encoder_->push_back(torch::nn::BatchNorm1d(h));
+      point_encoder_->push_back(torch::nn::ReLU());
+      in = h;
+    }
     pool_fc_ = torch::nn::Linear(K, K);
     features = K;
     register_module("point_encoder", point_encoder_);

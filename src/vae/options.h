@@ -14,7 +14,7 @@ namespace glass {
 
 enum class VaeArchitecture {
   kFlat,      // FC on the flattened 3N coordinates (the cheap default for a fixed topology)
-  kPointMlp,  // the authors' encoder: shared per-point MLP 3→256→512→K, max-pool, FC K→K
+  kPointMlp,  // the authors' encoder: shared per-point MLP 3→256→512→K (BN, ReLU), max-pool, FC
 };
 
 // Config names of the architectures.
@@ -29,6 +29,7 @@ struct VaeOptions {
   int64_t latent_dim = 32;   // K
   VaeArchitecture architecture = VaeArchitecture::kFlat;
   std::vector<int64_t> encoder_hidden = {512, 256};  // kFlat encoder widths
+  std::vector<int64_t> point_hidden = {256, 512};    // kPointMlp shared per-point MLP widths
   std::vector<int64_t> decoder_hidden = {512, 1024};  // decoder K → … → 3N (ReLU, linear output)
   // The authors' L2 normalisation of codes onto the unit sphere before decoding. Off: on the
   // sphere the batch covariance has trace 1 and can never reach the identity target (README).
@@ -39,6 +40,7 @@ struct VaeOptions {
     v.Field("latent_dim", latent_dim, "K, the code size");
     v.Enum("architecture", architecture, ArchitectureNames(), "encoder");
     v.Field("encoder_hidden", encoder_hidden, "flat encoder widths");
+    v.Field("point_hidden", point_hidden, "point-MLP encoder widths");
     v.Field("decoder_hidden", decoder_hidden, "decoder widths");
     v.Field("normalize_codes", normalize_codes, "unit-sphere codes (authors)");
   }
