@@ -24,7 +24,7 @@ torch::Tensor GaussianMomentLoss(const torch::Tensor& z);
 // Differentiable in the decoder's weights through J; H and the normaliser are evaluated at D(z_b)
 // but not differentiated. Differentiating them lets the decoder lower the penalty by reshaping
 // its output instead of its Jacobian: on 5 horse poses (σ = 1e-3) samples came out 23% larger
-// than the poses (the normaliser grows with size) and 30× further from them in ARAP energy.
+// than the poses (the normaliser grows with size) and 25–80× further from them in ARAP energy.
 // The penalty for given rest poses X (M, N, 3) and Jacobians J (M, N, 3, K).
 torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
                              const torch::Tensor& J, EnergyPenalty penalty, double exponent);

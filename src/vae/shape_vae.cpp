@@ -182,7 +182,6 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
   if (!d.ok()) return d.status();
   m.vae->to(*d);
   m.device = *d;
-  SetTorchThreads(options.threads);
   const int start_epochs = m.epochs_trained;
   TrainCallbacks cb;
   cb.on_epoch = on_epoch;

@@ -156,6 +156,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   if (!device.ok()) return device.status();
   Result<WeightType> weights = WeightTypeFromName(o.arap_weights);
   if (!weights.ok()) return weights.status();
+  SetTorchThreads(o.threads);
   const auto dtype = vae->parameters().front().scalar_type();
   vae->to(*device);
   const torch::Tensor shapes = shapes_in.to(*device, dtype);

@@ -53,8 +53,9 @@ class VaeStepper {
 };
 
 // Trains `vae` in place on `shapes` (S, N, 3) normalised poses (moved to options.device) with
-// faces F. A NaN/Inf loss restores the last completed epoch's weights, checkpoints them and
-// returns kNumericalError naming the term, the epoch and the step.
+// faces F, with SetTorchThreads(options.threads) applied first. A NaN/Inf loss restores the last
+// completed epoch's weights, checkpoints them and returns kNumericalError naming the term, the
+// epoch and the step.
 Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes, const MatrixX3i& F,
                               const TrainOptions& options, const TrainCallbacks& callbacks = {});
 
