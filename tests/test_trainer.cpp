@@ -45,6 +45,19 @@ ShapeVae Make(const std::vector<MatrixX3d>& poses, const MatrixX3i& F, const Vae
   return *m;
 }
 
+// Bent-tube poses (12 rings × 10) and a fresh small model on them.
+struct Tube {
+  MatrixX3i F;
+  std::vector<MatrixX3d> poses;
+  ShapeVae model;
+};
+Tube MakeTube(const std::vector<double>& angles) {
+  Tube t;
+  t.poses = test::BentTubePoses(angles, 12, 10, &t.F);
+  t.model = Make(t.poses, t.F, Small());
+  return t;
+}
+
 // Mean relative ARAP energy of decoded samples, each against its nearest training pose.
 double SampleEnergy(const ShapeVae& m, const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
   const std::vector<MatrixX3d> samples = m.Decode(m.SampleCodes(32, 11));
@@ -134,9 +147,9 @@ TEST(Trainer, OneSeedGivesIdenticalWeights) {
 }
 
 TEST(TrainerFailure, NanStopsAndKeepsTheLastGoodCheckpoint) {
-  MatrixX3i F;
-  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
-  ShapeVae m = Make(poses, F, Small());
+  Tube tube = MakeTube({0.0, 0.4, 0.8});
+  const std::vector<MatrixX3d>& poses = tube.poses;
+  ShapeVae& m = tube.model;
   TrainOptions t;
   t.epochs = 200;
   t.learning_rate = 1e12;  // diverges within a few steps
@@ -167,9 +180,9 @@ TEST(TrainerFailure, NanStopsAndKeepsTheLastGoodCheckpoint) {
 }
 
 TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
-  MatrixX3i F;
-  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
-  ShapeVae m = Make(poses, F, Small());
+  Tube tube = MakeTube({0.0, 0.4, 0.8});
+  const std::vector<MatrixX3d>& poses = tube.poses;
+  ShapeVae& m = tube.model;
   TrainOptions t;
   t.epochs = 100;
   t.learning_rate = 1e-12;  // nothing improves: only the sampling noise moves the loss
@@ -182,9 +195,9 @@ TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
 }
 
 TEST(Trainer, CallbackStopsAndTheCheckpointHoldsTheLastEpoch) {
-  MatrixX3i F;
-  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4, 0.8}, 12, 10, &F);
-  ShapeVae m = Make(poses, F, Small());
+  Tube tube = MakeTube({0.0, 0.4, 0.8});
+  const std::vector<MatrixX3d>& poses = tube.poses;
+  ShapeVae& m = tube.model;
   TrainOptions t;
   t.epochs = 50;
   const std::string path = test::TempDir() + "/m.pt";
@@ -210,9 +223,9 @@ TEST(Trainer, CallbackStopsAndTheCheckpointHoldsTheLastEpoch) {
 }
 
 TEST(Trainer, RaisedStopFlagEndsBeforeTheFirstStep) {
-  MatrixX3i F;
-  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4}, 12, 10, &F);
-  ShapeVae m = Make(poses, F, Small());
+  Tube tube = MakeTube({0.0, 0.4});
+  const std::vector<MatrixX3d>& poses = tube.poses;
+  ShapeVae& m = tube.model;
   const Eigen::MatrixXd Z = m.SampleCodes(1, 3);
   const MatrixX3d before = m.Decode(Z)[0];
   std::atomic<bool> stop{true};
@@ -280,9 +293,9 @@ TEST(TrainerBadInput, CudaWithoutCudaIsAClearError) {
 }
 
 TEST(TrainerBadInput, VertexCountDiffers) {
-  MatrixX3i F;
-  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.4}, 12, 10, &F);
-  ShapeVae m = Make(poses, F, Small());
+  Tube tube = MakeTube({0.0, 0.4});
+  const std::vector<MatrixX3d>& poses = tube.poses;
+  ShapeVae& m = tube.model;
   std::vector<MatrixX3d> bad = poses;
   bad[1] = bad[1].topRows(100).eval();
   const Result<TrainSummary> r = m.Train(bad, TrainOptions{});

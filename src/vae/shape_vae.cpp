@@ -178,10 +178,6 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
   std::vector<MatrixX3d> normalized;
   normalized.reserve(poses.size());
   for (const MatrixX3d& P : poses) normalized.push_back(m.normalization.Apply(P));
-  Result<torch::Device> d = ParseDevice(options.device);
-  if (!d.ok()) return d.status();
-  m.vae->to(*d);
-  m.device = *d;
   const int start_epochs = m.epochs_trained;
   TrainCallbacks cb;
   cb.on_epoch = on_epoch;
@@ -194,6 +190,7 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
   const auto dtype = m.vae->parameters().front().scalar_type();
   Result<TrainSummary> r = TrainVae(m.vae, Stack(normalized, dtype), m.F, options, cb);
   if (r.ok()) m.epochs_trained = start_epochs + r->epochs_run;
+  m.device = m.vae->parameters().front().device();  // TrainVae moved the weights to its device
   m.vae->eval();
   return r;
 }
