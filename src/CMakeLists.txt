@@ -10,6 +10,7 @@ add_library(glass_core
   resolution/decimate.cpp
   resolution/transfer.cpp
   shapes/primitives.cpp
+  shapes/tentacle.cpp
   solvers/anderson.cpp
   solvers/arap_energy.cpp
   solvers/block_sparse.cpp
@@ -33,6 +34,10 @@ add_library(glass_vae vae/arap_hessian_torch.cpp vae/model.cpp vae/losses.cpp va
   vae/shape_vae.cpp)
 target_link_libraries(glass_vae PUBLIC glass_core torch)
 
-add_executable(glass cli/main.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
+# glass_augment: the augmentation loop (paper Algorithm 1) and its resumable runs.
+add_library(glass_augment augment/explore.cpp augment/run.cpp augment/run_config.cpp)
+target_link_libraries(glass_augment PUBLIC glass_vae)
+
+add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
   cli/commands_vae.cpp cli/config.cpp cli/args.cpp)
-target_link_libraries(glass PRIVATE glass_core glass_vae)
+target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment)

@@ -23,6 +23,7 @@ set(GLASS_TESTS
   test_decimate
   test_transfer
   test_primitives
+  test_tentacle
   test_cli
 )
 # One executable per test file, linked with the layer it tests.
@@ -50,3 +51,12 @@ set(GLASS_VAE_TESTS
 )
 glass_add_tests(TESTS ${GLASS_VAE_TESTS} LIBS glass_vae)
 add_dependencies(test_cli_vae glass)
+
+# Tests of the augmentation layer.
+set(GLASS_AUGMENT_TESTS
+  test_explore
+  test_run
+  test_cli_augment
+)
+glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment)
+add_dependencies(test_cli_augment glass)

@@ -97,6 +97,18 @@ TEST(DecimateBadInput, NonManifoldMeshIsRejected) {
   EXPECT_NE(d.status().message().find("not a manifold"), std::string::npos) << d.status().message();
 }
 
+TEST(DecimateBadInput, DegenerateFaceIsRejectedNotAsserted) {
+  // OpenMesh's add_face asserts on a face repeating a vertex; the check before it names the face.
+  Mesh m = CubeSphereMesh(4);
+  m.F.row(7) << m.F(7, 0), m.F(7, 0), m.F(7, 1);
+  DecimationOptions o;
+  o.target_vertices = 50;
+  Result<Decimation> d = DecimateKeepingVertices(m, o);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.status().message().find("face 7 repeats a vertex"), std::string::npos)
+      << d.status().message();
+}
+
 TEST(DecimateBadInput, TargetNotBelowVertexCount) {
   const Mesh m = CubeSphereMesh(3);
   DecimationOptions o;

@@ -17,5 +17,6 @@ int RunTrain(const std::vector<std::string>& argv);
 int RunSample(const std::vector<std::string>& argv);
 int RunInterpolate(const std::vector<std::string>& argv);
 int RunEncode(const std::vector<std::string>& argv);
+int RunAugment(const std::vector<std::string>& argv);
 
 }  // namespace glass::cli

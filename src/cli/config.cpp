@@ -2,27 +2,19 @@
 
 namespace glass::cli {
 
-Result<GlassConfig> LoadGlassConfig(const Args& args) {
-  GlassConfig c;
+Result<GlassConfig> LoadGlassConfig(const Args& args, const GlassConfig& base) {
+  GlassConfig c = base;
   if (!args.Has("config")) return c;
   Result<ConfigNode> root = ConfigNode::ReadFile(args.Get("config"));
   if (!root.ok()) return root.status();
-  Result<ConfigNode> vae = root->Section("vae");
-  if (!vae.ok()) return vae.status();
-  GLASS_RETURN_IF_ERROR(ReadConfig(*vae, &c.vae));
-  Result<ConfigNode> train = root->Section("train");
-  if (!train.ok()) return train.status();
-  GLASS_RETURN_IF_ERROR(ReadConfig(*train, &c.train));
+  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, &c));
   GLASS_RETURN_IF_ERROR(root->CheckAllRead());
   return c;
 }
 
 std::string DumpGlassConfig(const GlassConfig& c) {
-  ConfigNode root, vae, train;
-  WriteConfig(c.vae, &vae);
-  WriteConfig(c.train, &train);
-  root.SetSection("vae", vae);
-  root.SetSection("train", train);
+  ConfigNode root;
+  WriteRunConfig(c, &root);
   return root.Dump();
 }
 

@@ -12,6 +12,11 @@ const char* kUsage = R"(glass — augment a handful of poses of one mesh into ma
 usage: glass <command> [options]
 
 commands:
+  augment [--data DIR] [--out DIR] [--target N] [--vertices N] [--config FILE] [--resume]
+          [--force] [--seed S] [--threads T] [--high-res] [--<augment key> VALUE ...]
+                                        GLASS augmentation (paper Algorithm 1): grows the poses of
+                                        DIR (default: the built-in tentacle) into N shapes in DIR/shapes
+                                        with a manifest; resumable (--resume), see README
   energy REST DEFORMED [--weights W]    print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
          [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
@@ -66,6 +71,7 @@ int main(int argc, char** argv) {
   if (cmd == "sample") return glass::cli::RunSample(args);
   if (cmd == "interpolate") return glass::cli::RunInterpolate(args);
   if (cmd == "encode") return glass::cli::RunEncode(args);
+  if (cmd == "augment") return glass::cli::RunAugment(args);
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }

@@ -1,5 +1,7 @@
 #include "resolution/decimate.h"
 
+#include <unordered_set>
+
 // OpenMesh's property containers trip GCC 12's -Wmaybe-uninitialized inside their templates
 // (false positive in /usr/include/OpenMesh); keep the build warning-clean without hiding ours.
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -35,6 +37,24 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
   if (options.target_vertices >= n)
     return InvalidArgument("decimation: target of " + std::to_string(options.target_vertices) +
                            " vertices is not below the mesh's " + std::to_string(n));
+  // OpenMesh asserts instead of failing on some non-manifold input (a face repeating a vertex, a
+  // directed edge used twice): reject those here with the face named.
+  std::unordered_set<uint64_t> directed;
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
+    if (a == b || b == c || a == c)
+      return InvalidArgument("decimation: not a manifold: face " + std::to_string(f) +
+                             " repeats a vertex (a degenerate face)");
+    for (int k = 0; k < 3; ++k) {
+      const uint64_t u = static_cast<uint32_t>(mesh.F(f, k)),
+                     v = static_cast<uint32_t>(mesh.F(f, (k + 1) % 3));
+      if (!directed.insert(u << 32 | v).second)
+        return InvalidArgument("decimation: not a manifold: edge " + std::to_string(u) + "-" +
+                               std::to_string(v) + " of face " + std::to_string(f) +
+                               " is used twice in one direction (non-manifold or inconsistently "
+                               "oriented faces)");
+    }
+  }
   OMesh om;
   std::vector<OMesh::VertexHandle> vh(n);
   for (int i = 0; i < n; ++i)

@@ -25,6 +25,10 @@ namespace glass {
 
 // Sets torch's intra-op threads (0 = the cores available).
 void SetVaeThreads(int threads);
+// Before inference (Encode, Decode, LatentHessian) from `workers` threads at once: every torch op
+// runs on its calling thread and OpenBLAS single-threaded when workers > 1, so the workers do not
+// oversubscribe the cores.
+void SetVaeInferenceThreads(int workers);
 
 class ShapeVae {
  public:

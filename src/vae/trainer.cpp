@@ -51,15 +51,15 @@ Result<torch::Device> ParseDevice(const std::string& name) {
   }
 }
 
-void SetTorchThreads(int threads) {
-  const int n =
-      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+void SetTorchThreads(int threads, int blas_threads) {
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  const int n = threads > 0 ? threads : cores;
   torch::set_num_threads(n);
   // Torch's OpenMP pool and OpenBLAS's own threads would each take every core and then spin
   // against each other between ops: with torch threaded, OpenBLAS runs single-threaded.
   using SetBlasThreads = void (*)(int);
   if (auto f = reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    f(n > 1 ? 1 : static_cast<int>(std::max(1u, std::thread::hardware_concurrency())));
+    f(blas_threads > 0 ? blas_threads : n > 1 ? 1 : cores);
   // glibc returns large blocks (> 32 MiB, or above its sliding threshold) to the kernel on every
   // free, so each new gradient or Adam temporary pays its page faults again; a 1 GiB threshold
   // keeps them in the heap (measured: Adam step 70 ms → 11 ms at N = 1000).

@@ -63,7 +63,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes, const Matri
 Result<torch::Device> ParseDevice(const std::string& name);
 
 // Applies TrainOptions::threads (0 = the cores available) to torch's intra-op pool, keeps
-// OpenBLAS from competing with it, and stops glibc from unmapping large freed blocks.
-void SetTorchThreads(int threads);
+// OpenBLAS from competing with it (blas_threads > 0 sets OpenBLAS's count instead), and stops
+// glibc from unmapping large freed blocks.
+void SetTorchThreads(int threads, int blas_threads = 0);
 
 }  // namespace glass

@@ -1,0 +1,82 @@
+// Options of the GLASS augmentation loop (paper Algorithm 1 and Sec. 3.3), torch-free. Every field
+// is a key of the config file's "augment" section.
+#pragma once
+
+#include <cstdint>
+#include <string>
+
+#include "common/status.h"
+#include "io/config.h"
+
+namespace glass {
+
+enum class CandidateMode {
+  // W + D(l + αd) − D(l): the decoded step applied to the seed itself, so the decoder's
+  // reconstruction error E(D(l) | W) (≈ 0.1–0.2 relative, README) cancels and the candidate's
+  // energy w.r.t. W is the step's own energy.
+  kResidual,
+  kDecoded,  // D(l + αd), as in the paper and the authors' code
+};
+
+inline const EnumNames<CandidateMode>& CandidateModeNames() {
+  static const EnumNames<CandidateMode> names = {{"residual", CandidateMode::kResidual},
+                                                 {"decoded", CandidateMode::kDecoded}};
+  return names;
+}
+
+struct AugmentOptions {
+  int target = 2000;  // shapes in the final set, landmarks included
+  // Working resolution: inputs with more vertices are decimated to this many (a vertex subset);
+  // inputs with at most this many are used as they are.
+  int vertices = 1000;
+  int eigen_directions = 4;  // k: smallest eigenvalues of the latent Hessian explored
+  int samples = 3;           // s: candidate steps per seed, MMR keeps one
+  // δ: second-order energy change of a step, on the relative energy E(·|D(l))/Σw‖e‖². The paper's
+  // 1e-3 gives candidates far above the reject threshold; 5e-6 was measured to accept all
+  // candidates at energies ~30τ with the largest moves (README, "Choosing δ").
+  double delta = 5e-6;
+  double alpha_max = 2.0;                               // cap on the latent step length α
+  CandidateMode candidates = CandidateMode::kResidual;  // how a step becomes a candidate shape
+  double mmr_gamma = 0.1;   // γ: weight of similarity to the seed against the set's max
+  double tolerance = 1e-5;  // projection: relative energy w.r.t. the seed after projection
+  double reject = 1e-3;     // projection: candidates above this relative energy are dropped
+  std::string projection_solver = "local-global";  // local-global | newton | ceres
+  int max_rounds = 15;  // exploration rounds; the run ends there even below target
+  // Epochs of the first training (landmarks only); later rounds use train.epochs.
+  int first_epochs = 1000;
+  // Cap on Adam steps per round (0 = none): a round trains min(train.epochs,
+  // ⌈max_round_steps / steps per epoch⌉) epochs, so late rounds on thousands of shapes stay
+  // bounded (the time target of the README's table).
+  int max_round_steps = 1500;
+  bool final_training = true;  // retrain once on the final set (model.vae, codes.csv)
+  bool high_res = false;       // transfer every shape back to the input resolution at the end
+  int64_t seed = 0;            // every random choice of the run (exploration and training)
+  int threads = 0;             // exploration workers and torch threads; 0 = the cores available
+
+  template <class V>
+  void VisitFields(V& v) {
+    v.Field("target", target, "shapes in the final set (landmarks included)");
+    v.Field("vertices", vertices, "working resolution (decimate inputs above it)");
+    v.Field("eigen_directions", eigen_directions, "k smallest latent Hessian eigenvalues");
+    v.Field("samples", samples, "s candidates per seed");
+    v.Field("delta", delta, "second-order energy change of a step (relative energy)");
+    v.Field("alpha_max", alpha_max, "cap on the latent step length");
+    v.Enum("candidates", candidates, CandidateModeNames(),
+           "residual = W + D(l+ad) - D(l); decoded = D(l+ad) (paper)");
+    v.Field("mmr_gamma", mmr_gamma, "MMR weight of similarity to the seed");
+    v.Field("tolerance", tolerance, "projection tolerance (relative energy)");
+    v.Field("reject", reject, "reject candidates above this relative energy");
+    v.Field("projection_solver", projection_solver, "local-global | newton | ceres");
+    v.Field("max_rounds", max_rounds, "exploration rounds at most");
+    v.Field("first_epochs", first_epochs, "epochs of the first training");
+    v.Field("max_round_steps", max_round_steps, "Adam steps per round at most (0 = no cap)");
+    v.Field("final_training", final_training, "retrain on the final set");
+    v.Field("high_res", high_res, "transfer shapes to the input resolution at the end");
+    v.Field("seed", seed, "random seed of the run");
+    v.Field("threads", threads, "workers and torch threads (0 = all cores)");
+  }
+  // Error naming the bad field.
+  Status Validate() const;
+};
+
+}  // namespace glass

@@ -1,0 +1,676 @@
+#include "augment/run.h"
+
+#include <omp.h>
+
+#include <chrono>
+#include <condition_variable>
+#include <cstdio>
+#include <filesystem>
+#include <map>
+#include <mutex>
+#include <sstream>
+#include <thread>
+
+#include "augment/explore.h"
+#include "io/atomic_file.h"
+#include "io/mesh_io.h"
+#include "io/normalization.h"
+#include "resolution/decimate.h"
+#include "resolution/transfer.h"
+#include "vae/shape_vae.h"
+
+namespace glass {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
+
+std::string Num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+std::string Short(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2e", x);
+  return buf;
+}
+
+std::string Duration(double s) {
+  char buf[32];
+  if (s < 60)
+    std::snprintf(buf, sizeof buf, "%.1fs", s);
+  else if (s < 3600)
+    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
+  else
+    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
+                  static_cast<int>(s) % 3600 / 60);
+  return buf;
+}
+
+std::string Id(int id) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%06d", id);
+  return buf;
+}
+
+std::string ShapeFile(int id) { return "shapes/" + Id(id) + ".obj"; }
+std::string Checkpoint(int round) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "checkpoints/round_%02d.vae", round);
+  return buf;
+}
+
+// The run's inputs, section "run" of config.json.
+struct RunInfo {
+  std::string source;      // the data the landmarks came from
+  int landmarks = 0;       // L: shapes 0..L−1
+  int input_vertices = 0;  // vertices of the input poses
+  int vertices = 0;        // working resolution
+  bool decimated = false;  // map.txt and landmarks-highres/ exist
+
+  template <class V>
+  void VisitFields(V& v) {
+    v.Field("source", source, "data the landmarks came from");
+    v.Field("landmarks", landmarks, "landmark count");
+    v.Field("input_vertices", input_vertices, "vertices of the input");
+    v.Field("vertices", vertices, "working vertices");
+    v.Field("decimated", decimated, "input decimated to the working resolution");
+  }
+};
+
+// Phase of the run, state.json.
+struct State {
+  std::string phase = "train";  // train (round) | explore (round) | final | done
+  int round = 0;
+  int round_start = 0;  // set size when the exploration of `round` began
+  bool reached_target = false;
+
+  template <class V>
+  void VisitFields(V& v) {
+    v.Field("phase", phase, "");
+    v.Field("round", round, "");
+    v.Field("round_start", round_start, "");
+    v.Field("reached_target", reached_target, "");
+  }
+};
+
+template <class T>
+Status WriteJson(const std::string& path, const T& value) {
+  ConfigNode node;
+  WriteConfig(value, &node);
+  return WriteFileAtomic(path, node.Dump() + "\n");
+}
+
+Status RewriteLines(const std::string& path, const std::vector<std::string>& lines) {
+  std::string text;
+  for (const std::string& l : lines) text += l + "\n";
+  return WriteFileAtomic(path, text);
+}
+
+// Complete lines of a text file. A trailing line without '\n' (cut by a kill) is dropped from
+// the file too, so that appending continues on a line boundary.
+Result<std::vector<std::string>> ReadLines(const std::string& path) {
+  Result<std::string> text = ReadFileToString(path);
+  if (!text.ok()) return text.status();
+  std::vector<std::string> lines;
+  size_t start = 0;
+  for (size_t end; (end = text->find('\n', start)) != std::string::npos; start = end + 1)
+    lines.push_back(text->substr(start, end - start));
+  if (start < text->size()) GLASS_RETURN_IF_ERROR(RewriteLines(path, lines));
+  return lines;
+}
+
+// Appends whole lines, flushed one by one (a kill leaves at most one partial last line).
+class LineAppender {
+ public:
+  ~LineAppender() {
+    if (f_) std::fclose(f_);
+  }
+  Status Open(const std::string& path) {
+    path_ = path;
+    f_ = std::fopen(path.c_str(), "a");
+    return f_ ? Status::Ok() : IoError(path + ": cannot open for appending");
+  }
+  Status Append(const std::string& line) {
+    if (std::fputs((line + "\n").c_str(), f_) < 0 || std::fflush(f_) != 0)
+      return IoError(path_ + ": write failed (disk full?)");
+    return Status::Ok();
+  }
+
+ private:
+  std::string path_;
+  FILE* f_ = nullptr;
+};
+
+std::vector<std::string> SplitCsv(const std::string& line) {
+  std::vector<std::string> out;
+  std::stringstream ss(line);
+  for (std::string field; std::getline(ss, field, ',');) out.push_back(field);
+  if (!line.empty() && line.back() == ',') out.emplace_back();
+  return out;
+}
+
+std::string ManifestHeader(int k, int K) {
+  std::string h =
+      "id,file,parent,root,round,outcome,energy_before,energy_after,alpha,predicted_energy";
+  for (int i = 0; i < k; ++i) h += ",lambda_" + std::to_string(i);
+  for (int i = 0; i < K; ++i) h += ",z_" + std::to_string(i);
+  return h;
+}
+
+const char* kAttemptsHeader =
+    "round,seed,id,outcome,energy_before,energy_after,alpha,predicted_energy,winner,"
+    "seconds_encode,seconds_hessian,seconds_eigen,seconds_decode,seconds_mmr,seconds_projection";
+
+std::string Join(const Eigen::VectorXd& v) {
+  std::string s;
+  for (Eigen::Index i = 0; i < v.size(); ++i) s += "," + Num(v(i));
+  return s;
+}
+
+struct Runner {
+  std::string out;
+  RunConfig config;
+  RunInfo info;
+  State state;
+  AugmentCallbacks cb;
+  int threads = 1;
+  MatrixX3i F;
+  std::vector<MatrixX3d> shapes;  // the set, id order
+  std::vector<int> root;          // root landmark of each shape
+  LineAppender log;
+  Clock::time_point start = Clock::now();
+  AugmentSummary summary;
+
+  std::string P(const std::string& rel) const { return out + "/" + rel; }
+  int count() const { return static_cast<int>(shapes.size()); }
+  bool Stopped() const { return cb.stop && cb.stop->load(); }
+
+  void Say(const std::string& line) {
+    if (cb.on_message) cb.on_message(line);
+    (void)log.Append(line);  // the log is a convenience: a failed write must not stop the run
+  }
+
+  Status SetState(const State& s) {
+    state = s;
+    return WriteJson(P("state.json"), state);
+  }
+
+  Status Load();
+  Status TrainPhase(bool final_round);
+  Status ExplorePhase();
+  Status FinalPhase();
+  Result<ShapeVae> LoadCheckpoint(int round) const {
+    return ShapeVae::Load(P(Checkpoint(round)), config.train.device);
+  }
+};
+
+Status Runner::Load() {
+  Result<ConfigNode> root_node = ConfigNode::ReadFile(P("config.json"));
+  if (!root_node.ok()) return root_node.status();
+  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root_node, &config));
+  Result<ConfigNode> run = root_node->Section("run");
+  if (!run.ok()) return run.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*run, &info));
+  GLASS_RETURN_IF_ERROR(root_node->CheckAllRead());
+  Result<ConfigNode> st = ConfigNode::ReadFile(P("state.json"));
+  if (!st.ok()) return st.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*st, &state));
+  GLASS_RETURN_IF_ERROR(st->CheckAllRead());
+  GLASS_RETURN_IF_ERROR(log.Open(P("log.txt")));
+
+  // The set: the manifest's shapes once round 0 wrote the landmark lines, else the landmarks.
+  Result<std::vector<std::string>> manifest = ReadLines(P("manifest.csv"));
+  if (!manifest.ok()) return manifest.status();
+  std::vector<std::string> lines = *manifest;
+  if (lines.empty() || lines[0] != ManifestHeader(config.augment.eigen_directions,
+                                                  static_cast<int>(config.vae.latent_dim)))
+    return ParseError(P("manifest.csv") + ": missing or foreign header");
+  const int listed = static_cast<int>(lines.size()) - 1;
+  const int n = std::max(listed, info.landmarks);
+  for (int id = 0; id < n; ++id) {
+    int parent = -1, r = id;
+    if (id < listed) {
+      const std::vector<std::string> f = SplitCsv(lines[id + 1]);
+      if (f.size() < 5 || f[0] != std::to_string(id))
+        return ParseError(P("manifest.csv") + ": line " + std::to_string(id + 2) +
+                          " is not shape " + std::to_string(id));
+      parent = std::stoi(f[2]);
+      r = std::stoi(f[3]);
+    }
+    Result<Mesh> m = ReadMesh(P(ShapeFile(id)));
+    if (!m.ok()) return Status(m.status().code(), m.status().message() + " (listed in manifest)");
+    if (id == 0) F = m->F;
+    GLASS_RETURN_IF_ERROR(CheckSameTopology(
+        *m, P(ShapeFile(id)), F, shapes.empty() ? m->V.rows() : shapes[0].rows(), P(ShapeFile(0))));
+    shapes.push_back(std::move(m->V));
+    root.push_back(parent < 0 ? id : r);
+  }
+  summary.landmarks = info.landmarks;
+  return Status::Ok();
+}
+
+Status Runner::TrainPhase(bool final_round) {
+  const int r = state.round;
+  Result<ShapeVae> vae = Status(StatusCode::kInvalidArgument, "");
+  if (r == 0) {
+    Result<Normalization> norm = FitBoundingBox(shapes);
+    if (!norm.ok()) return norm.status();
+    vae = ShapeVae::Create(config.vae, F, shapes[0].rows(), *norm,
+                           static_cast<int64_t>(MixSeed(config.augment.seed, 0xC0DE) >> 2),
+                           config.train.device);
+  } else {
+    vae = LoadCheckpoint(r - 1);
+  }
+  if (!vae.ok()) return vae.status();
+  TrainOptions t = config.train;
+  t.seed = static_cast<int64_t>(MixSeed(config.augment.seed, r, 1) >> 2);
+  t.threads = threads;
+  t.epochs = r == 0 ? config.augment.first_epochs : config.train.epochs;
+  const int steps_per_epoch = (count() + t.batch_size - 1) / t.batch_size;
+  if (config.augment.max_round_steps > 0)
+    t.epochs = std::max(1, std::min(t.epochs, config.augment.max_round_steps / steps_per_epoch));
+  Say("round " + std::to_string(r) + (final_round ? " (final)" : "") + ": training on " +
+      std::to_string(count()) + " shapes, " + std::to_string(t.epochs) + " epochs of " +
+      std::to_string(steps_per_epoch) + " steps");
+  const auto t0 = Clock::now();
+  auto last_line = Clock::now();
+  auto on_epoch = [&](const EpochReport& e) {
+    if (e.epoch == e.epochs || Since(last_line) > 5.0 || e.epoch == 1) {
+      last_line = Clock::now();
+      Say("round " + std::to_string(r) + " train  epoch " + std::to_string(e.epoch) + "/" +
+          std::to_string(e.epochs) + "  rec " + Short(e.reconstruction) + "  gauss " +
+          Short(e.gaussian) + "  energy " + Short(e.energy) + "  ETA " + Duration(e.eta_seconds));
+    }
+    return true;
+  };
+  std::vector<MatrixX3d> poses(shapes.begin(), shapes.end());
+  Result<TrainSummary> s = vae->Train(poses, t, on_epoch, "", cb.stop);
+  if (!s.ok())
+    return Status(s.status().code(),
+                  "round " + std::to_string(r) + " training: " + s.status().message());
+  if (s->interrupted) return Status::Ok();  // the caller sees Stopped()
+  GLASS_RETURN_IF_ERROR(vae->Save(P(Checkpoint(r))));
+  Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
+      Duration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
+      Short(s->last.reconstruction));
+  if (r == 0) {
+    // Landmark lines, with their codes under the round-0 model (rewritten from the header: a
+    // killed earlier attempt may have left some).
+    Result<Eigen::MatrixXd> Z = vae->Encode(poses);
+    if (!Z.ok()) return Z.status();
+    const int k = config.augment.eigen_directions, K = static_cast<int>(config.vae.latent_dim);
+    std::vector<std::string> lines = {ManifestHeader(k, K)};
+    for (int id = 0; id < count(); ++id) {
+      std::string l = std::to_string(id) + "," + ShapeFile(id) + ",-1," + std::to_string(id) +
+                      ",0,landmark,0,0,0,0" + std::string(k, ',');
+      lines.push_back(l + Join(Z->row(id).transpose()));
+    }
+    GLASS_RETURN_IF_ERROR(RewriteLines(P("manifest.csv"), lines));
+  }
+  return Status::Ok();
+}
+
+Status Runner::ExplorePhase() {
+  const int r = state.round, round_start = state.round_start, target = config.augment.target;
+  Result<ShapeVae> vae = LoadCheckpoint(r - 1);
+  if (!vae.ok()) return vae.status();
+
+  // Resume: attempts of this round whose shape is not in the manifest were cut by a kill.
+  Result<std::vector<std::string>> attempt_lines = ReadLines(P("attempts.csv"));
+  if (!attempt_lines.ok()) return attempt_lines.status();
+  std::vector<std::string> attempts = *attempt_lines;
+  if (attempts.empty() || attempts[0] != kAttemptsHeader)
+    return ParseError(P("attempts.csv") + ": missing or foreign header");
+  int next = 0;
+  for (size_t i = 1; i < attempts.size(); ++i) {
+    const std::vector<std::string> f = SplitCsv(attempts[i]);
+    if (f.size() < 4) return ParseError(P("attempts.csv") + ": bad line " + std::to_string(i + 1));
+    if (std::stoi(f[0]) != r) continue;
+    const int seed = std::stoi(f[1]), id = std::stoi(f[2]);
+    if (seed != next || id >= count()) {  // the first cut one: drop it and everything after
+      attempts.resize(i);
+      GLASS_RETURN_IF_ERROR(RewriteLines(P("attempts.csv"), attempts));
+      break;
+    }
+    ++next;
+  }
+  // Shapes of this round beyond the attempts (a kill between the two writes cannot leave any,
+  // attempts are written first) would be a foreign edit.
+  LineAppender attempts_out, manifest_out;
+  GLASS_RETURN_IF_ERROR(attempts_out.Open(P("attempts.csv")));
+  GLASS_RETURN_IF_ERROR(manifest_out.Open(P("manifest.csv")));
+
+  const Normalization& norm = vae->normalization();
+  CosineSet set(static_cast<int>(shapes[0].rows()));
+  for (int i = 0; i < round_start; ++i) set.Add(norm.Apply(shapes[i]));
+  const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
+
+  const int workers = std::max(1, std::min(threads, round_start - next));
+  SetVaeInferenceThreads(workers);
+  std::mutex mu;
+  std::condition_variable cv;
+  std::map<int, SeedResult> done;
+  std::atomic<int> next_seed{next};
+  std::atomic<bool> quit{false};
+  auto work = [&] {
+    omp_set_num_threads(1);
+    for (int i; !quit && (i = next_seed++) < round_start;) {
+      SeedResult res = ExploreSeed(*vae, seeds[i], set, config.augment,
+                                   MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
+      {
+        std::lock_guard<std::mutex> lock(mu);
+        done.emplace(i, std::move(res));
+      }
+      cv.notify_all();
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+
+  Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
+      " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
+      std::to_string(count()) + "/" + std::to_string(target) + ", " + std::to_string(workers) +
+      " workers");
+  const auto t0 = Clock::now();
+  auto last_line = Clock::now();
+  int accepted = 0, rejected = 0, seen = 0;
+  double sum_before = 0, sum_after = 0, sum_alpha = 0;
+  Status status;
+  auto progress = [&](bool final) {
+    const double rate = seen / std::max(Since(t0), 1e-9);
+    const int remaining = std::max(0, std::min(round_start - next - seen, target - count()));
+    Say("round " + std::to_string(r) + (final ? " done" : "") + "  seeds " +
+        std::to_string(next + seen) + "/" + std::to_string(round_start) + "  set " +
+        std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
+        std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
+        Short(seen ? sum_before / seen : 0) + " -> " + Short(accepted ? sum_after / accepted : 0) +
+        "  alpha " + Short(seen ? sum_alpha / seen : 0) + "  " + Short(rate) + " seeds/s  " +
+        (final ? "in " + Duration(Since(t0)) : "ETA round " + Duration(remaining / rate)) +
+        "  run " + Duration(Since(start)));
+  };
+  for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
+    SeedResult res;
+    {
+      std::unique_lock<std::mutex> lock(mu);
+      while (!done.count(i) && !Stopped()) cv.wait_for(lock, std::chrono::milliseconds(100));
+      if (Stopped()) break;
+      res = std::move(done[i]);
+      done.erase(i);
+    }
+    const int id = res.accepted ? count() : -1;
+    std::string a = std::to_string(r) + "," + std::to_string(i) + "," + std::to_string(id) + "," +
+                    ProjectionOutcomeName(res.outcome) + "," + Num(res.energy_before) + "," +
+                    Num(res.energy_after) + "," + Num(res.alpha) + "," + Num(res.predicted_energy) +
+                    "," + std::to_string(res.winner);
+    const SeedTimings& tm = res.timings;
+    for (double x : {tm.encode, tm.hessian, tm.eigen, tm.decode, tm.mmr, tm.projection})
+      a += "," + Num(x);
+    if (!(status = attempts_out.Append(a)).ok()) break;
+    ++seen;
+    sum_before += res.energy_before;
+    sum_alpha += res.alpha;
+    if (res.accepted) {
+      if (!(status = WriteMesh(P(ShapeFile(id)), {res.shape, F})).ok()) break;
+      const std::string m = std::to_string(id) + "," + ShapeFile(id) + "," + std::to_string(i) +
+                            "," + std::to_string(root[i]) + "," + std::to_string(r) + "," +
+                            ProjectionOutcomeName(res.outcome) + "," + Num(res.energy_before) +
+                            "," + Num(res.energy_after) + "," + Num(res.alpha) + "," +
+                            Num(res.predicted_energy) + Join(res.eigenvalues) + Join(res.code);
+      if (!(status = manifest_out.Append(m)).ok()) break;
+      shapes.push_back(std::move(res.shape));
+      root.push_back(root[i]);
+      ++accepted;
+      sum_after += res.energy_after;
+      if (cb.on_shape) cb.on_shape(id);
+    } else {
+      ++rejected;
+    }
+    if (Since(last_line) > 2.0) {
+      last_line = Clock::now();
+      progress(false);
+    }
+  }
+  quit = true;
+  for (std::thread& t : pool) t.join();
+  GLASS_RETURN_IF_ERROR(status);
+  summary.accepted += accepted;
+  summary.rejected += rejected;
+  if (Stopped()) return Status::Ok();
+  progress(true);
+  summary.rounds = r;
+  if (count() >= target || r >= config.augment.max_rounds) {
+    State s = state;
+    s.phase = "final";
+    s.reached_target = count() >= target;
+    return SetState(s);
+  }
+  return SetState({"train", r, round_start, false});
+}
+
+Status Runner::FinalPhase() {
+  const int r = state.round;
+  // The model of the final set: one more training round, or the last one's checkpoint.
+  if (config.augment.final_training && !fs::exists(P(Checkpoint(r)))) {
+    GLASS_RETURN_IF_ERROR(TrainPhase(true));
+    if (Stopped()) return Status::Ok();
+  }
+  const int last = fs::exists(P(Checkpoint(r))) ? r : r - 1;
+  Result<ShapeVae> vae = LoadCheckpoint(last);
+  if (!vae.ok()) return vae.status();
+  GLASS_RETURN_IF_ERROR(vae->Save(P("model.vae")));
+  Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
+  if (!Z.ok()) return Z.status();
+  std::string codes = "id";
+  for (Eigen::Index k = 0; k < Z->cols(); ++k) codes += ",z_" + std::to_string(k);
+  codes += "\n";
+  for (int id = 0; id < count(); ++id) codes += std::to_string(id) + Join(Z->row(id)) + "\n";
+  GLASS_RETURN_IF_ERROR(WriteFileAtomic(P("codes.csv"), codes));
+
+  if (config.augment.high_res && info.decimated) {
+    // Each shape is carried to the input resolution with its root landmark's full-resolution
+    // pose as the rest; existing outputs are skipped, so an interrupted transfer resumes.
+    Result<std::vector<int>> map = ReadIndexMap(P("map.txt"));
+    if (!map.ok()) return map.status();
+    std::error_code ec;
+    fs::create_directories(P("shapes-highres"), ec);
+    if (ec) return IoError(P("shapes-highres") + ": cannot create folder (" + ec.message() + ")");
+    std::map<int, std::unique_ptr<HighResTransfer>> transfers;
+    std::map<int, MatrixX3i> high_faces;
+    const auto t0 = Clock::now();
+    auto last_line = Clock::now();
+    for (int id = 0; id < count(); ++id) {
+      if (Stopped()) return Status::Ok();
+      const std::string dst = P("shapes-highres/" + Id(id) + ".obj");
+      if (fs::exists(dst)) continue;
+      const int lm = root[id];
+      if (!transfers.count(lm)) {
+        Result<Mesh> rest = ReadMesh(P("landmarks-highres/" + Id(lm) + ".obj"));
+        if (!rest.ok()) return rest.status();
+        Result<HighResTransfer> t = HighResTransfer::Create(*rest, *map, F);
+        if (!t.ok()) return t.status();
+        transfers[lm] = std::make_unique<HighResTransfer>(std::move(*t));
+        high_faces[lm] = rest->F;
+      }
+      MatrixX3d high;
+      if (id < info.landmarks) {
+        Result<Mesh> m = ReadMesh(P("landmarks-highres/" + Id(id) + ".obj"));
+        if (!m.ok()) return m.status();
+        high = m->V;
+      } else {
+        const SolveReport rep = transfers[lm]->Transfer(shapes[id], &high);
+        if (!rep.status.ok() && rep.status.code() != StatusCode::kNoConvergence)
+          return Status(rep.status.code(), "high-res transfer of shape " + std::to_string(id) +
+                                               ": " + rep.status.message());
+      }
+      GLASS_RETURN_IF_ERROR(WriteMesh(dst, {high, high_faces[lm]}));
+      if (Since(last_line) > 5.0) {
+        last_line = Clock::now();
+        const double rate = (id + 1) / Since(t0);
+        Say("high-res transfer  " + std::to_string(id + 1) + "/" + std::to_string(count()) +
+            "  ETA " + Duration((count() - id - 1) / rate));
+      }
+    }
+    Say("high-res transfer: " + std::to_string(count()) + " shapes in shapes-highres/");
+  }
+  State s = state;
+  s.phase = "done";
+  return SetState(s);
+}
+
+}  // namespace
+
+bool IsAugmentRun(const std::string& out) { return fs::is_regular_file(out + "/state.json"); }
+
+Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
+                        const RunConfig& config_in, bool force) {
+  RunConfig config = config_in;
+  GLASS_RETURN_IF_ERROR(config.train.Validate());
+  GLASS_RETURN_IF_ERROR(config.augment.Validate());
+  GLASS_RETURN_IF_ERROR(ProjectionOptionsFor(config.augment).status());
+  if (data.num_poses() == 0) return InvalidArgument(source + ": no poses");
+  if (config.augment.target < data.num_poses())
+    return InvalidArgument("augment.target = " + std::to_string(config.augment.target) +
+                           " is smaller than the " + std::to_string(data.num_poses()) +
+                           " landmarks of " + source);
+  if (config.augment.eigen_directions > config.vae.latent_dim)
+    return InvalidArgument(
+        "augment.eigen_directions = " + std::to_string(config.augment.eigen_directions) +
+        " exceeds vae.latent_dim = " + std::to_string(config.vae.latent_dim));
+  std::error_code ec;
+  if (fs::exists(out, ec)) {
+    if (IsAugmentRun(out)) {
+      if (!force)
+        return InvalidArgument(out + " holds a glass augment run: pass --resume to continue it " +
+                               "or --force to replace it");
+    } else if (!fs::is_directory(out, ec) || !fs::is_empty(out, ec)) {
+      return InvalidArgument(out + " exists and is not a glass augment run; choose another --out");
+    }
+  }
+
+  RunInfo info;
+  info.source = source;
+  info.landmarks = data.num_poses();
+  info.input_vertices = data.num_vertices();
+  std::vector<MatrixX3d> low = data.poses;
+  MatrixX3i F = data.F;
+  std::vector<int> map;
+  if (data.num_vertices() > config.augment.vertices) {
+    DecimationOptions d;
+    d.target_vertices = config.augment.vertices;
+    Result<Decimation> dec = DecimateKeepingVertices(data.mesh(0), d);
+    if (!dec.ok())
+      return Status(dec.status().code(), source + ": cannot decimate to " +
+                                             std::to_string(config.augment.vertices) +
+                                             " vertices: " + dec.status().message());
+    F = dec->low.F;
+    map = dec->to_original;
+    for (MatrixX3d& P : low) P = RestrictToSubset(P, map);
+    info.decimated = true;
+  }
+  info.vertices = static_cast<int>(low[0].rows());
+  config.vae.num_vertices = info.vertices;
+  GLASS_RETURN_IF_ERROR(config.vae.Validate());
+
+  // Build beside the target and rename: a folder either is a complete new run or is not there.
+  const std::string tmp = out + ".creating";
+  fs::remove_all(tmp, ec);
+  auto build = [&]() -> Status {
+    for (const char* d : {"shapes", "checkpoints"})
+      if (!fs::create_directories(tmp + "/" + d, ec))
+        return IoError(tmp + "/" + d + ": cannot create folder (" + ec.message() + ")");
+    std::string listing = "# landmark id, source file\n";
+    for (int id = 0; id < info.landmarks; ++id) {
+      GLASS_RETURN_IF_ERROR(WriteMesh(tmp + "/" + ShapeFile(id), {low[id], F}));
+      listing += std::to_string(id) + " " + data.files[id] + "\n";
+    }
+    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/landmarks.txt", listing));
+    if (info.decimated) {
+      GLASS_RETURN_IF_ERROR(WriteIndexMap(tmp + "/map.txt", map));
+      if (!fs::create_directories(tmp + "/landmarks-highres", ec))
+        return IoError(tmp + "/landmarks-highres: cannot create folder (" + ec.message() + ")");
+      for (int id = 0; id < info.landmarks; ++id)
+        GLASS_RETURN_IF_ERROR(
+            WriteMesh(tmp + "/landmarks-highres/" + Id(id) + ".obj", data.mesh(id)));
+    }
+    ConfigNode root, run;
+    WriteRunConfig(config, &root);
+    WriteConfig(info, &run);
+    root.SetSection("run", run);
+    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/config.json", root.Dump() + "\n"));
+    GLASS_RETURN_IF_ERROR(WriteFileAtomic(
+        tmp + "/manifest.csv",
+        ManifestHeader(config.augment.eigen_directions, static_cast<int>(config.vae.latent_dim)) +
+            "\n"));
+    GLASS_RETURN_IF_ERROR(
+        WriteFileAtomic(tmp + "/attempts.csv", std::string(kAttemptsHeader) + "\n"));
+    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/log.txt", ""));
+    return WriteJson(tmp + "/state.json", State{});
+  };
+  Status s = build();
+  if (s.ok() && fs::exists(out)) {
+    fs::remove_all(out, ec);  // an empty folder, or a run replaced with --force
+    if (ec) s = IoError(out + ": cannot remove the old run (" + ec.message() + ")");
+  }
+  if (s.ok()) {
+    fs::rename(tmp, out, ec);
+    if (ec) s = IoError(out + ": cannot create the run folder (" + ec.message() + ")");
+  }
+  if (!s.ok()) fs::remove_all(tmp, ec);
+  return s;
+}
+
+Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
+                                       int threads) {
+  if (!IsAugmentRun(out)) return InvalidArgument(out + ": not a glass augment run (no state.json)");
+  Runner run;
+  run.out = out;
+  run.cb = callbacks;
+  GLASS_RETURN_IF_ERROR(run.Load());
+  const int t = threads >= 0 ? threads : run.config.augment.threads;
+  run.threads = t > 0 ? t : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (run.state.phase != "done")
+    run.Say("run " + out + ": " + std::to_string(run.count()) + " shapes, phase " +
+            run.state.phase + " of round " + std::to_string(run.state.round) + ", target " +
+            std::to_string(run.config.augment.target));
+  while (run.state.phase != "done" && !run.Stopped()) {
+    Status s;
+    if (run.state.phase == "train") {
+      s = run.TrainPhase(false);
+      if (s.ok() && !run.Stopped())
+        s = run.SetState({"explore", run.state.round + 1, run.count(), false});
+    } else if (run.state.phase == "explore") {
+      s = run.ExplorePhase();
+    } else if (run.state.phase == "final") {
+      s = run.FinalPhase();
+    } else {
+      s = ParseError(run.P("state.json") + ": unknown phase '" + run.state.phase + "'");
+    }
+    if (!s.ok()) {
+      run.Say("error: " + s.message());
+      return s;
+    }
+  }
+  AugmentSummary& sum = run.summary;
+  sum.shapes = run.count();
+  sum.rounds = std::max(sum.rounds, run.state.round);
+  sum.done = run.state.phase == "done";
+  sum.reached_target = sum.done ? run.state.reached_target : false;
+  sum.interrupted = !sum.done;
+  sum.seconds = Since(run.start);
+  if (sum.done)
+    run.Say("done: " + std::to_string(sum.shapes) + " shapes in " + out + "/shapes" +
+            (sum.reached_target ? "" : " (max_rounds reached below the target)") + ", " +
+            Duration(sum.seconds) + " this invocation");
+  return sum;
+}
+
+}  // namespace glass

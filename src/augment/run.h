@@ -1,0 +1,72 @@
+// A GLASS augmentation run (paper Algorithm 1 and the outer loop of Sec. 3.3) as a resumable job
+// over an output folder:
+//
+//   OUT/config.json     resolved config (vae, train, augment) and the run's inputs ("run")
+//   OUT/landmarks.txt   landmark id → source file
+//   OUT/shapes/         every shape of the set at working resolution, NNNNNN.obj; landmarks first
+//   OUT/manifest.csv    one line per shape: id, file, parent, root, round, outcome, energy before
+//                       and after projection, α, predicted energy, eigenvalues λ_0…, code z_0…
+//   OUT/attempts.csv    one line per explored seed, accepted or not (acceptance, timings)
+//   OUT/checkpoints/    round_RR.vae: the model trained at the end of round RR (0: landmarks)
+//   OUT/model.vae       the final model; OUT/codes.csv its codes of every shape
+//   OUT/map.txt, OUT/landmarks-highres/, OUT/shapes-highres/   when the input was decimated
+//   OUT/state.json      phase and round; OUT/log.txt the progress lines
+//
+// Round 0 trains the VAE on the landmarks. Round r ≥ 1 explores every shape of the set as it was
+// when the round began (ExploreSeed, with a generator seeded by (seed, round, shape id) and MMR
+// against that set), commits results in seed order, then retrains warm-started from round r−1's
+// checkpoint. The run stops at the target size (mid-round) or after max_rounds, then trains once
+// more on the final set (augment.final_training). Every phase reads its inputs from the folder and
+// each shape is written (atomically) before its manifest line, so a run killed at any moment and
+// resumed produces the same files as an uninterrupted one, losing at most the seed in progress (or
+// the training of the round in progress, which restarts from the previous checkpoint).
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <string>
+
+#include "augment/run_config.h"
+#include "common/status.h"
+#include "io/dataset.h"
+
+namespace glass {
+
+struct AugmentCallbacks {
+  // Progress lines (rounds, seeds, set size, acceptance, energies, ETA); also appended to log.txt.
+  std::function<void(const std::string& line)> on_message;
+  // After each new shape is committed (file and manifest line written): its id.
+  std::function<void(int id)> on_shape;
+  // Polled between seeds and training steps (e.g. set by SIGINT): the run stops cleanly.
+  const std::atomic<bool>* stop = nullptr;
+};
+
+struct AugmentSummary {
+  int shapes = 0;  // in the set, landmarks included
+  int landmarks = 0;
+  int rounds = 0;     // exploration rounds run
+  int accepted = 0;   // over the exploration rounds
+  int rejected = 0;   // projection rejected or failed
+  bool done = false;  // the run finished (state "done")
+  bool reached_target = false;
+  bool interrupted = false;  // stopped by the stop flag; resume continues
+  double seconds = 0.0;      // this invocation
+};
+
+// Creates the run folder `out` for `data` (its poses are the landmarks; `source` names the data
+// in config.json) and validates everything before any work: the config, the target (≥ the
+// landmark count), the working resolution (decimation happens here, at most `vertices`). An
+// existing folder: a finished or unfinished glass run is replaced only with `force`; any other
+// non-empty folder is an error.
+Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
+                        const RunConfig& config, bool force);
+
+// Runs or resumes the run in `out` until it is done, stopped or failed. threads ≥ 0 overrides
+// augment.threads for this invocation (results do not depend on it).
+Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
+                                       int threads = -1);
+
+// True when `out` holds a glass augment run (state.json present).
+bool IsAugmentRun(const std::string& out);
+
+}  // namespace glass

@@ -1,0 +1,62 @@
+#include "augment/run_config.h"
+
+namespace glass {
+
+Status AugmentOptions::Validate() const {
+  auto bad = [](const std::string& what) { return InvalidArgument("augment." + what); };
+  if (target < 1) return bad("target = " + std::to_string(target) + ": must be ≥ 1");
+  if (vertices < 20)
+    return bad("vertices = " + std::to_string(vertices) +
+               ": too few vertices to decimate to (at least 20)");
+  if (eigen_directions < 1) return bad("eigen_directions must be ≥ 1");
+  if (samples < 1) return bad("samples must be ≥ 1");
+  if (!(delta > 0)) return bad("delta must be > 0");
+  if (!(alpha_max > 0)) return bad("alpha_max must be > 0");
+  if (!(mmr_gamma >= 0 && mmr_gamma <= 1)) return bad("mmr_gamma must be in [0, 1]");
+  if (!(tolerance > 0) || !(reject >= tolerance))
+    return bad("tolerance must be > 0 and reject ≥ tolerance");
+  if (projection_solver != "local-global" && projection_solver != "newton" &&
+      projection_solver != "ceres")
+    return bad("projection_solver = '" + projection_solver +
+               "': use local-global, newton or ceres");
+  if (max_rounds < 1) return bad("max_rounds must be ≥ 1");
+  if (first_epochs < 1) return bad("first_epochs must be ≥ 1");
+  if (max_round_steps < 0) return bad("max_round_steps must be ≥ 0");
+  if (threads < 0) return bad("threads must be ≥ 0");
+  return Status::Ok();
+}
+
+Status ReadRunConfig(ConfigNode& root, RunConfig* c) {
+  Result<ConfigNode> vae = root.Section("vae");
+  if (!vae.ok()) return vae.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*vae, &c->vae));
+  Result<ConfigNode> train = root.Section("train");
+  if (!train.ok()) return train.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*train, &c->train));
+  Result<ConfigNode> augment = root.Section("augment");
+  if (!augment.ok()) return augment.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*augment, &c->augment));
+  GLASS_RETURN_IF_ERROR(c->train.Validate());
+  return c->augment.Validate();
+}
+
+void WriteRunConfig(const RunConfig& c, ConfigNode* root) {
+  ConfigNode vae, train, augment;
+  WriteConfig(c.vae, &vae);
+  WriteConfig(c.train, &train);
+  WriteConfig(c.augment, &augment);
+  root->SetSection("vae", vae);
+  root->SetSection("train", train);
+  root->SetSection("augment", augment);
+}
+
+Result<RunConfig> ReadRunConfigFile(const std::string& path) {
+  Result<ConfigNode> root = ConfigNode::ReadFile(path);
+  if (!root.ok()) return root.status();
+  RunConfig c;
+  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, &c));
+  GLASS_RETURN_IF_ERROR(root->CheckAllRead());
+  return c;
+}
+
+}  // namespace glass

@@ -1,0 +1,25 @@
+// glass's built-in default dataset: a tapered, capped tube (a "tentacle") with two joints, posed
+// by joint rotations and linear blend skinning. Every user has it without data files; it is what
+// `glass augment` runs on when no --data is given.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/mesh.h"
+
+namespace glass {
+
+struct PoseSet {
+  MatrixX3i F;                     // #F×3 faces shared by every pose
+  std::vector<MatrixX3d> poses;    // each #V×3
+  std::vector<std::string> names;  // one per pose, usable as file stems
+};
+
+// The tentacle: a closed surface along +z of length 12, radius tapering from 1 to 0.55, with
+// `rings` rings of `per_ring` vertices plus two pole vertices; joints at z = 4 and z = 8 blended
+// over ±1.5. Five poses: straight, curl, hook, s-bend, twist-bend (bends of 40° to 75° in
+// different planes). Defaults give 786 vertices and 1568 faces.
+PoseSet TentaclePoses(int rings = 49, int per_ring = 16);
+
+}  // namespace glass

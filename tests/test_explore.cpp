@@ -1,0 +1,271 @@
+// One seed of GLASS exploration: eigen-directions, the energy-bounded step, MMR, and the
+// projection's accept/reject decision on a real (small, trained) VAE.
+#include <gtest/gtest.h>
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/QR>
+#include <random>
+
+#include "augment/explore.h"
+#include "io/normalization.h"
+#include "solvers/arap_energy.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+// A random K×K symmetric matrix Q diag(values) Qᵀ with a seeded orthogonal Q.
+Eigen::MatrixXd Symmetric(const Eigen::VectorXd& values, unsigned seed, Eigen::MatrixXd* Q_out) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> n;
+  Eigen::MatrixXd A(values.size(), values.size());
+  for (Eigen::Index i = 0; i < A.size(); ++i) A.data()[i] = n(rng);
+  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(A).householderQ();
+  if (Q_out) *Q_out = Q;
+  return Q * values.asDiagonal() * Q.transpose();
+}
+
+TEST(SmallestModes, ReturnsTheKSmallestEigenpairsAscending) {
+  Eigen::VectorXd values(6);
+  values << 5.0, 0.3, 2.0, 0.01, 7.0, 0.1;
+  const Eigen::MatrixXd H = Symmetric(values, 3, nullptr);
+  Result<LatentModes> m = SmallestModes(H, 3);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  ASSERT_EQ(m->values.size(), 3);
+  EXPECT_NEAR(m->values(0), 0.01, 1e-13);
+  EXPECT_NEAR(m->values(1), 0.1, 1e-13);
+  EXPECT_NEAR(m->values(2), 0.3, 1e-13);
+  for (int i = 0; i < 3; ++i) {
+    EXPECT_NEAR((H * m->vectors.col(i) - m->values(i) * m->vectors.col(i)).norm(), 0.0, 1e-12);
+    EXPECT_NEAR(m->vectors.col(i).norm(), 1.0, 1e-13);
+  }
+}
+
+TEST(SmallestModes, RejectsBadInput) {
+  EXPECT_FALSE(SmallestModes(Eigen::MatrixXd::Identity(3, 4), 1).ok());
+  EXPECT_FALSE(SmallestModes(Eigen::MatrixXd::Identity(3, 3), 0).ok());
+  EXPECT_FALSE(SmallestModes(Eigen::MatrixXd::Identity(3, 3), 4).ok());
+  Eigen::MatrixXd H = Eigen::MatrixXd::Identity(3, 3);
+  H(1, 1) = NAN;
+  Result<LatentModes> m = SmallestModes(H, 1);
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kNumericalError);
+}
+
+TEST(EnergyBoundedStep, RealisedEnergyChangeMatchesDeltaToSecondOrder) {
+  // f(z) = ½ zᵀHz + c Σ z_i³ around l = 0: H is its exact Hessian there, and the realised change
+  // of a step with predicted change δ differs from δ by O(α³) = O(δ^{3/2}).
+  const int K = 8;
+  Eigen::VectorXd values(K);
+  values << 0.02, 0.05, 0.1, 0.3, 1.0, 2.0, 4.0, 8.0;
+  const Eigen::MatrixXd H = Symmetric(values, 11, nullptr);
+  auto f = [&](const Eigen::VectorXd& z) {
+    return 0.5 * z.dot(H * z) + 0.3 * z.array().cube().sum();
+  };
+  const LatentModes modes = *SmallestModes(H, 4);
+  Eigen::VectorXd beta(4);
+  beta << 0.3, -1.2, 0.7, 0.4;
+  double previous_error = 0;
+  for (double delta : {1e-2, 1e-4, 1e-6}) {
+    const LatentStep s = EnergyBoundedStep(modes, beta, delta, 100.0);
+    EXPECT_FALSE(s.capped);
+    EXPECT_NEAR(s.direction.norm(), 1.0, 1e-14);
+    EXPECT_NEAR(s.predicted_energy, delta, 1e-15 * delta / 1e-6);
+    // The direction lies in the span of the 4 smallest modes: H d has no component outside.
+    EXPECT_NEAR((modes.vectors * (modes.vectors.transpose() * s.direction) - s.direction).norm(),
+                0.0, 1e-13);
+    const double realised = f(s.alpha * s.direction) - f(Eigen::VectorXd::Zero(K));
+    const double error = std::abs(realised - delta) / delta;
+    // Relative error O(δ^{1/2}): ×100 smaller δ, ×10 smaller error (allow a little slack).
+    if (previous_error > 0) EXPECT_LT(error, previous_error / 8.0);
+    previous_error = error;
+  }
+  EXPECT_LT(previous_error, 1e-2);
+}
+
+TEST(EnergyBoundedStep, ExactOnAQuadraticAndCappedWhereFlat) {
+  Eigen::VectorXd values(3);
+  values << 1e-3, 0.5, 2.0;
+  const Eigen::MatrixXd H = Symmetric(values, 5, nullptr);
+  const LatentModes modes = *SmallestModes(H, 2);
+  Eigen::VectorXd beta(2);
+  beta << 2.0, -1.0;
+  const LatentStep s = EnergyBoundedStep(modes, beta, 1e-3, 10.0);
+  // ½ (αd)ᵀH(αd) is δ exactly: no factor 2 (the authors' half-Hessian Q would give 2δ).
+  EXPECT_NEAR(0.5 * s.alpha * s.alpha * s.direction.dot(H * s.direction), 1e-3, 1e-15);
+  EXPECT_NEAR(s.beta.norm(), 1.0, 1e-15);
+  // Along the flat mode alone α would be sqrt(2) > alpha_max: capped.
+  Eigen::VectorXd flat(2);
+  flat << 1.0, 0.0;
+  const LatentStep c = EnergyBoundedStep(modes, flat, 1e-3, 0.5);
+  EXPECT_TRUE(c.capped);
+  EXPECT_EQ(c.alpha, 0.5);
+  EXPECT_NEAR(c.predicted_energy, 0.5 * 0.25 * 1e-3, 1e-15);
+  // Non-positive curvature (numerical noise on a PSD matrix) caps too.
+  LatentModes negative = modes;
+  negative.values(0) = -1e-9;
+  EXPECT_TRUE(EnergyBoundedStep(negative, flat, 1e-3, 2.0).capped);
+}
+
+MatrixX3d Shape(std::initializer_list<double> xyz) {
+  MatrixX3d X(static_cast<Eigen::Index>(xyz.size() / 3), 3);
+  std::copy(xyz.begin(), xyz.end(), X.data());
+  return X;
+}
+
+TEST(CosineSet, MaxCosineMatchesBruteForceAcrossGrowth) {
+  std::mt19937 rng(17);
+  std::normal_distribution<double> n;
+  auto random_shape = [&] {
+    MatrixX3d X(5, 3);
+    for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = n(rng);
+    return X;
+  };
+  CosineSet set(5);
+  std::vector<MatrixX3d> members;
+  EXPECT_EQ(set.MaxCosine({random_shape()})(0), -1.0);  // empty set
+  for (int i = 0; i < 40; ++i) {                        // beyond the initial capacity of 16
+    members.push_back(random_shape());
+    set.Add(members.back());
+  }
+  EXPECT_EQ(set.size(), 40);
+  std::vector<MatrixX3d> queries = {random_shape(), random_shape(), members[23] * 2.5};
+  const Eigen::VectorXd got = set.MaxCosine(queries);
+  for (size_t q = 0; q < queries.size(); ++q) {
+    double best = -1;
+    for (const MatrixX3d& m : members) best = std::max(best, ShapeCosine(queries[q], m));
+    EXPECT_NEAR(got(q), best, 1e-14);
+  }
+  EXPECT_NEAR(got(2), 1.0, 1e-14);  // a scaled member is as similar as it gets
+}
+
+TEST(MmrSelect, PicksTheNovelCandidateAndFollowsGamma) {
+  // Flattened coordinates in 3D (one vertex): seed W = e_x, the set {W, A = e_y}.
+  const MatrixX3d W = Shape({1, 0, 0}), A = Shape({0, 1, 0});
+  CosineSet set(1);
+  set.Add(W);
+  set.Add(A);
+  const std::vector<MatrixX3d> candidates = {
+      Shape({0.1, 1, 0}),    // nearly A: redundant
+      Shape({0.6, 0, 0.8}),  // between W and the unexplored z direction
+      Shape({1, 0.05, 0}),   // nearly W
+  };
+  Eigen::VectorXd scores;
+  EXPECT_EQ(MmrSelect(candidates, W, set, 0.1, &scores), 1);
+  // Score of candidate 1 by hand: cos to W 0.6, max over the set 0.6.
+  EXPECT_NEAR(scores(1), 0.1 * 0.6 - 0.9 * 0.6, 1e-15);
+  const double c0 = 1.0 / std::sqrt(1.01);  // candidate 0 vs A
+  EXPECT_NEAR(scores(0), 0.1 * 0.1 / std::sqrt(1.01) - 0.9 * c0, 1e-15);
+  // γ = 1: similarity to the seed only.
+  EXPECT_EQ(MmrSelect(candidates, W, set, 1.0), 2);
+}
+
+TEST(MixSeed, DistinctStreamsForNeighbouringIndices) {
+  EXPECT_EQ(MixSeed(1, 2, 3), MixSeed(1, 2, 3));
+  EXPECT_NE(MixSeed(1, 2, 3), MixSeed(1, 3, 2));
+  EXPECT_NE(MixSeed(1, 2, 3), MixSeed(2, 2, 3));
+  EXPECT_NE(MixSeed(0, 0, 0), MixSeed(0, 0, 1));
+}
+
+// A small VAE trained on three bent tubes (seeded): the exploration tests run on it.
+struct TrainedModel {
+  MatrixX3i F;
+  std::vector<MatrixX3d> poses;
+  ShapeVae vae;
+};
+
+const TrainedModel& Model() {
+  static const TrainedModel m = [] {
+    TrainedModel t{MatrixX3i(), {}, ShapeVae()};
+    t.poses = test::BentTubePoses({0.0, 0.4, 0.8}, 10, 8, &t.F);
+    VaeOptions o;
+    o.latent_dim = 6;
+    o.encoder_hidden = {64};
+    o.decoder_hidden = {64, 128};
+    t.vae = *ShapeVae::Create(o, t.F, 80, *FitBoundingBox(t.poses), 3);
+    TrainOptions train;
+    train.epochs = 300;
+    train.batch_size = 3;
+    train.patience = 0;
+    train.seed = 4;
+    train.threads = 1;
+    EXPECT_TRUE(t.vae.Train(t.poses, train).ok());
+    return t;
+  }();
+  return m;
+}
+
+TEST(ExploreSeed, AcceptedShapesAreBelowTheToleranceAndDeterministic) {
+  const TrainedModel& m = Model();
+  CosineSet set(80);
+  for (const MatrixX3d& P : m.poses) set.Add(m.vae.normalization().Apply(P));
+  AugmentOptions o;
+  o.eigen_directions = 3;
+  o.delta = 1e-5;
+  int accepted = 0;
+  for (int seed = 0; seed < 3; ++seed) {
+    const MatrixX3d& W = m.poses[seed];
+    const SeedResult r = ExploreSeed(m.vae, W, set, o, MixSeed(1, seed));
+    ASSERT_NE(r.outcome, ProjectionOutcome::kFailed) << r.status.message();
+    EXPECT_EQ(r.eigenvalues.size(), 3);
+    EXPECT_LE(r.eigenvalues(0), r.eigenvalues(1));
+    EXPECT_EQ(r.code.size(), 6);
+    EXPECT_GT(r.alpha, 0.0);
+    EXPECT_LE(r.alpha, o.alpha_max);
+    if (!r.accepted) continue;
+    ++accepted;
+    const ArapEnergy e(W, m.F);
+    EXPECT_LE(e.RelativeValue(r.shape), o.tolerance * (1 + 1e-9));
+    EXPECT_NEAR(e.RelativeValue(r.shape), r.energy_after, 1e-12);
+    EXPECT_GT((r.shape - W).norm(), 0.0);  // a new shape, not the seed
+    // Same generator seed, same result, bit for bit.
+    const SeedResult again = ExploreSeed(m.vae, W, set, o, MixSeed(1, seed));
+    EXPECT_EQ(again.shape, r.shape);
+    EXPECT_EQ(again.code, r.code);
+    EXPECT_NE(ExploreSeed(m.vae, W, set, o, MixSeed(2, seed)).code, r.code);
+  }
+  EXPECT_GE(accepted, 2);
+}
+
+TEST(ExploreSeed, CandidatesAboveTheRejectThresholdAreNotKept) {
+  const TrainedModel& m = Model();
+  CosineSet set(80);
+  for (const MatrixX3d& P : m.poses) set.Add(m.vae.normalization().Apply(P));
+  AugmentOptions o;
+  o.eigen_directions = 3;
+  o.delta = 1e-4;
+  o.tolerance = 1e-12;
+  o.reject = 1e-12;  // every real step is above it
+  const SeedResult r = ExploreSeed(m.vae, m.poses[1], set, o, MixSeed(1, 1));
+  EXPECT_EQ(r.outcome, ProjectionOutcome::kRejected);
+  EXPECT_FALSE(r.accepted);
+  EXPECT_EQ(r.shape.rows(), 0);
+  EXPECT_GT(r.energy_before, o.reject);
+}
+
+TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {
+  // The decoded candidate carries E(D(l) | W); the residual one only the step's own energy.
+  const TrainedModel& m = Model();
+  CosineSet set(80);
+  for (const MatrixX3d& P : m.poses) set.Add(m.vae.normalization().Apply(P));
+  AugmentOptions o;
+  o.eigen_directions = 3;
+  o.delta = 1e-6;
+  o.reject = 1.0;
+  o.samples = 1;  // one candidate: MMR cannot pick differently for the two modes
+  o.candidates = CandidateMode::kDecoded;
+  const SeedResult decoded = ExploreSeed(m.vae, m.poses[2], set, o, MixSeed(5, 2));
+  o.candidates = CandidateMode::kResidual;
+  const SeedResult residual = ExploreSeed(m.vae, m.poses[2], set, o, MixSeed(5, 2));
+  const ArapEnergy e(m.poses[2], m.F);
+  const double reconstruction =
+      e.RelativeValue(m.vae.Decode(m.vae.Encode({m.poses[2]})->row(0))[0]);
+  EXPECT_GT(reconstruction, 10 * o.delta);
+  EXPECT_GT(decoded.energy_before, 0.5 * reconstruction);
+  // The residual candidate's energy is the step's: δ to second order (generous factor 3).
+  EXPECT_LT(residual.energy_before, 3 * o.delta);
+  EXPECT_EQ(decoded.code, residual.code);  // same steps, only the candidate differs
+}
+
+}  // namespace
+}  // namespace glass

@@ -1,0 +1,327 @@
+// Augmentation runs end to end on a small generated dataset: the output folder, the manifest, the
+// energy bound of every shape, resumption after stops (and a torn manifest line), decimated input
+// with high-res transfer, and one test per bad input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "augment/run.h"
+#include "io/atomic_file.h"
+#include "io/mesh_io.h"
+#include "resolution/decimate.h"
+#include "shapes/tentacle.h"
+#include "solvers/arap_energy.h"
+#include "test_util.h"
+#include "vae/shape_vae.h"
+
+namespace glass {
+namespace {
+
+namespace fs = std::filesystem;
+
+Dataset Tentacle(int rings = 9, int per_ring = 8) {
+  const PoseSet set = TentaclePoses(rings, per_ring);
+  Dataset d;
+  d.F = set.F;
+  d.poses = set.poses;
+  for (const std::string& n : set.names) d.files.push_back("tentacle/" + n);
+  return d;
+}
+
+// Small and fast: every test run takes seconds on 2 cores.
+RunConfig Tiny() {
+  RunConfig c;
+  c.vae.latent_dim = 8;
+  c.vae.encoder_hidden = {64};
+  c.vae.decoder_hidden = {64, 128};
+  c.train.epochs = 20;
+  c.train.batch_size = 8;
+  c.train.patience = 0;
+  c.augment.target = 14;
+  c.augment.first_epochs = 150;
+  c.augment.max_round_steps = 40;
+  c.augment.threads = 2;
+  c.augment.seed = 3;
+  return c;
+}
+
+std::string Read(const std::string& path) {
+  Result<std::string> s = ReadFileToString(path);
+  EXPECT_TRUE(s.ok()) << s.status().message();
+  return s.ok() ? *s : "";
+}
+
+std::vector<std::vector<std::string>> Csv(const std::string& path) {
+  std::vector<std::vector<std::string>> rows;
+  std::stringstream in(Read(path));
+  for (std::string line; std::getline(in, line);) {
+    std::vector<std::string> f;
+    std::stringstream ls(line);
+    for (std::string x; std::getline(ls, x, ',');) f.push_back(x);
+    if (!line.empty() && line.back() == ',') f.emplace_back();
+    rows.push_back(f);
+  }
+  return rows;
+}
+
+// attempts.csv without its timing columns (the only run-to-run difference).
+std::string AttemptsWithoutTimes(const std::string& path) {
+  std::string out;
+  for (const auto& row : Csv(path)) {
+    for (size_t i = 0; i < std::min<size_t>(row.size(), 9); ++i) out += row[i] + ",";
+    out += "\n";
+  }
+  return out;
+}
+
+Result<AugmentSummary> RunIn(const std::string& out, std::function<void(int)> on_shape = {},
+                             const std::atomic<bool>* stop = nullptr,
+                             std::function<void(const std::string&)> on_message = {}) {
+  AugmentCallbacks cb;
+  cb.on_shape = std::move(on_shape);
+  cb.on_message = std::move(on_message);
+  cb.stop = stop;
+  return RunAugmentation(out, cb);
+}
+
+TEST(AugmentRun, ReachesTheTargetWithAValidCompleteOutputFolder) {
+  const std::string out = test::TempDir() + "/run";
+  const RunConfig c = Tiny();
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  std::vector<std::string> lines;
+  Result<AugmentSummary> s =
+      RunIn(out, {}, nullptr, [&](const std::string& l) { lines.push_back(l); });
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->done);
+  EXPECT_TRUE(s->reached_target);
+  EXPECT_EQ(s->shapes, 14);
+  EXPECT_EQ(s->landmarks, 5);
+  EXPECT_EQ(s->accepted, 9);
+
+  // The set passes dataset validation and holds the requested count.
+  Result<Dataset> set = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(set.ok()) << set.status().message();
+  EXPECT_EQ(set->num_poses(), 14);
+  EXPECT_EQ(set->F, Tentacle().F);
+
+  // The manifest: one complete line per shape, each within the tolerance of its parent.
+  const auto manifest = Csv(out + "/manifest.csv");
+  ASSERT_EQ(manifest.size(), 15u);
+  const size_t columns = 10 + c.augment.eigen_directions + c.vae.latent_dim;
+  EXPECT_EQ(manifest[0].size(), columns);
+  EXPECT_EQ(manifest[0][6], "energy_before");
+  for (int id = 0; id < 14; ++id) {
+    const auto& row = manifest[id + 1];
+    ASSERT_EQ(row.size(), columns) << "shape " << id;
+    EXPECT_EQ(row[0], std::to_string(id));
+    EXPECT_TRUE(fs::exists(out + "/" + row[1])) << row[1];
+    const int parent = std::stoi(row[2]), root = std::stoi(row[3]), round = std::stoi(row[4]);
+    for (size_t k = 10 + c.augment.eigen_directions; k < columns; ++k)
+      EXPECT_TRUE(std::isfinite(std::stod(row[k])));  // the latent code
+    if (id < 5) {
+      EXPECT_EQ(parent, -1);
+      EXPECT_EQ(root, id);
+      EXPECT_EQ(round, 0);
+      EXPECT_EQ(row[5], "landmark");
+      continue;
+    }
+    ASSERT_GE(parent, 0);
+    ASSERT_LT(parent, id);
+    EXPECT_GE(round, 1);
+    EXPECT_EQ(root, std::stoi(manifest[parent + 1][3]));  // the parent's landmark
+    const ArapEnergy e(set->poses[parent], set->F);
+    const double energy = e.RelativeValue(set->poses[id]);
+    EXPECT_LE(energy, c.augment.tolerance * (1 + 1e-9)) << "shape " << id;
+    EXPECT_NEAR(energy, std::stod(row[7]), 1e-9 * c.augment.tolerance) << "shape " << id;
+    EXPECT_GT(std::stod(row[8]), 0.0);                // α
+    EXPECT_GE(std::stod(row[6]), std::stod(row[7]));  // projection lowers the energy
+  }
+  // Every attempt is listed; rejected ones left no shape.
+  const auto attempts = Csv(out + "/attempts.csv");
+  int accepted = 0;
+  for (size_t i = 1; i < attempts.size(); ++i) {
+    const int id = std::stoi(attempts[i][2]);
+    if (id < 0) {
+      EXPECT_TRUE(attempts[i][3] == "rejected" || attempts[i][3] == "failed");
+    } else {
+      ++accepted;
+      EXPECT_EQ(manifest[id + 1][2], attempts[i][1]);  // its parent is the attempt's seed
+    }
+  }
+  EXPECT_EQ(accepted, 9);
+  EXPECT_EQ(Csv(out + "/codes.csv").size(), 15u);
+  Result<ShapeVae> model = ShapeVae::Load(out + "/model.vae");
+  ASSERT_TRUE(model.ok()) << model.status().message();
+  EXPECT_TRUE(fs::exists(out + "/checkpoints/round_00.vae"));
+  EXPECT_TRUE(fs::exists(out + "/checkpoints/round_01.vae"));
+  EXPECT_TRUE(fs::exists(out + "/config.json"));
+  EXPECT_NE(Read(out + "/log.txt").find("round 1"), std::string::npos);
+  // Progress names rounds, the set size against the target and acceptance.
+  bool progress = false;
+  for (const std::string& l : lines)
+    progress |= l.find("set ") != std::string::npos && l.find("/14") != std::string::npos &&
+                l.find("accepted") != std::string::npos;
+  EXPECT_TRUE(progress);
+  // Running a finished run again changes nothing.
+  const std::string before = Read(out + "/manifest.csv");
+  Result<AugmentSummary> again = RunIn(out);
+  ASSERT_TRUE(again.ok());
+  EXPECT_TRUE(again->done);
+  EXPECT_EQ(Read(out + "/manifest.csv"), before);
+}
+
+TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
+  const std::string base = test::TempDir();
+  const RunConfig c = Tiny();
+  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/a").ok());
+
+  ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
+  std::atomic<bool> stop{false};
+  // 1: stop inside round 0's training.
+  Result<AugmentSummary> s = RunIn(base + "/b", {}, &stop, [&](const std::string& l) {
+    if (l.find("round 0 train  epoch") != std::string::npos) stop = true;
+  });
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->interrupted);
+  EXPECT_FALSE(fs::exists(base + "/b/checkpoints/round_00.vae"));
+  // 2: stop after the second shape of round 1, then tear the manifest's last line as a kill
+  // during a write would.
+  stop = false;
+  s = RunIn(
+      base + "/b", [&](int id) { stop = id == 6; }, &stop);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->interrupted);
+  EXPECT_EQ(s->shapes, 7);
+  {
+    std::ofstream torn(base + "/b/manifest.csv", std::ios::app);
+    torn << "7,shapes/000007.obj,2,2,1,proj";
+  }
+  // 3: stop inside round 1's training.
+  stop = false;
+  s = RunIn(base + "/b", {}, &stop, [&](const std::string& l) {
+    if (l.find("round 1 train  epoch") != std::string::npos) stop = true;
+  });
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->interrupted);
+  // 4: to the end.
+  stop = false;
+  s = RunIn(base + "/b", {}, &stop);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->done);
+
+  EXPECT_EQ(Read(base + "/b/manifest.csv"), Read(base + "/a/manifest.csv"));
+  EXPECT_EQ(AttemptsWithoutTimes(base + "/b/attempts.csv"),
+            AttemptsWithoutTimes(base + "/a/attempts.csv"));
+  EXPECT_EQ(Read(base + "/b/codes.csv"), Read(base + "/a/codes.csv"));
+  for (int id = 0; id < 14; ++id) {
+    const std::string f =
+        "/shapes/" + std::string(6 - std::to_string(id).size(), '0') + std::to_string(id) + ".obj";
+    EXPECT_EQ(Read(base + "/b" + f), Read(base + "/a" + f)) << f;
+  }
+}
+
+TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.vertices = 60;
+  c.augment.target = 8;
+  c.augment.high_res = true;
+  const Dataset data = Tentacle(17, 8);  // 138 vertices
+  ASSERT_TRUE(CreateAugmentRun(out, data, "tentacle", c, false).ok());
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  Result<Dataset> low = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(low.ok()) << low.status().message();
+  EXPECT_EQ(low->num_vertices(), 60);
+  EXPECT_EQ(low->num_poses(), 8);
+  Result<Dataset> high = LoadDataset(out + "/shapes-highres");
+  ASSERT_TRUE(high.ok()) << high.status().message();
+  EXPECT_EQ(high->num_poses(), 8);
+  EXPECT_EQ(high->num_vertices(), 138);
+  EXPECT_EQ(high->F, data.F);
+  Result<std::vector<int>> map = ReadIndexMap(out + "/map.txt");
+  ASSERT_TRUE(map.ok());
+  for (int id = 0; id < 8; ++id) {
+    // The low-res vertices are hard constraints of the transfer; landmarks are the inputs.
+    EXPECT_LT((RestrictToSubset(high->poses[id], *map) - low->poses[id]).cwiseAbs().maxCoeff(),
+              1e-12);
+    if (id < 5) EXPECT_EQ(high->poses[id], data.poses[id]);
+  }
+}
+
+// Bad input: each ends with a message naming the problem, before any folder is created.
+void ExpectRejected(const Status& s, const std::string& out, const std::string& what) {
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find(what), std::string::npos) << s.message();
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(out + ".creating"));
+}
+
+TEST(AugmentRun, TargetBelowTheLandmarkCountIsAnError) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.target = 3;
+  ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                 "smaller than the 5 landmarks of tentacle");
+}
+
+TEST(AugmentRun, TooFewWorkingVerticesIsAnError) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.vertices = 8;
+  ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                 "too few vertices to decimate to");
+}
+
+TEST(AugmentRun, UndecimatableInputIsAnError) {
+  // 21 vertices requested from the 74-vertex tube: the decimator cannot reach it keeping the
+  // normals within bounds, or reports why; either way no run is created.
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.vertices = 21;
+  Dataset d = Tentacle();
+  d.F.row(0) << 0, 0, 1;  // a degenerate face: not a manifold OpenMesh accepts
+  ExpectRejected(CreateAugmentRun(out, d, "tentacle", c, false), out, "cannot decimate");
+}
+
+TEST(AugmentRun, EigenDirectionsBeyondTheLatentSizeIsAnError) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.eigen_directions = 9;
+  ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                 "exceeds vae.latent_dim");
+}
+
+TEST(AugmentRun, ExistingRunsAreReplacedOnlyWithForceAndOtherFoldersNever) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.target = 5;  // landmarks only: round 0 and the final model
+  c.augment.first_epochs = 5;
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(out).ok());
+  const Status again = CreateAugmentRun(out, Tentacle(), "tentacle", c, false);
+  EXPECT_FALSE(again.ok());
+  EXPECT_NE(again.message().find("--force"), std::string::npos) << again.message();
+  EXPECT_TRUE(fs::exists(out + "/model.vae"));  // untouched
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, true).ok());
+  EXPECT_FALSE(fs::exists(out + "/model.vae"));  // a fresh run
+
+  const std::string other = test::TempDir();
+  test::WriteText(other + "/notes.txt", "mine");
+  const Status foreign = CreateAugmentRun(other, Tentacle(), "tentacle", c, true);
+  EXPECT_FALSE(foreign.ok());
+  EXPECT_NE(foreign.message().find("not a glass augment run"), std::string::npos);
+  EXPECT_TRUE(fs::exists(other + "/notes.txt"));
+}
+
+TEST(AugmentRun, ResumingAFolderWithoutARunIsAnError) {
+  Result<AugmentSummary> s = RunIn(test::TempDir());
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("not a glass augment run"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace glass
