@@ -77,7 +77,9 @@ TEST(EnergyBoundedStep, RealisedEnergyChangeMatchesDeltaToSecondOrder) {
     const double realised = f(s.alpha * s.direction) - f(Eigen::VectorXd::Zero(K));
     const double error = std::abs(realised - delta) / delta;
     // Relative error O(δ^{1/2}): ×100 smaller δ, ×10 smaller error (allow a little slack).
-    if (previous_error > 0) EXPECT_LT(error, previous_error / 8.0);
+    if (previous_error > 0) {
+      EXPECT_LT(error, previous_error / 8.0);
+    }
     previous_error = error;
   }
   EXPECT_LT(previous_error, 1e-2);
@@ -252,7 +254,8 @@ TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {
   o.eigen_directions = 3;
   o.delta = 1e-6;
   o.reject = 1.0;
-  o.samples = 1;  // one candidate: MMR cannot pick differently for the two modes
+  o.samples = 1;          // one candidate: MMR cannot pick differently for the two modes
+  o.max_step_energy = 0;  // the same steps for both
   o.candidates = CandidateMode::kDecoded;
   const SeedResult decoded = ExploreSeed(m.vae, m.poses[2], set, o, MixSeed(5, 2));
   o.candidates = CandidateMode::kResidual;

@@ -70,7 +70,7 @@ std::vector<std::vector<std::string>> Csv(const std::string& path) {
 std::string AttemptsWithoutTimes(const std::string& path) {
   std::string out;
   for (const auto& row : Csv(path)) {
-    for (size_t i = 0; i < std::min<size_t>(row.size(), 9); ++i) out += row[i] + ",";
+    for (size_t i = 0; i < std::min<size_t>(row.size(), 10); ++i) out += row[i] + ",";
     out += "\n";
   }
   return out;
@@ -248,7 +248,68 @@ TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {
     // The low-res vertices are hard constraints of the transfer; landmarks are the inputs.
     EXPECT_LT((RestrictToSubset(high->poses[id], *map) - low->poses[id]).cwiseAbs().maxCoeff(),
               1e-12);
-    if (id < 5) EXPECT_EQ(high->poses[id], data.poses[id]);
+    if (id < 5) {
+      EXPECT_EQ(high->poses[id], data.poses[id]);
+    }
+  }
+}
+
+TEST(AugmentRun, HighResTransferOnRequestAfterTheRunFinished) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.vertices = 60;
+  c.augment.target = 7;
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(17, 8), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(out).ok());
+  EXPECT_FALSE(fs::exists(out + "/shapes-highres"));
+  const std::string manifest = Read(out + "/manifest.csv"), codes = Read(out + "/codes.csv");
+  ASSERT_TRUE(RequestHighResTransfer(out).ok());
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->done);
+  Result<Dataset> high = LoadDataset(out + "/shapes-highres");
+  ASSERT_TRUE(high.ok()) << high.status().message();
+  EXPECT_EQ(high->num_poses(), 7);
+  EXPECT_EQ(high->num_vertices(), 138);
+  EXPECT_EQ(Read(out + "/manifest.csv"), manifest);
+  EXPECT_EQ(Read(out + "/codes.csv"), codes);
+  // Not decimated: nothing to transfer, and the request says so.
+  const std::string plain = test::TempDir() + "/plain";
+  c.augment.vertices = 1000;
+  ASSERT_TRUE(CreateAugmentRun(plain, Tentacle(), "tentacle", c, false).ok());
+  const Status no = RequestHighResTransfer(plain);
+  EXPECT_FALSE(no.ok());
+  EXPECT_NE(no.message().find("not decimated"), std::string::npos) << no.message();
+}
+
+TEST(AugmentRun, RealHorsePosesEndToEnd) {
+  // Five horse-poses decimated to 200 vertices grown to 15 shapes: valid set, bounded energies.
+  const std::string shared = test::SharedDataDir();
+  if (shared.empty()) GTEST_SKIP() << "../shared/data is absent";
+  std::vector<std::string> files;
+  for (int i = 1; i <= 5; ++i)
+    files.push_back(shared + "/horse-poses/" + std::to_string(i) + ".obj");
+  Result<Dataset> data = LoadDatasetFiles(files);
+  ASSERT_TRUE(data.ok()) << data.status().message();
+  const std::string out = test::TempDir() + "/horse";
+  RunConfig c = Tiny();
+  c.augment.vertices = 200;
+  c.augment.target = 15;
+  c.augment.first_epochs = 300;
+  ASSERT_TRUE(CreateAugmentRun(out, *data, "horse-poses", c, false).ok());
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->reached_target);
+  Result<Dataset> set = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(set.ok()) << set.status().message();
+  ASSERT_EQ(set->num_poses(), 15);
+  EXPECT_EQ(set->num_vertices(), 200);
+  const auto manifest = Csv(out + "/manifest.csv");
+  for (int id = 5; id < 15; ++id) {
+    const int parent = std::stoi(manifest[id + 1][2]);
+    const ArapEnergy e(set->poses[parent], set->F);
+    EXPECT_LE(e.RelativeValue(set->poses[id]), c.augment.tolerance * (1 + 1e-9)) << id;
+    EXPECT_GT((set->poses[id] - set->poses[parent]).norm(), 0.0) << id;
   }
 }
 

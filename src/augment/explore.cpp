@@ -6,6 +6,8 @@
 #include <limits>
 #include <random>
 
+#include "solvers/arap_energy.h"
+
 namespace glass {
 
 namespace {
@@ -151,15 +153,46 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
     Z.row(j) = (code + steps.back().alpha * steps.back().direction).transpose();
   }
   Z.row(s) = code.transpose();
-  std::vector<MatrixX3d> candidates = vae.DecodeNormalized(Z);
-  for (const MatrixX3d& c : candidates)
+  std::vector<MatrixX3d> decoded = vae.DecodeNormalized(Z);
+  for (const MatrixX3d& c : decoded)
     if (!c.allFinite()) return fail(Status(StatusCode::kNumericalError, "decoded NaN/Inf"));
   const Normalization& norm = vae.normalization();
   const MatrixX3d seed = norm.Apply(W);
-  const MatrixX3d recon = std::move(candidates.back());
-  candidates.pop_back();
-  if (options.candidates == CandidateMode::kResidual)
-    for (MatrixX3d& c : candidates) c = seed + (c - recon);
+  const MatrixX3d recon = std::move(decoded.back());
+  decoded.pop_back();
+  auto make_candidate = [&](const MatrixX3d& d) {
+    return options.candidates == CandidateMode::kResidual ? MatrixX3d(seed + (d - recon)) : d;
+  };
+  std::vector<MatrixX3d> candidates;
+  for (const MatrixX3d& d : decoded) candidates.push_back(make_candidate(d));
+  // Shorten steps whose realised energy is above max_step_energy (relative energy is
+  // scale-invariant: measured in the model's space against the normalised seed).
+  std::vector<int> halvings(s, 0);
+  if (options.max_step_energy > 0) {
+    const ArapEnergy energy(seed, vae.faces());
+    for (int round = 0; round < options.max_halvings; ++round) {
+      std::vector<int> high;
+      for (int j = 0; j < s; ++j)
+        if (energy.RelativeValue(candidates[j]) > options.max_step_energy) high.push_back(j);
+      if (high.empty()) break;
+      Eigen::MatrixXd Zh(high.size(), code.size());
+      for (size_t h = 0; h < high.size(); ++h) {
+        LatentStep& st = steps[high[h]];
+        st.alpha *= 0.5;
+        st.predicted_energy *= 0.25;
+        st.capped = false;
+        ++halvings[high[h]];
+        Zh.row(h) = (code + st.alpha * st.direction).transpose();
+      }
+      const std::vector<MatrixX3d> again = vae.DecodeNormalized(Zh);
+      for (size_t h = 0; h < high.size(); ++h) {
+        if (!again[h].allFinite())
+          return fail(Status(StatusCode::kNumericalError, "decoded NaN/Inf"));
+        candidates[high[h]] = make_candidate(again[h]);
+        Z.row(high[h]) = Zh.row(h);
+      }
+    }
+  }
   r.timings.decode = Seconds(t);
 
   // (ii) MMR against the current set, in the model's space.
@@ -167,6 +200,7 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
   r.winner = MmrSelect(candidates, seed, set, options.mmr_gamma);
   r.code = Z.row(r.winner).transpose();
   r.alpha = steps[r.winner].alpha;
+  r.halvings = halvings[r.winner];
   r.predicted_energy = steps[r.winner].predicted_energy;
   r.timings.mmr = Seconds(t);
 

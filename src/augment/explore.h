@@ -75,7 +75,8 @@ struct SeedResult {
   MatrixX3d shape;              // #V×3 the new shape (data units) when accepted
   Eigen::VectorXd code;         // K, the winning candidate's code l + α d
   Eigen::VectorXd eigenvalues;  // k eigenvalues of the latent Hessian at l, ascending
-  double alpha = 0.0;           // the winner's step length
+  double alpha = 0.0;           // the winner's step length (after halvings)
+  int halvings = 0;             // times the winner's α was halved (max_step_energy)
   double predicted_energy = 0;  // its ½α²Σβ̂²λ
   double energy_before = 0.0;   // E_rel(candidate | W)
   double energy_after = 0.0;    // E_rel(shape | W) (accepted only; else = energy_before)

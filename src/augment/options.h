@@ -37,6 +37,12 @@ struct AugmentOptions {
   double delta = 5e-6;
   double alpha_max = 2.0;                               // cap on the latent step length α
   CandidateMode candidates = CandidateMode::kResidual;  // how a step becomes a candidate shape
+  // The quadratic model behind α underestimates the energy once the latent Hessian flattens in
+  // later rounds (α hits alpha_max, candidates land 10–100× above δ and are rejected: README).
+  // A candidate whose relative energy w.r.t. the seed exceeds this has its α halved (up to
+  // max_halvings times) before MMR; 0 keeps the paper's rule alone.
+  double max_step_energy = 5e-4;
+  int max_halvings = 8;
   double mmr_gamma = 0.1;   // γ: weight of similarity to the seed against the set's max
   double tolerance = 1e-5;  // projection: relative energy w.r.t. the seed after projection
   double reject = 1e-3;     // projection: candidates above this relative energy are dropped
@@ -44,10 +50,10 @@ struct AugmentOptions {
   int max_rounds = 15;  // exploration rounds; the run ends there even below target
   // Epochs of the first training (landmarks only); later rounds use train.epochs.
   int first_epochs = 1000;
-  // Cap on Adam steps per round (0 = none): a round trains min(train.epochs,
+  // Cap on Adam steps per later round (0 = none): round r ≥ 1 trains min(train.epochs,
   // ⌈max_round_steps / steps per epoch⌉) epochs, so late rounds on thousands of shapes stay
-  // bounded (the time target of the README's table).
-  int max_round_steps = 1500;
+  // bounded (the time target of the README's table). Round 0 runs first_epochs uncapped.
+  int max_round_steps = 600;
   bool final_training = true;  // retrain once on the final set (model.vae, codes.csv)
   bool high_res = false;       // transfer every shape back to the input resolution at the end
   int64_t seed = 0;            // every random choice of the run (exploration and training)
@@ -63,6 +69,8 @@ struct AugmentOptions {
     v.Field("alpha_max", alpha_max, "cap on the latent step length");
     v.Enum("candidates", candidates, CandidateModeNames(),
            "residual = W + D(l+ad) - D(l); decoded = D(l+ad) (paper)");
+    v.Field("max_step_energy", max_step_energy, "halve steps above this energy (0 = off)");
+    v.Field("max_halvings", max_halvings, "halvings of a step at most");
     v.Field("mmr_gamma", mmr_gamma, "MMR weight of similarity to the seed");
     v.Field("tolerance", tolerance, "projection tolerance (relative energy)");
     v.Field("reject", reject, "reject candidates above this relative energy");

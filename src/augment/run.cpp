@@ -167,7 +167,7 @@ std::string ManifestHeader(int k, int K) {
 }
 
 const char* kAttemptsHeader =
-    "round,seed,id,outcome,energy_before,energy_after,alpha,predicted_energy,winner,"
+    "round,seed,id,outcome,energy_before,energy_after,alpha,predicted_energy,winner,halvings,"
     "seconds_encode,seconds_hessian,seconds_eigen,seconds_decode,seconds_mmr,seconds_projection";
 
 std::string Join(const Eigen::VectorXd& v) {
@@ -189,6 +189,39 @@ struct Runner {
   LineAppender log;
   Clock::time_point start = Clock::now();
   AugmentSummary summary;
+  // Measured in this invocation, for the run's ETA (0 = not yet measured).
+  double seconds_per_step = 0, seconds_per_seed = 0;
+
+  // Adam steps a training round on n shapes runs (the epoch cap applied).
+  int64_t RoundSteps(int round, int n) const {
+    const int per_epoch = (n + config.train.batch_size - 1) / config.train.batch_size;
+    int epochs = round == 0 ? config.augment.first_epochs : config.train.epochs;
+    if (round > 0 && config.augment.max_round_steps > 0)
+      epochs = std::max(1, std::min(epochs, config.augment.max_round_steps / per_epoch));
+    return static_cast<int64_t>(epochs) * per_epoch;
+  }
+  // Seconds from the end of round r's training on n shapes to the end of the run, if every seed
+  // is accepted (rejections and early stopping move it either way); < 0 until both rates were
+  // measured in this invocation.
+  double AfterTraining(int r, int n) const {
+    if (seconds_per_step <= 0 || seconds_per_seed <= 0) return -1;
+    const int target = config.augment.target, max_rounds = config.augment.max_rounds;
+    double t = 0;
+    while (n < target && r < max_rounds) {
+      const int add = std::min(n, target - n);
+      t += seconds_per_seed * add;
+      n += add;
+      ++r;
+      if (n >= target || r >= max_rounds) break;
+      t += seconds_per_step * RoundSteps(r, n);
+    }
+    if (config.augment.final_training) t += seconds_per_step * RoundSteps(r, n);
+    return t;
+  }
+  // "  ETA run …" for a line, or "" when unknown.
+  static std::string EtaRun(double seconds) {
+    return seconds < 0 ? "" : "  ETA run " + Duration(seconds);
+  }
 
   std::string P(const std::string& rel) const { return out + "/" + rel; }
   int count() const { return static_cast<int>(shapes.size()); }
@@ -276,7 +309,7 @@ Status Runner::TrainPhase(bool final_round) {
   t.threads = threads;
   t.epochs = r == 0 ? config.augment.first_epochs : config.train.epochs;
   const int steps_per_epoch = (count() + t.batch_size - 1) / t.batch_size;
-  if (config.augment.max_round_steps > 0)
+  if (r > 0 && config.augment.max_round_steps > 0)
     t.epochs = std::max(1, std::min(t.epochs, config.augment.max_round_steps / steps_per_epoch));
   Say("round " + std::to_string(r) + (final_round ? " (final)" : "") + ": training on " +
       std::to_string(count()) + " shapes, " + std::to_string(t.epochs) + " epochs of " +
@@ -288,7 +321,10 @@ Status Runner::TrainPhase(bool final_round) {
       last_line = Clock::now();
       Say("round " + std::to_string(r) + " train  epoch " + std::to_string(e.epoch) + "/" +
           std::to_string(e.epochs) + "  rec " + Short(e.reconstruction) + "  gauss " +
-          Short(e.gaussian) + "  energy " + Short(e.energy) + "  ETA " + Duration(e.eta_seconds));
+          Short(e.gaussian) + "  energy " + Short(e.energy) + "  ETA " + Duration(e.eta_seconds) +
+          (final_round                     ? EtaRun(e.eta_seconds)
+           : AfterTraining(r, count()) < 0 ? ""
+                                           : EtaRun(e.eta_seconds + AfterTraining(r, count()))));
     }
     return true;
   };
@@ -298,6 +334,8 @@ Status Runner::TrainPhase(bool final_round) {
     return Status(s.status().code(),
                   "round " + std::to_string(r) + " training: " + s.status().message());
   if (s->interrupted) return Status::Ok();  // the caller sees Stopped()
+  if (s->epochs_run > 0)
+    seconds_per_step = Since(t0) / (static_cast<double>(s->epochs_run) * steps_per_epoch);
   GLASS_RETURN_IF_ERROR(vae->Save(P(Checkpoint(r))));
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       Duration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
@@ -385,8 +423,19 @@ Status Runner::ExplorePhase() {
   int accepted = 0, rejected = 0, seen = 0;
   double sum_before = 0, sum_after = 0, sum_alpha = 0;
   Status status;
+  // Seconds to the end of the run with `left` seeds of this round to go.
+  auto ExploreEta = [&](int left) {
+    const int n = count() + left;
+    const double after = AfterTraining(r, n);
+    if (after < 0) return -1.0;
+    const bool more = n < target && r < config.augment.max_rounds;
+    return seconds_per_seed * left +
+           (more || config.augment.final_training ? seconds_per_step * RoundSteps(r, n) : 0.0) +
+           (more ? after : 0.0);
+  };
   auto progress = [&](bool final) {
     const double rate = seen / std::max(Since(t0), 1e-9);
+    if (seen > 0) seconds_per_seed = 1.0 / rate;
     const int remaining = std::max(0, std::min(round_start - next - seen, target - count()));
     Say("round " + std::to_string(r) + (final ? " done" : "") + "  seeds " +
         std::to_string(next + seen) + "/" + std::to_string(round_start) + "  set " +
@@ -395,7 +444,7 @@ Status Runner::ExplorePhase() {
         Short(seen ? sum_before / seen : 0) + " -> " + Short(accepted ? sum_after / accepted : 0) +
         "  alpha " + Short(seen ? sum_alpha / seen : 0) + "  " + Short(rate) + " seeds/s  " +
         (final ? "in " + Duration(Since(t0)) : "ETA round " + Duration(remaining / rate)) +
-        "  run " + Duration(Since(start)));
+        "  run " + Duration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));
   };
   for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
     SeedResult res;
@@ -410,7 +459,7 @@ Status Runner::ExplorePhase() {
     std::string a = std::to_string(r) + "," + std::to_string(i) + "," + std::to_string(id) + "," +
                     ProjectionOutcomeName(res.outcome) + "," + Num(res.energy_before) + "," +
                     Num(res.energy_after) + "," + Num(res.alpha) + "," + Num(res.predicted_energy) +
-                    "," + std::to_string(res.winner);
+                    "," + std::to_string(res.winner) + "," + std::to_string(res.halvings);
     const SeedTimings& tm = res.timings;
     for (double x : {tm.encode, tm.hessian, tm.eigen, tm.decode, tm.mmr, tm.projection})
       a += "," + Num(x);
@@ -529,6 +578,34 @@ Status Runner::FinalPhase() {
 }  // namespace
 
 bool IsAugmentRun(const std::string& out) { return fs::is_regular_file(out + "/state.json"); }
+
+Status RequestHighResTransfer(const std::string& out) {
+  if (!IsAugmentRun(out)) return InvalidArgument(out + ": not a glass augment run (no state.json)");
+  Result<ConfigNode> root = ConfigNode::ReadFile(out + "/config.json");
+  if (!root.ok()) return root.status();
+  RunConfig config;
+  RunInfo info;
+  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, &config));
+  Result<ConfigNode> run = root->Section("run");
+  if (!run.ok()) return run.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*run, &info));
+  GLASS_RETURN_IF_ERROR(root->CheckAllRead());
+  if (!info.decimated)
+    return InvalidArgument(out + ": the input was not decimated (" +
+                           std::to_string(info.input_vertices) +
+                           " vertices); the shapes are at its resolution already");
+  if (config.augment.high_res) return Status::Ok();
+  config.augment.high_res = true;
+  WriteRunConfig(config, &*root);
+  GLASS_RETURN_IF_ERROR(WriteFileAtomic(out + "/config.json", root->Dump() + "\n"));
+  Result<ConfigNode> st = ConfigNode::ReadFile(out + "/state.json");
+  if (!st.ok()) return st.status();
+  State state;
+  GLASS_RETURN_IF_ERROR(ReadConfig(*st, &state));
+  if (state.phase != "done") return Status::Ok();  // the final phase will transfer
+  state.phase = "final";                           // re-entered: model and codes are unchanged
+  return WriteJson(out + "/state.json", state);
+}
 
 Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
                         const RunConfig& config_in, bool force) {

@@ -66,6 +66,11 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
 Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
                                        int threads = -1);
 
+// Turns augment.high_res on for the run in `out` (its input must have been decimated); a finished
+// run re-enters its final phase, so the next RunAugmentation transfers every shape (and writes
+// the same model.vae and codes.csv again).
+Status RequestHighResTransfer(const std::string& out);
+
 // True when `out` holds a glass augment run (state.json present).
 bool IsAugmentRun(const std::string& out);
 

@@ -83,7 +83,7 @@ Result<std::string> Args::Require(const std::string& name) const {
 
 Result<Dataset> Inputs(const std::string& path) {
   std::error_code ec;
-  if (std::filesystem::is_directory(path, ec)) return LoadDataset(path);
+  if (std::filesystem::is_directory(path, ec) || !HasMeshExtension(path)) return LoadDataset(path);
   return LoadDatasetFiles({path});
 }
 

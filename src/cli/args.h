@@ -37,7 +37,8 @@ class Args {
 // Prints "glass: <message>" to stderr; returns 2 for invalid arguments (usage), 1 otherwise.
 int Fail(const Status& s);
 
-// Meshes named by `path`: the file itself, or every mesh file of the folder (one topology).
+// Meshes named by `path`: a mesh file, every mesh file of a folder, or the files a list file
+// names (one per line), all of one topology.
 Result<Dataset> Inputs(const std::string& path);
 // Creates `dir` and its parents; error names the folder.
 Status MakeDir(const std::string& dir);

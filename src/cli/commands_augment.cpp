@@ -36,8 +36,8 @@ Dataset BuiltinDataset() {
 GlassConfig BuiltinPreset() {
   GlassConfig c;
   c.augment.target = 200;
-  c.augment.max_round_steps = 300;
-  c.augment.first_epochs = 600;
+  c.augment.first_epochs = 400;
+  c.augment.max_round_steps = 200;
   return c;
 }
 
@@ -60,14 +60,17 @@ int RunAugment(const std::vector<std::string>& argv) {
     for (const std::string& o : options)
       if (o != "out" && o != "threads" && a->Has(o))
         return Fail(InvalidArgument("--resume continues the run with the settings in " + out +
-                                    "/config.json; only --out and --threads may be given (not --" +
+                                    "/config.json; only --out, --threads and --high-res may be "
+                                    "given (not --" +
                                     o + ")"));
     for (const std::string& f : flags)
-      if (f != "resume" && a->Has(f))
+      if (f != "resume" && f != "high-res" && a->Has(f))
         return Fail(InvalidArgument("--resume continues the run with the settings in " + out +
                                     "/config.json; --" + f + " cannot be given with it"));
     if (!IsAugmentRun(out))
       return Fail(InvalidArgument(out + " holds no glass augment run to resume"));
+    if (a->Has("high-res"))
+      if (Status s = RequestHighResTransfer(out); !s.ok()) return Fail(s);
   } else {
     const bool builtin = !a->Has("data");
     Result<GlassConfig> c = LoadGlassConfig(*a, builtin ? BuiltinPreset() : GlassConfig{});

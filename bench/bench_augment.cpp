@@ -1,0 +1,170 @@
+// Augmentation benchmarks (issue 5): the cost of one seed split into its parts (encode, latent
+// Hessian, eigen-decomposition, decode, MMR, projection) and the whole seed, over a size sweep of
+// the built-in tentacle (258 / 994 / 4002 vertices) and on horse-poses decimated to 1000 vertices
+// when ../shared/data is present; MMR's max-cosine over sets of 500 to 8000 shapes.
+//
+//   build/bench/bench_augment
+//
+// Setup (a VAE trained for 100 epochs on the five poses, K = 32, the default architecture; one
+// explored seed to get a realistic candidate) runs once per size, outside the timed loops. One
+// thread (torch and OpenBLAS): the run explores seeds on all cores, one seed per worker.
+#include <benchmark/benchmark.h>
+
+#include <filesystem>
+#include <map>
+#include <random>
+
+#include "augment/explore.h"
+#include "io/dataset.h"
+#include "io/normalization.h"
+#include "resolution/decimate.h"
+#include "shapes/tentacle.h"
+#include "vae/shape_vae.h"
+
+namespace glass {
+namespace {
+
+struct Fixture {
+  std::string name;
+  MatrixX3i F;
+  std::vector<MatrixX3d> poses;
+  ShapeVae vae;
+  CosineSet set{1};
+  Eigen::VectorXd code;   // the seed's code l
+  Eigen::MatrixXd H;      // H̄ at l
+  Eigen::MatrixXd steps;  // s + 1 codes (the candidates' and l)
+  MatrixX3d candidate;    // the winning candidate before projection
+};
+
+// 0, 1, 2: tentacles of 258, 994, 4002 vertices; 3: horse-poses 1–5 decimated to 1000.
+const Fixture* Get(int which) {
+  static std::map<int, std::unique_ptr<Fixture>> cache;
+  if (cache.count(which)) return cache[which].get();
+  auto f = std::make_unique<Fixture>();
+  if (which < 3) {
+    const int rings[] = {16, 62, 125}, per_ring[] = {16, 16, 32};
+    const PoseSet set = TentaclePoses(rings[which], per_ring[which]);
+    f->F = set.F;
+    f->poses = set.poses;
+    f->name = "tentacle";
+  } else {
+    const std::string dir = GLASS_SOURCE_DIR "/../shared/data/horse-poses";
+    if (!std::filesystem::exists(dir)) return nullptr;
+    std::vector<std::string> files;
+    for (int i = 1; i <= 5; ++i) files.push_back(dir + "/" + std::to_string(i) + ".obj");
+    Result<Dataset> d = LoadDatasetFiles(files);
+    if (!d.ok()) return nullptr;
+    DecimationOptions o;
+    o.target_vertices = 1000;
+    Result<Decimation> dec = DecimateKeepingVertices(d->mesh(0), o);
+    if (!dec.ok()) return nullptr;
+    f->F = dec->low.F;
+    for (const MatrixX3d& P : d->poses) f->poses.push_back(RestrictToSubset(P, dec->to_original));
+    f->name = "horse";
+  }
+  const int n = static_cast<int>(f->poses[0].rows());
+  VaeOptions vo;
+  f->vae = *ShapeVae::Create(vo, f->F, n, *FitBoundingBox(f->poses), 1);
+  TrainOptions t;
+  t.epochs = 100;
+  t.patience = 0;
+  t.threads = 1;
+  (void)f->vae.Train(f->poses, t);
+  SetVaeInferenceThreads(1);
+  f->set = CosineSet(n);
+  for (const MatrixX3d& P : f->poses) f->set.Add(f->vae.normalization().Apply(P));
+  f->code = f->vae.Encode({f->poses[1]})->row(0).transpose();
+  f->H = f->vae.LatentHessian(f->code);
+  const AugmentOptions a;
+  const SeedResult r = ExploreSeed(f->vae, f->poses[1], f->set, a, 7);
+  f->steps = Eigen::MatrixXd(a.samples + 1, f->code.size());
+  for (int j = 0; j < a.samples; ++j) f->steps.row(j) = r.code.transpose();
+  f->steps.row(a.samples) = f->code.transpose();
+  const std::vector<MatrixX3d> d = f->vae.Decode(f->steps.bottomRows(2));
+  f->candidate = f->poses[1] + (d[0] - d[1]);  // the residual candidate of the winner
+  cache[which] = std::move(f);
+  return cache[which].get();
+}
+
+void Label(benchmark::State& state, const Fixture& f) {
+  state.SetLabel(f.name + ", N=" + std::to_string(f.poses[0].rows()));
+}
+
+#define FIXTURE_OR_SKIP(f)                                            \
+  const Fixture* f = Get(static_cast<int>(state.range(0)));           \
+  if (!f) {                                                           \
+    state.SkipWithError("../shared/data/horse-poses is not present"); \
+    return;                                                           \
+  }
+
+void BM_SeedEncode(benchmark::State& state) {
+  FIXTURE_OR_SKIP(f);
+  for (auto _ : state) benchmark::DoNotOptimize(f->vae.Encode({f->poses[1]}));
+  Label(state, *f);
+}
+
+void BM_SeedLatentHessian(benchmark::State& state) {
+  FIXTURE_OR_SKIP(f);
+  for (auto _ : state) benchmark::DoNotOptimize(f->vae.LatentHessian(f->code));
+  Label(state, *f);
+}
+
+void BM_SeedEigen(benchmark::State& state) {
+  FIXTURE_OR_SKIP(f);
+  for (auto _ : state) benchmark::DoNotOptimize(SmallestModes(f->H, 4));
+  Label(state, *f);
+}
+
+void BM_SeedDecode(benchmark::State& state) {
+  FIXTURE_OR_SKIP(f);
+  for (auto _ : state) benchmark::DoNotOptimize(f->vae.DecodeNormalized(f->steps));
+  Label(state, *f);
+}
+
+void BM_SeedProjection(benchmark::State& state) {
+  FIXTURE_OR_SKIP(f);
+  MatrixX3d X;
+  for (auto _ : state) ProjectShape(f->poses[1], f->F, f->candidate, &X);
+  Label(state, *f);
+}
+
+void BM_ExploreSeed(benchmark::State& state) {
+  FIXTURE_OR_SKIP(f);
+  uint64_t seed = 0;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(ExploreSeed(f->vae, f->poses[1], f->set, AugmentOptions{}, ++seed));
+  Label(state, *f);
+}
+
+#define SIZES ->DenseRange(0, 3)->Unit(benchmark::kMillisecond)
+BENCHMARK(BM_SeedEncode) SIZES;
+BENCHMARK(BM_SeedLatentHessian) SIZES;
+BENCHMARK(BM_SeedEigen) SIZES;
+BENCHMARK(BM_SeedDecode) SIZES;
+BENCHMARK(BM_SeedProjection) SIZES;
+BENCHMARK(BM_ExploreSeed) SIZES;
+
+// MMR of s = 3 candidates against a set of range(0) shapes at N = 1000 (random shapes: the cost
+// does not depend on the values).
+void BM_MmrSelect(benchmark::State& state) {
+  const int n = 1000, size = static_cast<int>(state.range(0));
+  std::mt19937 rng(3);
+  std::normal_distribution<double> normal;
+  auto shape = [&] {
+    MatrixX3d X(n, 3);
+    for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = normal(rng);
+    return X;
+  };
+  CosineSet set(n);
+  for (int i = 0; i < size; ++i) set.Add(shape());
+  const std::vector<MatrixX3d> candidates = {shape(), shape(), shape()};
+  const MatrixX3d seed = shape();
+  for (auto _ : state) benchmark::DoNotOptimize(MmrSelect(candidates, seed, set, 0.1));
+  state.SetLabel("N=1000, set " + std::to_string(size));
+}
+BENCHMARK(BM_MmrSelect)->Arg(500)->Arg(2000)->Arg(8000)->Unit(benchmark::kMillisecond);
+
+}  // namespace
+}  // namespace glass
+
+BENCHMARK_MAIN();
