@@ -6,7 +6,8 @@
 //   build/bench/bench_augment
 //
 // Setup (a VAE trained for 100 epochs on the five poses, K = 32, the default architecture; one
-// explored seed to get a realistic candidate) runs once per size, outside the timed loops. One
+// explored seed, its candidate scaled to E_rel = 2e-4 for the projection) runs once per size,
+// outside the timed loops. One
 // thread (torch and OpenBLAS): the run explores seeds on all cores, one seed per worker.
 #include <benchmark/benchmark.h>
 
@@ -19,6 +20,7 @@
 #include "io/normalization.h"
 #include "resolution/decimate.h"
 #include "shapes/tentacle.h"
+#include "solvers/arap_energy.h"
 #include "vae/shape_vae.h"
 
 namespace glass {
@@ -81,7 +83,13 @@ const Fixture* Get(int which) {
   for (int j = 0; j < a.samples; ++j) f->steps.row(j) = r.code.transpose();
   f->steps.row(a.samples) = f->code.transpose();
   const std::vector<MatrixX3d> d = f->vae.Decode(f->steps.bottomRows(2));
-  f->candidate = f->poses[1] + (d[0] - d[1]);  // the residual candidate of the winner
+  // The winner's residual candidate, its step lengthened until its energy is 2e-4, typical of a
+  // run's candidates (the horse run's mean: 1.5e-4), so the projection has real work to do.
+  const ArapEnergy energy(f->poses[1], f->F);
+  for (double c = 1; c < 1e6; c *= 1.25) {
+    f->candidate = f->poses[1] + c * (d[0] - d[1]);
+    if (energy.RelativeValue(f->candidate) >= 2e-4) break;
+  }
   cache[which] = std::move(f);
   return cache[which].get();
 }

@@ -99,7 +99,8 @@ TEST(CliAugment, KilledRunResumesToTheUninterruptedResult) {
   const auto again = RunGlass("augment --data " + s.data + " --out " + b + " --config " + s.config);
   EXPECT_NE(again.code, 0);
   EXPECT_NE(again.output.find("--resume"), std::string::npos) << again.output;
-  const auto resumed = RunGlass("augment --out " + b + " --resume");
+  // Resumed on one thread (the run used two): the same bytes.
+  const auto resumed = RunGlass("augment --out " + b + " --resume --threads 1");
   ASSERT_EQ(resumed.code, 0) << resumed.output;
   EXPECT_EQ(Read(b + "/manifest.csv"), Read(s.dir + "/a/manifest.csv"));
   EXPECT_EQ(Read(b + "/codes.csv"), Read(s.dir + "/a/codes.csv"));

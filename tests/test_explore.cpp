@@ -197,12 +197,23 @@ const TrainedModel& Model() {
   return m;
 }
 
-TEST(ExploreSeed, AcceptedShapesAreBelowTheToleranceAndDeterministic) {
-  const TrainedModel& m = Model();
+// The MMR set of the model's training poses, and options for its K = 6.
+CosineSet TrainingSet(const TrainedModel& m) {
   CosineSet set(80);
   for (const MatrixX3d& P : m.poses) set.Add(m.vae.normalization().Apply(P));
+  return set;
+}
+
+AugmentOptions SmallOptions() {
   AugmentOptions o;
   o.eigen_directions = 3;
+  return o;
+}
+
+TEST(ExploreSeed, AcceptedShapesAreBelowTheToleranceAndDeterministic) {
+  const TrainedModel& m = Model();
+  const CosineSet set = TrainingSet(m);
+  AugmentOptions o = SmallOptions();
   o.delta = 1e-5;
   int accepted = 0;
   for (int seed = 0; seed < 3; ++seed) {
@@ -231,10 +242,8 @@ TEST(ExploreSeed, AcceptedShapesAreBelowTheToleranceAndDeterministic) {
 
 TEST(ExploreSeed, CandidatesAboveTheRejectThresholdAreNotKept) {
   const TrainedModel& m = Model();
-  CosineSet set(80);
-  for (const MatrixX3d& P : m.poses) set.Add(m.vae.normalization().Apply(P));
-  AugmentOptions o;
-  o.eigen_directions = 3;
+  const CosineSet set = TrainingSet(m);
+  AugmentOptions o = SmallOptions();
   o.delta = 1e-4;
   o.tolerance = 1e-12;
   o.reject = 1e-12;  // every real step is above it
@@ -248,10 +257,8 @@ TEST(ExploreSeed, CandidatesAboveTheRejectThresholdAreNotKept) {
 TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {
   // The decoded candidate carries E(D(l) | W); the residual one only the step's own energy.
   const TrainedModel& m = Model();
-  CosineSet set(80);
-  for (const MatrixX3d& P : m.poses) set.Add(m.vae.normalization().Apply(P));
-  AugmentOptions o;
-  o.eigen_directions = 3;
+  const CosineSet set = TrainingSet(m);
+  AugmentOptions o = SmallOptions();
   o.delta = 1e-6;
   o.reject = 1.0;
   o.samples = 1;          // one candidate: MMR cannot pick differently for the two modes

@@ -21,14 +21,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-Dataset Tentacle(int rings = 9, int per_ring = 8) {
-  const PoseSet set = TentaclePoses(rings, per_ring);
-  Dataset d;
-  d.F = set.F;
-  d.poses = set.poses;
-  for (const std::string& n : set.names) d.files.push_back("tentacle/" + n);
-  return d;
-}
+Dataset Tentacle(int rings = 9, int per_ring = 8) { return TentacleDataset(rings, per_ring); }
 
 // Small and fast: every test run takes seconds on 2 cores.
 RunConfig Tiny() {

@@ -22,16 +22,6 @@ const char* kUsage =
     "                     [--resume] [--force] [--seed S] [--threads T] [--high-res] [...]\n"
     "       every key of the config's augment section is also a flag (--delta, --samples, …)";
 
-// The built-in default dataset (shapes/tentacle.h) as a Dataset.
-Dataset BuiltinDataset() {
-  const PoseSet set = TentaclePoses();
-  Dataset d;
-  d.F = set.F;
-  d.poses = set.poses;
-  for (const std::string& n : set.names) d.files.push_back("builtin:tentacle/" + n);
-  return d;
-}
-
 // Defaults for the built-in dataset: a run of a few minutes on 2 cores (README).
 GlassConfig BuiltinPreset() {
   GlassConfig c;
@@ -80,7 +70,7 @@ int RunAugment(const std::vector<std::string>& argv) {
     c->augment.VisitFields(reader);
     if (!reader.status.ok()) return Fail(reader.status);
     if (Status s = c->augment.Validate(); !s.ok()) return Fail(s);
-    Result<Dataset> data = builtin ? Result<Dataset>(BuiltinDataset()) : Inputs(a->Get("data"));
+    Result<Dataset> data = builtin ? Result<Dataset>(TentacleDataset()) : Inputs(a->Get("data"));
     if (!data.ok()) return Fail(data.status());
     for (const std::string& w : data->warnings)
       std::cerr << "glass augment: warning: " << w << "\n";

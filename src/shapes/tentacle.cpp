@@ -92,4 +92,13 @@ PoseSet TentaclePoses(int rings, int per_ring) {
   return set;
 }
 
+Dataset TentacleDataset(int rings, int per_ring) {
+  const PoseSet set = TentaclePoses(rings, per_ring);
+  Dataset d;
+  d.F = set.F;
+  d.poses = set.poses;
+  for (const std::string& n : set.names) d.files.push_back("builtin:tentacle/" + n);
+  return d;
+}
+
 }  // namespace glass

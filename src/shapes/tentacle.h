@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "common/mesh.h"
+#include "io/dataset.h"
 
 namespace glass {
 
@@ -21,5 +22,8 @@ struct PoseSet {
 // over ±1.5. Five poses: straight, curl, hook, s-bend, twist-bend (bends of 40° to 75° in
 // different planes). Defaults give 786 vertices and 1568 faces.
 PoseSet TentaclePoses(int rings = 49, int per_ring = 16);
+
+// TentaclePoses as a Dataset, files named "builtin:tentacle/<pose name>".
+Dataset TentacleDataset(int rings = 49, int per_ring = 16);
 
 }  // namespace glass
