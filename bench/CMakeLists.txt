@@ -10,3 +10,5 @@ target_compile_definitions(compare_architectures PRIVATE GLASS_SOURCE_DIR="${PRO
 add_executable(bench_augment bench_augment.cpp)
 target_link_libraries(bench_augment PRIVATE glass_augment benchmark::benchmark)
 target_compile_definitions(bench_augment PRIVATE GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(bench_eval bench_eval.cpp)
+target_link_libraries(bench_eval PRIVATE glass_eval benchmark::benchmark)

@@ -38,6 +38,10 @@ target_link_libraries(glass_vae PUBLIC glass_core torch)
 add_library(glass_augment augment/explore.cpp augment/run.cpp augment/run_config.cpp)
 target_link_libraries(glass_augment PUBLIC glass_vae)
 
-add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
+# glass_eval: the paper's metrics (coverage, smoothness, interpolation, sequences).
+add_library(glass_eval eval/metrics.cpp eval/latent_metrics.cpp)
+target_link_libraries(glass_eval PUBLIC glass_vae)
+
+add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
   cli/commands_vae.cpp cli/config.cpp cli/args.cpp)
-target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment)
+target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment glass_eval)

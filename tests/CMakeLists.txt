@@ -60,3 +60,7 @@ set(GLASS_AUGMENT_TESTS
 )
 glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment)
 add_dependencies(test_cli_augment glass)
+
+# Tests of the evaluation layer.
+glass_add_tests(TESTS test_metrics test_latent_metrics test_cli_eval LIBS glass_eval)
+add_dependencies(test_cli_eval glass)

@@ -254,6 +254,30 @@ TEST(ExploreSeed, CandidatesAboveTheRejectThresholdAreNotKept) {
   EXPECT_GT(r.energy_before, o.reject);
 }
 
+TEST(ExploreSeed, WithoutProjectionTheCandidateIsKeptAsItIs) {
+  // The "+perturb" ablation: the same step, no projection; the shape is the projected one's
+  // starting point, its energy reported before and after alike.
+  const TrainedModel& m = Model();
+  const CosineSet set = TrainingSet(m);
+  AugmentOptions o = SmallOptions();
+  o.delta = 1e-4;
+  o.max_step_energy = 0;
+  const SeedResult projected = ExploreSeed(m.vae, m.poses[0], set, o, MixSeed(9, 0));
+  o.project = false;
+  const SeedResult kept = ExploreSeed(m.vae, m.poses[0], set, o, MixSeed(9, 0));
+  EXPECT_TRUE(kept.accepted);
+  EXPECT_FALSE(kept.projected);
+  EXPECT_EQ(kept.code, projected.code);
+  EXPECT_EQ(kept.energy_before, projected.energy_before);
+  EXPECT_EQ(kept.energy_after, kept.energy_before);
+  const ArapEnergy e(m.poses[0], m.F);
+  EXPECT_NEAR(e.RelativeValue(kept.shape), kept.energy_before, 1e-12);
+  if (projected.accepted && projected.outcome == ProjectionOutcome::kProjected) {
+    EXPECT_GT(kept.energy_before, o.tolerance);
+    EXPECT_LT(projected.energy_after, kept.energy_after);
+  }
+}
+
 TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {
   // The decoded candidate carries E(D(l) | W); the residual one only the step's own energy.
   const TrainedModel& m = Model();

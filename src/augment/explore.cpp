@@ -209,6 +209,15 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
   Result<ProjectionOptions> popts = ProjectionOptionsFor(options);
   if (!popts.ok()) return fail(popts.status());
   const MatrixX3d candidate = norm.Inverse(candidates[r.winner]);
+  if (!options.project) {  // the paper's "+perturb" ablations: the candidate as it is
+    r.projected = false;
+    r.shape = candidate;
+    r.energy_before = r.energy_after = ArapEnergy(W, vae.faces()).RelativeValue(candidate);
+    r.accepted = std::isfinite(r.energy_before);
+    r.outcome = r.accepted ? ProjectionOutcome::kAlreadyFeasible : ProjectionOutcome::kFailed;
+    r.timings.projection = Seconds(t);
+    return r;
+  }
   ProjectionReport p = ProjectShape(W, vae.faces(), candidate, &r.shape, *popts);
   r.timings.projection = Seconds(t);
   r.outcome = p.outcome;

@@ -70,6 +70,7 @@ struct SeedTimings {
 
 struct SeedResult {
   bool accepted = false;  // projected below the tolerance (or already below it)
+  bool projected = true;  // false with options.project off: the candidate was kept as it is
   ProjectionOutcome outcome = ProjectionOutcome::kFailed;
   Status status;                // why a kFailed seed failed
   MatrixX3d shape;              // #V×3 the new shape (data units) when accepted

@@ -43,7 +43,10 @@ struct AugmentOptions {
   // max_halvings times) before MMR; 0 keeps the paper's rule alone.
   double max_step_energy = 5e-4;
   int max_halvings = 8;
-  double mmr_gamma = 0.1;   // γ: weight of similarity to the seed against the set's max
+  double mmr_gamma = 0.1;  // γ: weight of similarity to the seed against the set's max
+  // Project candidates (step 4); off keeps every finite candidate as it is (the paper's
+  // "+perturb" ablations without "+project").
+  bool project = true;
   double tolerance = 1e-5;  // projection: relative energy w.r.t. the seed after projection
   double reject = 1e-3;     // projection: candidates above this relative energy are dropped
   std::string projection_solver = "local-global";  // local-global | newton | ceres
@@ -72,6 +75,7 @@ struct AugmentOptions {
     v.Field("max_step_energy", max_step_energy, "halve steps above this energy (0 = off)");
     v.Field("max_halvings", max_halvings, "halvings of a step at most");
     v.Field("mmr_gamma", mmr_gamma, "MMR weight of similarity to the seed");
+    v.Field("project", project, "project candidates (off: keep them as they are)");
     v.Field("tolerance", tolerance, "projection tolerance (relative energy)");
     v.Field("reject", reject, "reject candidates above this relative energy");
     v.Field("projection_solver", projection_solver, "local-global | newton | ceres");

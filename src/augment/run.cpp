@@ -457,9 +457,10 @@ Status Runner::ExplorePhase() {
     }
     const int id = res.accepted ? count() : -1;
     std::string a = std::to_string(r) + "," + std::to_string(i) + "," + std::to_string(id) + "," +
-                    ProjectionOutcomeName(res.outcome) + "," + Num(res.energy_before) + "," +
-                    Num(res.energy_after) + "," + Num(res.alpha) + "," + Num(res.predicted_energy) +
-                    "," + std::to_string(res.winner) + "," + std::to_string(res.halvings);
+                    (res.projected ? ProjectionOutcomeName(res.outcome) : "unprojected") + "," +
+                    Num(res.energy_before) + "," + Num(res.energy_after) + "," + Num(res.alpha) +
+                    "," + Num(res.predicted_energy) + "," + std::to_string(res.winner) + "," +
+                    std::to_string(res.halvings);
     const SeedTimings& tm = res.timings;
     for (double x : {tm.encode, tm.hessian, tm.eigen, tm.decode, tm.mmr, tm.projection})
       a += "," + Num(x);
@@ -471,9 +472,10 @@ Status Runner::ExplorePhase() {
       if (!(status = WriteMesh(P(ShapeFile(id)), {res.shape, F})).ok()) break;
       const std::string m = std::to_string(id) + "," + ShapeFile(id) + "," + std::to_string(i) +
                             "," + std::to_string(root[i]) + "," + std::to_string(r) + "," +
-                            ProjectionOutcomeName(res.outcome) + "," + Num(res.energy_before) +
-                            "," + Num(res.energy_after) + "," + Num(res.alpha) + "," +
-                            Num(res.predicted_energy) + Join(res.eigenvalues) + Join(res.code);
+                            (res.projected ? ProjectionOutcomeName(res.outcome) : "unprojected") +
+                            "," + Num(res.energy_before) + "," + Num(res.energy_after) + "," +
+                            Num(res.alpha) + "," + Num(res.predicted_energy) +
+                            Join(res.eigenvalues) + Join(res.code);
       if (!(status = manifest_out.Append(m)).ok()) break;
       shapes.push_back(std::move(res.shape));
       root.push_back(root[i]);

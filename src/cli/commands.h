@@ -18,5 +18,6 @@ int RunSample(const std::vector<std::string>& argv);
 int RunInterpolate(const std::vector<std::string>& argv);
 int RunEncode(const std::vector<std::string>& argv);
 int RunAugment(const std::vector<std::string>& argv);
+int RunEval(const std::vector<std::string>& argv);
 
 }  // namespace glass::cli

@@ -17,6 +17,11 @@ commands:
                                         GLASS augmentation (paper Algorithm 1): grows the poses of
                                         DIR (default: the built-in tentacle) into N shapes in DIR/shapes
                                         with a manifest; resumable (--resume), see README
+  eval --generated RUN|DIR|MODEL --holdout DIR [--landmarks DIR] [--map MAP] [--samples 2000]
+       [--scale 0.1] [--sequence DIR --keyframes I,J,...] [--out metrics.json]
+                                        the paper's metrics: coverage of the holdout, generation
+                                        smoothness; with a model and landmarks, interpolation and
+                                        extrapolation scores; keyframe-sequence errors
   energy REST DEFORMED [--weights W]    print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
          [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
@@ -72,6 +77,7 @@ int main(int argc, char** argv) {
   if (cmd == "interpolate") return glass::cli::RunInterpolate(args);
   if (cmd == "encode") return glass::cli::RunEncode(args);
   if (cmd == "augment") return glass::cli::RunAugment(args);
+  if (cmd == "eval") return glass::cli::RunEval(args);
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }

@@ -1,0 +1,196 @@
+// glass eval: the paper's metrics of a generated set (a glass augment run, a folder of meshes, or
+// a model sampled at a given scale) against a holdout set.
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+
+#include "augment/run.h"
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "eval/latent_metrics.h"
+#include "eval/metrics.h"
+#include "io/atomic_file.h"
+#include "io/config.h"
+#include "resolution/decimate.h"
+#include "vae/shape_vae.h"
+
+namespace glass::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+const char* kUsage =
+    "usage: glass eval --generated RUN|DIR|MODEL --holdout DIR [--landmarks DIR] [--map MAP]\n"
+    "                  [--samples 2000] [--scale 0.1] [--seed S] [--sequence DIR --keyframes "
+    "I,J,…]\n"
+    "                  [--out metrics.json] [--threads T]";
+
+Result<std::vector<int>> ParseList(const std::string& text) {
+  std::vector<int> out;
+  std::stringstream ss(text);
+  for (std::string item; std::getline(ss, item, ',');) {
+    try {
+      size_t used = 0;
+      out.push_back(std::stoi(item, &used));
+      if (used != item.size()) throw std::invalid_argument(item);
+    } catch (const std::exception&) {
+      return InvalidArgument("--keyframes '" + text + "': not a comma-separated list of indices");
+    }
+  }
+  return out;
+}
+
+// The holdout at the generated set's resolution: as is, or restricted to the decimation map.
+Result<std::vector<MatrixX3d>> AtResolution(const Dataset& d, int vertices,
+                                            const std::string& map_path, const std::string& name) {
+  if (d.num_vertices() == vertices) return d.poses;
+  if (map_path.empty() || !fs::exists(map_path))
+    return InvalidArgument(name + " has " + std::to_string(d.num_vertices()) +
+                           " vertices, the generated shapes " + std::to_string(vertices) +
+                           " (give --map MAP to restrict it to the decimation's vertices)");
+  Result<std::vector<int>> map = ReadIndexMap(map_path);
+  if (!map.ok()) return map.status();
+  if (static_cast<int>(map->size()) != vertices)
+    return InvalidArgument(map_path + " maps " + std::to_string(map->size()) +
+                           " vertices, the generated shapes have " + std::to_string(vertices));
+  for (int v : *map)
+    if (v >= d.num_vertices())
+      return InvalidArgument(map_path + " indexes vertex " + std::to_string(v) + " beyond " + name +
+                             "'s " + std::to_string(d.num_vertices()));
+  std::vector<MatrixX3d> out;
+  for (const MatrixX3d& P : d.poses) out.push_back(RestrictToSubset(P, *map));
+  return out;
+}
+
+}  // namespace
+
+int RunEval(const std::vector<std::string>& argv) {
+  Result<Args> a = Args::Parse(argv,
+                               {"generated", "holdout", "landmarks", "map", "samples", "scale",
+                                "seed", "sequence", "keyframes", "out", "threads"},
+                               {});
+  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
+  for (const char* req : {"generated", "holdout"})
+    if (!a->Has(req))
+      return Fail(InvalidArgument(std::string("glass eval: missing --") + req + "\n" + kUsage));
+  Result<int> samples = a->GetInt("samples", 2000);
+  Result<double> scale = a->GetDouble("scale", 0.1);
+  Result<int> seed = a->GetInt("seed", 0);
+  Result<int> threads = a->GetInt("threads", 0);
+  for (const Status& s : {samples.status(), scale.status(), seed.status(), threads.status()})
+    if (!s.ok()) return Fail(s);
+  if (*samples < 1) return Fail(InvalidArgument("--samples must be >= 1"));
+  SetVaeThreads(*threads);
+
+  // The generated set, and the model and landmarks that come with it.
+  const std::string gen = a->Get("generated");
+  std::vector<MatrixX3d> generated;
+  MatrixX3i F;
+  Result<ShapeVae> model = Status(StatusCode::kInvalidArgument, "no model");
+  std::vector<MatrixX3d> landmarks;
+  std::string map_path = a->Get("map"), kind;
+  if (IsAugmentRun(gen)) {
+    Result<Dataset> d = LoadDataset(gen + "/shapes");
+    if (!d.ok()) return Fail(d.status());
+    generated = d->poses;
+    F = d->F;
+    kind = "augmented set";
+    if (fs::exists(gen + "/model.vae")) model = ShapeVae::Load(gen + "/model.vae");
+    std::ifstream listing(gen + "/landmarks.txt");
+    int count = 0;
+    for (std::string line; std::getline(listing, line);)
+      if (!line.empty() && line[0] != '#') ++count;
+    landmarks.assign(d->poses.begin(), d->poses.begin() + std::min(count, d->num_poses()));
+    if (map_path.empty() && fs::exists(gen + "/map.txt")) map_path = gen + "/map.txt";
+  } else if (fs::is_directory(gen)) {
+    Result<Dataset> d = LoadDataset(gen);
+    if (!d.ok()) return Fail(d.status());
+    generated = d->poses;
+    F = d->F;
+    kind = "folder";
+  } else {
+    model = ShapeVae::Load(gen);
+    if (!model.ok()) return Fail(model.status());
+    generated = model->Decode(model->SampleCodes(*samples, static_cast<uint64_t>(*seed), *scale));
+    F = model->faces();
+    kind = "model samples, z ~ N(0, " + std::to_string(*scale) + "^2 I)";
+  }
+  if (a->Has("landmarks")) {
+    Result<Dataset> d = Inputs(a->Get("landmarks"));
+    if (!d.ok()) return Fail(d.status());
+    Result<std::vector<MatrixX3d>> l =
+        AtResolution(*d, static_cast<int>(generated[0].rows()), map_path, a->Get("landmarks"));
+    if (!l.ok()) return Fail(l.status());
+    landmarks = *l;
+  }
+  Result<Dataset> holdout_data = Inputs(a->Get("holdout"));
+  if (!holdout_data.ok()) return Fail(holdout_data.status());
+  Result<std::vector<MatrixX3d>> holdout = AtResolution(
+      *holdout_data, static_cast<int>(generated[0].rows()), map_path, a->Get("holdout"));
+  if (!holdout.ok()) return Fail(holdout.status());
+
+  ConfigNode json;
+  json.Write("generated", gen);
+  json.Write("generated_kind", kind);
+  json.Write("generated_count", static_cast<int>(generated.size()));
+  json.Write("holdout", a->Get("holdout"));
+  json.Write("holdout_count", static_cast<int>(holdout->size()));
+  std::printf("generated: %s (%s, %zu shapes of %ld vertices)\n", gen.c_str(), kind.c_str(),
+              generated.size(), static_cast<long>(generated[0].rows()));
+  Result<CoverageResult> cov = Coverage(*holdout, generated, *threads);
+  if (!cov.ok()) return Fail(cov.status());
+  const double smooth = MeanMeshSmoothness(generated, F);
+  std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal)\n",
+              cov->coverage, holdout->size());
+  std::printf("generation smoothness %.6g\n", smooth);
+  json.Write("coverage", cov->coverage);
+  json.Write("generation_smoothness", smooth);
+
+  if (model.ok() && landmarks.size() >= 2) {
+    for (bool extrapolate : {false, true}) {
+      InterpolationOptions o;
+      o.extrapolate = extrapolate;
+      Result<InterpolationMetrics> m = InterpolationScores(*model, landmarks, o);
+      if (!m.ok()) return Fail(m.status());
+      const std::string p = extrapolate ? "extrapolation" : "interpolation";
+      std::printf("%s (%d pairs): frame std %.6g  ARAP %.6g  smoothness %.6g\n", p.c_str(),
+                  m->pairs, m->frame_std, m->arap, m->smoothness);
+      json.Write(p + "_pairs", m->pairs);
+      json.Write(p + "_frame_std", m->frame_std);
+      json.Write(p + "_arap", m->arap);
+      json.Write(p + "_smoothness", m->smoothness);
+    }
+  }
+  if (a->Has("sequence") != a->Has("keyframes"))
+    return Fail(InvalidArgument("--sequence and --keyframes go together"));
+  if (a->Has("sequence")) {
+    if (!model.ok())
+      return Fail(
+          InvalidArgument("--sequence needs a model (a run folder with model.vae or a "
+                          "model file as --generated)"));
+    Result<std::vector<int>> keys = ParseList(a->Get("keyframes"));
+    if (!keys.ok()) return Fail(keys.status());
+    Result<Dataset> seq = Inputs(a->Get("sequence"));
+    if (!seq.ok()) return Fail(seq.status());
+    Result<std::vector<MatrixX3d>> frames =
+        AtResolution(*seq, model->num_vertices(), map_path, a->Get("sequence"));
+    if (!frames.ok()) return Fail(frames.status());
+    Result<SequenceMetrics> m = SequenceScores(*model, *frames, *keys);
+    if (!m.ok()) return Fail(m.status());
+    std::printf("sequence (%d frames predicted): interpolation error %.6g  reconstruction %.6g\n",
+                m->excluded, m->interpolation_error, m->reconstruction_error);
+    json.Write("sequence_excluded", m->excluded);
+    json.Write("sequence_interpolation_error", m->interpolation_error);
+    json.Write("sequence_reconstruction_error", m->reconstruction_error);
+  }
+  if (a->Has("out")) {
+    if (Status s = WriteFileAtomic(a->Get("out"), json.Dump() + "\n"); !s.ok()) return Fail(s);
+    std::printf("wrote %s\n", a->Get("out").c_str());
+  }
+  return 0;
+}
+
+}  // namespace glass::cli

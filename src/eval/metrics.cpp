@@ -1,0 +1,146 @@
+#include "eval/metrics.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <limits>
+#include <thread>
+
+#include "io/normalization.h"
+#include "solvers/geometry.h"
+
+namespace glass {
+
+std::vector<MatrixX3d> NormalizeEach(const std::vector<MatrixX3d>& poses) {
+  std::vector<MatrixX3d> out;
+  out.reserve(poses.size());
+  for (const MatrixX3d& P : poses) {
+    Result<Normalization> n = FitBoundingBox(P);
+    out.push_back(n.ok() ? n->Apply(P) : P);  // a zero-size box stays as it is
+  }
+  return out;
+}
+
+double MeanVertexDistance(const MatrixX3d& a, const MatrixX3d& b) {
+  return (a - b).rowwise().norm().mean();
+}
+
+namespace {
+
+// Σ_v ‖a_v − b_v‖ over all vertices, or a value > limit as soon as the partial sum passes it.
+double DistanceSumBelow(const double* a, const double* b, Eigen::Index n, double limit) {
+  double sum = 0;
+  for (Eigen::Index v = 0; v < n; ++v) {
+    const double dx = a[3 * v] - b[3 * v], dy = a[3 * v + 1] - b[3 * v + 1],
+                 dz = a[3 * v + 2] - b[3 * v + 2];
+    sum += std::sqrt(dx * dx + dy * dy + dz * dz);
+    if (sum > limit) return sum;
+  }
+  return sum;
+}
+
+}  // namespace
+
+Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout_in,
+                                const std::vector<MatrixX3d>& generated_in, int threads) {
+  if (holdout_in.empty() || generated_in.empty())
+    return InvalidArgument("coverage: the holdout and the generated set must not be empty");
+  const Eigen::Index n = holdout_in[0].rows();
+  for (const auto* set : {&holdout_in, &generated_in})
+    for (const MatrixX3d& P : *set)
+      if (P.rows() != n)
+        return InvalidArgument("coverage: poses of " + std::to_string(P.rows()) + " and " +
+                               std::to_string(n) + " vertices");
+  const std::vector<MatrixX3d> holdout = NormalizeEach(holdout_in);
+  const std::vector<MatrixX3d> generated = NormalizeEach(generated_in);
+  // A first guess per holdout shape from 64 spread vertices, whose exact distance then bounds
+  // every other candidate's partial sum.
+  std::vector<Eigen::Index> probe;
+  const Eigen::Index step = std::max<Eigen::Index>(1, n / 64);
+  for (Eigen::Index v = 0; v < n; v += step) probe.push_back(v);
+  const int h = static_cast<int>(holdout.size()), g = static_cast<int>(generated.size());
+  CoverageResult r;
+  r.nearest.assign(h, 0.0);
+  r.nearest_index.assign(h, -1);
+  const int t =
+      threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+#pragma omp parallel for schedule(dynamic) num_threads(t)
+  for (int i = 0; i < h; ++i) {
+    const MatrixX3d& s = holdout[i];
+    int guess = 0;
+    double guess_sum = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < g; ++j) {
+      double sum = 0;
+      for (Eigen::Index v : probe) sum += (s.row(v) - generated[j].row(v)).norm();
+      if (sum < guess_sum) {
+        guess_sum = sum;
+        guess = j;
+      }
+    }
+    double best = DistanceSumBelow(s.data(), generated[guess].data(), n,
+                                   std::numeric_limits<double>::infinity());
+    int best_j = guess;
+    for (int j = 0; j < g; ++j) {
+      if (j == guess) continue;
+      const double sum = DistanceSumBelow(s.data(), generated[j].data(), n, best);
+      if (sum < best) {
+        best = sum;
+        best_j = j;
+      }
+    }
+    r.nearest[i] = best / static_cast<double>(n);
+    r.nearest_index[i] = best_j;
+  }
+  double total = 0;
+  for (double d : r.nearest) total += d;
+  r.coverage = total / h;
+  return r;
+}
+
+double MeshSmoothness(const MatrixX3d& V, const MatrixX3i& F) {
+  const Eigen::SparseMatrix<double> L = CotangentLaplacian(V, F);
+  const Eigen::VectorXd area = VertexAreas(V, F, AreaType::kBarycentric);
+  const Eigen::MatrixXd LV = L * Eigen::MatrixXd(V);
+  double sum = 0;
+  for (Eigen::Index i = 0; i < LV.rows(); ++i)
+    if (area(i) > 0) sum += LV.row(i).norm() / area(i);  // isolated vertices contribute nothing
+  return 0.5 * sum;
+}
+
+double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
+  if (poses.empty()) return 0.0;
+  double sum = 0;
+  for (const MatrixX3d& P : NormalizeEach(poses)) sum += MeshSmoothness(P, F);
+  return sum / static_cast<double>(poses.size());
+}
+
+std::vector<MatrixX3d> ResampleByArcLength(const std::vector<MatrixX3d>& dense, int count) {
+  assert(count >= 2 && dense.size() >= 2);
+  std::vector<double> arc(dense.size(), 0.0);
+  for (size_t k = 1; k < dense.size(); ++k)
+    arc[k] = arc[k - 1] + MeanVertexDistance(dense[k - 1], dense[k]);
+  std::vector<MatrixX3d> out;
+  size_t k = 0;
+  for (int f = 0; f < count; ++f) {
+    const double target = arc.back() * f / (count - 1);
+    while (k + 1 < dense.size() && std::abs(arc[k + 1] - target) <= std::abs(arc[k] - target)) ++k;
+    out.push_back(dense[k]);
+  }
+  return out;
+}
+
+double ConsecutiveDistanceStd(const std::vector<MatrixX3d>& frames) {
+  if (frames.size() < 2) return 0.0;
+  std::vector<double> d;
+  for (size_t k = 1; k < frames.size(); ++k)
+    d.push_back(MeanVertexDistance(frames[k - 1], frames[k]));
+  double mean = 0, var = 0;
+  for (double x : d) mean += x;
+  mean /= static_cast<double>(d.size());
+  for (double x : d) var += (x - mean) * (x - mean);
+  return std::sqrt(var / static_cast<double>(d.size()));
+}
+
+}  // namespace glass

@@ -1,0 +1,49 @@
+// The paper's evaluation metrics (GLASS supplement, Sec. "Metrics"), on poses of one topology.
+// Shapes are compared after the authors' per-shape normalisation: each shape centred on its
+// bounding box and scaled to unit bounding-box diagonal (NormalizeEach).
+#pragma once
+
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+
+namespace glass {
+
+// Every pose (#V×3) centred on its own bounding box and scaled to unit diagonal.
+std::vector<MatrixX3d> NormalizeEach(const std::vector<MatrixX3d>& poses);
+
+// Mean per-vertex Euclidean distance (1/#V) Σ_v ‖a_v − b_v‖ of two poses (#V×3 each).
+double MeanVertexDistance(const MatrixX3d& a, const MatrixX3d& b);
+
+struct CoverageResult {
+  double coverage = 0.0;           // mean over the holdout of the distance to its nearest generated
+  std::vector<double> nearest;     // per holdout shape: that distance
+  std::vector<int> nearest_index;  // per holdout shape: the generated shape attaining it
+};
+
+// Coverage of `holdout` by `generated` (both #V×3 poses of one topology, raw units; each is
+// normalised with NormalizeEach first): mean over s ∈ holdout of min over g ∈ generated of
+// MeanVertexDistance(s, g). 0 when every holdout shape is among the generated ones. Exact; the
+// search visits candidates in order of a cheap lower bound and abandons a candidate as soon as
+// its partial sum exceeds the best so far, on `threads` threads (0 = all cores). Errors on empty
+// sets or mismatched vertex counts.
+Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout,
+                                const std::vector<MatrixX3d>& generated, int threads = 0);
+
+// Mesh smoothness of one pose V (#V×3) with faces F: ½ Σ_i ‖(ΔV)_i‖ with Δ = M⁻¹L the
+// area-normalised cotangent Laplace–Beltrami operator (L the cotangent Laplacian, M the
+// barycentric vertex areas), on the pose as given (callers normalise).
+double MeshSmoothness(const MatrixX3d& V, const MatrixX3i& F);
+// The mean of MeshSmoothness over NormalizeEach(poses).
+double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F);
+
+// The frames of a dense path (each #V×3) resampled to `count` frames equally spaced in arc length
+// (arc length: the sum of MeanVertexDistance between consecutive dense frames; each kept frame is
+// the dense frame nearest its arc-length position). Endpoints included; count ≥ 2.
+std::vector<MatrixX3d> ResampleByArcLength(const std::vector<MatrixX3d>& dense, int count);
+
+// Standard deviation of MeanVertexDistance between consecutive frames (population form).
+double ConsecutiveDistanceStd(const std::vector<MatrixX3d>& frames);
+
+}  // namespace glass

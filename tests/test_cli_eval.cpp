@@ -1,0 +1,85 @@
+// glass eval as a user runs it: on a folder, on a model, on an augment run, and bad input.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+
+#include "io/atomic_file.h"
+#include "io/mesh_io.h"
+#include "shapes/tentacle.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+using test::RunGlass;
+namespace fs = std::filesystem;
+
+// The small tentacle poses written to DIR/poses; returns that folder.
+std::string Poses(const std::string& dir, int rings = 9) {
+  const std::string out = dir + "/poses" + std::to_string(rings);
+  fs::create_directories(out);
+  const PoseSet set = TentaclePoses(rings, 8);
+  for (size_t p = 0; p < set.poses.size(); ++p)
+    EXPECT_TRUE(WriteMesh(out + "/" + set.names[p] + ".obj", {set.poses[p], set.F}).ok());
+  return out;
+}
+
+TEST(CliEval, FolderAgainstItselfHasZeroCoverageAndWritesJson) {
+  const std::string dir = test::TempDir(), poses = Poses(dir);
+  const auto r =
+      RunGlass("eval --generated " + poses + " --holdout " + poses + " --out " + dir + "/m.json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("coverage 0 "), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("generation smoothness"), std::string::npos);
+  Result<std::string> json = ReadFileToString(dir + "/m.json");
+  ASSERT_TRUE(json.ok());
+  EXPECT_NE(json->find("\"coverage\": 0"), std::string::npos) << *json;
+  EXPECT_NE(json->find("\"holdout_count\": 5"), std::string::npos);
+}
+
+TEST(CliEval, AugmentRunWithItsModelLandmarksAndASequence) {
+  const std::string dir = test::TempDir(), poses = Poses(dir);
+  test::WriteText(dir + "/c.json", R"({
+    "vae": {"latent_dim": 8, "encoder_hidden": [64], "decoder_hidden": [64, 128]},
+    "train": {"epochs": 20, "batch_size": 8, "patience": 0},
+    "augment": {"target": 9, "first_epochs": 100, "max_round_steps": 20, "threads": 2}})");
+  const auto run =
+      RunGlass("augment --data " + poses + " --out " + dir + "/run --config " + dir + "/c.json");
+  ASSERT_EQ(run.code, 0) << run.output;
+  const auto r = RunGlass("eval --generated " + dir + "/run --holdout " + poses + " --sequence " +
+                          poses + " --keyframes 0,2,4");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("augmented set, 9 shapes"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("interpolation (10 pairs)"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("extrapolation (10 pairs)"), std::string::npos);
+  EXPECT_NE(r.output.find("sequence (2 frames predicted)"), std::string::npos);
+  // The run's model, sampled.
+  const auto m = RunGlass("eval --generated " + dir + "/run/model.vae --holdout " + poses +
+                          " --samples 50 --scale 0.1");
+  ASSERT_EQ(m.code, 0) << m.output;
+  EXPECT_NE(m.output.find("model samples"), std::string::npos) << m.output;
+  EXPECT_NE(m.output.find("50 shapes"), std::string::npos);
+}
+
+TEST(CliEval, HoldoutOfAnotherResolutionNeedsAMap) {
+  const std::string dir = test::TempDir();
+  const auto r = RunGlass("eval --generated " + Poses(dir) + " --holdout " + Poses(dir, 11));
+  EXPECT_NE(r.code, 0);
+  EXPECT_NE(r.output.find("--map"), std::string::npos) << r.output;
+}
+
+TEST(CliEval, BadArgumentsAreRejected) {
+  const std::string dir = test::TempDir(), poses = Poses(dir);
+  EXPECT_NE(RunGlass("eval --holdout " + poses).output.find("missing --generated"),
+            std::string::npos);
+  const auto seq =
+      RunGlass("eval --generated " + poses + " --holdout " + poses + " --sequence " + poses);
+  EXPECT_NE(seq.code, 0);
+  EXPECT_NE(seq.output.find("go together"), std::string::npos) << seq.output;
+  const auto model = RunGlass("eval --generated " + dir + "/missing.vae --holdout " + poses);
+  EXPECT_NE(model.code, 0);
+  EXPECT_NE(model.output.find("missing.vae"), std::string::npos) << model.output;
+}
+
+}  // namespace
+}  // namespace glass

@@ -1,0 +1,86 @@
+// Interpolation, extrapolation and keyframe-sequence metrics on a small trained VAE.
+#include <gtest/gtest.h>
+
+#include "eval/latent_metrics.h"
+#include "eval/metrics.h"
+#include "io/normalization.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+struct Trained {
+  MatrixX3i F;
+  std::vector<MatrixX3d> poses;  // bent tubes at 0, 0.2, …, 1.0 rad
+  ShapeVae vae;
+};
+
+const Trained& Model() {
+  static const Trained t = [] {
+    Trained m{MatrixX3i(), {}, ShapeVae()};
+    m.poses = test::BentTubePoses({0.0, 0.2, 0.4, 0.6, 0.8, 1.0}, 10, 8, &m.F);
+    VaeOptions o;
+    o.latent_dim = 4;
+    o.encoder_hidden = {64};
+    o.decoder_hidden = {64, 128};
+    m.vae = *ShapeVae::Create(o, m.F, 80, *FitBoundingBox(m.poses), 2);
+    TrainOptions train;
+    train.epochs = 200;
+    train.batch_size = 6;
+    train.patience = 0;
+    train.threads = 1;
+    EXPECT_TRUE(m.vae.Train(m.poses, train).ok());
+    return m;
+  }();
+  return t;
+}
+
+TEST(InterpolationScores, EveryPairWithFiniteNonNegativeScores) {
+  const Trained& m = Model();
+  const std::vector<MatrixX3d> landmarks = {m.poses[0], m.poses[2], m.poses[5]};
+  InterpolationOptions o;
+  o.dense_steps = 200;
+  Result<InterpolationMetrics> r = InterpolationScores(m.vae, landmarks, o);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->pairs, 3);
+  EXPECT_GE(r->frame_std, 0.0);
+  EXPECT_GT(r->arap, 0.0);
+  EXPECT_TRUE(std::isfinite(r->arap));
+  EXPECT_GT(r->smoothness, 0.0);
+  // Extrapolating beyond the endpoints leaves the training data: higher energy than between.
+  o.extrapolate = true;
+  Result<InterpolationMetrics> e = InterpolationScores(m.vae, landmarks, o);
+  ASSERT_TRUE(e.ok());
+  EXPECT_EQ(e->pairs, 3);
+  EXPECT_GT(e->arap, r->arap);
+}
+
+TEST(InterpolationScores, RejectsTooFewLandmarksAndWrongSizes) {
+  const Trained& m = Model();
+  EXPECT_FALSE(InterpolationScores(m.vae, {m.poses[0]}).ok());
+  EXPECT_FALSE(InterpolationScores(m.vae, {m.poses[0], m.poses[1].topRows(40)}).ok());
+}
+
+TEST(SequenceScores, PredictsTheFramesBetweenKeyframes) {
+  const Trained& m = Model();
+  // Keyframes 0, 2, 5 of the six poses: frames 1, 3, 4 are predicted.
+  Result<SequenceMetrics> r = SequenceScores(m.vae, m.poses, {0, 2, 5});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->excluded, 3);
+  EXPECT_GT(r->interpolation_error, 0.0);
+  EXPECT_GT(r->reconstruction_error, 0.0);
+  EXPECT_LT(r->reconstruction_error, 0.05);  // a trained model reconstructs within 5% of the box
+  // Interpolating codes cannot beat encoding the true frame on average by much; both are small.
+  EXPECT_LT(r->interpolation_error, 0.1);
+}
+
+TEST(SequenceScores, RejectsBadKeyframes) {
+  const Trained& m = Model();
+  EXPECT_FALSE(SequenceScores(m.vae, m.poses, {0}).ok());
+  EXPECT_FALSE(SequenceScores(m.vae, m.poses, {2, 1}).ok());
+  EXPECT_FALSE(SequenceScores(m.vae, m.poses, {0, 6}).ok());
+  EXPECT_FALSE(SequenceScores(m.vae, m.poses, {0, 1, 2, 3, 4, 5}).ok());  // nothing between
+}
+
+}  // namespace
+}  // namespace glass

@@ -1,0 +1,153 @@
+// The paper's metrics against values computed by hand on tiny meshes, and the coverage search
+// against brute force.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "eval/metrics.h"
+#include "shapes/primitives.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+// The unit square as two triangles: (0,0) (1,0) (1,1) (0,1), faces (0,1,2) and (0,2,3).
+Mesh TwoTriangles() {
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  m.F.resize(2, 3);
+  m.F << 0, 1, 2, 0, 2, 3;
+  return m;
+}
+
+TEST(MeanVertexDistance, ByHand) {
+  const Mesh m = TwoTriangles();
+  MatrixX3d X = m.V;
+  X(0, 0) += 3.0;  // one vertex moved by 3, another by 4 (0.8·5 in two axes: norm 5)
+  X(2, 1) += 4.0;
+  EXPECT_DOUBLE_EQ(MeanVertexDistance(X, m.V), (3.0 + 4.0) / 4.0);
+}
+
+TEST(MeshSmoothness, TwoTrianglesByHand) {
+  // Cotangent weights: the diagonal's opposite angles are 90° (weight 0), each boundary edge has
+  // one 45° opposite angle (weight ½ cot 45° = ½). Every vertex: ‖(LV)_i‖ = √½. Barycentric areas
+  // 1/3 (vertices 0, 2: two triangles) and 1/6 (1, 3). ½ Σ ‖LV‖/A = ½ √½ (3 + 6 + 3 + 6) = 9/√2.
+  const Mesh m = TwoTriangles();
+  EXPECT_NEAR(MeshSmoothness(m.V, m.F), 9.0 / std::sqrt(2.0), 1e-12);
+  // Area normalisation: Δ scales as 1/length, so the metric of a mesh twice as large is half.
+  EXPECT_NEAR(MeshSmoothness(2.0 * m.V, m.F), 4.5 / std::sqrt(2.0), 1e-12);
+  // The set average normalises each shape first: scale-free.
+  EXPECT_NEAR(MeanMeshSmoothness({2.0 * m.V, 7.0 * m.V}, m.F),
+              MeshSmoothness(m.V / std::sqrt(2.0), m.F), 1e-12);
+}
+
+TEST(MeshSmoothness, FlatInteriorOfAGridContributesNothing) {
+  // A regular flat grid has ΔV = 0 at interior vertices: lifting one adds exactly its term.
+  const Mesh g = GridMesh(4, 4);
+  MatrixX3d lifted = g.V;
+  lifted(12, 2) = 0.05;  // the centre vertex
+  EXPECT_GT(MeshSmoothness(lifted, g.F), MeshSmoothness(g.V, g.F));
+  MatrixX3d shifted = g.V;
+  shifted.col(0).array() += 10.0;  // translation invariance
+  EXPECT_NEAR(MeshSmoothness(shifted, g.F), MeshSmoothness(g.V, g.F), 1e-9);
+}
+
+TEST(MeshSmoothness, TetrahedronByHand) {
+  // Regular tetrahedron with unit edges: all angles 60°, w_ij = ½(cot 60° + cot 60°) = 1/√3; each
+  // vertex has 3 neighbours, (LV)_i = (1/√3) Σ_j (v_i − v_j) = (1/√3)·4(v_i − c) with c the
+  // centroid, ‖v_i − c‖ = √(3/8); barycentric area = 3 faces · (√3/4)/3 = √3/4.
+  MatrixX3d V(4, 3);
+  V << 1, 1, 1, 1, -1, -1, -1, 1, -1, -1, -1, 1;
+  V /= std::sqrt(8.0);  // edge length 1
+  MatrixX3i F(4, 3);
+  F << 0, 1, 2, 0, 3, 1, 0, 2, 3, 1, 3, 2;
+  const double per_vertex = (4.0 / std::sqrt(3.0)) * std::sqrt(3.0 / 8.0) / (std::sqrt(3.0) / 4.0);
+  EXPECT_NEAR(MeshSmoothness(V, F), 0.5 * 4 * per_vertex, 1e-12);
+}
+
+TEST(Coverage, ZeroWhenTheHoldoutIsInsideTheGeneratedSet) {
+  const Mesh g = GridMesh(3, 3);
+  MatrixX3d other = g.V;
+  other(5, 0) += 0.1;
+  // A scaled, shifted copy of a holdout shape is the same shape after normalisation.
+  const MatrixX3d copy = (3.0 * g.V).rowwise() + Eigen::RowVector3d(1, 2, 3);
+  Result<CoverageResult> c = Coverage({g.V, other}, {other, copy, g.V * 0.5 + other * 0.5});
+  ASSERT_TRUE(c.ok()) << c.status().message();
+  EXPECT_NEAR(c->coverage, 0.0, 1e-15);
+  EXPECT_EQ(c->nearest_index[0], 1);
+  EXPECT_EQ(c->nearest_index[1], 0);
+}
+
+TEST(Coverage, ByHandOnAGrid) {
+  // GridMesh(2, 2): 9 vertices, box diagonal √2. Moving the centre vertex within the plane
+  // keeps the box, so after normalisation it moved 0.1/√2; the mean over 9 vertices is that / 9.
+  const Mesh g = GridMesh(2, 2);
+  MatrixX3d moved = g.V;
+  moved(4, 0) += 0.1;
+  MatrixX3d farther = g.V;
+  farther(4, 1) += 0.3;
+  Result<CoverageResult> c = Coverage({g.V}, {farther, moved});
+  ASSERT_TRUE(c.ok());
+  EXPECT_NEAR(c->coverage, 0.1 / std::sqrt(2.0) / 9.0, 1e-15);
+  EXPECT_EQ(c->nearest_index[0], 1);
+}
+
+TEST(Coverage, ExactAgainstBruteForce) {
+  const Mesh s = CubeSphereMesh(4);
+  std::vector<MatrixX3d> holdout, generated;
+  for (int i = 0; i < 12; ++i) holdout.push_back(test::Perturb(s.V, 0.05, 100 + i));
+  for (int i = 0; i < 60; ++i) generated.push_back(test::Perturb(s.V, 0.05, 200 + i));
+  Result<CoverageResult> c = Coverage(holdout, generated, 2);
+  ASSERT_TRUE(c.ok());
+  const std::vector<MatrixX3d> h = NormalizeEach(holdout), g = NormalizeEach(generated);
+  double total = 0;
+  for (size_t i = 0; i < h.size(); ++i) {
+    double best = INFINITY;
+    for (const MatrixX3d& x : g) best = std::min(best, MeanVertexDistance(h[i], x));
+    EXPECT_NEAR(c->nearest[i], best, 1e-14);
+    total += best;
+  }
+  EXPECT_NEAR(c->coverage, total / h.size(), 1e-14);
+}
+
+TEST(Coverage, RejectsEmptySetsAndMixedVertexCounts) {
+  const Mesh g = GridMesh(2, 2);
+  EXPECT_FALSE(Coverage({}, {g.V}).ok());
+  EXPECT_FALSE(Coverage({g.V}, {}).ok());
+  EXPECT_FALSE(Coverage({g.V}, {GridMesh(3, 3).V}).ok());
+}
+
+TEST(ResampleByArcLength, EquallySpacedFramesFromAnUnevenPath) {
+  // A vertex moving along x as t³: uniform t is very uneven in distance, arc length is not.
+  const Mesh g = GridMesh(1, 1);
+  std::vector<MatrixX3d> dense;
+  for (int k = 0; k <= 1000; ++k) {
+    MatrixX3d X = g.V;
+    X.col(0).array() += std::pow(k / 1000.0, 3);
+    dense.push_back(X);
+  }
+  std::vector<MatrixX3d> uniform_t;
+  for (int f = 0; f < 30; ++f) uniform_t.push_back(dense[f * 1000 / 29]);
+  const std::vector<MatrixX3d> kept = ResampleByArcLength(dense, 30);
+  ASSERT_EQ(kept.size(), 30u);
+  EXPECT_EQ(kept.front(), dense.front());
+  EXPECT_EQ(kept.back(), dense.back());
+  const double step = 1.0 / 29;  // every vertex moves the same: mean distance = x distance
+  EXPECT_LT(ConsecutiveDistanceStd(kept), 0.02 * step);
+  EXPECT_GT(ConsecutiveDistanceStd(uniform_t), 0.5 * step);
+}
+
+TEST(ConsecutiveDistanceStd, ByHand) {
+  // Distances 1 and 3: mean 2, population standard deviation 1.
+  const Mesh g = GridMesh(1, 1);
+  MatrixX3d a = g.V, b = g.V, c = g.V;
+  b.col(1).array() += 1.0;
+  c.col(1).array() += 4.0;
+  EXPECT_NEAR(ConsecutiveDistanceStd({a, b, c}), 1.0, 1e-15);
+  EXPECT_EQ(ConsecutiveDistanceStd({a}), 0.0);
+}
+
+}  // namespace
+}  // namespace glass
