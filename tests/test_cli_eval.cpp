@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "io/atomic_file.h"
+#include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "shapes/tentacle.h"
 #include "test_util.h"
@@ -66,6 +67,24 @@ TEST(CliEval, HoldoutOfAnotherResolutionNeedsAMap) {
   const auto r = RunGlass("eval --generated " + Poses(dir) + " --holdout " + Poses(dir, 11));
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("--map"), std::string::npos) << r.output;
+}
+
+TEST(CliBaseline, EveryMethodWritesTheLandmarksAndTheRequestedShapes) {
+  const std::string dir = test::TempDir(), poses = Poses(dir);
+  for (const char* method : {"interp", "interp-energy", "arap-interp"}) {
+    const std::string out = dir + "/" + method;
+    const auto r = RunGlass(std::string("baseline --method ") + method + " --data " + poses +
+                            " --count 12 --out " + out);
+    ASSERT_EQ(r.code, 0) << r.output;
+    Result<Dataset> d = LoadDataset(out);
+    ASSERT_TRUE(d.ok()) << d.status().message();
+    EXPECT_EQ(d->num_poses(), 5 + 12) << method;
+  }
+  const auto bad =
+      RunGlass("baseline --method nearest --data " + poses + " --count 3 --out " + dir + "/x");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("use interp, interp-energy or arap-interp"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir + "/x"));
 }
 
 TEST(CliEval, BadArgumentsAreRejected) {

@@ -11,15 +11,7 @@
 namespace glass {
 namespace {
 
-// Unit square split along (0, 2): right angles opposite the diagonal.
-Mesh Square() {
-  Mesh m;
-  m.V.resize(4, 3);
-  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
-  m.F.resize(2, 3);
-  m.F << 0, 1, 2, 0, 2, 3;
-  return m;
-}
+Mesh Square() { return test::UnitSquare(); }
 
 double DirectedWeight(const MeshTopology& t, const EdgeWeightMatrix& W, int i, int j) {
   for (int e = 0; e < t.num_edges(); ++e) {

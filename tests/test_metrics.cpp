@@ -13,14 +13,7 @@ namespace glass {
 namespace {
 
 // The unit square as two triangles: (0,0) (1,0) (1,1) (0,1), faces (0,1,2) and (0,2,3).
-Mesh TwoTriangles() {
-  Mesh m;
-  m.V.resize(4, 3);
-  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
-  m.F.resize(2, 3);
-  m.F << 0, 1, 2, 0, 2, 3;
-  return m;
-}
+Mesh TwoTriangles() { return test::UnitSquare(); }
 
 TEST(MeanVertexDistance, ByHand) {
   const Mesh m = TwoTriangles();

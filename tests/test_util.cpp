@@ -84,6 +84,15 @@ std::vector<MatrixX3d> BentTubePoses(const std::vector<double>& angles, int ring
   return poses;
 }
 
+Mesh UnitSquare() {
+  Mesh m;
+  m.V.resize(4, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0;
+  m.F.resize(2, 3);
+  m.F << 0, 1, 2, 0, 2, 3;
+  return m;
+}
+
 CliRun RunGlass(const std::string& args) {
   const std::string cmd = std::string(GLASS_BINARY) + " " + args + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");

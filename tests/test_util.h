@@ -8,6 +8,10 @@
 
 namespace glass::test {
 
+// The unit square (0,0) (1,0) (1,1) (0,1) split along (0, 2) into faces (0,1,2), (0,2,3): right
+// angles opposite the diagonal.
+Mesh UnitSquare();
+
 // A fresh empty folder under the system temp dir, unique per call.
 std::string TempDir();
 

@@ -19,5 +19,6 @@ int RunInterpolate(const std::vector<std::string>& argv);
 int RunEncode(const std::vector<std::string>& argv);
 int RunAugment(const std::vector<std::string>& argv);
 int RunEval(const std::vector<std::string>& argv);
+int RunBaseline(const std::vector<std::string>& argv);
 
 }  // namespace glass::cli

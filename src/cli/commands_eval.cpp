@@ -9,10 +9,12 @@
 #include "augment/run.h"
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "eval/baselines.h"
 #include "eval/latent_metrics.h"
 #include "eval/metrics.h"
 #include "io/atomic_file.h"
 #include "io/config.h"
+#include "io/mesh_io.h"
 #include "resolution/decimate.h"
 #include "vae/shape_vae.h"
 
@@ -190,6 +192,53 @@ int RunEval(const std::vector<std::string>& argv) {
     if (Status s = WriteFileAtomic(a->Get("out"), json.Dump() + "\n"); !s.ok()) return Fail(s);
     std::printf("wrote %s\n", a->Get("out").c_str());
   }
+  return 0;
+}
+
+int RunBaseline(const std::vector<std::string>& argv) {
+  Result<Args> a = Args::Parse(argv, {"method", "data", "count", "out"}, {});
+  const char* usage =
+      "usage: glass baseline --method interp|interp-energy|arap-interp --data DIR --count N "
+      "--out DIR";
+  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + usage));
+  for (const char* req : {"method", "data", "count", "out"})
+    if (!a->Has(req))
+      return Fail(InvalidArgument(std::string("glass baseline: missing --") + req + "\n" + usage));
+  Result<int> count = a->GetInt("count", 0);
+  if (!count.ok()) return Fail(count.status());
+  if (*count < 1) return Fail(InvalidArgument("--count must be >= 1"));
+  const std::string method = a->Get("method");
+  if (method != "interp" && method != "interp-energy" && method != "arap-interp")
+    return Fail(
+        InvalidArgument("--method '" + method + "': use interp, interp-energy or arap-interp"));
+  Result<Dataset> data = Inputs(a->Get("data"));
+  if (!data.ok()) return Fail(data.status());
+  if (data->num_poses() < 2)
+    return Fail(InvalidArgument(a->Get("data") + ": interpolation baselines need two landmarks"));
+  Result<std::vector<MatrixX3d>> shapes =
+      method == "interp" ? Result<std::vector<MatrixX3d>>(LinearInterpolants(data->poses, *count))
+      : method == "interp-energy" ? EnergyInterpolants(data->poses, data->F, *count)
+                                  : ArapInterpolants(data->poses, data->F, *count);
+  if (!shapes.ok()) return Fail(shapes.status());
+  const std::string out = a->Get("out");
+  if (Status s = MakeDir(out); !s.ok()) return Fail(s);
+  auto name = [](const char* prefix, int i) {
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%s%06d.obj", prefix, i);
+    return std::string(buf);
+  };
+  for (int i = 0; i < data->num_poses(); ++i)
+    if (Status s = WriteMesh(out + "/" + name("landmark_", i), data->mesh(i)); !s.ok())
+      return Fail(s);
+  for (size_t i = 0; i < shapes->size(); ++i)
+    if (Status s =
+            WriteMesh(out + "/" + name("shape_", static_cast<int>(i)), {(*shapes)[i], data->F});
+        !s.ok())
+      return Fail(s);
+  std::printf(
+      "%s: %d landmarks + %zu shapes in %s (train the baseline VAE with glass train "
+      "--data %s --sigma 0)\n",
+      method.c_str(), data->num_poses(), shapes->size(), out.c_str(), out.c_str());
   return 0;
 }
 

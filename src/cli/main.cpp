@@ -22,6 +22,9 @@ commands:
                                         the paper's metrics: coverage of the holdout, generation
                                         smoothness; with a model and landmarks, interpolation and
                                         extrapolation scores; keyframe-sequence errors
+  baseline --method interp|interp-energy|arap-interp --data DIR --count N --out DIR
+                                        a baseline training set: the landmarks and N interpolants
+                                        (linear, energy-minimised, ARAP interpolation)
   energy REST DEFORMED [--weights W]    print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
          [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
@@ -78,6 +81,7 @@ int main(int argc, char** argv) {
   if (cmd == "encode") return glass::cli::RunEncode(args);
   if (cmd == "augment") return glass::cli::RunAugment(args);
   if (cmd == "eval") return glass::cli::RunEval(args);
+  if (cmd == "baseline") return glass::cli::RunBaseline(args);
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }
