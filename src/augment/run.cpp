@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "augment/explore.h"
+#include "common/format.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
@@ -40,18 +41,6 @@ std::string Num(double x) {
 std::string Short(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.2e", x);
-  return buf;
-}
-
-std::string Duration(double s) {
-  char buf[32];
-  if (s < 60)
-    std::snprintf(buf, sizeof buf, "%.1fs", s);
-  else if (s < 3600)
-    std::snprintf(buf, sizeof buf, "%dm%02ds", static_cast<int>(s) / 60, static_cast<int>(s) % 60);
-  else
-    std::snprintf(buf, sizeof buf, "%dh%02dm", static_cast<int>(s) / 3600,
-                  static_cast<int>(s) % 3600 / 60);
   return buf;
 }
 
@@ -107,6 +96,24 @@ Status WriteJson(const std::string& path, const T& value) {
   ConfigNode node;
   WriteConfig(value, &node);
   return WriteFileAtomic(path, node.Dump() + "\n");
+}
+
+// Reads OUT/config.json (sections vae, train, augment, run; every key validated) and
+// OUT/state.json; returns config.json's root for rewriting.
+Result<ConfigNode> ReadRunFolder(const std::string& out, RunConfig* config, RunInfo* info,
+                                 State* state) {
+  Result<ConfigNode> root = ConfigNode::ReadFile(out + "/config.json");
+  if (!root.ok()) return root.status();
+  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, config));
+  Result<ConfigNode> run = root->Section("run");
+  if (!run.ok()) return run.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*run, info));
+  GLASS_RETURN_IF_ERROR(root->CheckAllRead());
+  Result<ConfigNode> st = ConfigNode::ReadFile(out + "/state.json");
+  if (!st.ok()) return st.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*st, state));
+  GLASS_RETURN_IF_ERROR(st->CheckAllRead());
+  return root;
 }
 
 Status RewriteLines(const std::string& path, const std::vector<std::string>& lines) {
@@ -220,7 +227,7 @@ struct Runner {
   }
   // "  ETA run …" for a line, or "" when unknown.
   static std::string EtaRun(double seconds) {
-    return seconds < 0 ? "" : "  ETA run " + Duration(seconds);
+    return seconds < 0 ? "" : "  ETA run " + FormatDuration(seconds);
   }
 
   std::string P(const std::string& rel) const { return out + "/" + rel; }
@@ -247,17 +254,7 @@ struct Runner {
 };
 
 Status Runner::Load() {
-  Result<ConfigNode> root_node = ConfigNode::ReadFile(P("config.json"));
-  if (!root_node.ok()) return root_node.status();
-  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root_node, &config));
-  Result<ConfigNode> run = root_node->Section("run");
-  if (!run.ok()) return run.status();
-  GLASS_RETURN_IF_ERROR(ReadConfig(*run, &info));
-  GLASS_RETURN_IF_ERROR(root_node->CheckAllRead());
-  Result<ConfigNode> st = ConfigNode::ReadFile(P("state.json"));
-  if (!st.ok()) return st.status();
-  GLASS_RETURN_IF_ERROR(ReadConfig(*st, &state));
-  GLASS_RETURN_IF_ERROR(st->CheckAllRead());
+  GLASS_RETURN_IF_ERROR(ReadRunFolder(out, &config, &info, &state).status());
   GLASS_RETURN_IF_ERROR(log.Open(P("log.txt")));
 
   // The set: the manifest's shapes once round 0 wrote the landmark lines, else the landmarks.
@@ -321,15 +318,15 @@ Status Runner::TrainPhase(bool final_round) {
       last_line = Clock::now();
       Say("round " + std::to_string(r) + " train  epoch " + std::to_string(e.epoch) + "/" +
           std::to_string(e.epochs) + "  rec " + Short(e.reconstruction) + "  gauss " +
-          Short(e.gaussian) + "  energy " + Short(e.energy) + "  ETA " + Duration(e.eta_seconds) +
+          Short(e.gaussian) + "  energy " + Short(e.energy) + "  ETA " +
+          FormatDuration(e.eta_seconds) +
           (final_round                     ? EtaRun(e.eta_seconds)
            : AfterTraining(r, count()) < 0 ? ""
                                            : EtaRun(e.eta_seconds + AfterTraining(r, count()))));
     }
     return true;
   };
-  std::vector<MatrixX3d> poses(shapes.begin(), shapes.end());
-  Result<TrainSummary> s = vae->Train(poses, t, on_epoch, "", cb.stop);
+  Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop);
   if (!s.ok())
     return Status(s.status().code(),
                   "round " + std::to_string(r) + " training: " + s.status().message());
@@ -338,12 +335,12 @@ Status Runner::TrainPhase(bool final_round) {
     seconds_per_step = Since(t0) / (static_cast<double>(s->epochs_run) * steps_per_epoch);
   GLASS_RETURN_IF_ERROR(vae->Save(P(Checkpoint(r))));
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
-      Duration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
+      FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
       Short(s->last.reconstruction));
   if (r == 0) {
     // Landmark lines, with their codes under the round-0 model (rewritten from the header: a
     // killed earlier attempt may have left some).
-    Result<Eigen::MatrixXd> Z = vae->Encode(poses);
+    Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
     if (!Z.ok()) return Z.status();
     const int k = config.augment.eigen_directions, K = static_cast<int>(config.vae.latent_dim);
     std::vector<std::string> lines = {ManifestHeader(k, K)};
@@ -443,8 +440,9 @@ Status Runner::ExplorePhase() {
         std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
         Short(seen ? sum_before / seen : 0) + " -> " + Short(accepted ? sum_after / accepted : 0) +
         "  alpha " + Short(seen ? sum_alpha / seen : 0) + "  " + Short(rate) + " seeds/s  " +
-        (final ? "in " + Duration(Since(t0)) : "ETA round " + Duration(remaining / rate)) +
-        "  run " + Duration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));
+        (final ? "in " + FormatDuration(Since(t0))
+               : "ETA round " + FormatDuration(remaining / rate)) +
+        "  run " + FormatDuration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));
   };
   for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
     SeedResult res;
@@ -567,7 +565,7 @@ Status Runner::FinalPhase() {
         last_line = Clock::now();
         const double rate = (id + 1) / Since(t0);
         Say("high-res transfer  " + std::to_string(id + 1) + "/" + std::to_string(count()) +
-            "  ETA " + Duration((count() - id - 1) / rate));
+            "  ETA " + FormatDuration((count() - id - 1) / rate));
       }
     }
     Say("high-res transfer: " + std::to_string(count()) + " shapes in shapes-highres/");
@@ -583,15 +581,11 @@ bool IsAugmentRun(const std::string& out) { return fs::is_regular_file(out + "/s
 
 Status RequestHighResTransfer(const std::string& out) {
   if (!IsAugmentRun(out)) return InvalidArgument(out + ": not a glass augment run (no state.json)");
-  Result<ConfigNode> root = ConfigNode::ReadFile(out + "/config.json");
-  if (!root.ok()) return root.status();
   RunConfig config;
   RunInfo info;
-  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, &config));
-  Result<ConfigNode> run = root->Section("run");
-  if (!run.ok()) return run.status();
-  GLASS_RETURN_IF_ERROR(ReadConfig(*run, &info));
-  GLASS_RETURN_IF_ERROR(root->CheckAllRead());
+  State state;
+  Result<ConfigNode> root = ReadRunFolder(out, &config, &info, &state);
+  if (!root.ok()) return root.status();
   if (!info.decimated)
     return InvalidArgument(out + ": the input was not decimated (" +
                            std::to_string(info.input_vertices) +
@@ -600,10 +594,6 @@ Status RequestHighResTransfer(const std::string& out) {
   config.augment.high_res = true;
   WriteRunConfig(config, &*root);
   GLASS_RETURN_IF_ERROR(WriteFileAtomic(out + "/config.json", root->Dump() + "\n"));
-  Result<ConfigNode> st = ConfigNode::ReadFile(out + "/state.json");
-  if (!st.ok()) return st.status();
-  State state;
-  GLASS_RETURN_IF_ERROR(ReadConfig(*st, &state));
   if (state.phase != "done") return Status::Ok();  // the final phase will transfer
   state.phase = "final";                           // re-entered: model and codes are unchanged
   return WriteJson(out + "/state.json", state);
@@ -748,7 +738,7 @@ Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCall
   if (sum.done)
     run.Say("done: " + std::to_string(sum.shapes) + " shapes in " + out + "/shapes" +
             (sum.reached_target ? "" : " (max_rounds reached below the target)") + ", " +
-            Duration(sum.seconds) + " this invocation");
+            FormatDuration(sum.seconds) + " this invocation");
   return sum;
 }
 

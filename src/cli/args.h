@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "common/format.h"  // FormatDuration, used by every command
 #include "common/status.h"
 #include "io/dataset.h"
 
@@ -44,7 +45,5 @@ Result<Dataset> Inputs(const std::string& path);
 Status MakeDir(const std::string& dir);
 // "a/b/pose.obj" → "pose".
 std::string Stem(const std::string& path);
-// "3m12s", "1h02m", "45.2s": durations in progress lines.
-std::string FormatDuration(double seconds);
 
 }  // namespace glass::cli

@@ -45,13 +45,9 @@ Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
   if (a.Has("device")) c->train.device = a.Get("device");
   if (a.Has("architecture")) {
     const std::string arch = a.Get("architecture");
-    bool found = false;
-    for (const auto& [name, value] : ArchitectureNames())
-      if (arch == name) {
-        c->vae.architecture = value;
-        found = true;
-      }
-    if (!found) return InvalidArgument("--architecture '" + arch + "': use flat or point-mlp");
+    std::string valid;
+    if (!FindEnum(arch, ArchitectureNames(), &c->vae.architecture, &valid))
+      return InvalidArgument("--architecture '" + arch + "': use flat or point-mlp");
   }
   return c->train.Validate();
 }

@@ -84,13 +84,7 @@ struct FlagReader {
     const std::string flag = OptionFlags::FlagName(name);
     if (!status.ok() || !args.Has(flag)) return;
     std::string valid;
-    for (const auto& [n, e] : names) {
-      if (args.Get(flag) == n) {
-        member = e;
-        return;
-      }
-      valid += std::string(valid.empty() ? "" : ", ") + n;
-    }
+    if (FindEnum(args.Get(flag), names, &member, &valid)) return;
     status = InvalidArgument("--" + flag + " '" + args.Get(flag) + "': use " + valid);
   }
 };

@@ -41,23 +41,22 @@ Result<std::vector<MatrixX3d>> EnergyInterpolants(const std::vector<MatrixX3d>& 
   std::vector<MatrixX3d> out;
   const std::vector<InterpolationSample> samples =
       InterpolationSamples(static_cast<int>(landmarks.size()), count);
+  std::vector<Eigen::SparseMatrix<double>> laplacian;
+  for (const ArapEnergy& e : energy)
+    laplacian.push_back(WeightedLaplacian(e.topology(), e.weights()));
   SparseCholesky chol;  // one factorisation per sample: the weights depend on t
-  double mu = 0;
   for (const InterpolationSample& s : samples) {
     const ArapEnergy &ea = energy[s.a], &eb = energy[s.b];
     const double wa = 1 - s.t, wb = s.t;
-    {
-      // ∂(w_a E_a + w_b E_b)/∂X = 2[2(w_a L_a + w_b L_b)X − w_a b_a − w_b b_b] for fixed
-      // rotations; a tiny proximal term μ‖X − X₀‖² fixes the translation gauge without moving
-      // the minimiser measurably.
-      Eigen::SparseMatrix<double> A = 2.0 * (wa * WeightedLaplacian(ea.topology(), ea.weights()) +
-                                             wb * WeightedLaplacian(eb.topology(), eb.weights()));
-      mu = 1e-10 * A.diagonal().maxCoeff();
-      Eigen::SparseMatrix<double> I(A.rows(), A.cols());
-      I.setIdentity();
-      A += mu * I;
-      GLASS_RETURN_IF_ERROR(chol.Factorize(A));
-    }
+    // ∂(w_a E_a + w_b E_b)/∂X = 2[2(w_a L_a + w_b L_b)X − w_a b_a − w_b b_b] for fixed rotations;
+    // a tiny proximal term μ‖X − X₀‖² fixes the translation gauge without moving the minimiser
+    // measurably.
+    Eigen::SparseMatrix<double> A = 2.0 * (wa * laplacian[s.a] + wb * laplacian[s.b]);
+    const double mu = 1e-10 * A.diagonal().maxCoeff();
+    Eigen::SparseMatrix<double> I(A.rows(), A.cols());
+    I.setIdentity();
+    A += mu * I;
+    GLASS_RETURN_IF_ERROR(chol.Factorize(A));
     const MatrixX3d X0 = (1 - s.t) * landmarks[s.a] + s.t * landmarks[s.b];
     MatrixX3d X = X0;
     ArapEnergy::Rotations Ra, Rb;

@@ -67,6 +67,21 @@ class ConfigNode {
 template <typename E>
 using EnumNames = std::vector<std::pair<const char*, E>>;
 
+// Sets *value to the enum named `text` and returns true; otherwise returns false with `valid`
+// listing the names ("flat, point-mlp").
+template <typename E>
+bool FindEnum(const std::string& text, const EnumNames<E>& names, E* value, std::string* valid) {
+  valid->clear();
+  for (const auto& [n, e] : names) {
+    if (text == n) {
+      *value = e;
+      return true;
+    }
+    *valid += std::string(valid->empty() ? "" : ", ") + n;
+  }
+  return false;
+}
+
 namespace config_detail {
 
 struct Reader {
@@ -81,13 +96,7 @@ struct Reader {
     std::string text;
     if (!status.ok() || !(status = node.Read(name, &text)).ok() || text.empty()) return;
     std::string valid;
-    for (const auto& [n, e] : names) {
-      if (text == n) {
-        member = e;
-        return;
-      }
-      valid += std::string(valid.empty() ? "" : ", ") + n;
-    }
+    if (FindEnum(text, names, &member, &valid)) return;
     status =
         InvalidArgument(node.where() + ": " + name + " = '" + text + "' is not one of " + valid);
   }

@@ -1,0 +1,21 @@
+#include "common/format.h"
+
+#include <cstdio>
+
+namespace glass {
+
+std::string FormatDuration(double seconds) {
+  char buf[32];
+  if (seconds < 60) {
+    std::snprintf(buf, sizeof(buf), "%.1fs", seconds);
+  } else if (seconds < 3600) {
+    const int s = static_cast<int>(seconds + 0.5);
+    std::snprintf(buf, sizeof(buf), "%dm%02ds", s / 60, s % 60);
+  } else {
+    const int m = static_cast<int>(seconds / 60 + 0.5);
+    std::snprintf(buf, sizeof(buf), "%dh%02dm", m / 60, m % 60);
+  }
+  return buf;
+}
+
+}  // namespace glass
