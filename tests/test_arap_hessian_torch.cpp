@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include "io/mesh_io.h"
 #include "shapes/primitives.h"
 #include "solvers/arap_energy.h"
@@ -84,6 +86,80 @@ TEST(TorchArapHessian, GradientOfTheTraceMatchesFiniteDifferences) {
           (th.LatentHessian(Xp, J).trace() - th.LatentHessian(Xm, J).trace()).item<double>() /
           (2 * h);
       err = std::max(err, std::abs(fd - g[i][c].item<double>()));
+    }
+  EXPECT_LT(err, 1e-6 * scale);
+}
+
+
+// A pose far from the rest: the rest mesh bent and perturbed, so rotations differ per vertex.
+MatrixX3d Deformed(const MatrixX3d& V, uint32_t seed) {
+  MatrixX3d Y = V;
+  for (Eigen::Index i = 0; i < Y.rows(); ++i) {
+    const double a = 0.4 * Y(i, 2);
+    const double x = Y(i, 0), z = Y(i, 2);
+    Y(i, 0) = std::cos(a) * x - std::sin(a) * z;
+    Y(i, 2) = std::sin(a) * x + std::cos(a) * z;
+  }
+  return test::Perturb(Y, 0.05, seed);
+}
+
+TEST(TorchArapEnergy, EqualsTheExactEnergyForEveryWeightType) {
+  const Mesh m{test::Perturb(TubeMesh(6, 8, 1.0, 2.0).V, 0.02, 5), TubeMesh(6, 8, 1.0, 2.0).F};
+  const MatrixX3d Y = Deformed(m.V, 6);
+  for (WeightType w : {WeightType::kCotangentClamped, WeightType::kCotangent, WeightType::kUniform,
+                       WeightType::kMeanValue}) {
+    const TorchArapHessian th(m.F, static_cast<int>(m.V.rows()), w);
+    const double ref = ArapEnergy(m.V, m.F, w).Value(Y);
+    ASSERT_GT(ref, 1e-3) << WeightTypeName(w);
+    EXPECT_NEAR(th.Energy(ToTorch(m.V), ToTorch(Y)).item<double>(), ref, 1e-12 * ref)
+        << WeightTypeName(w);
+  }
+}
+
+TEST(TorchArapEnergy, IsZeroAtRestAndUnderRigidMotionsAndBatches) {
+  const Mesh m = CubeSphereMesh(4);
+  const TorchArapHessian th(m.F, static_cast<int>(m.V.rows()));
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+  const MatrixX3d moved = (m.V * R.transpose()).rowwise() + Eigen::RowVector3d(1, -2, 3);
+  const double norm = th.RestNorm(ToTorch(m.V)).item<double>();
+  EXPECT_LT(th.Energy(ToTorch(m.V), ToTorch(m.V)).item<double>(), 1e-14 * norm);
+  EXPECT_LT(th.Energy(ToTorch(m.V), ToTorch(moved)).item<double>(), 1e-13 * norm);
+  // Batched: one energy per pair, each equal to the unbatched one.
+  const MatrixX3d Y = Deformed(m.V, 9);
+  const torch::Tensor X2 = torch::stack({ToTorch(m.V), ToTorch(Y)});
+  const torch::Tensor Y2 = torch::stack({ToTorch(Y), ToTorch(m.V)});
+  const torch::Tensor e = th.Energy(X2, Y2);
+  ASSERT_EQ(e.dim(), 1);
+  EXPECT_NEAR(e[0].item<double>(), th.Energy(ToTorch(m.V), ToTorch(Y)).item<double>(), 1e-12);
+  EXPECT_NEAR(e[1].item<double>(), th.Energy(ToTorch(Y), ToTorch(m.V)).item<double>(), 1e-12);
+}
+
+TEST(TorchArapEnergy, GradientsMatchTheExactGradientAndFiniteDifferences) {
+  const Mesh m{test::Perturb(TubeMesh(5, 6, 1.0, 2.0).V, 0.02, 8), TubeMesh(5, 6, 1.0, 2.0).F};
+  const MatrixX3d Y = Deformed(m.V, 10);
+  const TorchArapHessian th(m.F, static_cast<int>(m.V.rows()));
+  torch::Tensor X = ToTorch(m.V).requires_grad_(true), Yt = ToTorch(Y).requires_grad_(true);
+  th.Energy(X, Yt).backward();
+  // In the pose: the foundation's exact gradient.
+  MatrixX3d grad;
+  ArapEnergy(m.V, m.F).Gradient(Y, &grad);
+  const torch::Tensor gY = Yt.grad().contiguous();
+  const Eigen::Map<const MatrixX3d> gy(gY.data_ptr<double>(), Y.rows(), 3);
+  EXPECT_LT((gy - grad).cwiseAbs().maxCoeff(), 1e-11 * grad.cwiseAbs().maxCoeff());
+  // In the rest pose (through the weights and the rest edges): central differences.
+  const torch::Tensor gX = X.grad();
+  const double h = 1e-6, scale = gX.abs().max().item<double>();
+  double err = 0;
+  for (int i = 0; i < m.V.rows(); i += 3)
+    for (int c = 0; c < 3; ++c) {
+      torch::NoGradGuard no_grad;
+      torch::Tensor Xp = ToTorch(m.V), Xm = ToTorch(m.V);
+      Xp[i][c] += h;
+      Xm[i][c] -= h;
+      const double fd =
+          (th.Energy(Xp, ToTorch(Y)) - th.Energy(Xm, ToTorch(Y))).item<double>() / (2 * h);
+      err = std::max(err, std::abs(fd - gX[i][c].item<double>()));
     }
   EXPECT_LT(err, 1e-6 * scale);
 }

@@ -4,6 +4,7 @@
 #include <random>
 
 #include "shapes/primitives.h"
+#include "solvers/arap_energy.h"
 #include "test_util.h"
 #include "vae/losses.h"
 
@@ -119,6 +120,86 @@ TEST(Losses, ArapRegGradientMatchesFiniteDifferences) {
         const double fd = (up - down) / (2 * eps), an = grad[r][c].item<double>();
         EXPECT_NEAR(an, fd, 1e-6 * std::max(1.0, std::abs(fd))) << name << " " << r << "," << c;
       }
+    }
+  }
+}
+
+
+MatrixX3d ToPose(const torch::Tensor& t) {
+  const torch::Tensor c = t.contiguous();
+  return Eigen::Map<const MatrixX3d>(c.data_ptr<double>(), c.size(0), 3);
+}
+
+// The LIMP-ARAP loss against the foundation's double-precision energy on the same draws (torch's
+// generator reseeded: the same pairing and t), and its gradient against central differences.
+TEST(Losses, LimpArapIsTheMeanEndpointEnergyOfASegmentPoint) {
+  const Mesh m = CubeSphereMesh(3);
+  const int64_t n = m.V.rows(), K = 4, B = 3;
+  Vae vae = SmallVae(n, K);
+  const TorchArapHessian h(m.F, static_cast<int>(n));
+  torch::manual_seed(8);
+  const torch::Tensor z = torch::randn({B, K}, torch::kDouble);
+  torch::NoGradGuard g;
+  const torch::Tensor X = vae->Decode(z);
+  torch::manual_seed(9);
+  const double loss = LimpArapLoss(*vae, h, z, X).item<double>();
+  torch::manual_seed(9);
+  const torch::Tensor a = torch::randperm(B, torch::kInt64), b = a.roll(1);
+  const torch::Tensor t = torch::rand({B, 1}, torch::kDouble);
+  double expected = 0;
+  for (int64_t p = 0; p < B; ++p) {
+    const int64_t ia = a[p].item<int64_t>(), ib = b[p].item<int64_t>();
+    ASSERT_NE(ia, ib);
+    const double tp = t[p][0].item<double>();
+    const MatrixX3d Xt = ToPose(vae->Decode(((1 - tp) * z[ia] + tp * z[ib]).unsqueeze(0))[0]);
+    const ArapEnergy ea(ToPose(X[ia]), m.F), eb(ToPose(X[ib]), m.F);
+    expected += 0.5 * (ea.RelativeValue(Xt) + eb.RelativeValue(Xt)) / B;
+  }
+  ASSERT_GT(expected, 0);
+  EXPECT_NEAR(loss, expected, 1e-11 * expected);
+}
+
+TEST(Losses, LimpArapGradientMatchesFiniteDifferences) {
+  const Mesh m = CubeSphereMesh(2);
+  const int64_t n = m.V.rows(), K = 3, B = 3;
+  Vae vae = SmallVae(n, K);
+  const TorchArapHessian h(m.F, static_cast<int>(n));
+  torch::manual_seed(10);
+  const torch::Tensor z = torch::randn({B, K}, torch::kDouble);
+  torch::Tensor norm0;  // the normalisers are constants of the loss: held at the start's decodes
+  {
+    torch::NoGradGuard g;
+    norm0 = h.RestNorm(vae->Decode(z));
+  }
+  // The loss with the normalisers held fixed, written out from the definition (same draws).
+  auto fixed_loss = [&] {
+    torch::manual_seed(11);
+    const torch::Tensor a = torch::randperm(B, torch::kInt64), b = a.roll(1);
+    const torch::Tensor t = torch::rand({B, 1}, torch::kDouble);
+    const torch::Tensor X = vae->Decode(z);
+    const torch::Tensor Xt = vae->Decode((1 - t) * z.index_select(0, a) + t * z.index_select(0, b));
+    return (0.5 * (h.Energy(X.index_select(0, a), Xt) / norm0.index_select(0, a) +
+                   h.Energy(X.index_select(0, b), Xt) / norm0.index_select(0, b)))
+        .mean();
+  };
+  for (const char* name : {"decoder0.weight", "decoder2.weight"}) {
+    vae->zero_grad();
+    torch::manual_seed(11);
+    LimpArapLoss(*vae, h, z, vae->Decode(z)).backward();
+    torch::Tensor W = vae->named_parameters()[name];
+    const torch::Tensor grad = W.grad().clone();
+    torch::NoGradGuard g;
+    std::mt19937 rng(12);
+    for (int trial = 0; trial < 6; ++trial) {
+      const int64_t r = rng() % W.size(0), c = rng() % W.size(1);
+      const double w0 = W[r][c].item<double>(), eps = 1e-6;
+      W[r][c] = w0 + eps;
+      const double up = fixed_loss().item<double>();
+      W[r][c] = w0 - eps;
+      const double down = fixed_loss().item<double>();
+      W[r][c] = w0;
+      const double fd = (up - down) / (2 * eps), an = grad[r][c].item<double>();
+      EXPECT_NEAR(an, fd, 1e-6 * std::max(1e-3, std::abs(fd))) << name << " " << r << "," << c;
     }
   }
 }

@@ -146,6 +146,41 @@ TEST(Trainer, OneSeedGivesIdenticalWeights) {
   EXPECT_NE(c.Decode(Z)[0], da[0]);
 }
 
+// LIMP-ARAP: the segment energy term lowers the ARAP energy of decoded midpoints between the
+// training poses' codes (the quantity it penalises), measured with the foundation's energy.
+TEST(Trainer, LimpTermLowersTheEnergyOfSegmentMidpoints) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.5, 1.0, 1.5}, 12, 10, &F);
+  double energy[2];
+  for (int with : {0, 1}) {
+    ShapeVae m = Make(poses, F, Small());
+    TrainOptions t;
+    t.epochs = 300;
+    t.sigma = 0;
+    t.patience = 0;
+    t.limp_weight = with ? 10.0 : 0.0;
+    Result<TrainSummary> r = m.Train(poses, t);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    if (with) EXPECT_GT(r->last.limp, 0.0);
+    const Eigen::MatrixXd Z = *m.Encode(poses);
+    double sum = 0;
+    int count = 0;
+    for (int a = 0; a < 4; ++a)
+      for (int b = a + 1; b < 4; ++b) {
+        const MatrixX3d mid = m.Decode((0.5 * (Z.row(a) + Z.row(b))))[0];
+        const std::vector<MatrixX3d> ends = m.Decode(Z.row(a));
+        const std::vector<MatrixX3d> endb = m.Decode(Z.row(b));
+        sum += 0.5 * (ArapEnergy(ends[0], F).RelativeValue(mid) +
+                      ArapEnergy(endb[0], F).RelativeValue(mid));
+        ++count;
+      }
+    energy[with] = sum / count;
+  }
+  std::printf("mean relative ARAP energy of code midpoints: %.3e (no LIMP), %.3e (LIMP 10)\n",
+              energy[0], energy[1]);
+  EXPECT_LT(energy[1], 0.7 * energy[0]);
+}
+
 TEST(TrainerFailure, NanStopsAndKeepsTheLastGoodCheckpoint) {
   Tube tube = MakeTube({0.0, 0.4, 0.8});
   const std::vector<MatrixX3d>& poses = tube.poses;
@@ -268,6 +303,7 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->batch_size = 0; }, "train.batch_size"},
       {[](TrainOptions* t) { t->learning_rate = -1; }, "train.learning_rate"},
       {[](TrainOptions* t) { t->sigma = -1; }, "train.sigma"},
+      {[](TrainOptions* t) { t->limp_weight = -1; }, "train.limp_weight"},
       {[](TrainOptions* t) { t->energy_exponent = 0; }, "train.energy_exponent"},
       {[](TrainOptions* t) { t->energy_samples = -2; }, "train.energy_samples"},
       {[](TrainOptions* t) { t->energy_every = 0; }, "train.energy_every"},

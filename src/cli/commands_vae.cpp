@@ -91,7 +91,8 @@ int RunTrain(const std::vector<std::string>& argv) {
   if (Status s =
           Setup(argv,
                 With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma", "architecture",
-                                      "batch", "lr", "seed", "patience", "energy-samples", "init"}),
+                                      "batch", "lr", "seed", "patience", "energy-samples", "init",
+                                      "limp"}),
                 {}, &a, &c);
       !s.ok())
     return Fail(s);
@@ -100,7 +101,7 @@ int RunTrain(const std::vector<std::string>& argv) {
       return Fail(InvalidArgument(
           std::string("glass train: missing --") + req +
           "\nusage: glass train --data DIR --out MODEL [--config FILE] [--epochs N] [--latent K] "
-          "[--sigma S] [--init MODEL]"));
+          "[--sigma S] [--limp W] [--init MODEL]"));
   Result<Dataset> data = LoadDataset(a.Get("data"));
   if (!data.ok()) return Fail(data.status());
   for (const std::string& w : data->warnings) std::cerr << "glass train: warning: " << w << "\n";
@@ -133,10 +134,12 @@ int RunTrain(const std::vector<std::string>& argv) {
   Result<TrainSummary> r = model->Train(
       data->poses, c.train,
       [](const EpochReport& e) {
+        char limp[32] = "";
+        if (e.limp > 0) std::snprintf(limp, sizeof limp, "  limp %.4e", e.limp);
         std::fprintf(stderr,
-                     "epoch %d/%d  rec %.4e  gauss %.4e  energy %.4e  total %.4e  %.2fs  ETA %s\n",
-                     e.epoch, e.epochs, e.reconstruction, e.gaussian, e.energy, e.total, e.seconds,
-                     FormatDuration(e.eta_seconds).c_str());
+                     "epoch %d/%d  rec %.4e  gauss %.4e  energy %.4e%s  total %.4e  %.2fs  ETA %s\n",
+                     e.epoch, e.epochs, e.reconstruction, e.gaussian, e.energy, limp,
+                     e.total, e.seconds, FormatDuration(e.eta_seconds).c_str());
         return true;
       },
       out, &g_stop);

@@ -42,6 +42,7 @@ Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
   GLASS_RETURN_IF_ERROR(int_flag("energy-samples", &c->train.energy_samples));
   GLASS_RETURN_IF_ERROR(double_flag("sigma", &c->train.sigma));
   GLASS_RETURN_IF_ERROR(double_flag("lr", &c->train.learning_rate));
+  GLASS_RETURN_IF_ERROR(double_flag("limp", &c->train.limp_weight));
   if (a.Has("device")) c->train.device = a.Get("device");
   if (a.Has("architecture")) {
     const std::string arch = a.Get("architecture");

@@ -183,6 +183,34 @@ torch::Tensor TorchArapHessian::RestNorm(const torch::Tensor& X) const {
   return batched ? r : r.squeeze(0);
 }
 
+torch::Tensor TorchArapHessian::Energy(const torch::Tensor& X, const torch::Tensor& Y) const {
+  const bool batched = X.dim() == 3;
+  const int64_t B = batched ? X.size(0) : 1, n = num_vertices_;
+  const auto dev = X.device();
+  const torch::Tensor si = Stacked(slot_i_, B, n, dev), sj = Stacked(slot_j_, B, n, dev);
+  const torch::Tensor P = X.reshape({B * n, 3}), Q = Y.reshape({B * n, 3});
+  const torch::Tensor e = P.index_select(0, si) - P.index_select(0, sj);  // rest edges (B·S, 3)
+  const torch::Tensor d = Q.index_select(0, si) - Q.index_select(0, sj);  // deformed edges
+  const torch::Tensor w = SlotWeights(X).reshape({-1});
+  torch::Tensor R;
+  {
+    torch::NoGradGuard no_grad;
+    // S_i = Σ_j w_ij e_ij d_ijᵀ = U Σ Vᵀ; R_i = V Uᵀ, with U's last column negated where that
+    // would be a reflection (the smallest singular value's direction).
+    const torch::Tensor S = torch::zeros({B * n, 3, 3}, X.options())
+                                .index_add(0, si, w.view({-1, 1, 1}) * e.unsqueeze(2) *
+                                                      d.unsqueeze(1));
+    auto [U, sigma, Vh] = torch::linalg_svd(S, false);
+    const torch::Tensor flip = torch::det(torch::matmul(Vh.transpose(1, 2), U.transpose(1, 2)));
+    U = U.clone();
+    U.select(2, 2).mul_(flip.sign().where(flip != 0, torch::ones_like(flip)).unsqueeze(1));
+    R = torch::matmul(Vh.transpose(1, 2), U.transpose(1, 2));  // (B·N, 3, 3)
+  }
+  const torch::Tensor Re = torch::matmul(R.index_select(0, si), e.unsqueeze(2)).squeeze(2);
+  const torch::Tensor r = (w * (d - Re).square().sum(1)).reshape({B, -1}).sum(1);
+  return batched ? r : r.squeeze(0);
+}
+
 torch::Tensor TorchArapHessian::LatentHessian(const torch::Tensor& X,
                                               const torch::Tensor& J) const {
   const bool batched = X.dim() == 3;

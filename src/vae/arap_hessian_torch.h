@@ -39,6 +39,13 @@ class TorchArapHessian {
   // E(· | X) / RestNorm(X), and its Hessian, free of scale and resolution. Scalar, or (B).
   torch::Tensor RestNorm(const torch::Tensor& X) const;
 
+  // The ARAP energy E(Y | X) = Σ_i Σ_j w_ij(X) ‖(y_i − y_j) − R_i (x_i − x_j)‖² of a pose Y with
+  // X as the rest pose (ArapEnergy::Value), R_i the optimal rotations. X, Y (N, 3) or (B, N, 3):
+  // a scalar or (B). Differentiable in X and Y; the rotations are fitted without gradient (signed
+  // SVD of the one-ring covariances), which by the envelope theorem still gives the exact
+  // gradient of the minimum over rotations. Used by LIMP-ARAP training and latent HMC.
+  torch::Tensor Energy(const torch::Tensor& X, const torch::Tensor& Y) const;
+
   int num_vertices() const { return num_vertices_; }
 
  private:

@@ -33,4 +33,17 @@ torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const t
   return ArapRegPenalty(hessian, vae.Decode(z).detach(), vae.DecoderJacobian(z), penalty, exponent);
 }
 
+torch::Tensor LimpArapLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                           const torch::Tensor& decoded) {
+  const int64_t B = z.size(0);
+  const torch::Tensor a = torch::randperm(B, torch::dtype(torch::kInt64).device(z.device()));
+  const torch::Tensor b = a.roll(1);
+  const torch::Tensor t = torch::rand({B, 1}, z.options());
+  const torch::Tensor Xt = vae.Decode((1 - t) * z.index_select(0, a) + t * z.index_select(0, b));
+  const torch::Tensor Xa = decoded.index_select(0, a), Xb = decoded.index_select(0, b);
+  const torch::Tensor ea = hessian.Energy(Xa, Xt) / hessian.RestNorm(Xa).detach();
+  const torch::Tensor eb = hessian.Energy(Xb, Xt) / hessian.RestNorm(Xb).detach();
+  return (0.5 * (ea + eb)).mean();
+}
+
 }  // namespace glass

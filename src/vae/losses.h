@@ -32,4 +32,13 @@ torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tenso
 torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                           EnergyPenalty penalty, double exponent);
 
+// LIMP-ARAP (the paper's baseline iv, after Cosmo et al. 2020 with the ARAP energy): each code
+// z_a (B, K), B ≥ 2, is paired with another code z_b of the batch (a random cyclic pairing),
+// z_t = (1 − t) z_a + t z_b with t ~ U(0, 1) per pair, and the loss is the mean over pairs of
+// ½ (E(D(z_t) | X_a) + E(D(z_t) | X_b)), relative to Σw‖e‖² of each endpoint, with X = D(z) the
+// endpoint decodes `decoded` (B, N, 3). Differentiable through all three decodes (the
+// normalisers are held constant, as in ArapRegLoss). t and the pairing come from torch's RNG.
+torch::Tensor LimpArapLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                           const torch::Tensor& decoded);
+
 }  // namespace glass

@@ -61,6 +61,10 @@ struct TrainOptions {
   // σ: weight of ARAPReg on the RELATIVE energy E(·|X)/Σw‖e‖² (scale- and resolution-free), so
   // one value serves every mesh. 0 trains a vanilla VAE.
   double sigma = 1e-3;
+  // LIMP-ARAP baseline (paper Sec. 4, iv): weight of LimpArapLoss (vae/losses.h), the relative
+  // ARAP energy of a decoded random point between two codes of the batch against both endpoints'
+  // decodes. 0 (default) = off; GLASS itself does not use it.
+  double limp_weight = 0.0;
   EnergyPenalty energy_penalty = EnergyPenalty::kTrace;
   double energy_exponent = 2.0;  // p for kPower
   // Shapes of each batch whose latent Hessian enters ARAPReg (a random subset, seeded); 0 = all.
@@ -85,6 +89,7 @@ struct TrainOptions {
     v.Field("learning_rate", learning_rate, "Adam step size");
     v.Field("gaussian_weight", gaussian_weight, "batch moment loss weight");
     v.Field("sigma", sigma, "ARAPReg weight on the relative energy");
+    v.Field("limp_weight", limp_weight, "LIMP-ARAP segment energy weight (baseline)");
     v.Enum("energy_penalty", energy_penalty,
            EnumNames<EnergyPenalty>{{"trace", EnergyPenalty::kTrace},
                                     {"power", EnergyPenalty::kPower}},
@@ -109,6 +114,7 @@ struct EpochReport {
   double reconstruction = 0.0;  // means over the epoch's steps
   double gaussian = 0.0;
   double energy = 0.0;  // ARAPReg penalty (before σ)
+  double limp = 0.0;    // LIMP-ARAP loss (before limp_weight), 0 when off
   double total = 0.0;
   double seconds = 0.0;      // this epoch
   double eta_seconds = 0.0;  // to the planned maximum at the mean pace so far

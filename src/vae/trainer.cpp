@@ -22,6 +22,8 @@ Status TrainOptions::Validate() const {
   if (!(learning_rate > 0)) return InvalidArgument("train.learning_rate must be > 0");
   if (!(gaussian_weight >= 0)) return InvalidArgument("train.gaussian_weight must be >= 0");
   if (!(sigma >= 0) || !std::isfinite(sigma)) return InvalidArgument("train.sigma must be >= 0");
+  if (!(limp_weight >= 0) || !std::isfinite(limp_weight))
+    return InvalidArgument("train.limp_weight must be >= 0");
   if (!(energy_exponent > 0)) return InvalidArgument("train.energy_exponent must be > 0");
   if (energy_samples < 0) return InvalidArgument("train.energy_samples must be >= 0");
   if (energy_every < 1) return InvalidArgument("train.energy_every must be >= 1");
@@ -107,7 +109,8 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   const VaeEncoding enc = vae_->Encode(x);
   const torch::Tensor z =
       enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) * torch::randn_like(enc.mean);
-  const torch::Tensor rec = ReconstructionLoss(vae_->Decode(z), x);
+  const torch::Tensor decoded = vae_->Decode(z);
+  const torch::Tensor rec = ReconstructionLoss(decoded, x);
   torch::Tensor total = rec;
   torch::Tensor gauss = torch::zeros({}, rec.options());
   if (B >= 2 && o_.gaussian_weight > 0) {
@@ -127,11 +130,17 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
     energy = ArapRegLoss(*vae_, hessian_, zs, o_.energy_penalty, o_.energy_exponent);
     total = total + o_.sigma * energy;
   }
+  torch::Tensor limp = torch::zeros({}, rec.options());
+  if (o_.limp_weight > 0 && B >= 2) {
+    limp = LimpArapLoss(*vae_, hessian_, z, decoded);
+    total = total + o_.limp_weight * limp;
+  }
   StepLosses l{rec.item<double>(), gauss.item<double>(), energy.item<double>(),
-               total.item<double>()};
+               limp.item<double>(), total.item<double>()};
   const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
                                                   {l.gaussian, "gaussian"},
                                                   {l.energy, "energy (ARAPReg)"},
+                                                  {l.limp, "LIMP-ARAP"},
                                                   {l.total, "total"}};
   for (const auto& [v, name] : terms)
     if (!std::isfinite(v)) {
@@ -207,6 +216,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       r.reconstruction += l.reconstruction;
       r.gaussian += l.gaussian;
       r.energy += l.energy;
+      r.limp += l.limp;
       r.total += l.total;
       ++steps;
     }
@@ -218,6 +228,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     r.reconstruction /= steps;
     r.gaussian /= steps;
     r.energy /= steps;
+    r.limp /= steps;
     r.total /= steps;
     r.seconds = Seconds(epoch_start);
     const double elapsed = Seconds(start);

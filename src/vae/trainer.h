@@ -31,7 +31,7 @@ struct TrainCallbacks {
 
 // One Adam step's loss values.
 struct StepLosses {
-  double reconstruction = 0, gaussian = 0, energy = 0, total = 0;
+  double reconstruction = 0, gaussian = 0, energy = 0, limp = 0, total = 0;
   const char* non_finite = nullptr;  // the first term that is NaN/Inf (the step was not applied)
 };
 
