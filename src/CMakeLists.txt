@@ -40,7 +40,7 @@ add_library(glass_augment augment/explore.cpp augment/run.cpp augment/run_config
 target_link_libraries(glass_augment PUBLIC glass_vae)
 
 # glass_eval: the paper's metrics (coverage, smoothness, interpolation, sequences).
-add_library(glass_eval eval/metrics.cpp eval/latent_metrics.cpp eval/baselines.cpp)
+add_library(glass_eval eval/metrics.cpp eval/latent_metrics.cpp eval/baselines.cpp eval/mcmc.cpp)
 target_link_libraries(glass_eval PUBLIC glass_vae)
 
 add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp

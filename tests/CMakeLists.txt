@@ -7,6 +7,10 @@ target_compile_definitions(glass_test_util PUBLIC
   GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   GLASS_BINARY="$<TARGET_FILE:glass>")
 
+# The trained-VAE fixture of the augmentation and evaluation tests.
+add_library(glass_test_vae STATIC vae_test_util.cpp)
+target_link_libraries(glass_test_vae PUBLIC glass_test_util glass_vae)
+
 set(GLASS_TESTS
   test_mesh_io
   test_dataset
@@ -58,9 +62,10 @@ set(GLASS_AUGMENT_TESTS
   test_run
   test_cli_augment
 )
-glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment)
+glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment glass_test_vae)
 add_dependencies(test_cli_augment glass)
 
 # Tests of the evaluation layer.
-glass_add_tests(TESTS test_metrics test_latent_metrics test_baselines test_cli_eval LIBS glass_eval)
+glass_add_tests(TESTS test_metrics test_latent_metrics test_baselines test_mcmc test_cli_eval
+  LIBS glass_eval glass_test_vae)
 add_dependencies(test_cli_eval glass)

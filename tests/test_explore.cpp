@@ -10,6 +10,7 @@
 #include "io/normalization.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
+#include "vae_test_util.h"
 
 namespace glass {
 namespace {
@@ -170,30 +171,9 @@ TEST(MixSeed, DistinctStreamsForNeighbouringIndices) {
 }
 
 // A small VAE trained on three bent tubes (seeded): the exploration tests run on it.
-struct TrainedModel {
-  MatrixX3i F;
-  std::vector<MatrixX3d> poses;
-  ShapeVae vae;
-};
-
+using TrainedModel = test::TrainedTube;
 const TrainedModel& Model() {
-  static const TrainedModel m = [] {
-    TrainedModel t{MatrixX3i(), {}, ShapeVae()};
-    t.poses = test::BentTubePoses({0.0, 0.4, 0.8}, 10, 8, &t.F);
-    VaeOptions o;
-    o.latent_dim = 6;
-    o.encoder_hidden = {64};
-    o.decoder_hidden = {64, 128};
-    t.vae = *ShapeVae::Create(o, t.F, 80, *FitBoundingBox(t.poses), 3);
-    TrainOptions train;
-    train.epochs = 300;
-    train.batch_size = 3;
-    train.patience = 0;
-    train.seed = 4;
-    train.threads = 1;
-    EXPECT_TRUE(t.vae.Train(t.poses, train).ok());
-    return t;
-  }();
+  static const TrainedModel m = test::TrainTubeVae({0.0, 0.4, 0.8}, 6, 300, 3, 4);
   return m;
 }
 

@@ -5,33 +5,14 @@
 #include "eval/metrics.h"
 #include "io/normalization.h"
 #include "test_util.h"
+#include "vae_test_util.h"
 
 namespace glass {
 namespace {
 
-struct Trained {
-  MatrixX3i F;
-  std::vector<MatrixX3d> poses;  // bent tubes at 0, 0.2, …, 1.0 rad
-  ShapeVae vae;
-};
-
+using Trained = test::TrainedTube;  // bent tubes at 0, 0.2, …, 1.0 rad
 const Trained& Model() {
-  static const Trained t = [] {
-    Trained m{MatrixX3i(), {}, ShapeVae()};
-    m.poses = test::BentTubePoses({0.0, 0.2, 0.4, 0.6, 0.8, 1.0}, 10, 8, &m.F);
-    VaeOptions o;
-    o.latent_dim = 4;
-    o.encoder_hidden = {64};
-    o.decoder_hidden = {64, 128};
-    m.vae = *ShapeVae::Create(o, m.F, 80, *FitBoundingBox(m.poses), 2);
-    TrainOptions train;
-    train.epochs = 200;
-    train.batch_size = 6;
-    train.patience = 0;
-    train.threads = 1;
-    EXPECT_TRUE(m.vae.Train(m.poses, train).ok());
-    return m;
-  }();
+  static const Trained t = test::TrainTubeVae({0.0, 0.2, 0.4, 0.6, 0.8, 1.0}, 4, 200, 2);
   return t;
 }
 

@@ -6,6 +6,7 @@
 #include <Eigen/Eigenvalues>
 #include <filesystem>
 #include <fstream>
+#include <random>
 
 #include "solvers/arap_energy.h"
 #include "test_util.h"
@@ -116,6 +117,52 @@ TEST(ShapeVae, LatentHessianIsTheHessianOfTheRelativeEnergy) {
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
   EXPECT_GT(es.eigenvalues().minCoeff(), -1e-9 * es.eigenvalues().maxCoeff())
       << es.eigenvalues().transpose();
+}
+
+// LatentEnergy: the smallest relative energy against the rest poses, evaluated in data units
+// with the foundation's energy, and its gradient in z against central differences (float model:
+// the tolerance is that of single-precision decoding).
+TEST(ShapeVae, LatentEnergyIsTheSmallestRelativeEnergyAndItsGradient) {
+  Fixture f = Make();
+  std::mt19937 rng(13);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd Z(3, 4);
+  for (Eigen::Index i = 0; i < Z.size(); ++i) Z.data()[i] = 0.5 * normal(rng);
+  Eigen::MatrixXd G;
+  Result<Eigen::VectorXd> U = f.model.LatentEnergy(Z, f.poses, &G);
+  ASSERT_TRUE(U.ok()) << U.status().message();
+  const std::vector<MatrixX3d> X = f.model.Decode(Z);
+  for (int m = 0; m < 3; ++m) {
+    double best = 1e300;
+    for (const MatrixX3d& R : f.poses) best = std::min(best, ArapEnergy(R, f.F).RelativeValue(X[m]));
+    EXPECT_NEAR((*U)(m), best, 1e-5 * best) << m;
+  }
+  Result<Eigen::VectorXd> plain = f.model.LatentEnergy(Z, f.poses);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(*plain, *U);
+  const double h = 1e-3;  // float decoding: noise ~1e-7·E, far below h² curvature terms
+  for (int k = 0; k < 4; ++k) {
+    Eigen::MatrixXd Zp = Z, Zm = Z;
+    Zp.col(k).array() += h;
+    Zm.col(k).array() -= h;
+    const Eigen::VectorXd fd =
+        (*f.model.LatentEnergy(Zp, f.poses) - *f.model.LatentEnergy(Zm, f.poses)) / (2 * h);
+    for (int m = 0; m < 3; ++m)
+      EXPECT_NEAR(G(m, k), fd(m), 1e-2 * G.row(m).cwiseAbs().maxCoeff()) << m << "," << k;
+  }
+}
+
+TEST(ShapeVaeBadInput, LatentEnergyRejectsWrongSizes) {
+  Fixture f = Make();
+  EXPECT_NE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 3), f.poses).status().message().find(
+                "latent size"),
+            std::string::npos);
+  EXPECT_FALSE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 4), {}).ok());
+  EXPECT_NE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 4), {MatrixX3d::Zero(5, 3)})
+                .status()
+                .message()
+                .find("vertices"),
+            std::string::npos);
 }
 
 TEST(ShapeVaeBadInput, MissingModelFileIsNamed) {

@@ -1,7 +1,11 @@
 #include "vae/arap_hessian_torch.h"
 
+#include <ATen/Parallel.h>
+
 #include <algorithm>
 #include <vector>
+
+#include "solvers/rotation.h"
 
 namespace glass {
 
@@ -195,16 +199,24 @@ torch::Tensor TorchArapHessian::Energy(const torch::Tensor& X, const torch::Tens
   torch::Tensor R;
   {
     torch::NoGradGuard no_grad;
-    // S_i = Σ_j w_ij e_ij d_ijᵀ = U Σ Vᵀ; R_i = V Uᵀ, with U's last column negated where that
-    // would be a reflection (the smallest singular value's direction).
-    const torch::Tensor S = torch::zeros({B * n, 3, 3}, X.options())
-                                .index_add(0, si, w.view({-1, 1, 1}) * e.unsqueeze(2) *
-                                                      d.unsqueeze(1));
-    auto [U, sigma, Vh] = torch::linalg_svd(S, false);
-    const torch::Tensor flip = torch::det(torch::matmul(Vh.transpose(1, 2), U.transpose(1, 2)));
-    U = U.clone();
-    U.select(2, 2).mul_(flip.sign().where(flip != 0, torch::ones_like(flip)).unsqueeze(1));
-    R = torch::matmul(Vh.transpose(1, 2), U.transpose(1, 2));  // (B·N, 3, 3)
+    // S_i = Σ_j w_ij d_ij e_ijᵀ; R_i maximises tr(R_iᵀ S_i) (solvers/rotation.h: the signed
+    // Jacobi SVD, ~0.1 µs per vertex, far below a batched LAPACK SVD).
+    const torch::Tensor S =
+        torch::zeros({B * n, 3, 3}, X.options())
+            .index_add(0, si, w.view({-1, 1, 1}) * d.unsqueeze(2) * e.unsqueeze(1))
+            .to(torch::kCPU, torch::kDouble)
+            .contiguous();
+    torch::Tensor Rc = torch::empty_like(S);
+    const double* sp = S.data_ptr<double>();
+    double* rp = Rc.data_ptr<double>();
+    at::parallel_for(0, B * n, 256, [&](int64_t begin, int64_t end) {
+      for (int64_t v = begin; v < end; ++v) {
+        using RowMajor3 = Eigen::Matrix<double, 3, 3, Eigen::RowMajor>;
+        Eigen::Map<RowMajor3>(rp + 9 * v) =
+            OptimalRotation(Eigen::Map<const RowMajor3>(sp + 9 * v));
+      }
+    });
+    R = Rc.to(X.device(), X.scalar_type());  // (B·N, 3, 3)
   }
   const torch::Tensor Re = torch::matmul(R.index_select(0, si), e.unsqueeze(2)).squeeze(2);
   const torch::Tensor r = (w * (d - Re).square().sum(1)).reshape({B, -1}).sum(1);

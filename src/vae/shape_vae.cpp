@@ -261,6 +261,59 @@ Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType we
   return ToMatrix(h.LatentHessian(X, J) / h.RestNorm(X));
 }
 
+Result<Eigen::VectorXd> ShapeVae::LatentEnergy(const Eigen::MatrixXd& Z,
+                                               const std::vector<MatrixX3d>& rests,
+                                               Eigen::MatrixXd* grad, WeightType weights) const {
+  Impl& m = *impl_;
+  const int64_t n = m.options.num_vertices;
+  if (Z.cols() != m.options.latent_dim)
+    return InvalidArgument("latent energy: codes have " + std::to_string(Z.cols()) +
+                           " entries, the model's latent size is " +
+                           std::to_string(m.options.latent_dim));
+  if (rests.empty()) return InvalidArgument("latent energy: no rest poses");
+  std::vector<MatrixX3d> normalized;
+  for (const MatrixX3d& R : rests) {
+    if (R.rows() != n)
+      return InvalidArgument("latent energy: a rest pose has " + std::to_string(R.rows()) +
+                             " vertices, the model " + std::to_string(n));
+    normalized.push_back(m.normalization.Apply(R));
+  }
+  const TorchArapHessian h(m.F, static_cast<int>(n), weights);
+  const torch::Tensor rest = Stack(normalized, torch::kDouble).to(m.device);  // (R, N, 3)
+  const torch::Tensor rest_norm = h.RestNorm(rest);                           // (R)
+  const auto dtype = m.vae->parameters().front().scalar_type();
+  const int64_t M = Z.rows(), R = rest.size(0);
+  torch::Tensor z = ToTensor(Z).to(m.device, dtype).requires_grad_(grad != nullptr);
+  // Only z's gradient is wanted; the weights' would be accumulated by backward.
+  std::vector<bool> had;
+  for (torch::Tensor& p : m.vae->parameters()) {
+    had.push_back(p.requires_grad());
+    p.requires_grad_(false);
+  }
+  torch::Tensor U;
+  {
+    std::unique_ptr<torch::NoGradGuard> no_grad;
+    if (!grad) no_grad = std::make_unique<torch::NoGradGuard>();
+    const torch::Tensor X = m.vae->Decode(z).to(torch::kDouble);  // (M, N, 3)
+    std::vector<torch::Tensor> per_rest;
+    for (int64_t r = 0; r < R; ++r)
+      per_rest.push_back(h.Energy(rest[r].expand({M, n, 3}), X) / rest_norm[r]);
+    U = std::get<0>(torch::stack(per_rest, 1).min(1));  // (M)
+    if (grad) U.sum().backward();
+  }
+  size_t k = 0;
+  for (torch::Tensor& p : m.vae->parameters()) p.requires_grad_(had[k++]);
+  if (grad) *grad = ToMatrix(z.grad());
+  const torch::Tensor u = U.detach().to(torch::kCPU).contiguous();
+  Eigen::VectorXd out(M);
+  std::memcpy(out.data(), u.data_ptr<double>(), sizeof(double) * M);
+  for (Eigen::Index i = 0; i < M; ++i)
+    if (!std::isfinite(out(i)))
+      return Status(StatusCode::kNumericalError,
+                    "latent energy: non-finite energy at code " + std::to_string(i));
+  return out;
+}
+
 const VaeOptions& ShapeVae::options() const { return impl_->options; }
 const MatrixX3i& ShapeVae::faces() const { return impl_->F; }
 const Normalization& ShapeVae::normalization() const { return impl_->normalization; }

@@ -68,6 +68,15 @@ class ShapeVae {
   Eigen::MatrixXd LatentHessian(const Eigen::VectorXd& z0,
                                 WeightType weights = WeightType::kCotangentClamped) const;
 
+  // The latent energy field of latent-space MCMC (eval/mcmc.h): for each code z_m (row m of Z,
+  // #codes×K) the smallest relative ARAP energy of its decode against the rest poses `rests`
+  // (each #V×3, data units, e.g. the landmarks), U_m = min_k E(D(z_m) | R_k) / Σw‖e_k‖² (a
+  // vector of #codes), in double precision; with grad, ∂U_m/∂z_m into its row m (#codes×K), the
+  // gradient of the minimising k (rotations fitted exactly, by the envelope theorem).
+  Result<Eigen::VectorXd> LatentEnergy(const Eigen::MatrixXd& Z, const std::vector<MatrixX3d>& rests,
+                                       Eigen::MatrixXd* grad = nullptr,
+                                       WeightType weights = WeightType::kCotangentClamped) const;
+
   const VaeOptions& options() const;
   const MatrixX3i& faces() const;
   const Normalization& normalization() const;

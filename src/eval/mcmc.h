@@ -1,0 +1,47 @@
+// The Deep-MCMC baseline of the paper's Table 1 (after Shahbaba et al. 2019): Hamiltonian Monte
+// Carlo in a trained VAE's latent space on the deformation energy, the kept codes decoded as the
+// generated set.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "vae/shape_vae.h"
+
+namespace glass {
+
+struct HmcOptions {
+  int samples = 2000;  // codes kept in total, over all chains
+  int chains = 20;     // run side by side (one batched decode per leapfrog step)
+  int burn_in = 50;    // transitions per chain discarded; the step size adapts during them
+  int thin = 1;        // keep every thin-th transition after burn-in
+  int leapfrog_steps = 10;    // L per transition
+  double step_size = 0.01;    // initial ε (latent units), then adapted toward target_accept
+  double target_accept = 0.65;
+  // The potential U(z) = ½‖z‖² / prior_scale² + E(z) / temperature, E(z) = the smallest
+  // relative ARAP energy of D(z) against the landmarks (ShapeVae::LatentEnergy). prior_scale 0.1
+  // matches the scale at which the VAE baselines are sampled for coverage (the authors' choice).
+  double prior_scale = 0.1;
+  double temperature = 1e-3;
+  uint64_t seed = 0;
+};
+
+struct HmcResult {
+  Eigen::MatrixXd codes;     // samples × K, chain-major in the order kept
+  double acceptance = 0.0;   // after burn-in, over all chains
+  double step_size = 0.0;    // ε after adaptation
+  double mean_energy = 0.0;  // mean E(z) of the kept codes
+};
+
+// Chains start at the landmarks' codes (chain c at landmark c mod #landmarks). on_progress (if
+// set) gets (transitions done, transitions planned) per chain after each transition. Errors:
+// bad options, no landmarks or a topology mismatch, a non-finite energy.
+Result<HmcResult> LatentHmc(const ShapeVae& model, const std::vector<MatrixX3d>& landmarks,
+                            const HmcOptions& options = {},
+                            const std::function<void(int, int)>& on_progress = {});
+
+}  // namespace glass
