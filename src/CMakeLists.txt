@@ -40,9 +40,14 @@ add_library(glass_augment augment/explore.cpp augment/run.cpp augment/run_config
 target_link_libraries(glass_augment PUBLIC glass_vae)
 
 # glass_eval: the paper's metrics (coverage, smoothness, interpolation, sequences).
-add_library(glass_eval eval/metrics.cpp eval/latent_metrics.cpp eval/baselines.cpp eval/mcmc.cpp)
+add_library(glass_eval eval/metrics.cpp eval/latent_metrics.cpp eval/baselines.cpp eval/mcmc.cpp
+  eval/evaluate.cpp)
 target_link_libraries(glass_eval PUBLIC glass_vae)
 
-add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
+# glass_compare: every method of the paper's tables on one split (glass compare).
+add_library(glass_compare compare/compare.cpp)
+target_link_libraries(glass_compare PUBLIC glass_augment glass_eval)
+
+add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_compare.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
   cli/commands_vae.cpp cli/config.cpp cli/args.cpp)
-target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment glass_eval)
+target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment glass_eval glass_compare)

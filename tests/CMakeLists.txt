@@ -69,3 +69,7 @@ add_dependencies(test_cli_augment glass)
 glass_add_tests(TESTS test_metrics test_latent_metrics test_baselines test_mcmc test_cli_eval
   LIBS glass_eval glass_test_vae)
 add_dependencies(test_cli_eval glass)
+
+# Tests of glass compare.
+glass_add_tests(TESTS test_compare test_cli_compare LIBS glass_compare)
+add_dependencies(test_cli_compare glass)

@@ -90,7 +90,6 @@ TEST(TorchArapHessian, GradientOfTheTraceMatchesFiniteDifferences) {
   EXPECT_LT(err, 1e-6 * scale);
 }
 
-
 // A pose far from the rest: the rest mesh bent and perturbed, so rotations differ per vertex.
 MatrixX3d Deformed(const MatrixX3d& V, uint32_t seed) {
   MatrixX3d Y = V;

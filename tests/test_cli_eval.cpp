@@ -83,7 +83,7 @@ TEST(CliBaseline, EveryMethodWritesTheLandmarksAndTheRequestedShapes) {
   const auto bad =
       RunGlass("baseline --method nearest --data " + poses + " --count 3 --out " + dir + "/x");
   EXPECT_NE(bad.code, 0);
-  EXPECT_NE(bad.output.find("use interp, interp-energy or arap-interp"), std::string::npos);
+  EXPECT_NE(bad.output.find("use one of interp, interp-energy, arap-interp"), std::string::npos);
   EXPECT_FALSE(fs::exists(dir + "/x"));
 }
 

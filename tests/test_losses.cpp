@@ -124,7 +124,6 @@ TEST(Losses, ArapRegGradientMatchesFiniteDifferences) {
   }
 }
 
-
 MatrixX3d ToPose(const torch::Tensor& t) {
   const torch::Tensor c = t.contiguous();
   return Eigen::Map<const MatrixX3d>(c.data_ptr<double>(), c.size(0), 3);

@@ -1,8 +1,7 @@
 // Latent-space HMC (the Deep-MCMC baseline) on a small trained VAE.
-#include "eval/mcmc.h"
-
 #include <gtest/gtest.h>
 
+#include "eval/mcmc.h"
 #include "test_util.h"
 #include "vae_test_util.h"
 

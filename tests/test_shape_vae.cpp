@@ -134,7 +134,8 @@ TEST(ShapeVae, LatentEnergyIsTheSmallestRelativeEnergyAndItsGradient) {
   const std::vector<MatrixX3d> X = f.model.Decode(Z);
   for (int m = 0; m < 3; ++m) {
     double best = 1e300;
-    for (const MatrixX3d& R : f.poses) best = std::min(best, ArapEnergy(R, f.F).RelativeValue(X[m]));
+    for (const MatrixX3d& R : f.poses)
+      best = std::min(best, ArapEnergy(R, f.F).RelativeValue(X[m]));
     EXPECT_NEAR((*U)(m), best, 1e-5 * best) << m;
   }
   Result<Eigen::VectorXd> plain = f.model.LatentEnergy(Z, f.poses);
@@ -154,8 +155,10 @@ TEST(ShapeVae, LatentEnergyIsTheSmallestRelativeEnergyAndItsGradient) {
 
 TEST(ShapeVaeBadInput, LatentEnergyRejectsWrongSizes) {
   Fixture f = Make();
-  EXPECT_NE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 3), f.poses).status().message().find(
-                "latent size"),
+  EXPECT_NE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 3), f.poses)
+                .status()
+                .message()
+                .find("latent size"),
             std::string::npos);
   EXPECT_FALSE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 4), {}).ok());
   EXPECT_NE(f.model.LatentEnergy(Eigen::MatrixXd::Zero(2, 4), {MatrixX3d::Zero(5, 3)})

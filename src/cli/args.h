@@ -2,6 +2,7 @@
 // options and `--flag` switches; unknown options are errors.
 #pragma once
 
+#include <atomic>
 #include <map>
 #include <set>
 #include <string>
@@ -43,6 +44,15 @@ int Fail(const Status& s);
 Result<Dataset> Inputs(const std::string& path);
 // Creates `dir` and its parents; error names the folder.
 Status MakeDir(const std::string& dir);
+// Ctrl-C / SIGTERM for long commands: while a StopSignals object lives, either signal raises
+// flag() (polled by training and runs) instead of killing the process.
+class StopSignals {
+ public:
+  StopSignals();
+  ~StopSignals();  // restores the default handlers
+  static const std::atomic<bool>* flag();
+};
+
 // "a/b/pose.obj" → "pose".
 std::string Stem(const std::string& path);
 

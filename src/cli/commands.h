@@ -20,5 +20,6 @@ int RunEncode(const std::vector<std::string>& argv);
 int RunAugment(const std::vector<std::string>& argv);
 int RunEval(const std::vector<std::string>& argv);
 int RunBaseline(const std::vector<std::string>& argv);
+int RunCompare(const std::vector<std::string>& argv);
 
 }  // namespace glass::cli

@@ -14,9 +14,6 @@ namespace glass::cli {
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnStop(int) { g_stop = true; }
-
 const char* kUsage =
     "usage: glass augment [--data DIR] [--out DIR] [--target N] [--vertices N] [--config FILE]\n"
     "                     [--resume] [--force] [--seed S] [--threads T] [--high-res] [...]\n"
@@ -91,12 +88,9 @@ int RunAugment(const std::vector<std::string>& argv) {
   }
   AugmentCallbacks cb;
   cb.on_message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
-  cb.stop = &g_stop;
-  std::signal(SIGINT, OnStop);
-  std::signal(SIGTERM, OnStop);
+  const StopSignals signals;  // Ctrl-C stops cleanly from here on
+  cb.stop = StopSignals::flag();
   Result<AugmentSummary> r = RunAugmentation(out, cb, threads);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
   if (!r.ok()) return Fail(r.status());
   if (r->interrupted) {
     std::fprintf(

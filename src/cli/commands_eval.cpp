@@ -10,6 +10,7 @@
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "eval/baselines.h"
+#include "eval/evaluate.h"
 #include "eval/latent_metrics.h"
 #include "eval/metrics.h"
 #include "io/atomic_file.h"
@@ -137,35 +138,23 @@ int RunEval(const std::vector<std::string>& argv) {
   ConfigNode json;
   json.Write("generated", gen);
   json.Write("generated_kind", kind);
-  json.Write("generated_count", static_cast<int>(generated.size()));
   json.Write("holdout", a->Get("holdout"));
-  json.Write("holdout_count", static_cast<int>(holdout->size()));
   std::printf("generated: %s (%s, %zu shapes of %ld vertices)\n", gen.c_str(), kind.c_str(),
               generated.size(), static_cast<long>(generated[0].rows()));
-  Result<CoverageResult> cov = Coverage(*holdout, generated, *threads);
-  if (!cov.ok()) return Fail(cov.status());
-  const double smooth = MeanMeshSmoothness(generated, F);
+  Result<MethodMetrics> m =
+      EvaluateMethod(generated, F, *holdout, model.ok() ? &*model : nullptr, landmarks, *threads);
+  if (!m.ok()) return Fail(m.status());
   std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal)\n",
-              cov->coverage, holdout->size());
-  std::printf("generation smoothness %.6g\n", smooth);
-  json.Write("coverage", cov->coverage);
-  json.Write("generation_smoothness", smooth);
-
-  if (model.ok() && landmarks.size() >= 2) {
+              m->coverage, holdout->size());
+  std::printf("generation smoothness %.6g\n", m->generation_smoothness);
+  if (m->has_interpolation)
     for (bool extrapolate : {false, true}) {
-      InterpolationOptions o;
-      o.extrapolate = extrapolate;
-      Result<InterpolationMetrics> m = InterpolationScores(*model, landmarks, o);
-      if (!m.ok()) return Fail(m.status());
-      const std::string p = extrapolate ? "extrapolation" : "interpolation";
-      std::printf("%s (%d pairs): frame std %.6g  ARAP %.6g  smoothness %.6g\n", p.c_str(),
-                  m->pairs, m->frame_std, m->arap, m->smoothness);
-      json.Write(p + "_pairs", m->pairs);
-      json.Write(p + "_frame_std", m->frame_std);
-      json.Write(p + "_arap", m->arap);
-      json.Write(p + "_smoothness", m->smoothness);
+      const InterpolationMetrics& r = extrapolate ? m->extrapolation : m->interpolation;
+      std::printf("%s (%d pairs): frame std %.6g  ARAP %.6g  smoothness %.6g\n",
+                  extrapolate ? "extrapolation" : "interpolation", r.pairs, r.frame_std, r.arap,
+                  r.smoothness);
     }
-  }
+  m->Write(&json);
   if (a->Has("sequence") != a->Has("keyframes"))
     return Fail(InvalidArgument("--sequence and --keyframes go together"));
   if (a->Has("sequence")) {
@@ -208,17 +197,15 @@ int RunBaseline(const std::vector<std::string>& argv) {
   if (!count.ok()) return Fail(count.status());
   if (*count < 1) return Fail(InvalidArgument("--count must be >= 1"));
   const std::string method = a->Get("method");
-  if (method != "interp" && method != "interp-energy" && method != "arap-interp")
-    return Fail(
-        InvalidArgument("--method '" + method + "': use interp, interp-energy or arap-interp"));
+  ShapeBaseline which;
+  std::string valid;
+  if (!FindEnum(method, ShapeBaselineNames(), &which, &valid))
+    return Fail(InvalidArgument("--method '" + method + "': use one of " + valid));
   Result<Dataset> data = Inputs(a->Get("data"));
   if (!data.ok()) return Fail(data.status());
   if (data->num_poses() < 2)
     return Fail(InvalidArgument(a->Get("data") + ": interpolation baselines need two landmarks"));
-  Result<std::vector<MatrixX3d>> shapes =
-      method == "interp" ? Result<std::vector<MatrixX3d>>(LinearInterpolants(data->poses, *count))
-      : method == "interp-energy" ? EnergyInterpolants(data->poses, data->F, *count)
-                                  : ArapInterpolants(data->poses, data->F, *count);
+  Result<std::vector<MatrixX3d>> shapes = BaselineShapes(which, data->poses, data->F, *count);
   if (!shapes.ok()) return Fail(shapes.status());
   const std::string out = a->Get("out");
   if (Status s = MakeDir(out); !s.ok()) return Fail(s);

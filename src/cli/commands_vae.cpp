@@ -19,9 +19,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::atomic<bool> g_stop{false};
-extern "C" void OnSignal(int) { g_stop = true; }
-
 // Options every VAE command accepts.
 const std::set<std::string> kCommonOptions = {"config", "device", "threads"};
 
@@ -88,12 +85,11 @@ Status Setup(const std::vector<std::string>& argv, const std::set<std::string>& 
 int RunTrain(const std::vector<std::string>& argv) {
   Args a;
   GlassConfig c;
-  if (Status s =
-          Setup(argv,
-                With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma", "architecture",
-                                      "batch", "lr", "seed", "patience", "energy-samples", "init",
-                                      "limp"}),
-                {}, &a, &c);
+  if (Status s = Setup(
+          argv,
+          With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma", "architecture", "batch",
+                                "lr", "seed", "patience", "energy-samples", "init", "limp"}),
+          {}, &a, &c);
       !s.ok())
     return Fail(s);
   for (const char* req : {"data", "out"})
@@ -126,25 +122,22 @@ int RunTrain(const std::vector<std::string>& argv) {
   const std::string out = a.Get("out");
   if (fs::path(out).has_parent_path())
     if (Status s = MakeDir(fs::path(out).parent_path().string()); !s.ok()) return Fail(s);
-  std::signal(SIGINT, OnSignal);
-  std::signal(SIGTERM, OnSignal);
   std::cerr << "glass train: " << data->num_poses() << " shapes of " << data->num_vertices()
             << " vertices, K = " << model->latent_dim() << ", sigma = " << c.train.sigma
             << ", up to " << c.train.epochs << " epochs\n";
+  const StopSignals signals;  // Ctrl-C stops cleanly from here on
   Result<TrainSummary> r = model->Train(
       data->poses, c.train,
       [](const EpochReport& e) {
         char limp[32] = "";
         if (e.limp > 0) std::snprintf(limp, sizeof limp, "  limp %.4e", e.limp);
-        std::fprintf(stderr,
-                     "epoch %d/%d  rec %.4e  gauss %.4e  energy %.4e%s  total %.4e  %.2fs  ETA %s\n",
-                     e.epoch, e.epochs, e.reconstruction, e.gaussian, e.energy, limp,
-                     e.total, e.seconds, FormatDuration(e.eta_seconds).c_str());
+        std::fprintf(
+            stderr, "epoch %d/%d  rec %.4e  gauss %.4e  energy %.4e%s  total %.4e  %.2fs  ETA %s\n",
+            e.epoch, e.epochs, e.reconstruction, e.gaussian, e.energy, limp, e.total, e.seconds,
+            FormatDuration(e.eta_seconds).c_str());
         return true;
       },
-      out, &g_stop);
-  std::signal(SIGINT, SIG_DFL);
-  std::signal(SIGTERM, SIG_DFL);
+      out, StopSignals::flag());
   if (!r.ok()) return Fail(r.status());
   if (Status s = WriteFileAtomic(out + ".config.json", DumpGlassConfig(c)); !s.ok()) return Fail(s);
   std::printf("trained %d epochs in %s (%s): reconstruction %.4e; model %s\n", r->epochs_run,

@@ -25,6 +25,12 @@ commands:
   baseline --method interp|interp-energy|arap-interp --data DIR --count N --out DIR
                                         a baseline training set: the landmarks and N interpolants
                                         (linear, energy-minimised, ARAP interpolation)
+  compare --data LANDMARKS --holdout DIR --out DIR [--methods M,...] [--target N] [--resume]
+          [--force] [--augmented-steps S] [--limp-weight W] [--name LABEL] [...]
+                                        every method of the paper's Tables 1-2 and ablations on one
+                                        split: tables.md, metrics.csv; resumable (see README)
+  compare --tables DIR [DIR ...] [--md FILE]
+                                        those tables over several compare folders
   energy REST DEFORMED [--weights W]    print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
          [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
@@ -82,6 +88,7 @@ int main(int argc, char** argv) {
   if (cmd == "augment") return glass::cli::RunAugment(args);
   if (cmd == "eval") return glass::cli::RunEval(args);
   if (cmd == "baseline") return glass::cli::RunBaseline(args);
+  if (cmd == "compare") return glass::cli::RunCompare(args);
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }

@@ -173,4 +173,25 @@ Result<std::vector<MatrixX3d>> ArapInterpolants(const std::vector<MatrixX3d>& la
   return out;
 }
 
+const EnumNames<ShapeBaseline>& ShapeBaselineNames() {
+  static const EnumNames<ShapeBaseline> names = {{"interp", ShapeBaseline::kInterp},
+                                                 {"interp-energy", ShapeBaseline::kInterpEnergy},
+                                                 {"arap-interp", ShapeBaseline::kArapInterp}};
+  return names;
+}
+
+Result<std::vector<MatrixX3d>> BaselineShapes(ShapeBaseline method,
+                                              const std::vector<MatrixX3d>& landmarks,
+                                              const MatrixX3i& F, int count) {
+  switch (method) {
+    case ShapeBaseline::kInterp:
+      return LinearInterpolants(landmarks, count);
+    case ShapeBaseline::kInterpEnergy:
+      return EnergyInterpolants(landmarks, F, count);
+    case ShapeBaseline::kArapInterp:
+      break;
+  }
+  return ArapInterpolants(landmarks, F, count);
+}
+
 }  // namespace glass

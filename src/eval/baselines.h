@@ -8,6 +8,7 @@
 
 #include "common/mesh.h"
 #include "common/status.h"
+#include "io/config.h"
 
 namespace glass {
 
@@ -35,5 +36,13 @@ Result<std::vector<MatrixX3d>> EnergyInterpolants(const std::vector<MatrixX3d>& 
 // least-squares fit of all faces' edges, centred at the interpolated centroid.
 Result<std::vector<MatrixX3d>> ArapInterpolants(const std::vector<MatrixX3d>& landmarks,
                                                 const MatrixX3i& F, int count);
+
+enum class ShapeBaseline { kInterp, kInterpEnergy, kArapInterp };
+// Names on the command line and in glass compare: interp, interp-energy, arap-interp.
+const EnumNames<ShapeBaseline>& ShapeBaselineNames();
+// `count` shapes of one of the three baselines above.
+Result<std::vector<MatrixX3d>> BaselineShapes(ShapeBaseline method,
+                                              const std::vector<MatrixX3d>& landmarks,
+                                              const MatrixX3i& F, int count);
 
 }  // namespace glass

@@ -6,9 +6,8 @@
 
 namespace glass {
 
-namespace {
-
-Status Validate(const HmcOptions& o) {
+Status HmcOptions::Validate() const {
+  const HmcOptions& o = *this;
   if (o.samples < 1) return InvalidArgument("hmc samples must be >= 1");
   if (o.chains < 1) return InvalidArgument("hmc chains must be >= 1");
   if (o.burn_in < 0) return InvalidArgument("hmc burn_in must be >= 0");
@@ -22,11 +21,9 @@ Status Validate(const HmcOptions& o) {
   return Status::Ok();
 }
 
-}  // namespace
-
 Result<HmcResult> LatentHmc(const ShapeVae& model, const std::vector<MatrixX3d>& landmarks,
                             const HmcOptions& o, const std::function<void(int, int)>& on_progress) {
-  GLASS_RETURN_IF_ERROR(Validate(o));
+  GLASS_RETURN_IF_ERROR(o.Validate());
   if (landmarks.empty()) return InvalidArgument("hmc: no landmarks");
   Result<Eigen::MatrixXd> codes = model.Encode(landmarks);
   if (!codes.ok()) return codes.status();
@@ -47,7 +44,7 @@ Result<HmcResult> LatentHmc(const ShapeVae& model, const std::vector<MatrixX3d>&
     return Status::Ok();
   };
 
-  std::mt19937_64 rng(o.seed);
+  std::mt19937_64 rng(static_cast<uint64_t>(o.seed));
   std::normal_distribution<double> normal;
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   Eigen::VectorXd U, E;

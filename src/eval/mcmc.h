@@ -10,24 +10,39 @@
 
 #include "common/mesh.h"
 #include "common/status.h"
+#include "io/config.h"
 #include "vae/shape_vae.h"
 
 namespace glass {
 
 struct HmcOptions {
-  int samples = 2000;  // codes kept in total, over all chains
-  int chains = 20;     // run side by side (one batched decode per leapfrog step)
-  int burn_in = 50;    // transitions per chain discarded; the step size adapts during them
-  int thin = 1;        // keep every thin-th transition after burn-in
-  int leapfrog_steps = 10;    // L per transition
-  double step_size = 0.01;    // initial ε (latent units), then adapted toward target_accept
+  int samples = 2000;       // codes kept in total, over all chains
+  int chains = 20;          // run side by side (one batched decode per leapfrog step)
+  int burn_in = 50;         // transitions per chain discarded; the step size adapts during them
+  int thin = 1;             // keep every thin-th transition after burn-in
+  int leapfrog_steps = 10;  // L per transition
+  double step_size = 0.01;  // initial ε (latent units), then adapted toward target_accept
   double target_accept = 0.65;
   // The potential U(z) = ½‖z‖² / prior_scale² + E(z) / temperature, E(z) = the smallest
   // relative ARAP energy of D(z) against the landmarks (ShapeVae::LatentEnergy). prior_scale 0.1
   // matches the scale at which the VAE baselines are sampled for coverage (the authors' choice).
   double prior_scale = 0.1;
   double temperature = 1e-3;
-  uint64_t seed = 0;
+  int64_t seed = 0;
+
+  template <class V>
+  void VisitFields(V& v) {
+    v.Field("chains", chains, "chains side by side");
+    v.Field("burn_in", burn_in, "discarded transitions per chain");
+    v.Field("thin", thin, "keep every n-th transition");
+    v.Field("leapfrog_steps", leapfrog_steps, "leapfrog steps per transition");
+    v.Field("step_size", step_size, "initial leapfrog step");
+    v.Field("target_accept", target_accept, "acceptance rate the step adapts to");
+    v.Field("prior_scale", prior_scale, "scale of the Gaussian prior");
+    v.Field("temperature", temperature, "T of the energy term");
+    v.Field("seed", seed, "random seed");
+  }
+  Status Validate() const;  // error naming the bad field
 };
 
 struct HmcResult {

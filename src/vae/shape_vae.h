@@ -73,7 +73,8 @@ class ShapeVae {
   // (each #V×3, data units, e.g. the landmarks), U_m = min_k E(D(z_m) | R_k) / Σw‖e_k‖² (a
   // vector of #codes), in double precision; with grad, ∂U_m/∂z_m into its row m (#codes×K), the
   // gradient of the minimising k (rotations fitted exactly, by the envelope theorem).
-  Result<Eigen::VectorXd> LatentEnergy(const Eigen::MatrixXd& Z, const std::vector<MatrixX3d>& rests,
+  Result<Eigen::VectorXd> LatentEnergy(const Eigen::MatrixXd& Z,
+                                       const std::vector<MatrixX3d>& rests,
                                        Eigen::MatrixXd* grad = nullptr,
                                        WeightType weights = WeightType::kCotangentClamped) const;
 

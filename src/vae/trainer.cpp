@@ -135,8 +135,8 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
     limp = LimpArapLoss(*vae_, hessian_, z, decoded);
     total = total + o_.limp_weight * limp;
   }
-  StepLosses l{rec.item<double>(), gauss.item<double>(), energy.item<double>(),
-               limp.item<double>(), total.item<double>()};
+  StepLosses l{rec.item<double>(), gauss.item<double>(), energy.item<double>(), limp.item<double>(),
+               total.item<double>()};
   const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
                                                   {l.gaussian, "gaussian"},
                                                   {l.energy, "energy (ARAPReg)"},

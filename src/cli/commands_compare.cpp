@@ -1,0 +1,134 @@
+// glass compare: the paper's Tables 1 and 2 and its ablations on one split, resumable.
+#include <atomic>
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+
+#include "cli/args.h"
+#include "cli/commands.h"
+#include "cli/config.h"
+#include "compare/compare.h"
+#include "io/atomic_file.h"
+
+namespace glass::cli {
+
+namespace {
+
+const char* kUsage =
+    "usage: glass compare --data LANDMARKS --holdout DIR --out DIR [--methods M,M,…] [--target N]\n"
+    "                     [--vertices N] [--augmented-steps S] [--limp-weight W] [--samples N]\n"
+    "                     [--scale S] [--name LABEL] [--config FILE] [--threads T] [--force]\n"
+    "                     [train and augment flags as for glass augment]\n"
+    "       glass compare --out DIR --resume [--threads T]\n"
+    "       glass compare --tables DIR [DIR …] [--md FILE]";
+
+// The config file of a compare: the run sections plus "compare" and "hmc".
+Status LoadCompareConfig(const std::string& path, RunConfig* run, CompareOptions* compare,
+                         HmcOptions* hmc) {
+  Result<ConfigNode> root = ConfigNode::ReadFile(path);
+  if (!root.ok()) return root.status();
+  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, run));
+  Result<ConfigNode> c = root->Section("compare");
+  if (!c.ok()) return c.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*c, compare));
+  Result<ConfigNode> h = root->Section("hmc");
+  if (!h.ok()) return h.status();
+  GLASS_RETURN_IF_ERROR(ReadConfig(*h, hmc));
+  return root->CheckAllRead();
+}
+
+int Tables(const Args& a) {
+  if (a.positional().empty())
+    return Fail(InvalidArgument("glass compare --tables: name at least one compare folder\n" +
+                                std::string(kUsage)));
+  Result<std::string> md = CompareTables(a.positional());
+  if (!md.ok()) return Fail(md.status());
+  std::printf("%s", md->c_str());
+  if (a.Has("md"))
+    if (Status s = WriteFileAtomic(a.Get("md"), *md); !s.ok()) return Fail(s);
+  return 0;
+}
+
+}  // namespace
+
+int RunCompare(const std::vector<std::string>& argv) {
+  OptionFlags names;
+  AugmentOptions augment_defaults;
+  augment_defaults.VisitFields(names);
+  CompareOptions compare_defaults;
+  compare_defaults.VisitFields(names);
+  std::set<std::string> options = names.options, flags = names.flags;
+  for (const char* o :
+       {"data", "holdout", "out", "config", "epochs", "latent", "sigma", "architecture", "batch",
+        "lr", "patience", "energy-samples", "device", "md"})
+    options.insert(o);
+  for (const char* f : {"resume", "force", "tables"}) flags.insert(f);
+  Result<Args> a = Args::Parse(argv, options, flags);
+  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
+  if (a->Has("tables")) return Tables(*a);
+  if (!a->positional().empty())
+    return Fail(InvalidArgument("glass compare: unexpected argument '" + a->positional()[0] +
+                                "'\n" + kUsage));
+  if (!a->Has("out"))
+    return Fail(InvalidArgument("glass compare: missing --out\n" + std::string(kUsage)));
+  const std::string out = a->Get("out");
+
+  if (a->Has("resume")) {
+    for (const std::string& o : options)
+      if (o != "out" && a->Has(o))
+        return Fail(InvalidArgument("--resume continues the compare with the settings in " + out +
+                                    "/compare.json; only --out may be given (not --" + o + ")"));
+    if (a->Has("force")) return Fail(InvalidArgument("--resume and --force exclude each other"));
+    if (!IsCompare(out)) return Fail(InvalidArgument(out + " holds no glass compare to resume"));
+  } else {
+    for (const char* req : {"data", "holdout"})
+      if (!a->Has(req))
+        return Fail(
+            InvalidArgument(std::string("glass compare: missing --") + req + "\n" + kUsage));
+    RunConfig config;
+    CompareOptions compare;
+    HmcOptions hmc;
+    if (a->Has("config"))
+      if (Status s = LoadCompareConfig(a->Get("config"), &config, &compare, &hmc); !s.ok())
+        return Fail(s);
+    if (Status s = ApplyTrainFlags(*a, &config); !s.ok()) return Fail(s);
+    FlagReader reader{*a, Status::Ok()};
+    config.augment.VisitFields(reader);
+    compare.VisitFields(reader);
+    if (!reader.status.ok()) return Fail(reader.status);
+    Result<Dataset> landmarks = Inputs(a->Get("data"));
+    if (!landmarks.ok()) return Fail(landmarks.status());
+    Result<Dataset> holdout = Inputs(a->Get("holdout"));
+    if (!holdout.ok()) return Fail(holdout.status());
+    for (const Dataset* d : {&*landmarks, &*holdout})
+      for (const std::string& w : d->warnings) std::cerr << "glass compare: warning: " << w << "\n";
+    std::cerr << "glass compare: " << landmarks->num_poses() << " landmarks from " << a->Get("data")
+              << ", " << holdout->num_poses() << " holdout shapes from " << a->Get("holdout")
+              << " -> " << out << "\n";
+    if (Status s = CreateCompare(out, *landmarks, a->Get("data"), *holdout, a->Get("holdout"),
+                                 config, hmc, compare, a->Has("force"));
+        !s.ok())
+      return Fail(s);
+  }
+
+  CompareCallbacks cb;
+  cb.on_message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
+  const StopSignals signals;  // Ctrl-C stops cleanly from here on
+  cb.stop = StopSignals::flag();
+  Result<CompareSummary> r = glass::RunCompare(out, cb);
+  if (!r.ok()) return Fail(r.status());
+  if (r->interrupted) {
+    std::fprintf(stderr,
+                 "glass compare: stopped with %d of %d methods done; continue with: glass compare "
+                 "--out %s --resume\n",
+                 r->done, r->methods, out.c_str());
+    return 130;
+  }
+  Result<std::string> md = CompareTables({out});
+  if (md.ok()) std::printf("%s", md->c_str());
+  std::printf("%d methods done; tables in %s/tables.md, metrics in %s/metrics.csv\n", r->done,
+              out.c_str(), out.c_str());
+  return 0;
+}
+
+}  // namespace glass::cli

@@ -1,0 +1,73 @@
+#include "eval/evaluate.h"
+
+#include "eval/metrics.h"
+
+namespace glass {
+
+namespace {
+
+template <class F>
+void VisitInterpolation(const char* prefix, InterpolationMetrics& m, F&& f) {
+  const std::string p = prefix;
+  f(p + "_pairs", m.pairs);
+  f(p + "_frame_std", m.frame_std);
+  f(p + "_arap", m.arap);
+  f(p + "_smoothness", m.smoothness);
+}
+
+}  // namespace
+
+void MethodMetrics::Write(ConfigNode* node) const {
+  MethodMetrics m = *this;
+  node->Write("generated_count", m.generated);
+  node->Write("holdout_count", m.holdout);
+  node->Write("coverage", m.coverage);
+  node->Write("generation_smoothness", m.generation_smoothness);
+  if (!m.has_interpolation) return;
+  auto write = [&](const std::string& key, auto& value) { node->Write(key, value); };
+  VisitInterpolation("interpolation", m.interpolation, write);
+  VisitInterpolation("extrapolation", m.extrapolation, write);
+}
+
+Status MethodMetrics::Read(ConfigNode& node) {
+  Status s = Status::Ok();
+  auto read = [&](const std::string& key, auto& value) {
+    if (s.ok()) s = node.Read(key, &value);
+  };
+  read("generated_count", generated);
+  read("holdout_count", holdout);
+  read("coverage", coverage);
+  read("generation_smoothness", generation_smoothness);
+  interpolation.pairs = 0;
+  VisitInterpolation("interpolation", interpolation, read);
+  VisitInterpolation("extrapolation", extrapolation, read);
+  has_interpolation = interpolation.pairs > 0;
+  return s;
+}
+
+Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
+                                     const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
+                                     const std::vector<MatrixX3d>& landmarks, int threads,
+                                     const InterpolationOptions& interpolation) {
+  if (generated.empty()) return InvalidArgument("evaluation: the generated set is empty");
+  MethodMetrics m;
+  m.generated = static_cast<int>(generated.size());
+  m.holdout = static_cast<int>(holdout.size());
+  Result<CoverageResult> cov = Coverage(holdout, generated, threads);
+  if (!cov.ok()) return cov.status();
+  m.coverage = cov->coverage;
+  m.generation_smoothness = MeanMeshSmoothness(generated, F);
+  if (model && landmarks.size() >= 2) {
+    for (bool extrapolate : {false, true}) {
+      InterpolationOptions o = interpolation;
+      o.extrapolate = extrapolate;
+      Result<InterpolationMetrics> r = InterpolationScores(*model, landmarks, o);
+      if (!r.ok()) return r.status();
+      (extrapolate ? m.extrapolation : m.interpolation) = *r;
+    }
+    m.has_interpolation = true;
+  }
+  return m;
+}
+
+}  // namespace glass

@@ -1,0 +1,36 @@
+// The paper's metrics of one method at once (Tables 1, 2 and the supplement's extrapolation):
+// what glass eval prints and glass compare tabulates.
+#pragma once
+
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "eval/latent_metrics.h"
+#include "io/config.h"
+#include "vae/shape_vae.h"
+
+namespace glass {
+
+struct MethodMetrics {
+  int generated = 0;                   // shapes in the generated set
+  int holdout = 0;                     // shapes in the holdout
+  double coverage = 0.0;               // Coverage(holdout, generated)
+  double generation_smoothness = 0.0;  // MeanMeshSmoothness(generated)
+  bool has_interpolation = false;      // a model and ≥ 2 landmarks were given
+  InterpolationMetrics interpolation;  // between landmark pairs in latent space
+  InterpolationMetrics extrapolation;  // beyond them, the same length
+
+  // JSON keys as glass eval writes them (coverage, generation_smoothness, interpolation_arap, …).
+  void Write(ConfigNode* node) const;
+  Status Read(ConfigNode& node);
+};
+
+// generated and holdout: shapes (each #V×3) of faces F; with `model` and ≥ 2 `landmarks`
+// (the model's topology) also the interpolation and extrapolation scores. threads as Coverage.
+Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
+                                     const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
+                                     const std::vector<MatrixX3d>& landmarks, int threads = 0,
+                                     const InterpolationOptions& interpolation = {});
+
+}  // namespace glass
