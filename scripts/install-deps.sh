@@ -9,6 +9,9 @@ PKGS=(
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libcgal-demo nlohmann-json3-dev
   libopenblas0-pthread
+  # notebooks/ (issue 7): Debian's Python 3 with the plotting and notebook-execution packages
+  python3-numpy python3-matplotlib python3-sklearn python3-nbformat python3-nbclient
+  python3-ipykernel
 )
 
 missing=()

@@ -73,3 +73,7 @@ add_dependencies(test_cli_eval glass)
 # Tests of glass compare.
 glass_add_tests(TESTS test_compare test_cli_compare LIBS glass_compare)
 add_dependencies(test_cli_compare glass)
+
+# The notebooks, executed headless on a tiny run and compare; their figures checked.
+add_test(NAME notebooks COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_notebooks.sh $<TARGET_FILE:glass>)
+set_tests_properties(notebooks PROPERTIES TIMEOUT 900)

@@ -57,7 +57,9 @@ struct CompareOptions {
   // +ARAP SI); the landmark-only VAEs (vanilla, L_deform, LIMP) train augment.first_epochs epochs,
   // as GLASS's round 0 does.
   int augmented_steps = 3000;
-  double limp_weight = 1.0;  // train.limp_weight of LIMP-ARAP
+  // train.limp_weight of LIMP-ARAP. Measured on 5 horses (README): 1 collapses the decoder
+  // (inter-frame std 5e-7), 0.1 leaves ARAP 2.6 on the paths; 0.01 keeps the reconstruction.
+  double limp_weight = 0.01;
   int samples = 2000;        // decodes of each VAE method's generated set (and HMC codes)
   double scale = 0.1;        // z ~ N(0, scale² I) for those decodes (the authors' choice)
   int threads = 0;  // coverage and augment workers (0 = all cores); results do not depend on it
