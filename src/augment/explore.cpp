@@ -6,15 +6,12 @@
 #include <limits>
 #include <random>
 
+#include "common/format.h"
 #include "solvers/arap_energy.h"
 
 namespace glass {
 
 namespace {
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 Eigen::Map<const Eigen::VectorXd> Flat(const MatrixX3d& X) {
   return {X.data(), X.size()};  // row-major: x0 y0 z0 x1 …
@@ -121,24 +118,24 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
     r.status = std::move(s);
     return r;
   };
-  auto t = std::chrono::steady_clock::now();
+  auto t = Clock::now();
   Result<Eigen::MatrixXd> l = vae.Encode({W});
   if (!l.ok()) return fail(l.status());
   const Eigen::VectorXd code = l->row(0).transpose();
-  r.timings.encode = Seconds(t);
+  r.timings.encode = Since(t);
 
   // (i) H̄ at l of z ↦ E_rel(D(z) | D(l)), and its k flattest directions.
-  t = std::chrono::steady_clock::now();
+  t = Clock::now();
   const Eigen::MatrixXd H = vae.LatentHessian(code);
-  r.timings.hessian = Seconds(t);
-  t = std::chrono::steady_clock::now();
+  r.timings.hessian = Since(t);
+  t = Clock::now();
   Result<LatentModes> modes = SmallestModes(H, options.eigen_directions);
   if (!modes.ok()) return fail(modes.status());
   r.eigenvalues = modes->values;
-  r.timings.eigen = Seconds(t);
+  r.timings.eigen = Since(t);
 
   // s energy-bounded steps, decoded in one batch.
-  t = std::chrono::steady_clock::now();
+  t = Clock::now();
   std::mt19937_64 rng(rng_seed);
   std::normal_distribution<double> normal;
   const int k = options.eigen_directions, s = options.samples;
@@ -193,19 +190,19 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
       }
     }
   }
-  r.timings.decode = Seconds(t);
+  r.timings.decode = Since(t);
 
   // (ii) MMR against the current set, in the model's space.
-  t = std::chrono::steady_clock::now();
+  t = Clock::now();
   r.winner = MmrSelect(candidates, seed, set, options.mmr_gamma);
   r.code = Z.row(r.winner).transpose();
   r.alpha = steps[r.winner].alpha;
   r.halvings = halvings[r.winner];
   r.predicted_energy = steps[r.winner].predicted_energy;
-  r.timings.mmr = Seconds(t);
+  r.timings.mmr = Since(t);
 
   // (iii) projection onto E_rel(· | W) ≤ τ.
-  t = std::chrono::steady_clock::now();
+  t = Clock::now();
   Result<ProjectionOptions> popts = ProjectionOptionsFor(options);
   if (!popts.ok()) return fail(popts.status());
   const MatrixX3d candidate = norm.Inverse(candidates[r.winner]);
@@ -215,11 +212,11 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
     r.energy_before = r.energy_after = ArapEnergy(W, vae.faces()).RelativeValue(candidate);
     r.accepted = std::isfinite(r.energy_before);
     r.outcome = r.accepted ? ProjectionOutcome::kAlreadyFeasible : ProjectionOutcome::kFailed;
-    r.timings.projection = Seconds(t);
+    r.timings.projection = Since(t);
     return r;
   }
   ProjectionReport p = ProjectShape(W, vae.faces(), candidate, &r.shape, *popts);
-  r.timings.projection = Seconds(t);
+  r.timings.projection = Since(t);
   r.outcome = p.outcome;
   r.status = p.status;
   r.energy_before = p.energy_before;

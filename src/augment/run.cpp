@@ -26,12 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 std::string Num(double x) {
   char buf[32];
   std::snprintf(buf, sizeof buf, "%.17g", x);
@@ -44,11 +38,7 @@ std::string Short(double x) {
   return buf;
 }
 
-std::string Id(int id) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%06d", id);
-  return buf;
-}
+std::string Id(int id) { return PaddedId(id); }
 
 std::string ShapeFile(int id) { return "shapes/" + Id(id) + ".obj"; }
 std::string Checkpoint(int round) {

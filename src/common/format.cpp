@@ -18,4 +18,10 @@ std::string FormatDuration(double seconds) {
   return buf;
 }
 
+std::string PaddedId(int id) {
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%06d", id);
+  return buf;
+}
+
 }  // namespace glass

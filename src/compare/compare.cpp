@@ -25,12 +25,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double Since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 std::string MethodName(CompareMethod m) {
   for (const auto& [n, e] : CompareMethodNames())
     if (e == m) return n;
@@ -71,11 +65,7 @@ bool IsAugmentMethod(CompareMethod m) {
          m == CompareMethod::kDeformPerturb || m == CompareMethod::kPerturbProject;
 }
 
-std::string Id(int i) {
-  char buf[16];
-  std::snprintf(buf, sizeof buf, "%06d", i);
-  return buf;
-}
+std::string Id(int i) { return PaddedId(i); }
 
 Status WriteSet(const std::string& dir, const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
   std::error_code ec;

@@ -60,9 +60,9 @@ struct CompareOptions {
   // train.limp_weight of LIMP-ARAP. Measured on 5 horses (README): 1 collapses the decoder
   // (inter-frame std 5e-7), 0.1 leaves ARAP 2.6 on the paths; 0.01 keeps the reconstruction.
   double limp_weight = 0.01;
-  int samples = 2000;        // decodes of each VAE method's generated set (and HMC codes)
-  double scale = 0.1;        // z ~ N(0, scale² I) for those decodes (the authors' choice)
-  int threads = 0;  // coverage and augment workers (0 = all cores); results do not depend on it
+  int samples = 2000;  // decodes of each VAE method's generated set (and HMC codes)
+  double scale = 0.1;  // z ~ N(0, scale² I) for those decodes (the authors' choice)
+  int threads = 0;     // coverage and augment workers (0 = all cores); results do not depend on it
 
   template <class V>
   void VisitFields(V& v) {

@@ -11,6 +11,7 @@
 #include <thread>
 #include <vector>
 
+#include "common/format.h"
 #include "solvers/geometry.h"
 #include "vae/losses.h"
 
@@ -87,10 +88,6 @@ struct Snapshot {
     for (auto& b : m.buffers()) b.copy_(tensors[i++]);
   }
 };
-
-double Seconds(std::chrono::steady_clock::time_point since) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-}
 
 }  // namespace
 
@@ -181,11 +178,11 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   std::iota(order.begin(), order.end(), 0);
   double best = INFINITY;
   int since_best = 0;
-  const auto start = std::chrono::steady_clock::now();
+  const auto start = Clock::now();
   auto stop_requested = [&] { return cb.stop && cb.stop->load(); };
 
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
-    const auto epoch_start = std::chrono::steady_clock::now();
+    const auto epoch_start = Clock::now();
     std::shuffle(order.begin(), order.end(), rng);
     EpochReport r;
     r.epoch = epoch;
@@ -230,8 +227,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     r.energy /= steps;
     r.limp /= steps;
     r.total /= steps;
-    r.seconds = Seconds(epoch_start);
-    const double elapsed = Seconds(start);
+    r.seconds = Since(epoch_start);
+    const double elapsed = Since(start);
     r.eta_seconds = elapsed / epoch * (o.epochs - epoch);
     good.Take(*vae);
     summary.epochs_run = epoch;
@@ -251,7 +248,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     if (last) break;
   }
   vae->eval();
-  summary.seconds = Seconds(start);
+  summary.seconds = Since(start);
   return summary;
 }
 
