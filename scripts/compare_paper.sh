@@ -1,6 +1,8 @@
 #!/bin/sh
 # The README's Table 1/2 and ablation results: glass compare on five splits of ../shared/data
 # (Horses-3/5/10 against the 48 horse-gallop frames; cat and lion, poses 1-5 against the rest).
+# The seven methods of Tables 1-2 on every split; the ablations (deform, perturb,
+# deform-perturb, perturb-project) on Horses-10 only, as the paper ablates on Horses-8.
 # Usage: scripts/compare_paper.sh [OUT [extra glass compare flags…]]   (default OUT: out/compare)
 # Run again to resume: finished splits and methods are kept. Needs a build (scripts/build.sh).
 set -eu
@@ -40,7 +42,10 @@ run() {
   fi
 }
 EXTRA="$*"
-for split in Horses-5 Horses-3 Horses-10 Cats-5 Lions-5; do
+TABLES=vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp,glass
+for split in Horses-3 Horses-5 Cats-5 Lions-5 Horses-10; do
+  methods=$TABLES
+  [ "$split" = Horses-10 ] && methods=
   case $split in
     Horses-*) holdout=$DATA/horse-gallop ;;
     Cats-5) holdout=$OUT/splits/cats-holdout.txt ;;
@@ -48,7 +53,7 @@ for split in Horses-5 Horses-3 Horses-10 Cats-5 Lions-5; do
   esac
   echo "== $split" >&2
   # shellcheck disable=SC2086  # EXTRA is a list of flags
-  run "$split" "$holdout" $EXTRA
+  run "$split" "$holdout" --methods "$methods" $EXTRA
 done
 "$GLASS" compare --tables "$OUT/Horses-3" "$OUT/Horses-5" "$OUT/Horses-10" "$OUT/Cats-5" \
   "$OUT/Lions-5" --md "$OUT/tables.md"
