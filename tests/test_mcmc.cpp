@@ -65,6 +65,17 @@ TEST(LatentHmc, SamplesLowerEnergyThanThePrior) {
   EXPECT_LT(r->mean_energy, at_landmarks.mean());
 }
 
+TEST(LatentHmc, RaisedStopFlagEndsSamplingAtOnce) {
+  const test::TrainedTube& m = Model();
+  std::atomic<bool> stop{false};
+  int calls = 0;
+  Result<HmcResult> r = LatentHmc(
+      m.vae, m.poses, Small(), [&](int, int) { stop = ++calls == 3; }, &stop);
+  ASSERT_TRUE(r.ok());
+  EXPECT_TRUE(r->interrupted);
+  EXPECT_EQ(calls, 3);
+}
+
 TEST(LatentHmcBadInput, EachBadOptionAndNoLandmarks) {
   const test::TrainedTube& m = Model();
   const std::vector<std::pair<std::function<void(HmcOptions*)>, std::string>> cases = {

@@ -215,6 +215,15 @@ class Runner {
       sample_model = false;
     } else {
       const std::string file = dir + "/model.vae";
+      // Deep-MCMC samples the vanilla VAE: the same config and seed, so reuse it when trained.
+      const std::string vanilla = Dir(CompareMethod::kVanilla) + "/model.vae";
+      if (!fs::exists(file) && m == CompareMethod::kDeepMcmc && fs::exists(vanilla)) {
+        std::error_code copy_ec;
+        fs::copy_file(vanilla, file, copy_ec);
+        if (copy_ec)
+          return IoError(file + ": cannot copy the vanilla model (" + copy_ec.message() + ")");
+        Say("    the vanilla VAE of this compare, copied");
+      }
       if (fs::exists(file)) {
         model = ShapeVae::Load(file);
         if (!model.ok()) return model.status();
@@ -253,13 +262,20 @@ class Runner {
       HmcOptions h = c_.hmc;
       h.samples = c_.options.samples;
       Clock::time_point last = Clock::now();
-      Result<HmcResult> r = LatentHmc(*model, landmarks_, h, [&](int done, int total) {
-        if (done == total || Since(last) > 10.0) {
-          last = Clock::now();
-          Say("    HMC transition " + std::to_string(done) + "/" + std::to_string(total));
-        }
-      });
+      Result<HmcResult> r = LatentHmc(
+          *model, landmarks_, h,
+          [&](int done, int total) {
+            if (done == total || Since(last) > 10.0) {
+              last = Clock::now();
+              Say("    HMC transition " + std::to_string(done) + "/" + std::to_string(total));
+            }
+          },
+          cb_.stop);
       if (!r.ok()) return r.status();
+      if (r->interrupted) {
+        *stopped = true;
+        return MethodMetrics{};
+      }
       char buf[160];
       std::snprintf(buf, sizeof buf, "    HMC: acceptance %.2f, step %.3g, mean energy %.3e",
                     r->acceptance, r->step_size, r->mean_energy);

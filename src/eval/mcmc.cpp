@@ -22,7 +22,8 @@ Status HmcOptions::Validate() const {
 }
 
 Result<HmcResult> LatentHmc(const ShapeVae& model, const std::vector<MatrixX3d>& landmarks,
-                            const HmcOptions& o, const std::function<void(int, int)>& on_progress) {
+                            const HmcOptions& o, const std::function<void(int, int)>& on_progress,
+                            const std::atomic<bool>* stop) {
   GLASS_RETURN_IF_ERROR(o.Validate());
   if (landmarks.empty()) return InvalidArgument("hmc: no landmarks");
   Result<Eigen::MatrixXd> codes = model.Encode(landmarks);
@@ -58,6 +59,10 @@ Result<HmcResult> LatentHmc(const ShapeVae& model, const std::vector<MatrixX3d>&
   int kept = 0, accepted = 0, proposed = 0;
   double eps = o.step_size, energy_sum = 0;
   for (int it = 0; it < planned; ++it) {
+    if (stop && stop->load()) {
+      out.interrupted = true;
+      return out;
+    }
     Eigen::MatrixXd P(C, K);
     for (Eigen::Index i = 0; i < P.size(); ++i) P.data()[i] = normal(rng);
     const Eigen::VectorXd H0 = U + 0.5 * P.rowwise().squaredNorm();

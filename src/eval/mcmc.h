@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -16,11 +17,14 @@
 namespace glass {
 
 struct HmcOptions {
-  int samples = 2000;       // codes kept in total, over all chains
-  int chains = 20;          // run side by side (one batched decode per leapfrog step)
-  int burn_in = 50;         // transitions per chain discarded; the step size adapts during them
-  int thin = 1;             // keep every thin-th transition after burn-in
-  int leapfrog_steps = 10;  // L per transition
+  int samples = 2000;  // codes kept in total, over all chains
+  int chains = 20;     // run side by side (one batched decode per leapfrog step)
+  int burn_in = 20;    // transitions per chain discarded; the step size adapts during them
+  int thin = 1;        // keep every thin-th transition after burn-in
+  // L per transition. Each leapfrog step is one batched decode and energy gradient of every
+  // chain, the whole cost of the sampler (0.3 s for 20 chains of 1000 vertices against 3
+  // landmarks on 2 cores): 3 keeps 2000 samples to minutes.
+  int leapfrog_steps = 3;
   double step_size = 0.01;  // initial ε (latent units), then adapted toward target_accept
   double target_accept = 0.65;
   // The potential U(z) = ½‖z‖² / prior_scale² + E(z) / temperature, E(z) = the smallest
@@ -50,13 +54,16 @@ struct HmcResult {
   double acceptance = 0.0;   // after burn-in, over all chains
   double step_size = 0.0;    // ε after adaptation
   double mean_energy = 0.0;  // mean E(z) of the kept codes
+  bool interrupted = false;  // the stop flag ended sampling early (codes incomplete)
 };
 
 // Chains start at the landmarks' codes (chain c at landmark c mod #landmarks). on_progress (if
-// set) gets (transitions done, transitions planned) per chain after each transition. Errors:
-// bad options, no landmarks or a topology mismatch, a non-finite energy.
+// set) gets (transitions done, transitions planned) per chain after each transition; `stop` (if
+// set) is polled between transitions. Errors: bad options, no landmarks or a topology mismatch,
+// a non-finite energy.
 Result<HmcResult> LatentHmc(const ShapeVae& model, const std::vector<MatrixX3d>& landmarks,
                             const HmcOptions& options = {},
-                            const std::function<void(int, int)>& on_progress = {});
+                            const std::function<void(int, int)>& on_progress = {},
+                            const std::atomic<bool>* stop = nullptr);
 
 }  // namespace glass

@@ -218,7 +218,8 @@ torch::Tensor TorchArapHessian::Energy(const torch::Tensor& X, const torch::Tens
     });
     R = Rc.to(X.device(), X.scalar_type());  // (B·N, 3, 3)
   }
-  const torch::Tensor Re = torch::matmul(R.index_select(0, si), e.unsqueeze(2)).squeeze(2);
+  // R_i e_ij elementwise: a batched matmul of 3×3 matrices costs ~1 µs each on the CPU.
+  const torch::Tensor Re = (R.index_select(0, si) * e.unsqueeze(1)).sum(2);
   const torch::Tensor r = (w * (d - Re).square().sum(1)).reshape({B, -1}).sum(1);
   return batched ? r : r.squeeze(0);
 }
