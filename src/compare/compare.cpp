@@ -106,6 +106,20 @@ Result<Compare> ReadCompare(const std::string& out) {
   return c;
 }
 
+// The metrics of every finished method of the compare in `folder` (those with a metrics.json);
+// an unreadable or malformed file is an error.
+Result<std::map<CompareMethod, MethodMetrics>> FinishedMetrics(const std::string& folder) {
+  std::map<CompareMethod, MethodMetrics> out;
+  for (const auto& [n, m] : CompareMethodNames()) {
+    const std::string file = folder + "/methods/" + n + "/metrics.json";
+    if (!fs::exists(file)) continue;
+    Result<ConfigNode> j = ConfigNode::ReadFile(file);
+    if (!j.ok()) return j.status();
+    GLASS_RETURN_IF_ERROR(out[m].Read(*j));
+  }
+  return out;
+}
+
 // Every VAE's training options: the config's, with this method's energy terms.
 TrainOptions TrainFor(const Compare& c, CompareMethod m) {
   TrainOptions t = c.config.train;
@@ -348,14 +362,11 @@ class Runner {
     if (!tables.ok()) return tables.status();
     GLASS_RETURN_IF_ERROR(WriteFileAtomic(c_.out + "/tables.md", *tables));
     // metrics.csv: raw values and ratios to vanilla.
+    Result<std::map<CompareMethod, MethodMetrics>> finished = FinishedMetrics(c_.out);
+    if (!finished.ok()) return finished.status();
     std::map<CompareMethod, MethodMetrics> got;
-    for (CompareMethod m : methods) {
-      Result<ConfigNode> j = ConfigNode::ReadFile(Dir(m) + "/metrics.json");
-      if (!j.ok()) continue;
-      MethodMetrics mm;
-      GLASS_RETURN_IF_ERROR(mm.Read(*j));
-      got[m] = mm;
-    }
+    for (CompareMethod m : methods)
+      if (finished->count(m)) got[m] = finished->at(m);
     auto values = [](const MethodMetrics& m) {
       return std::vector<double>{
           m.coverage,           m.generation_smoothness,   m.interpolation.smoothness,
@@ -573,18 +584,9 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
   for (const std::string& f : folders) {
     Result<Compare> c = ReadCompare(f);
     if (!c.ok()) return c.status();
-    Split s;
-    s.name = c->options.name;
-    for (const auto& [n, m] : CompareMethodNames()) {
-      const std::string file = f + "/methods/" + n + "/metrics.json";
-      if (!fs::exists(file)) continue;
-      Result<ConfigNode> j = ConfigNode::ReadFile(file);
-      if (!j.ok()) return j.status();
-      MethodMetrics mm;
-      GLASS_RETURN_IF_ERROR(mm.Read(*j));
-      s.metrics[m] = mm;
-    }
-    splits.push_back(s);
+    Result<std::map<CompareMethod, MethodMetrics>> metrics = FinishedMetrics(f);
+    if (!metrics.ok()) return metrics.status();
+    splits.push_back({c->options.name, *metrics});
   }
   using M = CompareMethod;
   // One table: for each split a row of cells, each cell the listed quantities ÷ vanilla's.
