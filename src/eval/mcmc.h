@@ -22,8 +22,8 @@ struct HmcOptions {
   int burn_in = 20;    // transitions per chain discarded; the step size adapts during them
   int thin = 1;        // keep every thin-th transition after burn-in
   // L per transition. Each leapfrog step is one batched decode and energy gradient of every
-  // chain, the whole cost of the sampler (0.3 s for 20 chains of 1000 vertices against 3
-  // landmarks on 2 cores): 3 keeps 2000 samples to minutes.
+  // chain, the whole cost of the sampler (measured ad hoc, not benchmarked: ~0.3 s for 20 chains
+  // of 1000 vertices against 3 landmarks on 2 cores): 3 keeps 2000 samples to minutes.
   int leapfrog_steps = 3;
   double step_size = 0.01;  // initial ε (latent units), then adapted toward target_accept
   double target_accept = 0.65;
