@@ -26,12 +26,13 @@ add_library(glass_core
 )
 target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(glass_core
-  PUBLIC Eigen3::Eigen OpenMP::OpenMP_CXX
+  PUBLIC "-Wl,--push-state,--no-as-needed" ${GLASS_OPENBLAS} "-Wl,--pop-state"
+         Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools)
 
 
 # glass_vae: the LibTorch half: differentiable ARAP Hessian, the VAE, its losses and training.
-add_library(glass_vae vae/arap_hessian_torch.cpp vae/model.cpp vae/losses.cpp vae/trainer.cpp
+add_library(glass_vae vae/adam.cpp vae/arap_hessian_torch.cpp vae/model.cpp vae/losses.cpp vae/trainer.cpp
   vae/shape_vae.cpp)
 target_link_libraries(glass_vae PUBLIC glass_core torch)
 

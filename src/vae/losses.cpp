@@ -33,6 +33,22 @@ torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const t
   return ArapRegPenalty(hessian, vae.Decode(z).detach(), vae.DecoderJacobian(z), penalty, exponent);
 }
 
+torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts) {
+  if (P >= K) return torch::eye(K, opts).expand({M, K, K}).contiguous();
+  const auto [Q, R] = torch::linalg_qr(torch::randn({M, K, P}, opts));
+  // Q · sign(diag R) is Haar-distributed (Mezzadri 2007); plain Q is not.
+  return Q * torch::sign(R.diagonal(0, 1, 2)).unsqueeze(1);
+}
+
+torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                               int64_t probes) {
+  const int64_t M = z.size(0), K = z.size(1), P = std::min(probes, K);
+  const torch::Tensor X = vae.Decode(z).detach();
+  const torch::Tensor JV = vae.DecoderJvp(z, OrthonormalProbes(M, K, P, z.options()));
+  const torch::Tensor quad = (JV * hessian.Apply(X, JV)).sum({1, 2, 3});  // (M)
+  return (quad / hessian.RestNorm(X)).mean() * (static_cast<double>(K) / static_cast<double>(P));
+}
+
 torch::Tensor LimpArapLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                            const torch::Tensor& decoded) {
   const int64_t B = z.size(0);

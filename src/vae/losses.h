@@ -32,6 +32,19 @@ torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tenso
 torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                           EnergyPenalty penalty, double exponent);
 
+// Probe directions for ArapRegProbeLoss: (M, K, P), each code's P columns the first P columns of
+// a Haar-random K×K orthogonal matrix (QR of a Gaussian with the signs of R's diagonal taken out),
+// so E[V Vᵀ] = (P/K) I, and P = K gives V Vᵀ = I exactly. Drawn from torch's generator.
+torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts);
+
+// The probe (Hutchinson) estimate of ARAPReg's trace penalty: for each code z_b (M, K),
+// (K/P) Σ_p (J_b v_p)ᵀ H(D(z_b)) (J_b v_p) / RestNorm(D(z_b)) with v = OrthonormalProbes, averaged
+// over b. Unbiased for ArapRegLoss(kTrace) — E[v vᵀ] = (P/K) I — and equal to it for P = K; its
+// gradient in the weights is unbiased for the exact one too (H and the normaliser constant, as
+// there). Cost: P decoder-JVP columns per code instead of K.
+torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
+                               int64_t probes);
+
 // LIMP-ARAP (the paper's baseline iv, after Cosmo et al. 2020 with the ARAP energy): each code
 // z_a (B, K), B ≥ 2, is paired with another code z_b of the batch (a random cyclic pairing),
 // z_t = (1 − t) z_a + t z_b with t ~ U(0, 1) per pair, and the loss is the mean over pairs of

@@ -29,6 +29,11 @@ class VaeImpl : public torch::nn::Module {
   // instead of K backward passes. With normalize_codes it includes the sphere projection's
   // Jacobian (I − ẑẑᵀ)/‖z‖.
   torch::Tensor DecoderJacobian(const torch::Tensor& z);
+  // J(z) V, the decoder's Jacobian applied to P latent directions per code, for z (B, K) and
+  // V (B, K, P): (B, N, 3, P). The forward pass of the masked linear network (P columns instead
+  // of DecoderJacobian's K: the cost of ARAPReg's probe estimator); with V = I_K it equals
+  // DecoderJacobian(z). Differentiable in the weights and in V.
+  torch::Tensor DecoderJvp(const torch::Tensor& z, const torch::Tensor& V);
 
   const VaeOptions& options() const { return options_; }
 

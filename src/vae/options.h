@@ -70,6 +70,10 @@ struct TrainOptions {
   // Shapes of each batch whose latent Hessian enters ARAPReg (a random subset, seeded); 0 = all.
   // The exact Jacobian costs 3N·K·width multiply-adds per shape: the dominant cost (README).
   int energy_samples = 4;
+  // Latent directions per shape with which ARAPReg's trace is estimated (ArapRegProbeLoss: P
+  // decoder-JVP columns instead of the Jacobian's K, unbiased); 0 = the exact Jacobian
+  // (ArapRegLoss). Only for energy_penalty trace.
+  int energy_probes = 0;
   // ARAPReg on every energy_every-th step only (1 = every step): the other speed knob (README).
   int energy_every = 1;
   // Early stopping: stop when the epoch's reconstruction loss has not improved by a factor
@@ -96,6 +100,7 @@ struct TrainOptions {
            "trace = sum of eigenvalues; power = sum of eigenvalues^p");
     v.Field("energy_exponent", energy_exponent, "p of the power penalty");
     v.Field("energy_samples", energy_samples, "shapes per batch in ARAPReg (0 = all)");
+    v.Field("energy_probes", energy_probes, "probe directions per shape in ARAPReg (0 = exact)");
     v.Field("energy_every", energy_every, "ARAPReg on every n-th step");
     v.Field("patience", patience, "early stopping patience in epochs (0 = off)");
     v.Field("min_improvement", min_improvement, "relative reconstruction improvement");

@@ -27,6 +27,11 @@ Status TrainOptions::Validate() const {
     return InvalidArgument("train.limp_weight must be >= 0");
   if (!(energy_exponent > 0)) return InvalidArgument("train.energy_exponent must be > 0");
   if (energy_samples < 0) return InvalidArgument("train.energy_samples must be >= 0");
+  if (energy_probes < 0) return InvalidArgument("train.energy_probes must be >= 0");
+  if (energy_probes > 0 && energy_penalty != EnergyPenalty::kTrace)
+    return InvalidArgument(
+        "train.energy_probes estimates the trace penalty only: use energy_penalty trace or "
+        "energy_probes 0");
   if (energy_every < 1) return InvalidArgument("train.energy_every must be >= 1");
   if (patience < 0) return InvalidArgument("train.patience must be >= 0");
   if (!(min_improvement >= 0 && min_improvement < 1))
@@ -99,7 +104,7 @@ VaeStepper::VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options,
     : vae_(vae),
       o_(options),
       hessian_(F, static_cast<int>(vae->options().num_vertices), weights, kTrainingDamping),
-      adam_(vae->parameters(), torch::optim::AdamOptions(options.learning_rate)) {}
+      adam_(vae->parameters(), AdamOptions{options.learning_rate}) {}
 
 StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   const int64_t B = x.size(0);
@@ -124,7 +129,9 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
       pick.resize(o_.energy_samples);
       zs = z.index_select(0, torch::tensor(pick, torch::kInt64).to(x.device()));
     }
-    energy = ArapRegLoss(*vae_, hessian_, zs, o_.energy_penalty, o_.energy_exponent);
+    energy = o_.energy_probes > 0
+                 ? ArapRegProbeLoss(*vae_, hessian_, zs, o_.energy_probes)
+                 : ArapRegLoss(*vae_, hessian_, zs, o_.energy_penalty, o_.energy_exponent);
     total = total + o_.sigma * energy;
   }
   torch::Tensor limp = torch::zeros({}, rec.options());
@@ -142,11 +149,11 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   for (const auto& [v, name] : terms)
     if (!std::isfinite(v)) {
       l.non_finite = name;
+      adam_.ZeroGrad();
       return l;
     }
-  adam_.zero_grad();
   total.backward();
-  adam_.step();
+  adam_.Step();
   return l;
 }
 

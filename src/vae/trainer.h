@@ -12,6 +12,7 @@
 
 #include "common/mesh.h"
 #include "common/status.h"
+#include "vae/adam.h"
 #include "vae/arap_hessian_torch.h"
 #include "vae/model.h"
 #include "vae/options.h"
@@ -48,7 +49,7 @@ class VaeStepper {
   Vae vae_;
   TrainOptions o_;
   TorchArapHessian hessian_;
-  torch::optim::Adam adam_;
+  FusedAdam adam_;
   int64_t step_ = 0;
 };
 
