@@ -16,6 +16,7 @@
 #include <random>
 
 #include "augment/explore.h"
+#include "bench_data.h"
 #include "io/dataset.h"
 #include "io/normalization.h"
 #include "resolution/decimate.h"
@@ -50,18 +51,10 @@ const Fixture* Get(int which) {
     f->poses = set.poses;
     f->name = "tentacle";
   } else {
-    const std::string dir = GLASS_SOURCE_DIR "/../shared/data/horse-poses";
-    if (!std::filesystem::exists(dir)) return nullptr;
-    std::vector<std::string> files;
-    for (int i = 1; i <= 5; ++i) files.push_back(dir + "/" + std::to_string(i) + ".obj");
-    Result<Dataset> d = LoadDatasetFiles(files);
-    if (!d.ok()) return nullptr;
-    DecimationOptions o;
-    o.target_vertices = 1000;
-    Result<Decimation> dec = DecimateKeepingVertices(d->mesh(0), o);
-    if (!dec.ok()) return nullptr;
-    f->F = dec->low.F;
-    for (const MatrixX3d& P : d->poses) f->poses.push_back(RestrictToSubset(P, dec->to_original));
+    std::optional<BenchPoses> h = HorsePoses(5, 1000);
+    if (!h) return nullptr;
+    f->F = h->F;
+    f->poses = h->poses;
     f->name = "horse";
   }
   const int n = static_cast<int>(f->poses[0].rows());

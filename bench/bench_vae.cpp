@@ -1,18 +1,24 @@
-// VAE benchmarks (issue 4): one Adam step and one epoch at N ≈ 1000 and ≈ 7000 vertices, K = 32,
-// batch 16, with and without ARAPReg, for both architectures; the latent Hessian per shape; and
-// the parts of an ARAPReg step (decoder Jacobian, Hessian product, backward).
+// VAE benchmarks (issues 4 and 13). The headline rows measure training as `glass train` runs it:
+// real poses (horse-poses 1–10 decimated to 1000 vertices, 1000 seeded blends of pose pairs,
+// normalised as ShapeVae does), TrainOptions' defaults, batch 16, K = 32, float, one Adam step
+// per iteration over a shuffled epoch order; ARAPReg exact or estimated by probes. Then the
+// whole CLI path for one epoch (ShapeVae::Train), the parts of an ARAPReg step, the latent
+// energy of Deep-MCMC, and the cube-sphere rows at N ≈ 1000 / 7000 of issue 4.
 //
-//   build/bench/bench_vae --benchmark_filter=Step
+//   build/bench/bench_vae --benchmark_filter=TrainStepReal
 //
-// Shapes are cube-spheres (1016 / 6938 vertices) under seeded random affine maps; setup (model,
-// data, optimiser) is outside the timed loops.
+// Setup (model, data, optimiser) is outside the timed loops; thread counts are arguments.
 #include <benchmark/benchmark.h>
 
+#include <optional>
 #include <random>
 
+#include "bench_data.h"
+#include "io/normalization.h"
 #include "shapes/primitives.h"
 #include "vae/losses.h"
 #include "vae/model.h"
+#include "vae/shape_vae.h"
 #include "vae/trainer.h"
 
 namespace glass {
@@ -36,6 +42,188 @@ Setup MakeSetup(int64_t n, int count) {
   s.shapes = (0.3 * torch::matmul(V.unsqueeze(0), A)).to(torch::kFloat);
   return s;
 }
+
+// The real-pose training set: 1000 blends (1 − t) P_a + t P_b of horse poses a ≠ b, t ~ U(0, 1),
+// in data units (for ShapeVae::Train) and normalised as a float tensor (for the stepper).
+struct RealSet {
+  MatrixX3i F;
+  std::vector<MatrixX3d> poses;
+  Normalization normalization;
+  torch::Tensor shapes;  // (1000, N, 3) float, normalised
+};
+
+const RealSet* GetRealSet() {
+  static std::optional<RealSet> cache;
+  static bool tried = false;
+  if (tried) return cache ? &*cache : nullptr;
+  tried = true;
+  std::optional<BenchPoses> h = HorsePoses(10, 1000);
+  if (!h) return nullptr;
+  RealSet r;
+  r.F = h->F;
+  std::mt19937 rng(3);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(h->poses.size()) - 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  for (int i = 0; i < 1000; ++i) {
+    const int a = pick(rng);
+    int b = pick(rng);
+    while (b == a) b = pick(rng);
+    const double t = u(rng);
+    r.poses.push_back((1 - t) * h->poses[a] + t * h->poses[b]);
+  }
+  r.normalization = *FitBoundingBox(r.poses);
+  const int64_t n = r.poses[0].rows();
+  torch::Tensor t = torch::empty({1000, n, 3}, torch::kDouble);
+  for (int i = 0; i < 1000; ++i) {
+    const MatrixX3d P = r.normalization.Apply(r.poses[i]);
+    std::memcpy(t[i].data_ptr<double>(), P.data(), sizeof(double) * n * 3);
+  }
+  r.shapes = t.to(torch::kFloat);
+  cache = std::move(r);
+  return &*cache;
+}
+
+#define REAL_SET_OR_SKIP(r)                                           \
+  const RealSet* r = GetRealSet();                                    \
+  if (!r) {                                                           \
+    state.SkipWithError("../shared/data/horse-poses is not present"); \
+    return;                                                           \
+  }
+
+// ARAPReg variants of the real-pose rows.
+enum Mode { kPlain = 0, kExact4 = 1, kExact16 = 2, kProbes = 3 };
+
+TrainOptions ModeOptions(int mode, int probes) {
+  TrainOptions t;  // the CLI's defaults
+  if (mode == kPlain) t.sigma = 0;
+  if (mode == kExact4) {
+    t.energy_probes = 0;
+    t.energy_samples = 4;
+  }
+  if (mode == kExact16) {
+    t.energy_probes = 0;
+    t.energy_samples = 0;
+  }
+  if (mode == kProbes) {
+    t.energy_probes = probes;
+    t.energy_samples = 0;
+  }
+  return t;
+}
+
+std::string ModeLabel(int mode, int probes) {
+  switch (mode) {
+    case kPlain: return "no ARAPReg";
+    case kExact4: return "ARAPReg exact, 4 of 16 shapes";
+    case kExact16: return "ARAPReg exact, 16 shapes";
+    default: return "ARAPReg " + std::to_string(probes) + " probe(s), 16 shapes";
+  }
+}
+
+// Args: mode, probes, threads. One Adam step (batch 16) per iteration, batches in a shuffled
+// epoch order as TrainVae draws them.
+void BM_TrainStepReal(benchmark::State& state) {
+  REAL_SET_OR_SKIP(r);
+  const int mode = static_cast<int>(state.range(0)), probes = static_cast<int>(state.range(1));
+  SetTorchThreads(static_cast<int>(state.range(2)), static_cast<int>(state.range(3)));
+  const TrainOptions t = ModeOptions(mode, probes);
+  torch::manual_seed(1);
+  VaeOptions vo;
+  vo.num_vertices = r->shapes.size(1);
+  Vae vae(vo);
+  vae->train();
+  VaeStepper stepper(vae, r->F, t, WeightType::kCotangentClamped);
+  std::mt19937 rng(1);
+  std::vector<int64_t> order(1000);
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  size_t at = 0;
+  auto batch = [&] {
+    if (at + 16 > order.size()) at = 0;
+    const torch::Tensor idx =
+        torch::tensor(std::vector<int64_t>(order.begin() + at, order.begin() + at + 16));
+    at += 16;
+    return r->shapes.index_select(0, idx);
+  };
+  for (int i = 0; i < 3; ++i) stepper.Step(batch(), &rng);  // Adam state, allocator warm-up
+  for (auto _ : state) {
+    state.PauseTiming();
+    const torch::Tensor x = batch();
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(stepper.Step(x, &rng).total);
+  }
+  state.SetLabel("horse N=" + std::to_string(vo.num_vertices) + ", " + ModeLabel(mode, probes) +
+                 ", " + std::to_string(state.range(2)) + " thread(s)");
+}
+BENCHMARK(BM_TrainStepReal)
+    ->ArgsProduct({{kPlain, kExact4, kExact16}, {0}, {1, 2}, {1, 2}})
+    ->ArgsProduct({{kProbes}, {1, 2, 4}, {1, 2}, {1, 2}})
+    ->Unit(benchmark::kMillisecond);
+
+// Where an ARAPReg step's time goes, on a real batch of 16 (untrained model, 1 thread). Args:
+// part, probes.
+void BM_ArapRegPartsReal(benchmark::State& state) {
+  REAL_SET_OR_SKIP(r);
+  SetTorchThreads(1, 1);
+  const int part = static_cast<int>(state.range(0));
+  const int64_t P = state.range(1);
+  torch::manual_seed(1);
+  VaeOptions vo;
+  vo.num_vertices = r->shapes.size(1);
+  Vae vae(vo);
+  const TorchArapHessian h(r->F, static_cast<int>(vo.num_vertices), WeightType::kCotangentClamped,
+                           1e-6);
+  const torch::Tensor x = r->shapes.narrow(0, 0, 16);
+  const torch::Tensor z = vae->Encode(x).mean.detach();
+  const torch::Tensor X = vae->Decode(z).detach();
+  const torch::Tensor V = OrthonormalProbes(16, 32, P, z.options());
+  const torch::Tensor JV = vae->DecoderJvp(z, V).detach();
+  for (auto _ : state) {
+    if (part == 4) {
+      vae->zero_grad();
+      ArapRegProbeLoss(*vae, h, z, P).backward();
+      continue;
+    }
+    torch::NoGradGuard g;
+    if (part == 0) benchmark::DoNotOptimize(vae->Decode(z));
+    if (part == 1) benchmark::DoNotOptimize(OrthonormalProbes(16, 32, P, z.options()));
+    if (part == 2) benchmark::DoNotOptimize(vae->DecoderJvp(z, V));
+    if (part == 3) benchmark::DoNotOptimize(h.ApplyConstantPose(X, JV));
+  }
+  static const char* kParts[] = {"decode", "probes", "decoder JVP", "H·(JV) incl. pose terms",
+                                 "probe loss forward + backward"};
+  state.SetLabel(std::string(kParts[part]) + ", 16 shapes, " + std::to_string(P) +
+                 " probe(s), 1 thread");
+}
+BENCHMARK(BM_ArapRegPartsReal)
+    ->ArgsProduct({{0, 1, 2, 3, 4}, {1, 4}})
+    ->Unit(benchmark::kMillisecond);
+
+// The whole CLI path: ShapeVae::Create + Train for one epoch on the 1000 shapes (63 steps),
+// fixed costs included. Args: mode, probes, threads. Counter step_ms = epoch / 63.
+void BM_TrainEpochReal(benchmark::State& state) {
+  REAL_SET_OR_SKIP(r);
+  const int mode = static_cast<int>(state.range(0)), probes = static_cast<int>(state.range(1));
+  TrainOptions t = ModeOptions(mode, probes);
+  t.epochs = 1;
+  t.threads = static_cast<int>(state.range(2));
+  for (auto _ : state) {
+    state.PauseTiming();
+    ShapeVae vae = *ShapeVae::Create(VaeOptions{}, r->F, static_cast<int>(r->poses[0].rows()),
+                                     r->normalization, 1);
+    state.ResumeTiming();
+    benchmark::DoNotOptimize(vae.Train(r->poses, t).ok());
+  }
+  state.counters["step_ms"] = benchmark::Counter(
+      1000.0 / 63.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  state.SetLabel("horse N=1000, " + ModeLabel(mode, probes) + ", " +
+                 std::to_string(state.range(2)) + " thread(s)");
+}
+BENCHMARK(BM_TrainEpochReal)
+    ->ArgsProduct({{kPlain, kExact4}, {0}, {1, 2}})
+    ->ArgsProduct({{kProbes}, {1}, {1, 2}})
+    ->Iterations(2)
+    ->Unit(benchmark::kMillisecond);
 
 VaeOptions Options(const Setup& s, bool point_mlp) {
   VaeOptions o;

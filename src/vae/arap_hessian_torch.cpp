@@ -39,6 +39,7 @@ TorchArapHessian::TorchArapHessian(const MatrixX3i& F, int num_vertices, WeightT
   for (size_t k = 0; k < si.size(); ++k)
     rev[k] = Slot(t, static_cast<int>(sj[k]), static_cast<int>(si[k]));
   slot_reverse_ = Long(rev);
+  ring_offsets_ = Long(std::vector<int64_t>(t.ring_offsets.begin(), t.ring_offsets.end()));
   std::vector<int64_t> ca, cb, cd, s1, s2;
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int c = 0; c < 3; ++c) {
@@ -173,6 +174,242 @@ torch::Tensor TorchArapHessian::Apply(const torch::Tensor& X, const torch::Tenso
       Cross(g, Z) -
       torch::zeros_like(V).index_add(0, si, Cross(q.index_select(0, rev), Z.index_select(0, sj)));
   return (2.0 * (LU - BZ)).reshape(U.sizes());
+}
+
+namespace {
+
+// Per-pose quantities of H(X) = 2 (L − B C⁻¹ Bᵀ) (see Apply), for B stacked poses of n vertices:
+// per slot k (i → j) s_k = w_ij + w_ji and q_k = w_ij e_ij, q of the reverse slot, and per vertex
+// g_i = Σ q, deg_i = Σ s and C_i⁻¹ (row-major 3×3).
+struct PoseTerms {
+  torch::Tensor s, q, q_rev;  // (B·S), (B·S, 3), (B·S, 3)
+  torch::Tensor g, deg, cinv;  // (B·n, 3), (B·n), (B·n, 9)
+};
+
+// The mesh's index tables as raw pointers (TorchArapHessian's members) for the fused kernels.
+struct Topology {
+  const int64_t *offsets, *slot_j, *slot_rev;
+  const int64_t *corner_a, *corner_b, *corner_d, *corner_s1, *corner_s2;
+  int64_t corners, n, S;
+  WeightType weights;
+  double damping;
+};
+
+// PoseTerms of B poses X (B, n, 3): the slot weights exactly as SlotWeights computes them, then
+// s, q, g, deg and C⁻¹ (C damped as in Apply), one pose per task.
+template <class T>
+void ComputePoseTerms(const Topology& tp, const T* X, int64_t B, PoseTerms* t) {
+  T* s = t->s.data_ptr<T>();
+  T* q = t->q.data_ptr<T>();
+  T* qr = t->q_rev.data_ptr<T>();
+  T* g = t->g.data_ptr<T>();
+  T* deg = t->deg.data_ptr<T>();
+  T* ci = t->cinv.data_ptr<T>();
+  const int64_t n = tp.n, S = tp.S;
+  at::parallel_for(0, B, 1, [&](int64_t begin, int64_t end) {
+    std::vector<T> w(S);
+    for (int64_t b = begin; b < end; ++b) {
+      const T* P = X + b * n * 3;
+      if (tp.weights == WeightType::kUniform) {
+        std::fill(w.begin(), w.end(), T(1));
+      } else {
+        std::fill(w.begin(), w.end(), T(0));
+        for (int64_t c = 0; c < tp.corners; ++c) {
+          const T* pa = P + 3 * tp.corner_a[c];
+          const T* pb = P + 3 * tp.corner_b[c];
+          const T* pd = P + 3 * tp.corner_d[c];
+          const T eb[3] = {pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]};
+          const T ed[3] = {pd[0] - pa[0], pd[1] - pa[1], pd[2] - pa[2]};
+          const T cx = eb[1] * ed[2] - eb[2] * ed[1], cy = eb[2] * ed[0] - eb[0] * ed[2],
+                  cz = eb[0] * ed[1] - eb[1] * ed[0];
+          const T cross = std::sqrt(cx * cx + cy * cy + cz * cz);
+          const T dot = eb[0] * ed[0] + eb[1] * ed[1] + eb[2] * ed[2];
+          if (tp.weights == WeightType::kMeanValue) {
+            const T lb = std::sqrt(eb[0] * eb[0] + eb[1] * eb[1] + eb[2] * eb[2]);
+            const T ld = std::sqrt(ed[0] * ed[0] + ed[1] * ed[1] + ed[2] * ed[2]);
+            const T tan_half = cross / (lb * ld + dot);
+            w[tp.corner_s1[c]] += tan_half / lb;
+            w[tp.corner_s2[c]] += tan_half / ld;
+          } else {
+            const T half_cot = T(0.5) * dot / cross;
+            w[tp.corner_s1[c]] += half_cot;
+            w[tp.corner_s2[c]] += half_cot;
+          }
+        }
+        if (tp.weights == WeightType::kCotangentClamped)
+          for (T& x : w) x = std::max(x, T(0));
+      }
+      for (int64_t i = 0; i < n; ++i) {
+        const T* pi = P + 3 * i;
+        T gi[3] = {0, 0, 0}, di = 0, C[6] = {0, 0, 0, 0, 0, 0};  // xx yy zz xy xz yz
+        for (int64_t k = tp.offsets[i]; k < tp.offsets[i + 1]; ++k) {
+          const T* pj = P + 3 * tp.slot_j[k];
+          const T e[3] = {pi[0] - pj[0], pi[1] - pj[1], pi[2] - pj[2]};
+          const T wk = w[k], sk = wk + w[tp.slot_rev[k]];
+          const int64_t ks = b * S + k;
+          s[ks] = sk;
+          di += sk;
+          for (int c = 0; c < 3; ++c) {
+            q[3 * ks + c] = wk * e[c];
+            gi[c] += wk * e[c];
+          }
+          const T sq = e[0] * e[0] + e[1] * e[1] + e[2] * e[2];
+          C[0] += wk * (sq - e[0] * e[0]);
+          C[1] += wk * (sq - e[1] * e[1]);
+          C[2] += wk * (sq - e[2] * e[2]);
+          C[3] -= wk * e[0] * e[1];
+          C[4] -= wk * e[0] * e[2];
+          C[5] -= wk * e[1] * e[2];
+        }
+        const int64_t v = b * n + i;
+        deg[v] = di;
+        for (int c = 0; c < 3; ++c) g[3 * v + c] = gi[c];
+        if (tp.damping > 0) {
+          const T add = static_cast<T>(tp.damping) * ((C[0] + C[1] + C[2]) / T(3) + T(1e-30));
+          C[0] += add;
+          C[1] += add;
+          C[2] += add;
+        }
+        // C⁻¹ by the adjugate, as Apply.
+        const T a = C[0], bb = C[1], c = C[2], d = C[3], f = C[4], h = C[5];
+        const T A00 = bb * c - h * h, A01 = f * h - d * c, A02 = d * h - f * bb;
+        const T A11 = a * c - f * f, A12 = d * f - a * h, A22 = a * bb - d * d;
+        const T inv_det = T(1) / (a * A00 + d * A01 + f * A02);
+        const T out[9] = {A00, A01, A02, A01, A11, A12, A02, A12, A22};
+        for (int r = 0; r < 9; ++r) ci[9 * v + r] = out[r] * inv_det;
+      }
+      for (int64_t k = 0; k < S; ++k)
+        for (int c = 0; c < 3; ++c) qr[3 * (b * S + k) + c] = q[3 * (b * S + tp.slot_rev[k]) + c];
+    }
+  });
+}
+
+template <class T>
+void FusedProduct(const PoseTerms& t, const int64_t* offsets, const int64_t* slot_j, int64_t B,
+                  int64_t n, int64_t S, int64_t P, const T* U, T* out) {
+  const T* s = t.s.data_ptr<T>();
+  const T* q = t.q.data_ptr<T>();
+  const T* qr = t.q_rev.data_ptr<T>();
+  const T* g = t.g.data_ptr<T>();
+  const T* deg = t.deg.data_ptr<T>();
+  const T* ci = t.cinv.data_ptr<T>();
+  std::vector<T> Z(static_cast<size_t>(B * n * 3 * P));
+  // a × b for b the 3×P block at `b` (rows = components), accumulated with sign `sign` into acc.
+  auto cross_acc = [P](const T* a, const T* b, T sign, T* acc) {
+    for (int64_t p = 0; p < P; ++p) {
+      const T b0 = b[p], b1 = b[P + p], b2 = b[2 * P + p];
+      acc[p] += sign * (a[1] * b2 - a[2] * b1);
+      acc[P + p] += sign * (a[2] * b0 - a[0] * b2);
+      acc[2 * P + p] += sign * (a[0] * b1 - a[1] * b0);
+    }
+  };
+  const int64_t block = 3 * P;
+  // Pass 1: out_i = (L U)_i and Z_i = C_i⁻¹ (Bᵀ U)_i with (Bᵀ U)_i = Σ_j q_ij × U_j − g_i × U_i.
+  at::parallel_for(0, B * n, 64, [&](int64_t begin, int64_t end) {
+    std::vector<T> bt(block);
+    for (int64_t v = begin; v < end; ++v) {
+      const int64_t b = v / n, i = v % n;
+      const T* Ui = U + v * block;
+      T* Li = out + v * block;
+      for (int64_t c = 0; c < block; ++c) Li[c] = deg[v] * Ui[c];
+      std::fill(bt.begin(), bt.end(), T(0));
+      cross_acc(g + 3 * v, Ui, T(-1), bt.data());
+      for (int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+        const int64_t ks = b * S + k;
+        const T* Uj = U + (b * n + slot_j[k]) * block;
+        for (int64_t c = 0; c < block; ++c) Li[c] -= s[ks] * Uj[c];
+        cross_acc(q + 3 * ks, Uj, T(1), bt.data());
+      }
+      const T* C = ci + 9 * v;
+      T* Zi = Z.data() + v * block;
+      for (int r = 0; r < 3; ++r)
+        for (int64_t p = 0; p < P; ++p)
+          Zi[r * P + p] = C[3 * r] * bt[p] + C[3 * r + 1] * bt[P + p] + C[3 * r + 2] * bt[2 * P + p];
+    }
+  });
+  // Pass 2: out_i = 2 (out_i − (B Z)_i) with (B Z)_i = g_i × Z_i − Σ_j q_ji × Z_j.
+  at::parallel_for(0, B * n, 64, [&](int64_t begin, int64_t end) {
+    std::vector<T> bz(block);
+    for (int64_t v = begin; v < end; ++v) {
+      const int64_t b = v / n, i = v % n;
+      std::fill(bz.begin(), bz.end(), T(0));
+      cross_acc(g + 3 * v, Z.data() + v * block, T(1), bz.data());
+      for (int64_t k = offsets[i]; k < offsets[i + 1]; ++k) {
+        const int64_t ks = b * S + k;
+        cross_acc(qr + 3 * ks, Z.data() + (b * n + slot_j[k]) * block, T(-1), bz.data());
+      }
+      T* o = out + v * block;
+      for (int64_t c = 0; c < block; ++c) o[c] = T(2) * (o[c] - bz[c]);
+    }
+  });
+}
+
+class ConstantPoseProduct : public torch::autograd::Function<ConstantPoseProduct> {
+ public:
+  // U (B, n, 3, P) contiguous; the other tensors are PoseTerms and the topology, all constant.
+  static torch::Tensor forward(torch::autograd::AutogradContext* ctx, const torch::Tensor& U,
+                               const torch::Tensor& s, const torch::Tensor& q,
+                               const torch::Tensor& q_rev, const torch::Tensor& g,
+                               const torch::Tensor& deg, const torch::Tensor& cinv,
+                               const torch::Tensor& offsets, const torch::Tensor& slot_j) {
+    ctx->save_for_backward({s, q, q_rev, g, deg, cinv, offsets, slot_j});
+    return Run(U, {s, q, q_rev, g, deg, cinv}, offsets, slot_j);
+  }
+  static torch::autograd::variable_list backward(torch::autograd::AutogradContext* ctx,
+                                                 torch::autograd::variable_list grad) {
+    const auto v = ctx->get_saved_variables();
+    // H is symmetric: the vector-Jacobian product of U ↦ H U is H applied to the gradient.
+    torch::autograd::variable_list out(9);
+    out[0] = Run(grad[0].contiguous(), {v[0], v[1], v[2], v[3], v[4], v[5]}, v[6], v[7]);
+    return out;
+  }
+  static torch::Tensor Run(const torch::Tensor& U, const PoseTerms& t,
+                           const torch::Tensor& offsets, const torch::Tensor& slot_j) {
+    const int64_t B = U.size(0), n = U.size(1), P = U.size(3), S = slot_j.size(0);
+    torch::Tensor out = torch::empty_like(U);
+    if (U.scalar_type() == torch::kFloat)
+      FusedProduct<float>(t, offsets.data_ptr<int64_t>(), slot_j.data_ptr<int64_t>(), B, n, S, P,
+                          U.data_ptr<float>(), out.data_ptr<float>());
+    else
+      FusedProduct<double>(t, offsets.data_ptr<int64_t>(), slot_j.data_ptr<int64_t>(), B, n, S, P,
+                           U.data_ptr<double>(), out.data_ptr<double>());
+    return out;
+  }
+};
+
+}  // namespace
+
+torch::Tensor TorchArapHessian::ApplyConstantPose(const torch::Tensor& X_in,
+                                                  const torch::Tensor& U_in) const {
+  const torch::Tensor X = X_in.detach();
+  const auto type = U_in.scalar_type();
+  if (!X.device().is_cpu() || (type != torch::kFloat && type != torch::kDouble) ||
+      X.scalar_type() != type)
+    return Apply(X, U_in);
+  const bool batched = X.dim() == 3;
+  const int64_t B = batched ? X.size(0) : 1, n = num_vertices_, K = U_in.size(-1);
+  const int64_t S = slot_i_.size(0);
+  const torch::Tensor Xc = X.reshape({B, n, 3}).contiguous();
+  PoseTerms t;
+  t.s = torch::empty({B * S}, X.options());
+  t.q = torch::empty({B * S, 3}, X.options());
+  t.q_rev = torch::empty({B * S, 3}, X.options());
+  t.g = torch::empty({B * n, 3}, X.options());
+  t.deg = torch::empty({B * n}, X.options());
+  t.cinv = torch::empty({B * n, 9}, X.options());
+  const Topology topo{ring_offsets_.data_ptr<int64_t>(), slot_j_.data_ptr<int64_t>(),
+                      slot_reverse_.data_ptr<int64_t>(), corner_a_.data_ptr<int64_t>(),
+                      corner_b_.data_ptr<int64_t>(), corner_d_.data_ptr<int64_t>(),
+                      corner_slot1_.data_ptr<int64_t>(), corner_slot2_.data_ptr<int64_t>(),
+                      corner_a_.size(0), n, S, weights_, damping_};
+  if (type == torch::kFloat)
+    ComputePoseTerms<float>(topo, Xc.data_ptr<float>(), B, &t);
+  else
+    ComputePoseTerms<double>(topo, Xc.data_ptr<double>(), B, &t);
+  const torch::Tensor U = U_in.reshape({B, n, 3, K}).contiguous();
+  const torch::Tensor HU = ConstantPoseProduct::apply(U, t.s, t.q, t.q_rev, t.g, t.deg, t.cinv,
+                                                      ring_offsets_, slot_j_);
+  return HU.reshape(U_in.sizes());
 }
 
 torch::Tensor TorchArapHessian::RestNorm(const torch::Tensor& X) const {

@@ -32,6 +32,13 @@ class TorchArapHessian {
   // H(X) U for U (N, 3, K): (N, 3, K).
   torch::Tensor Apply(const torch::Tensor& X, const torch::Tensor& U) const;
 
+  // H(X) U as Apply, with X held constant (no gradient to X; U keeps its gradient) and computed by
+  // two fused passes over the one-rings instead of ~40 tensor ops: ARAPReg's product during
+  // training, where the rest pose is a constant (vae/losses.h). H is symmetric, so the backward
+  // of U ↦ H U is the same product on the incoming gradient. CPU float/double; other devices fall
+  // back to Apply on a detached X.
+  torch::Tensor ApplyConstantPose(const torch::Tensor& X, const torch::Tensor& U) const;
+
   // The latent Hessian H̄ = Jᵀ H(X) J for J (N, 3, K): (K, K), symmetric PSD up to round-off.
   torch::Tensor LatentHessian(const torch::Tensor& X, const torch::Tensor& J) const;
 
@@ -54,6 +61,7 @@ class TorchArapHessian {
   double damping_;
   torch::Tensor slot_i_, slot_j_;  // (S) int64: slot k is the directed edge i → j
   torch::Tensor slot_reverse_;     // (S) int64: the slot of j → i
+  torch::Tensor ring_offsets_;     // (N + 1) int64: vertex i's slots are [offsets[i], offsets[i+1])
   // Per face corner c of face f (opposite edge (b, d)): the slots b→d and d→b it weighs
   // (cotangent), or a→b and a→d (mean value); -1 where absent.
   torch::Tensor corner_a_, corner_b_, corner_d_;  // (3#F) vertex ids

@@ -19,7 +19,7 @@ torch::Tensor ArapRegPenalty(const TorchArapHessian& hessian, const torch::Tenso
   const torch::Tensor norm = hessian.RestNorm(X);  // (M)
   if (penalty == EnergyPenalty::kTrace) {
     // tr(Jᵀ H J) = Σ_k J_k · (H J)_k: no K×K product or eigendecomposition needed.
-    const torch::Tensor tr = (J * hessian.Apply(X, J)).sum({1, 2, 3});
+    const torch::Tensor tr = (J * hessian.ApplyConstantPose(X, J)).sum({1, 2, 3});
     return (tr / norm).mean();
   }
   const torch::Tensor Hbar = hessian.LatentHessian(X, J) / norm.view({-1, 1, 1});
@@ -40,13 +40,18 @@ torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::Te
   return Q * torch::sign(R.diagonal(0, 1, 2)).unsqueeze(1);
 }
 
+torch::Tensor ArapRegProbePenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
+                                  const torch::Tensor& JV, double scale) {
+  const torch::Tensor quad = (JV * hessian.ApplyConstantPose(X, JV)).sum({1, 2, 3});  // (M)
+  return (quad / hessian.RestNorm(X.detach())).mean() * scale;
+}
+
 torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                                int64_t probes) {
   const int64_t M = z.size(0), K = z.size(1), P = std::min(probes, K);
-  const torch::Tensor X = vae.Decode(z).detach();
-  const torch::Tensor JV = vae.DecoderJvp(z, OrthonormalProbes(M, K, P, z.options()));
-  const torch::Tensor quad = (JV * hessian.Apply(X, JV)).sum({1, 2, 3});  // (M)
-  return (quad / hessian.RestNorm(X)).mean() * (static_cast<double>(K) / static_cast<double>(P));
+  const auto [X, JV] = vae.DecodeWithJvp(z, OrthonormalProbes(M, K, P, z.options()));
+  return ArapRegProbePenalty(hessian, X.detach(), JV,
+                             static_cast<double>(K) / static_cast<double>(P));
 }
 
 torch::Tensor LimpArapLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,

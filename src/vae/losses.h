@@ -42,6 +42,11 @@ torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::Te
 // over b. Unbiased for ArapRegLoss(kTrace) — E[v vᵀ] = (P/K) I — and equal to it for P = K; its
 // gradient in the weights is unbiased for the exact one too (H and the normaliser constant, as
 // there). Cost: P decoder-JVP columns per code instead of K.
+// The same estimate from given rest poses X (M, N, 3) (constant) and JV (M, N, 3, P):
+// (K/P)-scaled mean over b of Σ_p (J v_p)ᵀ H (J v_p) / RestNorm, with `scale` = K/P.
+torch::Tensor ArapRegProbePenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
+                                  const torch::Tensor& JV, double scale);
+
 torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                                int64_t probes);
 

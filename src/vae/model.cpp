@@ -123,4 +123,34 @@ torch::Tensor VaeImpl::DecoderJvp(const torch::Tensor& z, const torch::Tensor& V
   return U.transpose(1, 2).reshape({B, options_.num_vertices, 3, P});
 }
 
+std::pair<torch::Tensor, torch::Tensor> VaeImpl::DecodeWithJvp(const torch::Tensor& z,
+                                                               const torch::Tensor& V,
+                                                               const torch::Tensor& rows) {
+  const int64_t B = z.size(0), M = V.size(0), P = V.size(2);
+  auto pick = [&](const torch::Tensor& t) { return rows.defined() ? t.index_select(0, rows) : t; };
+  torch::Tensor h = z;
+  torch::Tensor U = V.transpose(1, 2);  // (M, P, K)
+  if (options_.normalize_codes) {
+    const torch::Tensor r = z.norm(2, 1, true);
+    h = z / r;
+    const torch::Tensor hm = pick(h), rm = pick(r);
+    U = (U - torch::matmul(U, hm.unsqueeze(2)) * hm.unsqueeze(1)) / rm.unsqueeze(2);
+  }
+  for (size_t l = 0; l < decoder_.size(); ++l) {
+    const torch::Tensor& W = decoder_[l]->weight;
+    const torch::Tensor both =
+        torch::matmul(torch::cat({h, U.reshape({M * P, -1})}, 0), W.t());  // (B + M·P, out)
+    const torch::Tensor a = both.narrow(0, 0, B) + decoder_[l]->bias;
+    U = both.narrow(0, B, M * P).reshape({M, P, -1});
+    if (l + 1 < decoder_.size()) {
+      U = U * pick(a > 0).to(z.scalar_type()).unsqueeze(1);
+      h = torch::relu(a);
+    } else {
+      h = a;
+    }
+  }
+  return {h.reshape({B, options_.num_vertices, 3}),
+          U.transpose(1, 2).reshape({M, options_.num_vertices, 3, P})};
+}
+
 }  // namespace glass

@@ -111,7 +111,35 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   const VaeEncoding enc = vae_->Encode(x);
   const torch::Tensor z =
       enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) * torch::randn_like(enc.mean);
-  const torch::Tensor decoded = vae_->Decode(z);
+  torch::Tensor energy = torch::zeros({}, z.options());
+  const bool arapreg = o_.sigma > 0 && step_++ % o_.energy_every == 0;
+  // The ARAPReg subset: energy_samples random codes of the batch, or all of them.
+  torch::Tensor rows;
+  int64_t M = B;
+  if (arapreg && o_.energy_samples > 0 && o_.energy_samples < B) {
+    std::vector<int64_t> pick(B);
+    std::iota(pick.begin(), pick.end(), 0);
+    std::shuffle(pick.begin(), pick.end(), *rng);
+    pick.resize(o_.energy_samples);
+    rows = torch::tensor(pick, torch::kInt64).to(x.device());
+    M = o_.energy_samples;
+  }
+  torch::Tensor decoded;
+  if (arapreg && o_.energy_penalty == EnergyPenalty::kTrace) {
+    // Trace penalty, exact (V = I_K) or by probes: the JVP shares the decode's products.
+    const int64_t K = z.size(1);
+    const int64_t P = o_.energy_probes > 0 ? std::min<int64_t>(o_.energy_probes, K) : K;
+    auto [X, JV] = vae_->DecodeWithJvp(z, OrthonormalProbes(M, K, P, z.options()), rows);
+    decoded = X;
+    const torch::Tensor rest = (rows.defined() ? X.index_select(0, rows) : X).detach();
+    energy = ArapRegProbePenalty(hessian_, rest, JV,
+                                 static_cast<double>(K) / static_cast<double>(P));
+  } else {
+    decoded = vae_->Decode(z);
+    if (arapreg)
+      energy = ArapRegLoss(*vae_, hessian_, rows.defined() ? z.index_select(0, rows) : z,
+                           o_.energy_penalty, o_.energy_exponent);
+  }
   const torch::Tensor rec = ReconstructionLoss(decoded, x);
   torch::Tensor total = rec;
   torch::Tensor gauss = torch::zeros({}, rec.options());
@@ -119,21 +147,7 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
     gauss = GaussianMomentLoss(z);
     total = total + o_.gaussian_weight * gauss;
   }
-  torch::Tensor energy = torch::zeros({}, rec.options());
-  if (o_.sigma > 0 && step_++ % o_.energy_every == 0) {
-    torch::Tensor zs = z;
-    if (o_.energy_samples > 0 && o_.energy_samples < B) {
-      std::vector<int64_t> pick(B);
-      std::iota(pick.begin(), pick.end(), 0);
-      std::shuffle(pick.begin(), pick.end(), *rng);
-      pick.resize(o_.energy_samples);
-      zs = z.index_select(0, torch::tensor(pick, torch::kInt64).to(x.device()));
-    }
-    energy = o_.energy_probes > 0
-                 ? ArapRegProbeLoss(*vae_, hessian_, zs, o_.energy_probes)
-                 : ArapRegLoss(*vae_, hessian_, zs, o_.energy_penalty, o_.energy_exponent);
-    total = total + o_.sigma * energy;
-  }
+  if (arapreg) total = total + o_.sigma * energy;
   torch::Tensor limp = torch::zeros({}, rec.options());
   if (o_.limp_weight > 0 && B >= 2) {
     limp = LimpArapLoss(*vae_, hessian_, z, decoded);
