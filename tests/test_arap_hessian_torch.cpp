@@ -90,6 +90,52 @@ TEST(TorchArapHessian, GradientOfTheTraceMatchesFiniteDifferences) {
   EXPECT_LT(err, 1e-6 * scale);
 }
 
+// ApplyConstantPose is Apply with X held constant: the same product for every weight type,
+// batched, in float and double, with damping; and its backward (H symmetric) equals autograd's
+// through Apply.
+TEST(TorchArapHessian, ConstantPoseProductEqualsApplyAndItsBackward) {
+  torch::manual_seed(5);
+  const Mesh tube = TubeMesh(6, 8, 1.0, 2.0);
+  const int n = static_cast<int>(tube.V.rows());
+  std::vector<torch::Tensor> poses;
+  for (uint32_t s = 0; s < 3; ++s) poses.push_back(ToTorch(test::Perturb(tube.V, 0.05, 20 + s)));
+  const torch::Tensor X = torch::stack(poses);  // (3, n, 3)
+  for (WeightType w : {WeightType::kCotangentClamped, WeightType::kCotangent,
+                       WeightType::kUniform, WeightType::kMeanValue})
+    for (double damping : {0.0, 1e-3}) {
+      const TorchArapHessian th(tube.F, n, w, damping);
+      const torch::Tensor U = torch::randn({3, n, 3, 2}, torch::kDouble).requires_grad_(true);
+      const torch::Tensor ref = th.Apply(X, U);
+      const torch::Tensor fast = th.ApplyConstantPose(X, U);
+      const double scale = ref.abs().max().item<double>();
+      EXPECT_LT((fast - ref).abs().max().item<double>(), 1e-12 * scale)
+          << WeightTypeName(w) << " damping " << damping;
+      // Unbatched pose and field.
+      EXPECT_LT((th.ApplyConstantPose(X[1], U[1]) - ref[1]).abs().max().item<double>(),
+                1e-12 * scale);
+      // Backward: the vector-Jacobian product with a random cotangent G.
+      const torch::Tensor G = torch::randn_like(ref);
+      const torch::Tensor g_ref = torch::autograd::grad({(ref * G).sum()}, {U})[0];
+      const torch::Tensor g_fast = torch::autograd::grad({(fast * G).sum()}, {U})[0];
+      EXPECT_LT((g_fast - g_ref).abs().max().item<double>(),
+                1e-12 * g_ref.abs().max().item<double>());
+      // float: the same product to float precision.
+      const torch::Tensor f = th.ApplyConstantPose(X.to(torch::kFloat), U.detach().to(torch::kFloat));
+      EXPECT_LT((f.to(torch::kDouble) - ref).abs().max().item<double>(), 1e-4 * scale);
+    }
+}
+
+TEST(TorchArapHessian, ConstantPoseProductGivesNoGradientToThePose) {
+  const Mesh tube = TubeMesh(4, 6, 1.0, 2.0);
+  const int n = static_cast<int>(tube.V.rows());
+  const TorchArapHessian th(tube.F, n);
+  const torch::Tensor X = ToTorch(test::Perturb(tube.V, 0.05, 3)).requires_grad_(true);
+  const torch::Tensor U = torch::randn({n, 3, 1}, torch::kDouble).requires_grad_(true);
+  th.ApplyConstantPose(X, U).sum().backward();
+  EXPECT_FALSE(X.grad().defined());
+  EXPECT_TRUE(U.grad().defined());
+}
+
 // A pose far from the rest: the rest mesh bent and perturbed, so rotations differ per vertex.
 MatrixX3d Deformed(const MatrixX3d& V, uint32_t seed) {
   MatrixX3d Y = V;

@@ -74,6 +74,81 @@ TEST(Losses, ArapRegTraceEqualsTraceOfTheRelativeLatentHessian) {
               1e-9 * expected_sq);
 }
 
+TEST(Losses, OrthonormalProbesAreOrthonormalWithIsotropicMean) {
+  torch::manual_seed(8);
+  const int64_t K = 6, P = 2, draws = 4000;
+  const torch::Tensor V = OrthonormalProbes(draws, K, P, torch::dtype(torch::kDouble));
+  EXPECT_EQ(V.sizes(), (std::vector<int64_t>{draws, K, P}));
+  const torch::Tensor VtV = torch::matmul(V.transpose(1, 2), V);
+  EXPECT_LT((VtV - torch::eye(P, torch::kDouble)).abs().max().item<double>(), 1e-12);
+  // E[V Vᵀ] = (P/K) I: every entry of the sample mean within 5 standard errors.
+  const torch::Tensor VVt = torch::matmul(V, V.transpose(1, 2));  // (draws, K, K)
+  const torch::Tensor mean = VVt.mean(0), se = VVt.std(0) / std::sqrt(static_cast<double>(draws));
+  const torch::Tensor target = torch::eye(K, torch::kDouble) * (static_cast<double>(P) / K);
+  EXPECT_TRUE(((mean - target).abs() <= 5 * se + 1e-12).all().item<bool>())
+      << (mean - target).abs().max().item<double>();
+  // P ≥ K: the identity (the exact trace).
+  EXPECT_TRUE(torch::equal(OrthonormalProbes(2, 3, 5, torch::dtype(torch::kDouble))[1],
+                           torch::eye(3, torch::kDouble)));
+}
+
+TEST(Losses, ProbeEstimateWithAllDirectionsIsTheExactTrace) {
+  const Mesh m = CubeSphereMesh(3);
+  const int64_t n = m.V.rows(), K = 5;
+  Vae vae = SmallVae(n, K);
+  const TorchArapHessian h(m.F, static_cast<int>(n));
+  torch::manual_seed(4);
+  const torch::Tensor z = torch::randn({3, K}, torch::kDouble);
+  const double exact = ArapRegLoss(*vae, h, z, EnergyPenalty::kTrace, 1).item<double>();
+  EXPECT_NEAR(ArapRegProbeLoss(*vae, h, z, K).item<double>(), exact, 1e-12 * exact);
+  EXPECT_NEAR(ArapRegProbeLoss(*vae, h, z, K + 3).item<double>(), exact, 1e-12 * exact);
+}
+
+// The probe estimate and its gradient in the weights are unbiased: over many draws the means
+// lie within 4 standard errors of the exact values; the same estimate without the K/P factor (a
+// biased control) does not.
+TEST(Losses, ProbeEstimateAndItsGradientAreUnbiased) {
+  const Mesh m = CubeSphereMesh(3);
+  const int64_t n = m.V.rows(), K = 5, P = 2, draws = 2000;
+  Vae vae = SmallVae(n, K);
+  const TorchArapHessian h(m.F, static_cast<int>(n));
+  torch::manual_seed(4);
+  const torch::Tensor z = torch::randn({2, K}, torch::kDouble);
+  auto flat_grad = [&] {
+    std::vector<torch::Tensor> g;
+    for (const auto& p : vae->parameters())
+      g.push_back(p.grad().defined() ? p.grad().reshape({-1}).clone()
+                                     : torch::zeros({p.numel()}, torch::kDouble));
+    vae->zero_grad();
+    return torch::cat(g);
+  };
+  vae->zero_grad();
+  torch::Tensor exact = ArapRegLoss(*vae, h, z, EnergyPenalty::kTrace, 1);
+  exact.backward();
+  const double T = exact.item<double>();
+  const torch::Tensor g = flat_grad();
+  std::vector<double> values;
+  std::vector<torch::Tensor> grads;
+  for (int d = 0; d < draws; ++d) {
+    torch::Tensor e = ArapRegProbeLoss(*vae, h, z, P);
+    e.backward();
+    values.push_back(e.item<double>());
+    grads.push_back(flat_grad());
+  }
+  const torch::Tensor v = torch::tensor(values, torch::kDouble);
+  const double mean = v.mean().item<double>(), se = v.std().item<double>() / std::sqrt(draws);
+  ASSERT_GT(se, 0);  // the estimate is random
+  EXPECT_LT(std::abs(mean - T), 4 * se) << "mean " << mean << " exact " << T;
+  const double unscaled = mean * P / K;  // the control
+  EXPECT_GT(std::abs(unscaled - T), 4 * se * P / K);
+  const torch::Tensor G = torch::stack(grads);  // (draws, params)
+  // ‖mean − g‖² has expectation Σ se² over the components: at most twice that, while the
+  // unscaled control's error is far larger.
+  const double se2 = (G.var(0) / static_cast<double>(draws)).sum().item<double>();
+  EXPECT_LT((G.mean(0) - g).pow(2).sum().item<double>(), 2 * se2);
+  EXPECT_GT((G.mean(0) * (double(P) / K) - g).pow(2).sum().item<double>(), 10 * se2);
+}
+
 // Scaling a shape leaves the relative latent Hessian unchanged: J scales by c, H(cX) = H(X) for
 // cotangent weights, Σw‖e‖² scales by c². This is why one σ serves every mesh size.
 TEST(Losses, RelativeLatentHessianIsScaleFree) {

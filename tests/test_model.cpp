@@ -58,6 +58,74 @@ TEST(Vae, ClosedFormDecoderJacobianEqualsAutograd) {
 
 // H̄ = Jᵀ H(D(z0)) J is the Hessian of z ↦ E(D(z) | D(z0)) at z0 (finite differences of the exact
 // energy; the ReLU decoder is linear near z0, so no second-derivative term of D enters).
+TEST(Vae, DecoderJvpWithTheIdentityIsTheJacobian) {
+  for (bool sphere : {false, true}) {
+    torch::manual_seed(1);
+    VaeOptions o;
+    o.num_vertices = 30;
+    o.latent_dim = 6;
+    o.decoder_hidden = {16, 24};
+    o.normalize_codes = sphere;
+    Vae vae(o);
+    vae->to(torch::kDouble);
+    const torch::Tensor z = torch::randn({3, 6}, torch::kDouble);
+    const torch::Tensor J = vae->DecoderJacobian(z);
+    const torch::Tensor I = torch::eye(6, torch::kDouble).expand({3, 6, 6});
+    EXPECT_LT((vae->DecoderJvp(z, I) - J).abs().max().item<double>(), 1e-13) << sphere;
+    // J v for a random v is the Jacobian's product with v.
+    const torch::Tensor v = torch::randn({3, 6, 2}, torch::kDouble);
+    const torch::Tensor Jv = torch::matmul(J.reshape({3, -1, 6}), v).reshape({3, 30, 3, 2});
+    EXPECT_LT((vae->DecoderJvp(z, v) - Jv).abs().max().item<double>(), 1e-13) << sphere;
+  }
+}
+
+// DecodeWithJvp is Decode and DecoderJvp of the chosen rows in one pass: equal values, and equal
+// gradients in the weights for a loss on both outputs.
+TEST(Vae, DecodeWithJvpEqualsDecodeAndJvpWithTheirGradients) {
+  for (bool sphere : {false, true}) {
+    torch::manual_seed(2);
+    VaeOptions o;
+    o.num_vertices = 25;
+    o.latent_dim = 5;
+    o.decoder_hidden = {12, 20};
+    o.normalize_codes = sphere;
+    Vae vae(o);
+    vae->to(torch::kDouble);
+    const torch::Tensor z = torch::randn({4, 5}, torch::kDouble);
+    const torch::Tensor rows = torch::tensor({3, 1}, torch::kInt64);
+    const torch::Tensor V = torch::randn({2, 5, 3}, torch::kDouble);
+    const torch::Tensor A = torch::randn({4, 25, 3}, torch::kDouble);
+    const torch::Tensor C = torch::randn({2, 25, 3, 3}, torch::kDouble);
+    auto grads = [&] {
+      std::vector<torch::Tensor> g;
+      for (const auto& p : vae->parameters())
+        if (p.grad().defined()) g.push_back(p.grad().clone());
+      vae->zero_grad();
+      return g;
+    };
+    const torch::Tensor X0 = vae->Decode(z), JV0 = vae->DecoderJvp(z.index_select(0, rows), V);
+    ((X0 * A).sum() + (JV0 * C).sum()).backward();
+    const std::vector<torch::Tensor> g0 = grads();
+    const auto [X1, JV1] = vae->DecodeWithJvp(z, V, rows);
+    ((X1 * A).sum() + (JV1 * C).sum()).backward();
+    const std::vector<torch::Tensor> g1 = grads();
+    EXPECT_LT((X1 - X0).abs().max().item<double>(), 1e-13) << sphere;
+    EXPECT_LT((JV1 - JV0).abs().max().item<double>(), 1e-13) << sphere;
+    ASSERT_EQ(g0.size(), g1.size());
+    for (size_t i = 0; i < g0.size(); ++i)
+      EXPECT_LT((g1[i] - g0[i]).abs().max().item<double>(),
+                1e-12 * (1 + g0[i].abs().max().item<double>()))
+          << "parameter " << i << " sphere " << sphere;
+    // Without rows: every code.
+    const torch::Tensor Vall = torch::randn({4, 5, 2}, torch::kDouble);
+    EXPECT_LT((vae->DecodeWithJvp(z, Vall).second - vae->DecoderJvp(z, Vall))
+                  .abs()
+                  .max()
+                  .item<double>(),
+              1e-13);
+  }
+}
+
 TEST(Vae, LatentHessianEqualsFiniteDifferenceHessianOfTheEnergy) {
   const Mesh m = CubeSphereMesh(3);
   const int64_t n = m.V.rows(), K = 4;

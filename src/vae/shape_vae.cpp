@@ -51,7 +51,7 @@ Eigen::MatrixXd ToMatrix(const torch::Tensor& t) {
 }  // namespace
 
 void SetVaeThreads(int threads) { SetTorchThreads(threads); }
-void SetVaeInferenceThreads(int workers) { SetTorchThreads(1, workers > 1 ? 1 : 0); }
+void SetVaeInferenceThreads(int /*workers*/) { SetTorchThreads(1); }
 
 struct ShapeVae::Impl {
   VaeOptions options;

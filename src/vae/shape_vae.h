@@ -26,8 +26,8 @@ namespace glass {
 // Sets torch's intra-op threads (0 = the cores available).
 void SetVaeThreads(int threads);
 // Before inference (Encode, Decode, LatentHessian) from `workers` threads at once: every torch op
-// runs on its calling thread and OpenBLAS single-threaded when workers > 1, so the workers do not
-// oversubscribe the cores.
+// runs on its calling thread and OpenBLAS single-threaded, so the workers do not oversubscribe the
+// cores and results do not depend on the worker count.
 void SetVaeInferenceThreads(int workers);
 
 class ShapeVae {

@@ -63,11 +63,13 @@ void SetTorchThreads(int threads, int blas_threads) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   const int n = threads > 0 ? threads : cores;
   torch::set_num_threads(n);
-  // Torch's OpenMP pool and OpenBLAS's own threads would each take every core and then spin
-  // against each other between ops: with torch threaded, OpenBLAS runs single-threaded.
+  // OpenBLAS single-threaded unless asked: its pool and torch's OpenMP pool would spin against
+  // each other between ops, a training step's GEMMs (16-48 rows) are memory-bound and gained at
+  // most 4% from a second BLAS thread (bench_vae TrainStepReal), and a threaded GEMM changed the
+  // trained weights with the thread count (a killed run resumed on another count diverged).
   using SetBlasThreads = void (*)(int);
   if (auto f = reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    f(blas_threads > 0 ? blas_threads : n > 1 ? 1 : cores);
+    f(blas_threads > 0 ? blas_threads : 1);
   // glibc returns large blocks (> 32 MiB, or above its sliding threshold) to the kernel on every
   // free, so each new gradient or Adam temporary pays its page faults again; a 1 GiB threshold
   // keeps them in the heap (measured: Adam step 70 ms → 11 ms at N = 1000).

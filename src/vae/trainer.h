@@ -63,8 +63,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes, const Matri
 // "cpu" or "cuda[:i]"; an error when CUDA is asked for but this LibTorch has none.
 Result<torch::Device> ParseDevice(const std::string& name);
 
-// Applies TrainOptions::threads (0 = the cores available) to torch's intra-op pool, keeps
-// OpenBLAS from competing with it (blas_threads > 0 sets OpenBLAS's count instead), and stops
+// Applies TrainOptions::threads (0 = the cores available) to torch's intra-op pool, runs OpenBLAS
+// on blas_threads threads (0 = one: results then do not depend on the thread count), and stops
 // glibc from unmapping large freed blocks.
 void SetTorchThreads(int threads, int blas_threads = 0);
 
