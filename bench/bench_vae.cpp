@@ -3,7 +3,8 @@
 // normalised as ShapeVae does), TrainOptions' defaults, batch 16, K = 32, float, one Adam step
 // per iteration over a shuffled epoch order; ARAPReg exact or estimated by probes. Then the
 // whole CLI path for one epoch (ShapeVae::Train), the parts of an ARAPReg step, the latent
-// energy of Deep-MCMC, and the cube-sphere rows at N ≈ 1000 / 7000 of issue 4.
+// energy of Deep-MCMC, cube-sphere steps at N ≈ 1000 / 7000 for both architectures, and the
+// double-precision latent Hessian of one shape.
 //
 //   build/bench/bench_vae --benchmark_filter=TrainStepReal
 //
@@ -125,7 +126,7 @@ std::string ModeLabel(int mode, int probes) {
 void BM_TrainStepReal(benchmark::State& state) {
   REAL_SET_OR_SKIP(r);
   const int mode = static_cast<int>(state.range(0)), probes = static_cast<int>(state.range(1));
-  SetTorchThreads(static_cast<int>(state.range(2)), static_cast<int>(state.range(3)));
+  SetTorchThreads(static_cast<int>(state.range(2)));
   const TrainOptions t = ModeOptions(mode, probes);
   torch::manual_seed(1);
   VaeOptions vo;
@@ -156,8 +157,8 @@ void BM_TrainStepReal(benchmark::State& state) {
                  ", " + std::to_string(state.range(2)) + " thread(s)");
 }
 BENCHMARK(BM_TrainStepReal)
-    ->ArgsProduct({{kPlain, kExact4, kExact16}, {0}, {1, 2}, {1, 2}})
-    ->ArgsProduct({{kProbes}, {1, 2, 4}, {1, 2}, {1, 2}})
+    ->ArgsProduct({{kPlain, kExact4, kExact16}, {0}, {1, 2}})
+    ->ArgsProduct({{kProbes}, {1, 2, 4, 8}, {1, 2}})
     ->Unit(benchmark::kMillisecond);
 
 // Where an ARAPReg step's time goes, on a real batch of 16 (untrained model, 1 thread). Args:
@@ -199,6 +200,34 @@ BENCHMARK(BM_ArapRegPartsReal)
     ->ArgsProduct({{0, 1, 2, 3, 4}, {1, 4}})
     ->Unit(benchmark::kMillisecond);
 
+// ShapeVae::LatentEnergy as Deep-MCMC calls it (eval/mcmc.h): 20 codes z ~ N(0, 0.1² I) (the
+// chains' prior scale) against 3 landmarks at N = 1000, with and without the gradient. Args:
+// threads, gradient?
+void BM_LatentEnergy(benchmark::State& state) {
+  REAL_SET_OR_SKIP(r);
+  // A model trained on three of the blends (200 epochs, setup), so decodes look like poses.
+  const std::vector<MatrixX3d> landmarks(r->poses.begin(), r->poses.begin() + 3);
+  static std::optional<ShapeVae> trained;
+  if (!trained) {
+    trained = *ShapeVae::Create(VaeOptions{}, r->F, static_cast<int>(r->poses[0].rows()),
+                                r->normalization, 1);
+    TrainOptions t;
+    t.epochs = 200;
+    t.patience = 0;
+    (void)trained->Train(landmarks, t);
+  }
+  SetTorchThreads(static_cast<int>(state.range(0)));
+  const ShapeVae& vae = *trained;
+  const Eigen::MatrixXd Z = vae.SampleCodes(20, 3, 0.1);
+  Eigen::MatrixXd G;
+  for (auto _ : state)
+    benchmark::DoNotOptimize(vae.LatentEnergy(Z, landmarks, state.range(1) ? &G : nullptr));
+  state.SetLabel("20 codes x 3 landmarks, N=1000, " +
+                 std::string(state.range(1) ? "with" : "without") + " gradient, " +
+                 std::to_string(state.range(0)) + " thread(s)");
+}
+BENCHMARK(BM_LatentEnergy)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
+
 // The whole CLI path: ShapeVae::Create + Train for one epoch on the 1000 shapes (63 steps),
 // fixed costs included. Args: mode, probes, threads. Counter step_ms = epoch / 63.
 void BM_TrainEpochReal(benchmark::State& state) {
@@ -238,15 +267,14 @@ void Label(benchmark::State& state, const Setup& s, bool point_mlp, double sigma
                  std::to_string(s.mesh.V.rows()) + (sigma > 0 ? ", ARAPReg" : ", no ARAPReg"));
 }
 
-// Args: sphere n, point-MLP?, ARAPReg?, ARAPReg samples per batch (0 = all 16), torch threads
-// (0 = all cores).
+// Cube-sphere rows, for sizes and the architecture the real-pose rows do not cover. Args: sphere
+// n (13: N = 1016, 34: N = 6938), point-MLP?, ARAPReg (the defaults)?, torch threads.
 void BM_TrainStep(benchmark::State& state) {
-  SetTorchThreads(static_cast<int>(state.range(4)));
+  SetTorchThreads(static_cast<int>(state.range(3)));
   const Setup s = MakeSetup(state.range(0), 16);
   const bool point = state.range(1), energy = state.range(2);
   TrainOptions t;
   t.sigma = energy ? 1e-3 : 0.0;
-  t.energy_samples = static_cast<int>(state.range(3));
   torch::manual_seed(1);
   Vae vae(Options(s, point));
   vae->train();
@@ -257,64 +285,8 @@ void BM_TrainStep(benchmark::State& state) {
   Label(state, s, point, t.sigma);
 }
 BENCHMARK(BM_TrainStep)
-    ->ArgsProduct({{13, 34}, {0, 1}, {0, 1}, {4}, {0}})
-    ->Args({13, 0, 1, 1, 0})
-    ->Args({13, 0, 1, 16, 0})
-    ->Args({13, 0, 0, 4, 1})
-    ->Args({13, 0, 1, 1, 1})
+    ->ArgsProduct({{13, 34}, {0, 1}, {0, 1}, {2}})
     ->Unit(benchmark::kMillisecond);
-
-// One epoch over 1000 shapes (63 steps of 16) at N ≈ 1000 (the unit of the 300-epoch target) and
-// N ≈ 7000.
-void BM_TrainEpoch(benchmark::State& state) {
-  const Setup s = MakeSetup(state.range(3), 1000);
-  const bool point = state.range(0), energy = state.range(1);
-  TrainOptions t;
-  t.epochs = 1;
-  t.sigma = energy ? 1e-3 : 0.0;
-  t.energy_every = static_cast<int>(state.range(2));
-  t.checkpoint_every = 1;
-  for (auto _ : state) {
-    state.PauseTiming();
-    torch::manual_seed(1);
-    Vae vae(Options(s, point));
-    state.ResumeTiming();
-    benchmark::DoNotOptimize(TrainVae(vae, s.shapes, s.mesh.F, t).ok());
-  }
-  Label(state, s, point, t.sigma);
-}
-// Args: point-MLP?, ARAPReg?, energy_every, sphere n.
-BENCHMARK(BM_TrainEpoch)
-    ->ArgsProduct({{0, 1}, {0, 1}, {1}, {13, 34}})
-    ->Args({0, 1, 4, 13})
-    ->Iterations(1)
-    ->Unit(benchmark::kMillisecond);
-
-// Parts of the ARAPReg term for 4 shapes, K = 32, flat decoder.
-void BM_ArapRegParts(benchmark::State& state) {
-  const Setup s = MakeSetup(state.range(0), 4);
-  torch::manual_seed(1);
-  Vae vae(Options(s, false));
-  const TorchArapHessian h(s.mesh.F, static_cast<int>(s.mesh.V.rows()));
-  const torch::Tensor z = torch::randn({4, 32});
-  const int part = static_cast<int>(state.range(1));
-  for (auto _ : state) {
-    if (part == 0) {
-      torch::NoGradGuard g;
-      benchmark::DoNotOptimize(vae->DecoderJacobian(z));
-    } else if (part == 1) {
-      torch::NoGradGuard g;
-      const torch::Tensor X = vae->Decode(z), J = vae->DecoderJacobian(z);
-      benchmark::DoNotOptimize(h.Apply(X, J));
-    } else {
-      vae->zero_grad();
-      ArapRegLoss(*vae, h, z, EnergyPenalty::kTrace, 1.0).backward();
-    }
-  }
-  static const char* kParts[] = {"Jacobian", "Jacobian + H·J", "loss forward + backward"};
-  state.SetLabel(std::string(kParts[part]) + ", 4 shapes, N=" + std::to_string(s.mesh.V.rows()));
-}
-BENCHMARK(BM_ArapRegParts)->ArgsProduct({{13, 34}, {0, 1, 2}})->Unit(benchmark::kMillisecond);
 
 // The double-precision latent Hessian of one shape (what augmentation computes per seed).
 void BM_LatentHessian(benchmark::State& state) {

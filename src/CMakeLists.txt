@@ -32,7 +32,7 @@ target_link_libraries(glass_core
 
 
 # glass_vae: the LibTorch half: differentiable ARAP Hessian, the VAE, its losses and training.
-add_library(glass_vae vae/adam.cpp vae/arap_hessian_torch.cpp vae/model.cpp vae/losses.cpp vae/trainer.cpp
+add_library(glass_vae vae/adam.cpp vae/arap_hessian_torch.cpp vae/model.cpp vae/parallel_linear.cpp vae/losses.cpp vae/trainer.cpp
   vae/shape_vae.cpp)
 target_link_libraries(glass_vae PUBLIC glass_core torch)
 

@@ -46,6 +46,7 @@ add_dependencies(test_cli glass)
 # Tests of the LibTorch layer (and the config, whose options structs live there).
 set(GLASS_VAE_TESTS
   test_adam
+  test_parallel_linear
   test_arap_hessian_torch
   test_model
   test_config

@@ -58,6 +58,14 @@ struct AugmentOptions {
   // bounded (the time target of the README's table). Round 0 runs first_epochs uncapped.
   int max_round_steps = 600;
   bool final_training = true;  // retrain once on the final set (model.vae, codes.csv)
+  // The final training runs to convergence: up to final_epochs (0 = train.epochs) epochs, not
+  // capped by max_round_steps, stopping once the reconstruction has not improved for
+  // final_patience epochs (a final epoch is the whole set: 125 steps at 2000 shapes).
+  int final_epochs = 0;
+  int final_patience = 10;
+  // Round checkpoints (checkpoints/round_RR.vae, ~19 MB each at 1000 vertices) kept: the last
+  // keep_checkpoints of them; 0 keeps all. Resume needs only the last.
+  int keep_checkpoints = 0;
   bool high_res = false;       // transfer every shape back to the input resolution at the end
   int64_t seed = 0;            // every random choice of the run (exploration and training)
   int threads = 0;             // exploration workers and torch threads; 0 = the cores available
@@ -83,6 +91,9 @@ struct AugmentOptions {
     v.Field("first_epochs", first_epochs, "epochs of the first training");
     v.Field("max_round_steps", max_round_steps, "Adam steps per round at most (0 = no cap)");
     v.Field("final_training", final_training, "retrain on the final set");
+    v.Field("final_epochs", final_epochs, "epochs of the final training at most (0 = train.epochs)");
+    v.Field("final_patience", final_patience, "final training: early-stopping patience in epochs");
+    v.Field("keep_checkpoints", keep_checkpoints, "round checkpoints kept, the last ones (0 = all)");
     v.Field("high_res", high_res, "transfer shapes to the input resolution at the end");
     v.Field("seed", seed, "random seed of the run");
     v.Field("threads", threads, "workers and torch threads (0 = all cores)");

@@ -190,12 +190,19 @@ struct Runner {
   double seconds_per_step = 0, seconds_per_seed = 0;
 
   // Adam steps a training round on n shapes runs (the epoch cap applied).
-  int64_t RoundSteps(int round, int n) const {
+  int64_t RoundSteps(int round, int n, bool final_round = false) const {
     const int per_epoch = (n + config.train.batch_size - 1) / config.train.batch_size;
-    int epochs = round == 0 ? config.augment.first_epochs : config.train.epochs;
-    if (round > 0 && config.augment.max_round_steps > 0)
-      epochs = std::max(1, std::min(epochs, config.augment.max_round_steps / per_epoch));
-    return static_cast<int64_t>(epochs) * per_epoch;
+    return static_cast<int64_t>(RoundEpochs(round, per_epoch, final_round)) * per_epoch;
+  }
+  // Epochs (at most) of round r's training with per_epoch steps each: round 0 first_epochs; later
+  // rounds train.epochs capped at max_round_steps; the final one final_epochs, uncapped.
+  int RoundEpochs(int round, int per_epoch, bool final_round) const {
+    const AugmentOptions& a = config.augment;
+    if (final_round) return a.final_epochs > 0 ? a.final_epochs : config.train.epochs;
+    if (round == 0) return a.first_epochs;
+    int epochs = config.train.epochs;
+    if (a.max_round_steps > 0) epochs = std::max(1, std::min(epochs, a.max_round_steps / per_epoch));
+    return epochs;
   }
   // Seconds from the end of round r's training on n shapes to the end of the run, if every seed
   // is accepted (rejections and early stopping move it either way); < 0 until both rates were
@@ -212,7 +219,7 @@ struct Runner {
       if (n >= target || r >= max_rounds) break;
       t += seconds_per_step * RoundSteps(r, n);
     }
-    if (config.augment.final_training) t += seconds_per_step * RoundSteps(r, n);
+    if (config.augment.final_training) t += seconds_per_step * RoundSteps(r, n, true);
     return t;
   }
   // "  ETA run …" for a line, or "" when unknown.
@@ -294,10 +301,9 @@ Status Runner::TrainPhase(bool final_round) {
   TrainOptions t = config.train;
   t.seed = static_cast<int64_t>(MixSeed(config.augment.seed, r, 1) >> 2);
   t.threads = threads;
-  t.epochs = r == 0 ? config.augment.first_epochs : config.train.epochs;
   const int steps_per_epoch = (count() + t.batch_size - 1) / t.batch_size;
-  if (r > 0 && config.augment.max_round_steps > 0)
-    t.epochs = std::max(1, std::min(t.epochs, config.augment.max_round_steps / steps_per_epoch));
+  t.epochs = RoundEpochs(r, steps_per_epoch, final_round);
+  if (final_round) t.patience = config.augment.final_patience;
   Say("round " + std::to_string(r) + (final_round ? " (final)" : "") + ": training on " +
       std::to_string(count()) + " shapes, " + std::to_string(t.epochs) + " epochs of " +
       std::to_string(steps_per_epoch) + " steps");
@@ -324,6 +330,12 @@ Status Runner::TrainPhase(bool final_round) {
   if (s->epochs_run > 0)
     seconds_per_step = Since(t0) / (static_cast<double>(s->epochs_run) * steps_per_epoch);
   GLASS_RETURN_IF_ERROR(vae->Save(P(Checkpoint(r))));
+  // Older round checkpoints beyond keep_checkpoints: files this run wrote, named by round.
+  if (const int keep = config.augment.keep_checkpoints; keep > 0)
+    for (int old = r - keep; old >= 0; --old) {
+      std::error_code ec;
+      if (!fs::remove(P(Checkpoint(old)), ec)) break;  // already gone: so are the older ones
+    }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
       Short(s->last.reconstruction));
@@ -417,7 +429,8 @@ Status Runner::ExplorePhase() {
     if (after < 0) return -1.0;
     const bool more = n < target && r < config.augment.max_rounds;
     return seconds_per_seed * left +
-           (more || config.augment.final_training ? seconds_per_step * RoundSteps(r, n) : 0.0) +
+           (more || config.augment.final_training ? seconds_per_step * RoundSteps(r, n, !more)
+                                                  : 0.0) +
            (more ? after : 0.0);
   };
   auto progress = [&](bool final) {

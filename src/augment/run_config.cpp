@@ -23,6 +23,9 @@ Status AugmentOptions::Validate() const {
                "': use local-global, newton or ceres");
   if (max_rounds < 1) return bad("max_rounds must be ≥ 1");
   if (first_epochs < 1) return bad("first_epochs must be ≥ 1");
+  if (final_epochs < 0) return bad("final_epochs must be ≥ 0");
+  if (final_patience < 0) return bad("final_patience must be ≥ 0");
+  if (keep_checkpoints < 0) return bad("keep_checkpoints must be ≥ 0");
   if (max_round_steps < 0) return bad("max_round_steps must be ≥ 0");
   if (threads < 0) return bad("threads must be ≥ 0");
   return Status::Ok();

@@ -36,7 +36,7 @@ int RunAugment(const std::vector<std::string>& argv) {
   defaults.VisitFields(names);
   std::set<std::string> options = names.options, flags = names.flags;
   for (const char* o : {"data", "out", "config", "epochs", "latent", "sigma", "architecture",
-                        "batch", "lr", "patience", "energy-samples", "device"})
+                        "batch", "lr", "patience", "energy-samples", "energy-probes", "device"})
     options.insert(o);
   for (const char* f : {"resume", "force"}) flags.insert(f);
   Result<Args> a = Args::Parse(argv, options, flags);

@@ -60,7 +60,7 @@ int RunCompare(const std::vector<std::string>& argv) {
   std::set<std::string> options = names.options, flags = names.flags;
   for (const char* o :
        {"data", "holdout", "out", "config", "epochs", "latent", "sigma", "architecture", "batch",
-        "lr", "patience", "energy-samples", "device", "md"})
+        "lr", "patience", "energy-samples", "energy-probes", "device", "md"})
     options.insert(o);
   for (const char* f : {"resume", "force", "tables"}) flags.insert(f);
   Result<Args> a = Args::Parse(argv, options, flags);

@@ -88,7 +88,7 @@ int RunTrain(const std::vector<std::string>& argv) {
   if (Status s = Setup(
           argv,
           With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma", "architecture", "batch",
-                                "lr", "seed", "patience", "energy-samples", "init", "limp"}),
+                                "lr", "seed", "patience", "energy-samples", "energy-probes", "init", "limp"}),
           {}, &a, &c);
       !s.ok())
     return Fail(s);

@@ -40,6 +40,7 @@ Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
   GLASS_RETURN_IF_ERROR(int_flag("threads", &c->train.threads));
   GLASS_RETURN_IF_ERROR(int_flag("patience", &c->train.patience));
   GLASS_RETURN_IF_ERROR(int_flag("energy-samples", &c->train.energy_samples));
+  GLASS_RETURN_IF_ERROR(int_flag("energy-probes", &c->train.energy_probes));
   GLASS_RETURN_IF_ERROR(double_flag("sigma", &c->train.sigma));
   GLASS_RETURN_IF_ERROR(double_flag("lr", &c->train.learning_rate));
   GLASS_RETURN_IF_ERROR(double_flag("limp", &c->train.limp_weight));

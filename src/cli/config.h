@@ -22,7 +22,7 @@ Result<GlassConfig> LoadGlassConfig(const Args& args, const GlassConfig& base = 
 std::string DumpGlassConfig(const GlassConfig& config);
 
 // Applies the flags shared by the VAE commands (--epochs --latent --sigma --architecture --batch
-// --lr --seed --threads --device --patience --energy-samples) on top of the config; then
+// --lr --seed --threads --device --patience --energy-samples --energy-probes) on top of the config; then
 // validates.
 Status ApplyTrainFlags(const Args& args, GlassConfig* config);
 

@@ -46,7 +46,7 @@ commands:
                                         carry low-res shapes back to the high-res mesh
   train --data DIR --out MODEL [--config FILE] [--epochs N] [--latent K] [--sigma S]
         [--architecture flat|point-mlp] [--batch B] [--lr LR] [--patience P]
-        [--energy-samples M] [--seed S] [--init MODEL]
+        [--energy-samples M] [--energy-probes P] [--seed S] [--init MODEL]
                                         train the VAE (reconstruction + batch Gaussian + sigma*ARAPReg);
                                         progress per epoch; Ctrl-C stops after saving the last epoch
   sample --model MODEL --count N --out DIR [--seed S] [--scale 1] [--format obj|ply|off]

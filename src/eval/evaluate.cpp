@@ -27,6 +27,8 @@ void MethodMetrics::Write(ConfigNode* node) const {
   auto write = [&](const std::string& key, auto& value) { node->Write(key, value); };
   VisitInterpolation("interpolation", m.interpolation, write);
   VisitInterpolation("extrapolation", m.extrapolation, write);
+  node->Write("landmark_reconstruction", m.landmark_reconstruction);
+  node->Write("landmark_reconstruction_max", m.landmark_reconstruction_max);
 }
 
 Status MethodMetrics::Read(ConfigNode& node) {
@@ -41,6 +43,8 @@ Status MethodMetrics::Read(ConfigNode& node) {
   interpolation.pairs = 0;
   VisitInterpolation("interpolation", interpolation, read);
   VisitInterpolation("extrapolation", extrapolation, read);
+  read("landmark_reconstruction", landmark_reconstruction);
+  read("landmark_reconstruction_max", landmark_reconstruction_max);
   has_interpolation = interpolation.pairs > 0;
   return s;
 }
@@ -64,6 +68,12 @@ Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, co
       Result<InterpolationMetrics> r = InterpolationScores(*model, landmarks, o);
       if (!r.ok()) return r.status();
       (extrapolate ? m.extrapolation : m.interpolation) = *r;
+    }
+    Result<std::vector<double>> rec = LandmarkReconstruction(*model, landmarks);
+    if (!rec.ok()) return rec.status();
+    for (double e : *rec) {
+      m.landmark_reconstruction += e / static_cast<double>(rec->size());
+      m.landmark_reconstruction_max = std::max(m.landmark_reconstruction_max, e);
     }
     m.has_interpolation = true;
   }

@@ -20,8 +20,12 @@ struct MethodMetrics {
   bool has_interpolation = false;      // a model and ≥ 2 landmarks were given
   InterpolationMetrics interpolation;  // between landmark pairs in latent space
   InterpolationMetrics extrapolation;  // beyond them, the same length
+  // LandmarkReconstruction of the model (with has_interpolation): mean and worst landmark.
+  double landmark_reconstruction = 0.0;
+  double landmark_reconstruction_max = 0.0;
 
-  // JSON keys as glass eval writes them (coverage, generation_smoothness, interpolation_arap, …).
+  // JSON keys as glass eval writes them (coverage, generation_smoothness, interpolation_arap,
+  // landmark_reconstruction, …).
   void Write(ConfigNode* node) const;
   Status Read(ConfigNode& node);
 };

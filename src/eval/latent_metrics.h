@@ -27,6 +27,12 @@ struct InterpolationMetrics {
   double smoothness = 0.0;
 };
 
+// How well `model` reconstructs each landmark (each #V×3, the model's topology): the mean vertex
+// distance between D(E(L)) (the code mean) and L, over L's bounding-box diagonal; one per
+// landmark.
+Result<std::vector<double>> LandmarkReconstruction(const ShapeVae& model,
+                                                   const std::vector<MatrixX3d>& landmarks);
+
 // Every pair of `landmarks` (each #V×3, the model's topology): codes a = E(A), b = E(B); the
 // decoded path z(t) = a + t(b − a), t ∈ [0, 1] (or t ∈ [1, 2] from B and t ∈ [−1, 0] from A,
 // both counted, with extrapolate). Errors on fewer than two landmarks or a topology mismatch.

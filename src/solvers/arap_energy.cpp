@@ -84,9 +84,10 @@ double ArapEnergy::Value(const MatrixX3d& X, Rotations* R, bool warm_start) cons
   return e;
 }
 
-double ArapEnergy::Gradient(const MatrixX3d& X, MatrixX3d* grad) const {
-  Rotations R;
-  const double e = Value(X, &R);
+double ArapEnergy::Gradient(const MatrixX3d& X, MatrixX3d* grad, const Rotations* fitted) const {
+  Rotations own;
+  const double e = fitted ? EnergyWithRotations(X, *fitted) : Value(X, &own);
+  const Rotations& R = fitted ? *fitted : own;
   const int n = topo_.num_vertices;
   grad->resize(n, 3);
 #pragma omp parallel for schedule(static)

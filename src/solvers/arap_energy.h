@@ -61,7 +61,8 @@ class ArapEnergy {
 
   // ∇E at X into grad (#V×3); returns E(X). By the envelope theorem the gradient does not involve
   // dR/dX: ∂E/∂x_k = 2 Σ_j [(w_kj + w_jk)(x_k − x_j) − (w_kj R_k + w_jk R_j)(v_k − v_j)].
-  double Gradient(const MatrixX3d& X, MatrixX3d* grad) const;
+  // `fitted`, if given, holds FitRotations(X) (e.g. from Value(X, &R)) and saves refitting them.
+  double Gradient(const MatrixX3d& X, MatrixX3d* grad, const Rotations* fitted = nullptr) const;
 
   // The exact Hessian of E at X (3#V×3#V, symmetric, full pattern), rotations eliminated:
   //   ∇²E = 2 Σ_i Σ_j w_ij D_ijᵀD_ij − 2 Σ_i Σ_{a<b} (σ_a + σ_b)⁻¹ g_ab g_abᵀ,

@@ -1,5 +1,7 @@
 #include "vae/model.h"
 
+#include "vae/parallel_linear.h"
+
 namespace glass {
 
 Status VaeOptions::Validate() const {
@@ -22,7 +24,8 @@ VaeImpl::VaeImpl(const VaeOptions& o) : options_(o) {
     encoder_ = torch::nn::Sequential();
     int64_t in = n3;
     for (int64_t h : o.encoder_hidden) {
-      encoder_->push_back(torch::nn::Linear(in, h));
+      encoder_layers_.push_back(torch::nn::Linear(in, h));
+      encoder_->push_back(encoder_layers_.back());
       encoder_->push_back(torch::nn::ReLU());
       in = h;
     }
@@ -61,19 +64,22 @@ VaeEncoding VaeImpl::Encode(const torch::Tensor& x) {
   const int64_t B = x.size(0);
   torch::Tensor f;
   if (options_.architecture == VaeArchitecture::kFlat) {
-    f = encoder_->forward(x.reshape({B, -1}));
+    f = x.reshape({B, -1});
+    for (const torch::nn::Linear& l : encoder_layers_)
+      f = torch::relu(ParallelLinear(f, l->weight, l->bias));
   } else {
     // BatchNorm1d over all points of the batch: (B·N, C).
     const torch::Tensor p = point_encoder_->forward(x.reshape({-1, 3}));
     f = pool_fc_->forward(std::get<0>(p.reshape({B, options_.num_vertices, -1}).max(1)));
   }
-  return {mean_head_->forward(f), log_std_head_->forward(f)};
+  return {ParallelLinear(f, mean_head_->weight, mean_head_->bias),
+          ParallelLinear(f, log_std_head_->weight, log_std_head_->bias)};
 }
 
 torch::Tensor VaeImpl::Decode(const torch::Tensor& z) {
   torch::Tensor h = options_.normalize_codes ? z / z.norm(2, 1, true) : z;
   for (size_t l = 0; l < decoder_.size(); ++l) {
-    h = decoder_[l]->forward(h);
+    h = ParallelLinear(h, decoder_[l]->weight, decoder_[l]->bias);
     if (l + 1 < decoder_.size()) h = torch::relu(h);
   }
   return h.reshape({z.size(0), options_.num_vertices, 3});
@@ -139,7 +145,7 @@ std::pair<torch::Tensor, torch::Tensor> VaeImpl::DecodeWithJvp(const torch::Tens
   for (size_t l = 0; l < decoder_.size(); ++l) {
     const torch::Tensor& W = decoder_[l]->weight;
     const torch::Tensor both =
-        torch::matmul(torch::cat({h, U.reshape({M * P, -1})}, 0), W.t());  // (B + M·P, out)
+        ParallelLinear(torch::cat({h, U.reshape({M * P, -1})}, 0), W);  // (B + M·P, out)
     const torch::Tensor a = both.narrow(0, 0, B) + decoder_[l]->bias;
     U = both.narrow(0, B, M * P).reshape({M, P, -1});
     if (l + 1 < decoder_.size()) {

@@ -48,6 +48,7 @@ class VaeImpl : public torch::nn::Module {
  private:
   VaeOptions options_;
   torch::nn::Sequential encoder_{nullptr};        // kFlat: flattened x → features
+  std::vector<torch::nn::Linear> encoder_layers_;  // kFlat: encoder_'s Linear layers, in order
   torch::nn::Sequential point_encoder_{nullptr};  // kPointMlp: per-point features
   torch::nn::Linear pool_fc_{nullptr};            // kPointMlp: FC after max-pool
   torch::nn::Linear mean_head_{nullptr}, log_std_head_{nullptr};

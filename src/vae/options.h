@@ -68,12 +68,13 @@ struct TrainOptions {
   EnergyPenalty energy_penalty = EnergyPenalty::kTrace;
   double energy_exponent = 2.0;  // p for kPower
   // Shapes of each batch whose latent Hessian enters ARAPReg (a random subset, seeded); 0 = all.
-  // The exact Jacobian costs 3N·K·width multiply-adds per shape: the dominant cost (README).
-  int energy_samples = 4;
+  // With the exact Jacobian (energy_probes 0) each costs K decoder columns; 4 was its default.
+  int energy_samples = 0;
   // Latent directions per shape with which ARAPReg's trace is estimated (ArapRegProbeLoss: P
   // decoder-JVP columns instead of the Jacobian's K, unbiased); 0 = the exact Jacobian
-  // (ArapRegLoss). Only for energy_penalty trace.
-  int energy_probes = 0;
+  // (ArapRegLoss). Only for energy_penalty trace. 4 on all 16 shapes of a batch: gradient noise
+  // like the former exact-on-4-shapes default at a third of its cost (README, "Training speed").
+  int energy_probes = 4;
   // ARAPReg on every energy_every-th step only (1 = every step): the other speed knob (README).
   int energy_every = 1;
   // Early stopping: stop when the epoch's reconstruction loss has not improved by a factor

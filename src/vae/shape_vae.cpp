@@ -1,5 +1,6 @@
 #include "vae/shape_vae.h"
 
+#include <ATen/Parallel.h>
 #include <torch/torch.h>
 
 #include <cstdio>
@@ -7,6 +8,7 @@
 #include <random>
 
 #include "io/config.h"
+#include "solvers/arap_energy.h"
 #include "vae/arap_hessian_torch.h"
 #include "vae/model.h"
 #include "vae/trainer.h"
@@ -278,11 +280,13 @@ Result<Eigen::VectorXd> ShapeVae::LatentEnergy(const Eigen::MatrixXd& Z,
                              " vertices, the model " + std::to_string(n));
     normalized.push_back(m.normalization.Apply(R));
   }
-  const TorchArapHessian h(m.F, static_cast<int>(n), weights);
-  const torch::Tensor rest = Stack(normalized, torch::kDouble).to(m.device);  // (R, N, 3)
-  const torch::Tensor rest_norm = h.RestNorm(rest);                           // (R)
+  // Each rest pose's exact ARAP energy (solvers/arap_energy.h), built once per call; the energy
+  // and its gradient (rotations fitted exactly, envelope theorem) in double, per code, then one
+  // backward through the decoder. A torch graph of the energy cost ~10x more (README).
+  std::vector<ArapEnergy> energies;
+  for (const MatrixX3d& R : normalized) energies.emplace_back(R, m.F, weights);
   const auto dtype = m.vae->parameters().front().scalar_type();
-  const int64_t M = Z.rows(), R = rest.size(0);
+  const int64_t M = Z.rows();
   torch::Tensor z = ToTensor(Z).to(m.device, dtype).requires_grad_(grad != nullptr);
   // Only z's gradient is wanted; the weights' would be accumulated by backward.
   std::vector<bool> had;
@@ -290,23 +294,48 @@ Result<Eigen::VectorXd> ShapeVae::LatentEnergy(const Eigen::MatrixXd& Z,
     had.push_back(p.requires_grad());
     p.requires_grad_(false);
   }
-  torch::Tensor U;
+  torch::Tensor X;
   {
     std::unique_ptr<torch::NoGradGuard> no_grad;
     if (!grad) no_grad = std::make_unique<torch::NoGradGuard>();
-    const torch::Tensor X = m.vae->Decode(z).to(torch::kDouble);  // (M, N, 3)
-    std::vector<torch::Tensor> per_rest;
-    for (int64_t r = 0; r < R; ++r)
-      per_rest.push_back(h.Energy(rest[r].expand({M, n, 3}), X) / rest_norm[r]);
-    U = std::get<0>(torch::stack(per_rest, 1).min(1));  // (M)
-    if (grad) U.sum().backward();
+    X = m.vae->Decode(z);  // (M, N, 3)
   }
+  const torch::Tensor Xd = X.detach().to(torch::kCPU, torch::kDouble).contiguous();
+  torch::Tensor dX = torch::zeros({M, n, 3}, torch::kDouble);
+  Eigen::VectorXd out(M);
+  at::parallel_for(0, M, 1, [&](int64_t begin, int64_t end) {
+    for (int64_t i = begin; i < end; ++i) {
+      // Positions of code i as #V×3 (the tensor is row-major (N, 3)).
+      const MatrixX3d Xi = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+          Xd[i].data_ptr<double>(), n, 3);
+      double best = INFINITY;
+      size_t arg = 0;
+      ArapEnergy::Rotations R, best_R;
+      for (size_t r = 0; r < energies.size(); ++r) {
+        // Newton from the identity: decodes near a rest pose converge in a step or two, and the
+        // fit falls back to the SVD wherever the guess is poor, so the result is the same
+        // (solvers/rotation.h); measured 2x faster than the cold SVD on horse decodes.
+        R.assign(static_cast<size_t>(n), Eigen::Matrix3d::Identity());
+        const double e = energies[r].Value(Xi, &R, /*warm_start=*/true) / energies[r].rest_norm();
+        if (e < best || r == 0) {
+          best = e;
+          arg = r;
+          std::swap(R, best_R);
+        }
+      }
+      out(i) = best;
+      if (grad) {
+        MatrixX3d G;
+        energies[arg].Gradient(Xi, &G, &best_R);
+        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+            dX[i].data_ptr<double>(), n, 3) = G / energies[arg].rest_norm();
+      }
+    }
+  });
+  if (grad) X.backward(dX.to(X.device(), X.scalar_type()));
   size_t k = 0;
   for (torch::Tensor& p : m.vae->parameters()) p.requires_grad_(had[k++]);
   if (grad) *grad = ToMatrix(z.grad());
-  const torch::Tensor u = U.detach().to(torch::kCPU).contiguous();
-  Eigen::VectorXd out(M);
-  std::memcpy(out.data(), u.data_ptr<double>(), sizeof(double) * M);
   for (Eigen::Index i = 0; i < M; ++i)
     if (!std::isfinite(out(i)))
       return Status(StatusCode::kNumericalError,
