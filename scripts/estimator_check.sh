@@ -4,7 +4,8 @@
 # 4 codes per batch (energy_probes 0, energy_samples 4: the former default) and with the probe
 # estimate on all 16 (the default), three seeds each; glass eval of every run against the 48
 # horse-gallop frames. Prints one row per run and the mean ± std per estimator.
-# Usage: scripts/estimator_check.sh [OUT]   (default out/estimator-check; finished runs are kept)
+# Usage: [SEEDS="0 1 2"] scripts/estimator_check.sh [OUT]   (default out/estimator-check; finished
+# runs are kept, a stopped one resumes)
 set -eu
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 GLASS=${GLASS:-$ROOT/build/src/glass}
@@ -17,8 +18,9 @@ mkdir -p "$OUT"
 for i in 1 2 3 4 5; do echo "$DATA/horse-poses/$i.obj" >> "$OUT/horses-5.txt"; done
 echo '{"train": {"energy_probes": 0, "energy_samples": 4}}' > "$OUT/exact.json"
 echo '{"train": {"energy_probes": 4, "energy_samples": 0}}' > "$OUT/probes.json"
-for est in exact probes; do
-  for seed in 0 1 2; do
+SEEDS=${SEEDS:-0 1 2}
+for seed in $SEEDS; do
+  for est in exact probes; do
     run=$OUT/$est-$seed
     if [ ! -f "$run.json" ]; then
       if [ -f "$run/state.json" ]; then
@@ -31,20 +33,20 @@ for est in exact probes; do
     fi
   done
 done
-/usr/bin/python3 - "$OUT" <<'PY'
+/usr/bin/python3 - "$OUT" $SEEDS <<'PY'
 import json, sys, statistics as st
-out = sys.argv[1]
+out, seeds = sys.argv[1], [int(x) for x in sys.argv[2:]]
 keys = ["coverage", "generation_smoothness", "landmark_reconstruction", "interpolation_arap"]
 print("| estimator | seed | " + " | ".join(keys) + " |")
 print("|---|---|" + "---|" * len(keys))
 rows = {}
 for est in ["exact", "probes"]:
-    for seed in range(3):
+    for seed in seeds:
         m = json.load(open(f"{out}/{est}-{seed}.json"))
         rows.setdefault(est, []).append([m[k] for k in keys])
         print(f"| {est} | {seed} | " + " | ".join(f"{m[k]:.4g}" for k in keys) + " |")
 for est, r in rows.items():
     cols = list(zip(*r))
     print(f"| {est} | mean ± std | " +
-          " | ".join(f"{st.mean(c):.4g} ± {st.stdev(c):.2g}" for c in cols) + " |")
+          " | ".join(f"{st.mean(c):.4g} ± {st.stdev(c) if len(c) > 1 else 0:.2g}" for c in cols) + " |")
 PY

@@ -36,6 +36,28 @@ TEST(InterpolationScores, EveryPairWithFiniteNonNegativeScores) {
   EXPECT_GT(e->arap, r->arap);
 }
 
+// By hand: decode the code means, the mean vertex distance over each pose's bounding-box diagonal;
+// a pose moved by a known offset raises its error by at most that offset.
+TEST(LandmarkReconstruction, IsTheMeanVertexErrorOverTheDiagonal) {
+  const Trained& m = Model();
+  const std::vector<MatrixX3d> poses = {m.poses[1], m.poses[4]};
+  Result<std::vector<double>> r = LandmarkReconstruction(m.vae, poses);
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  ASSERT_EQ(r->size(), 2u);
+  const std::vector<MatrixX3d> decoded = m.vae.Decode(*m.vae.Encode(poses));
+  for (int k = 0; k < 2; ++k) {
+    const MatrixX3d& P = poses[k];
+    const double diag = (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();
+    double sum = 0;
+    for (Eigen::Index i = 0; i < P.rows(); ++i) sum += (decoded[k].row(i) - P.row(i)).norm();
+    EXPECT_NEAR((*r)[k], sum / P.rows() / diag, 1e-12);
+    EXPECT_GT((*r)[k], 0.0);
+  }
+  // Zero-size input is an error, not a division by zero.
+  const MatrixX3d flat = MatrixX3d::Zero(m.poses[0].rows(), 3);
+  EXPECT_FALSE(LandmarkReconstruction(m.vae, {flat}).ok());
+}
+
 TEST(InterpolationScores, RejectsTooFewLandmarksAndWrongSizes) {
   const Trained& m = Model();
   EXPECT_FALSE(InterpolationScores(m.vae, {m.poses[0]}).ok());

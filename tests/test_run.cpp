@@ -3,6 +3,8 @@
 // with high-res transfer, and one test per bad input.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -312,6 +314,34 @@ void ExpectRejected(const Status& s, const std::string& out, const std::string& 
   EXPECT_NE(s.message().find(what), std::string::npos) << s.message();
   EXPECT_FALSE(fs::exists(out));
   EXPECT_FALSE(fs::exists(out + ".creating"));
+}
+
+// keep_checkpoints 1 leaves only the last round checkpoint and changes no result; the final
+// training is uncapped (final_epochs, here above the round cap of 40 steps).
+TEST(AugmentRun, KeepCheckpointsLeavesTheLastOneAndTheSameResult) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.final_epochs = 30;
+  ASSERT_TRUE(CreateAugmentRun(base + "/all", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/all").ok());
+  c.augment.keep_checkpoints = 1;
+  ASSERT_TRUE(CreateAugmentRun(base + "/last", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/last").ok());
+  EXPECT_EQ(Read(base + "/last/manifest.csv"), Read(base + "/all/manifest.csv"));
+  EXPECT_EQ(Read(base + "/last/codes.csv"), Read(base + "/all/codes.csv"));
+  std::vector<std::string> all, last;
+  for (const auto& e : fs::directory_iterator(base + "/all/checkpoints"))
+    all.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(base + "/last/checkpoints"))
+    last.push_back(e.path().filename().string());
+  std::sort(all.begin(), all.end());
+  ASSERT_GE(all.size(), 3u);
+  ASSERT_EQ(last.size(), 1u);
+  EXPECT_EQ(last[0], all.back());
+  // The final training ran past the per-round cap (40 steps = 20 epochs of 2 steps at 14 shapes).
+  EXPECT_NE(Read(base + "/all/log.txt").find("(final): training on 14 shapes, 30 epochs"),
+            std::string::npos)
+      << Read(base + "/all/log.txt");
 }
 
 TEST(AugmentRun, TargetBelowTheLandmarkCountIsAnError) {

@@ -1,5 +1,6 @@
 // Training: it learns real poses, the energy term does what it is for, runs are reproducible,
 // and failures (NaN, interrupts, bad options) are reported and leave a usable model.
+#include <dlfcn.h>
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -297,6 +298,16 @@ TEST(Trainer, EnergyEveryEvaluatesArapRegOnEveryNthStep) {
   }
 }
 
+// LibTorch's matrix products resolve to OpenBLAS, not to the ATLAS that Debian's Ceres names in
+// its link interface (README, "VAE training": ATLAS served them and was 2-3x slower).
+TEST(Trainer, TorchGemmsRunOnOpenBlas) {
+  void* sgemm = dlsym(RTLD_DEFAULT, "sgemm_");
+  ASSERT_NE(sgemm, nullptr);
+  Dl_info info;
+  ASSERT_NE(dladdr(sgemm, &info), 0);
+  EXPECT_NE(std::string(info.dli_fname).find("openblas"), std::string::npos) << info.dli_fname;
+}
+
 TEST(TrainerBadInput, EachBadOptionIsNamed) {
   const std::vector<std::pair<std::function<void(TrainOptions*)>, std::string>> cases = {
       {[](TrainOptions* t) { t->epochs = 0; }, "train.epochs"},
@@ -307,6 +318,8 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->energy_exponent = 0; }, "train.energy_exponent"},
       {[](TrainOptions* t) { t->energy_samples = -2; }, "train.energy_samples"},
       {[](TrainOptions* t) { t->energy_every = 0; }, "train.energy_every"},
+      {[](TrainOptions* t) { t->energy_probes = -1; }, "train.energy_probes"},
+      {[](TrainOptions* t) { t->energy_penalty = EnergyPenalty::kPower; }, "train.energy_probes"},
       {[](TrainOptions* t) { t->min_improvement = 1; }, "train.min_improvement"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
       {[](TrainOptions* t) { t->arap_weights = "harmonic"; }, "train.arap_weights"},
