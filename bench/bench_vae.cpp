@@ -229,7 +229,7 @@ void BM_LatentEnergy(benchmark::State& state) {
 BENCHMARK(BM_LatentEnergy)->ArgsProduct({{1, 2}, {0, 1}})->Unit(benchmark::kMillisecond);
 
 // The whole CLI path: ShapeVae::Create + Train for one epoch on the 1000 shapes (63 steps),
-// fixed costs included. Args: mode, probes, threads. Counter step_ms = epoch / 63.
+// fixed costs included (per step: the time / 63). Args: mode, probes, threads.
 void BM_TrainEpochReal(benchmark::State& state) {
   REAL_SET_OR_SKIP(r);
   const int mode = static_cast<int>(state.range(0)), probes = static_cast<int>(state.range(1));
@@ -243,14 +243,12 @@ void BM_TrainEpochReal(benchmark::State& state) {
     state.ResumeTiming();
     benchmark::DoNotOptimize(vae.Train(r->poses, t).ok());
   }
-  state.counters["step_ms"] = benchmark::Counter(
-      1000.0 / 63.0, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
   state.SetLabel("horse N=1000, " + ModeLabel(mode, probes) + ", " +
                  std::to_string(state.range(2)) + " thread(s)");
 }
 BENCHMARK(BM_TrainEpochReal)
     ->ArgsProduct({{kPlain, kExact4}, {0}, {1, 2}})
-    ->ArgsProduct({{kProbes}, {1}, {1, 2}})
+    ->ArgsProduct({{kProbes}, {4}, {1, 2}})
     ->Iterations(2)
     ->Unit(benchmark::kMillisecond);
 

@@ -63,7 +63,7 @@ struct AugmentOptions {
   // final_patience epochs (a final epoch is the whole set: 125 steps at 2000 shapes).
   int final_epochs = 0;
   int final_patience = 10;
-  // Round checkpoints (checkpoints/round_RR.vae, ~19 MB each at 1000 vertices) kept: the last
+  // Round checkpoints (checkpoints/round_RR.vae, 21 MB each at 1000 vertices) kept: the last
   // keep_checkpoints of them; 0 keeps all. Resume needs only the last.
   int keep_checkpoints = 0;
   bool high_res = false;       // transfer every shape back to the input resolution at the end
