@@ -98,8 +98,9 @@ int Main(int argc, char** argv) {
   const double gnorm = g.norm().item<double>();
   std::printf("exact penalty on 16 codes: %.6g, |gradient| %.4g, %d draws per estimator\n\n", Tv,
               gnorm, draws);
-  std::printf("| estimator | columns per batch | rel. bias (± 2 s.e.) | rel. std of one draw | "
-              "gradient rel. RMS error | gradient cosine | forward + backward (1 thread) |\n");
+  std::printf(
+      "| estimator | columns per batch | rel. bias (± 2 s.e.) | rel. std of one draw | "
+      "gradient rel. RMS error | gradient cosine | forward + backward (1 thread) |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   struct Est {
     std::string name;

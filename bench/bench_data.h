@@ -14,8 +14,8 @@
 namespace glass {
 
 struct BenchPoses {
-  MatrixX3i F;                    // #F×3 faces at the working resolution
-  std::vector<MatrixX3d> poses;   // each #V×3, the input's units
+  MatrixX3i F;                   // #F×3 faces at the working resolution
+  std::vector<MatrixX3d> poses;  // each #V×3, the input's units
 };
 
 // horse-poses/1.obj … count.obj decimated to `vertices` (the first pose's decimation applied to

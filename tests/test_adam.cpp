@@ -1,6 +1,6 @@
-#include "vae/adam.h"
-
 #include <gtest/gtest.h>
+
+#include "vae/adam.h"
 
 namespace glass {
 namespace {
@@ -68,8 +68,8 @@ TEST(FusedAdam, TheFirstStepMovesEachWeightByTheLearningRate) {
   FusedAdam adam({w}, AdamOptions{0.1});
   (w * torch::tensor({3.0, -1.0, 0.0}, torch::kDouble)).sum().backward();
   adam.Step();
-  const torch::Tensor expected = torch::tensor({1.0 - 0.1 * 3 / (3 + 1e-8), -2.0 + 0.1 / (1 + 1e-8), 0.5},
-                                               torch::kDouble);
+  const torch::Tensor expected =
+      torch::tensor({1.0 - 0.1 * 3 / (3 + 1e-8), -2.0 + 0.1 / (1 + 1e-8), 0.5}, torch::kDouble);
   EXPECT_LE((w.detach() - expected).abs().max().item<double>(), 1e-14);
 }
 

@@ -1,6 +1,6 @@
-#include "vae/parallel_linear.h"
-
 #include <gtest/gtest.h>
+
+#include "vae/parallel_linear.h"
 
 namespace glass {
 namespace {
@@ -26,7 +26,8 @@ TEST(ParallelLinear, EqualsTorchLinearWithItsGradients) {
     EXPECT_EQ(y.sizes(), ref.sizes());
     EXPECT_LE(err(y, ref), tol) << R << "x" << in << "x" << out;
     for (int k = 0; k < 3; ++k)
-      EXPECT_LE(err(g[k], gref[k]), tol) << "gradient " << k << " of " << R << "x" << in << "x" << out;
+      EXPECT_LE(err(g[k], gref[k]), tol)
+          << "gradient " << k << " of " << R << "x" << in << "x" << out;
   }
 }
 

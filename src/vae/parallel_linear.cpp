@@ -7,8 +7,8 @@ void sgemm_(const char* ta, const char* tb, const int* m, const int* n, const in
             const float* alpha, const float* a, const int* lda, const float* b, const int* ldb,
             const float* beta, float* c, const int* ldc);
 void dgemm_(const char* ta, const char* tb, const int* m, const int* n, const int* k,
-            const double* alpha, const double* a, const int* lda, const double* b,
-            const int* ldb, const double* beta, double* c, const int* ldc);
+            const double* alpha, const double* a, const int* lda, const double* b, const int* ldb,
+            const double* beta, double* c, const int* ldc);
 }
 
 namespace glass {
@@ -90,11 +90,11 @@ class ParallelLinearFn : public torch::autograd::Function<ParallelLinearFn> {
     if (ctx->needs_input_grad(0)) {
       dx = torch::empty_like(x);
       if (fl)
-        BackwardInput<float>(dy.data_ptr<float>(), W.data_ptr<float>(), dx.data_ptr<float>(), R,
-                             in, out);
+        BackwardInput<float>(dy.data_ptr<float>(), W.data_ptr<float>(), dx.data_ptr<float>(), R, in,
+                             out);
       else
-        BackwardInput<double>(dy.data_ptr<double>(), W.data_ptr<double>(),
-                              dx.data_ptr<double>(), R, in, out);
+        BackwardInput<double>(dy.data_ptr<double>(), W.data_ptr<double>(), dx.data_ptr<double>(), R,
+                              in, out);
     }
     if (ctx->needs_input_grad(1)) {
       dW = torch::empty_like(W);
@@ -104,8 +104,8 @@ class ParallelLinearFn : public torch::autograd::Function<ParallelLinearFn> {
         BackwardWeight<float>(dy.data_ptr<float>(), x.data_ptr<float>(), dW.data_ptr<float>(), R,
                               in, out);
       else
-        BackwardWeight<double>(dy.data_ptr<double>(), x.data_ptr<double>(),
-                               dW.data_ptr<double>(), R, in, out);
+        BackwardWeight<double>(dy.data_ptr<double>(), x.data_ptr<double>(), dW.data_ptr<double>(),
+                               R, in, out);
     }
     return {dx, dW};
   }
@@ -117,9 +117,9 @@ torch::Tensor ParallelLinear(const torch::Tensor& x_in, const torch::Tensor& W,
                              const torch::Tensor& b) {
   const auto type = x_in.scalar_type();
   const bool fast = x_in.device().is_cpu() && W.device().is_cpu() && x_in.dim() == 2 &&
-                    (type == torch::kFloat || type == torch::kDouble) &&
-                    W.scalar_type() == type && W.is_contiguous() &&
-                    x_in.size(1) < (int64_t{1} << 31) && W.size(0) < (int64_t{1} << 31);
+                    (type == torch::kFloat || type == torch::kDouble) && W.scalar_type() == type &&
+                    W.is_contiguous() && x_in.size(1) < (int64_t{1} << 31) &&
+                    W.size(0) < (int64_t{1} << 31);
   if (!fast) return torch::nn::functional::linear(x_in, W, b);
   const torch::Tensor y = ParallelLinearFn::apply(x_in.contiguous(), W);
   return b.defined() ? y + b : y;
