@@ -29,7 +29,7 @@ endif()
 find_package(Threads REQUIRED)
 # BLAS. Debian's Ceres was built against ATLAS and names libf77blas/libatlas in its link
 # interface; ATLAS's sgemm_ then came first in the executables' symbol scope and served
-# LibTorch's GEMMs, 2-3x slower than OpenBLAS (README, "Training speed"). OpenBLAS (Debian's
+# LibTorch's GEMMs, 2-3x slower than OpenBLAS (README, "VAE training"). OpenBLAS (Debian's
 # libopenblas0-pthread) is linked ahead of them, not as-needed, so it defines every BLAS symbol.
 find_library(GLASS_OPENBLAS NAMES libopenblas.so.0 openblas
   PATHS /usr/lib/x86_64-linux-gnu/openblas-pthread /usr/lib/x86_64-linux-gnu)

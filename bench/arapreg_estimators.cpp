@@ -41,17 +41,7 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "arapreg_estimators: ../shared/data/horse-poses is not present\n");
     return 1;
   }
-  std::mt19937 rng(3);
-  std::uniform_int_distribution<int> pick(0, 9);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::vector<MatrixX3d> poses;
-  for (int i = 0; i < 1000; ++i) {
-    const int a = pick(rng);
-    int b = pick(rng);
-    while (b == a) b = pick(rng);
-    const double t = u(rng);
-    poses.push_back((1 - t) * h->poses[a] + t * h->poses[b]);
-  }
+  const std::vector<MatrixX3d> poses = Blends(h->poses, 1000, 3);
   const Normalization norm = *FitBoundingBox(poses);
   const int64_t n = poses[0].rows();
   torch::Tensor shapes = torch::empty({1000, n, 3}, torch::kDouble);

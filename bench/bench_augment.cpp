@@ -65,7 +65,7 @@ const Fixture* Get(int which) {
   t.patience = 0;
   t.threads = 1;
   (void)f->vae.Train(f->poses, t);
-  SetVaeInferenceThreads(1);
+  SetVaeInferenceThreads();
   f->set = CosineSet(n);
   for (const MatrixX3d& P : f->poses) f->set.Add(f->vae.normalization().Apply(P));
   f->code = f->vae.Encode({f->poses[1]})->row(0).transpose();

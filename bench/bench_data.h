@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <optional>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -35,6 +36,24 @@ inline std::optional<BenchPoses> HorsePoses(int count, int vertices) {
   b.F = dec->low.F;
   for (const MatrixX3d& P : d->poses) b.poses.push_back(RestrictToSubset(P, dec->to_original));
   return b;
+}
+
+// `count` seeded blends (1 − t) P_a + t P_b of two different poses a ≠ b, t ~ U(0, 1): a
+// training set of real shapes for the VAE benchmarks.
+inline std::vector<MatrixX3d> Blends(const std::vector<MatrixX3d>& poses, int count,
+                                     uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(poses.size()) - 1);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::vector<MatrixX3d> out;
+  for (int i = 0; i < count; ++i) {
+    const int a = pick(rng);
+    int b = pick(rng);
+    while (b == a) b = pick(rng);
+    const double t = u(rng);
+    out.push_back((1 - t) * poses[a] + t * poses[b]);
+  }
+  return out;
 }
 
 }  // namespace glass

@@ -62,16 +62,7 @@ const RealSet* GetRealSet() {
   if (!h) return nullptr;
   RealSet r;
   r.F = h->F;
-  std::mt19937 rng(3);
-  std::uniform_int_distribution<int> pick(0, static_cast<int>(h->poses.size()) - 1);
-  std::uniform_real_distribution<double> u(0, 1);
-  for (int i = 0; i < 1000; ++i) {
-    const int a = pick(rng);
-    int b = pick(rng);
-    while (b == a) b = pick(rng);
-    const double t = u(rng);
-    r.poses.push_back((1 - t) * h->poses[a] + t * h->poses[b]);
-  }
+  r.poses = Blends(h->poses, 1000, 3);
   r.normalization = *FitBoundingBox(r.poses);
   const int64_t n = r.poses[0].rows();
   torch::Tensor t = torch::empty({1000, n, 3}, torch::kDouble);

@@ -23,7 +23,7 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "%s\n", (!vae.ok() ? vae.status() : data.status()).message().c_str());
     return 1;
   }
-  SetVaeInferenceThreads(1);
+  SetVaeInferenceThreads();
   const double max_step_energy = argc > 3 ? std::atof(argv[3]) : 0.0;
   CosineSet set(data->num_vertices());
   for (const MatrixX3d& P : data->poses) set.Add(vae->normalization().Apply(P));

@@ -79,8 +79,8 @@ TEST(Vae, DecoderJvpWithTheIdentityIsTheJacobian) {
   }
 }
 
-// DecodeWithJvp is Decode and DecoderJvp of the chosen rows in one pass: equal values, and equal
-// gradients in the weights for a loss on both outputs.
+// DecodeWithJvp is Decode and the closed-form Jacobian's product with V for the chosen rows, in
+// one pass: equal values, and equal gradients in the weights for a loss on both outputs.
 TEST(Vae, DecodeWithJvpEqualsDecodeAndJvpWithTheirGradients) {
   for (bool sphere : {false, true}) {
     torch::manual_seed(2);
@@ -103,7 +103,12 @@ TEST(Vae, DecodeWithJvpEqualsDecodeAndJvpWithTheirGradients) {
       vae->zero_grad();
       return g;
     };
-    const torch::Tensor X0 = vae->Decode(z), JV0 = vae->DecoderJvp(z.index_select(0, rows), V);
+    // Independent route: DecoderJacobian (differentiable in the weights) times V.
+    auto jacobian_times = [&](const torch::Tensor& zs, const torch::Tensor& Vs) {
+      const int64_t M = zs.size(0), P = Vs.size(2);
+      return torch::matmul(vae->DecoderJacobian(zs).reshape({M, -1, 5}), Vs).reshape({M, 25, 3, P});
+    };
+    const torch::Tensor X0 = vae->Decode(z), JV0 = jacobian_times(z.index_select(0, rows), V);
     ((X0 * A).sum() + (JV0 * C).sum()).backward();
     const std::vector<torch::Tensor> g0 = grads();
     const auto [X1, JV1] = vae->DecodeWithJvp(z, V, rows);
@@ -118,11 +123,9 @@ TEST(Vae, DecodeWithJvpEqualsDecodeAndJvpWithTheirGradients) {
           << "parameter " << i << " sphere " << sphere;
     // Without rows: every code.
     const torch::Tensor Vall = torch::randn({4, 5, 2}, torch::kDouble);
-    EXPECT_LT((vae->DecodeWithJvp(z, Vall).second - vae->DecoderJvp(z, Vall))
-                  .abs()
-                  .max()
-                  .item<double>(),
-              1e-13);
+    EXPECT_LT(
+        (vae->DecodeWithJvp(z, Vall).second - jacobian_times(z, Vall)).abs().max().item<double>(),
+        1e-13);
   }
 }
 

@@ -392,7 +392,7 @@ Status Runner::ExplorePhase() {
   const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
 
   const int workers = std::max(1, std::min(threads, round_start - next));
-  SetVaeInferenceThreads(workers);
+  SetVaeInferenceThreads();
   std::mutex mu;
   std::condition_variable cv;
   std::map<int, SeedResult> done;

@@ -37,16 +37,16 @@ torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const t
 // so E[V Vᵀ] = (P/K) I, and P = K gives V Vᵀ = I exactly. Drawn from torch's generator.
 torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts);
 
+// The probe estimate below from given rest poses X (M, N, 3) (constant) and JV (M, N, 3, P):
+// `scale` · mean over b of Σ_p (J v_p)ᵀ H (J v_p) / RestNorm, with scale = K/P.
+torch::Tensor ArapRegProbePenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
+                                  const torch::Tensor& JV, double scale);
+
 // The probe (Hutchinson) estimate of ARAPReg's trace penalty: for each code z_b (M, K),
 // (K/P) Σ_p (J_b v_p)ᵀ H(D(z_b)) (J_b v_p) / RestNorm(D(z_b)) with v = OrthonormalProbes, averaged
 // over b. Unbiased for ArapRegLoss(kTrace) — E[v vᵀ] = (P/K) I — and equal to it for P = K; its
 // gradient in the weights is unbiased for the exact one too (H and the normaliser constant, as
 // there). Cost: P decoder-JVP columns per code instead of K.
-// The same estimate from given rest poses X (M, N, 3) (constant) and JV (M, N, 3, P):
-// (K/P)-scaled mean over b of Σ_p (J v_p)ᵀ H (J v_p) / RestNorm, with `scale` = K/P.
-torch::Tensor ArapRegProbePenalty(const TorchArapHessian& hessian, const torch::Tensor& X,
-                                  const torch::Tensor& JV, double scale);
-
 torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
                                int64_t probes);
 

@@ -108,25 +108,7 @@ torch::Tensor VaeImpl::DecoderJacobian(const torch::Tensor& z) {
 }
 
 torch::Tensor VaeImpl::DecoderJvp(const torch::Tensor& z, const torch::Tensor& V) {
-  // Rows of U (B, P, ·) are the P directions carried through the layers: u ← mask ⊙ (W u).
-  const int64_t B = z.size(0), P = V.size(2);
-  torch::Tensor h = z;
-  torch::Tensor U = V.transpose(1, 2);
-  if (options_.normalize_codes) {
-    const torch::Tensor r = z.norm(2, 1, true);  // (B, 1)
-    h = z / r;
-    const torch::Tensor hu = torch::matmul(U, h.unsqueeze(2));  // (B, P, 1)
-    U = (U - hu * h.unsqueeze(1)) / r.unsqueeze(2);
-  }
-  for (size_t l = 0; l < decoder_.size(); ++l) {
-    const torch::Tensor a = decoder_[l]->forward(h);
-    U = torch::matmul(U, decoder_[l]->weight.t());  // (B, P, out)
-    if (l + 1 < decoder_.size()) {
-      U = U * (a > 0).to(z.scalar_type()).unsqueeze(1);
-      h = torch::relu(a);
-    }
-  }
-  return U.transpose(1, 2).reshape({B, options_.num_vertices, 3, P});
+  return DecodeWithJvp(z, V).second;
 }
 
 std::pair<torch::Tensor, torch::Tensor> VaeImpl::DecodeWithJvp(const torch::Tensor& z,

@@ -31,13 +31,13 @@ class VaeImpl : public torch::nn::Module {
   torch::Tensor DecoderJacobian(const torch::Tensor& z);
   // J(z) V, the decoder's Jacobian applied to P latent directions per code, for z (B, K) and
   // V (B, K, P): (B, N, 3, P). The forward pass of the masked linear network (P columns instead
-  // of DecoderJacobian's K: the cost of ARAPReg's probe estimator); with V = I_K it equals
-  // DecoderJacobian(z). Differentiable in the weights and in V.
+  // of DecoderJacobian's K: the cost of ARAPReg's probe estimator), i.e. DecodeWithJvp(z, V)'s
+  // second half; with V = I_K it equals DecoderJacobian(z). Differentiable in the weights and V.
   torch::Tensor DecoderJvp(const torch::Tensor& z, const torch::Tensor& V);
   // Decode(z) and, for the codes z[rows] (rows (M) int64; undefined = all B), the JVP
   // J(z[rows]) V with V (M, K, P), in one pass: each layer multiplies the B activations and the
   // M·P directions in ONE matrix product, so its weights are read once (a batch of 16 leaves the
-  // products memory-bound, README "Training speed") and the ReLU masks come from the decode
+  // products memory-bound, README "VAE training") and the ReLU masks come from the decode
   // itself. Returns {(B, N, 3), (M, N, 3, P)}, both differentiable in the weights.
   std::pair<torch::Tensor, torch::Tensor> DecodeWithJvp(const torch::Tensor& z,
                                                         const torch::Tensor& V,

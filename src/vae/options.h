@@ -73,7 +73,8 @@ struct TrainOptions {
   // Latent directions per shape with which ARAPReg's trace is estimated (ArapRegProbeLoss: P
   // decoder-JVP columns instead of the Jacobian's K, unbiased); 0 = the exact Jacobian
   // (ArapRegLoss). Only for energy_penalty trace. 4 on all 16 shapes of a batch: gradient noise
-  // like the former exact-on-4-shapes default at a third of its cost (README, "Training speed").
+  // close to the former exact-on-4-shapes default's at 3/4 of its step time (README, "VAE
+  // training").
   int energy_probes = 4;
   // ARAPReg on every energy_every-th step only (1 = every step): the other speed knob (README).
   int energy_every = 1;

@@ -53,7 +53,7 @@ Eigen::MatrixXd ToMatrix(const torch::Tensor& t) {
 }  // namespace
 
 void SetVaeThreads(int threads) { SetTorchThreads(threads); }
-void SetVaeInferenceThreads(int /*workers*/) { SetTorchThreads(1); }
+void SetVaeInferenceThreads() { SetTorchThreads(1); }
 
 struct ShapeVae::Impl {
   VaeOptions options;
@@ -312,11 +312,7 @@ Result<Eigen::VectorXd> ShapeVae::LatentEnergy(const Eigen::MatrixXd& Z,
       size_t arg = 0;
       ArapEnergy::Rotations R, best_R;
       for (size_t r = 0; r < energies.size(); ++r) {
-        // Newton from the identity: decodes near a rest pose converge in a step or two, and the
-        // fit falls back to the SVD wherever the guess is poor, so the result is the same
-        // (solvers/rotation.h); measured 2x faster than the cold SVD on horse decodes.
-        R.assign(static_cast<size_t>(n), Eigen::Matrix3d::Identity());
-        const double e = energies[r].Value(Xi, &R, /*warm_start=*/true) / energies[r].rest_norm();
+        const double e = energies[r].Value(Xi, &R) / energies[r].rest_norm();
         if (e < best || r == 0) {
           best = e;
           arg = r;

@@ -25,10 +25,10 @@ namespace glass {
 
 // Sets torch's intra-op threads (0 = the cores available).
 void SetVaeThreads(int threads);
-// Before inference (Encode, Decode, LatentHessian) from `workers` threads at once: every torch op
-// runs on its calling thread and OpenBLAS single-threaded, so the workers do not oversubscribe the
-// cores and results do not depend on the worker count.
-void SetVaeInferenceThreads(int workers);
+// Before inference (Encode, Decode, LatentHessian) from several worker threads at once: every
+// torch op runs on its calling thread and OpenBLAS single-threaded, so the workers do not
+// oversubscribe the cores and results do not depend on the worker count.
+void SetVaeInferenceThreads();
 
 class ShapeVae {
  public:
