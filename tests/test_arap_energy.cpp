@@ -247,5 +247,47 @@ TEST(ArapEnergy, WarmStartedRotationsEqualColdOnes) {
   EXPECT_NEAR(E.EnergyWithRotations(X2, cold), e, 1e-14 * e);
 }
 
+
+// One equilateral triangle of side a, stretched uniformly by 1 + ε: every rotation is I, each
+// corner's two edges carry w = tan(30°)/(s·a) on a scaled length s·a, s = 1/diagonal = 2/(a√7), so
+// Σ_i Σ_j w_ij ‖s e_ij‖² = 6 s a/√3 = 4√3/√7 and E_paper = ε² · 4√3/(3√7) = ε² · 4/√21 for any a.
+TEST(PaperArapEnergy, MatchesHandComputedValueOnOneTriangle) {
+  for (double a : {1.0, 2.5}) {
+    MatrixX3d V(3, 3);
+    V << 0, 0, 0, a, 0, 0, 0.5 * a, 0.5 * std::sqrt(3.0) * a, 0;
+    MatrixX3i F(1, 3);
+    F << 0, 1, 2;
+    const double eps = 0.1;
+    const double expected = eps * eps * 4.0 / std::sqrt(21.0);
+    EXPECT_NEAR(PaperArapEnergy(V, F, (1.0 + eps) * V), expected, 1e-15) << a;
+    EXPECT_NEAR(PaperEnergyScale(V, F), 4.0 / std::sqrt(21.0), 1e-15) << a;
+    // A rigid motion costs nothing; glass's relative energy of the stretch is ε².
+    const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+    EXPECT_NEAR(PaperArapEnergy(V, F, V * R.transpose()), 0.0, 1e-28);
+    double relative = 0;
+    ArapEnergyValue(V, F, (1.0 + eps) * V, &relative);
+    EXPECT_NEAR(relative, eps * eps, 1e-15);
+  }
+}
+
+// The mean over vertices makes E_paper shrink with the edge length: on the same smooth bulge, a
+// sphere refined 4× in edge count per side gives about a quarter... stated loosely, the value
+// falls with resolution while glass's relative energy stays put.
+TEST(PaperArapEnergy, FallsWithResolutionWhileTheRelativeEnergyDoesNot) {
+  std::vector<double> paper, relative;
+  for (int n : {4, 16}) {
+    const Mesh m = CubeSphereMesh(n);
+    MatrixX3d X = m.V;
+    for (Eigen::Index i = 0; i < X.rows(); ++i)
+      X.row(i) *= 1.0 + 0.05 * std::max(0.0, m.V(i, 2) / m.V.row(i).norm());
+    paper.push_back(PaperArapEnergy(m.V, m.F, X));
+    double r = 0;
+    ArapEnergyValue(m.V, m.F, X, &r);
+    relative.push_back(r);
+  }
+  EXPECT_LT(paper[1], 0.5 * paper[0]);
+  EXPECT_NEAR(relative[1], relative[0], 0.5 * relative[0]);
+}
+
 }  // namespace
 }  // namespace glass

@@ -43,6 +43,30 @@ TEST(Cli, EnergyPrintsExactValues) {
   }
 }
 
+TEST(Cli, EnergyInThePapersConventionPrintsBothUnitsAndTheirRatio) {
+  const std::string dir = test::TempDir();
+  const Mesh m = CubeSphereMesh(4);
+  const Mesh d{test::Perturb(m.V, 0.03, 1), m.F};
+  ASSERT_TRUE(WriteMesh(dir + "/rest.obj", m).ok());
+  ASSERT_TRUE(WriteMesh(dir + "/def.obj", d).ok());
+  const CliRun r = Glass("energy " + dir + "/rest.obj " + dir + "/def.obj --convention paper");
+  ASSERT_EQ(r.code, 0) << r.output;
+  std::istringstream in(r.output);
+  std::string k1, k2, k3, k4, k5;
+  double paper, rel, ratio, uniform;
+  in >> k1 >> paper >> k2 >> rel >> k3 >> ratio >> k4 >> k5 >> uniform;
+  EXPECT_EQ(k1 + k2 + k3 + k4 + k5, "paperrelativeratiouniform-strainratio") << r.output;
+  double expected_rel = 0;
+  ArapEnergyValue(m.V, m.F, d.V, &expected_rel);
+  EXPECT_EQ(paper, PaperArapEnergy(m.V, m.F, d.V));
+  EXPECT_EQ(rel, expected_rel);
+  EXPECT_DOUBLE_EQ(ratio, rel / paper);
+  EXPECT_DOUBLE_EQ(uniform, 1.0 / PaperEnergyScale(m.V, m.F));
+  const CliRun bad = Glass("energy " + dir + "/rest.obj " + dir + "/def.obj --convention authors");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.output.find("authors"), std::string::npos) << bad.output;
+}
+
 TEST(Cli, DeformMovesHandlesAndWritesTheResult) {
   const std::string dir = test::TempDir();
   const Mesh m = TubeMesh(12, 10, 1.0, 4.0);

@@ -93,7 +93,24 @@ TEST(Compare, RunsEveryMethodAndWritesItsMetrics) {
     const bool augments = name == std::string("glass") || name == std::string("perturb") ||
                           name == std::string("deform-perturb") ||
                           name == std::string("perturb-project");
+    // Every method reports the landmarks' own coverage (the control row) and its novelty.
+    double landmarks_coverage = -1, spacing = -1;
+    int copies = -1;
+    ASSERT_TRUE(j->Read("landmarks_coverage", &landmarks_coverage).ok());
+    ASSERT_TRUE(j->Read("landmark_spacing", &spacing).ok());
+    ASSERT_TRUE(j->Read("novelty_copies", &copies).ok());
+    EXPECT_GT(landmarks_coverage, 0.0) << name;
+    EXPECT_GT(spacing, 0.0) << name;
+    if (name == std::string("landmarks")) {
+      EXPECT_EQ(generated, 3);
+      EXPECT_EQ(coverage, landmarks_coverage);
+      EXPECT_EQ(copies, 3);  // every shape is a landmark
+      EXPECT_FALSE(fs::exists(out + "/methods/landmarks/model.vae"));
+      EXPECT_EQ(pairs, 0);
+      continue;
+    }
     if (augments) {
+      EXPECT_EQ(copies, 3) << name;  // the augmented set starts with the landmarks
       // The augmented set itself: landmarks plus what two rounds added, at most the target.
       EXPECT_GT(generated, 3) << name;
       EXPECT_LE(generated, 9) << name;
@@ -109,14 +126,14 @@ TEST(Compare, RunsEveryMethodAndWritesItsMetrics) {
 
 TEST(Compare, TablesAreNormalisedToVanillaInThePapersLayout) {
   const std::string md = Read(Full() + "/tables.md");
-  for (const char* h : {"Vanilla VAE", "+Interpolation", "+Interp. +Energy", "LIMP-ARAP",
+  for (const char* h : {"Vanilla VAE", "Landmarks", "+Interpolation", "+Interp. +Energy", "LIMP-ARAP",
                         "Deep-MCMC", "+ARAP SI", "GLASS", "(2) +L_deform", "(5) (3)+project"})
     EXPECT_NE(md.find(h), std::string::npos) << h;
   // Vanilla's own cells are exactly 1 in every table.
   EXPECT_NE(md.find("| tubes | 1.00 / 1.00 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| tubes | 1.00 / 1.00 / 1.00 |"), std::string::npos) << md;
   const std::string csv = Read(Full() + "/metrics.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 12);  // header + 11 methods
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);  // header + 12 methods
   EXPECT_NE(csv.find("\nvanilla,12,"), std::string::npos);
   // The ratio columns of vanilla are 1.
   const size_t v = csv.find("\nvanilla,");

@@ -53,6 +53,71 @@ TEST(SmallestModes, RejectsBadInput) {
   EXPECT_EQ(m.status().code(), StatusCode::kNumericalError);
 }
 
+TEST(SmallestMetricModes, SolvesTheGeneralisedProblemWithMetricNormalVectors) {
+  // H = diag(4, 2, 9), G = diag(4, 1, 1): λ = 1, 2, 9 with u = e₀/2, e₁, e₂.
+  const Eigen::Vector3d h(4.0, 2.0, 9.0), g(4.0, 1.0, 1.0);
+  Result<LatentModes> m = SmallestMetricModes(h.asDiagonal(), g.asDiagonal(), 2);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  EXPECT_TRUE(m->metric);
+  // The ridge 1e-10·tr(G)/K = 2e-10 perturbs G, hence λ and u, by ~1e-10 relative.
+  EXPECT_NEAR(m->values(0), 1.0, 1e-9);
+  EXPECT_NEAR(m->values(1), 2.0, 1e-9);
+  EXPECT_NEAR(std::abs(m->vectors(0, 0)), 0.5, 1e-9);
+  EXPECT_NEAR(std::abs(m->vectors(1, 1)), 1.0, 1e-9);
+  // On random matrices: H u = λ G u and UᵀGU = I.
+  Eigen::VectorXd hv(6), gv(6);
+  hv << 5.0, 0.3, 2.0, 0.01, 7.0, 0.1;
+  gv << 1.0, 2.0, 0.5, 3.0, 0.2, 1.5;
+  const Eigen::MatrixXd H = Symmetric(hv, 3, nullptr), G = Symmetric(gv, 4, nullptr);
+  m = SmallestMetricModes(H, G, 3);
+  ASSERT_TRUE(m.ok());
+  const Eigen::MatrixXd& U = m->vectors;
+  EXPECT_NEAR((U.transpose() * G * U - Eigen::MatrixXd::Identity(3, 3)).norm(), 0.0, 1e-8);
+  for (int i = 0; i < 3; ++i)
+    EXPECT_NEAR((H * U.col(i) - m->values(i) * G * U.col(i)).norm(), 0.0, 1e-8);
+  EXPECT_LE(m->values(0), m->values(1));
+  // A latent direction the decoder ignores (G singular) is the stiffest, not the softest.
+  Eigen::Vector3d g0(1.0, 0.0, 1.0);
+  m = SmallestMetricModes(Eigen::Vector3d(1.0, 1e-6, 2.0).asDiagonal(), g0.asDiagonal(), 1);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  EXPECT_NEAR(m->values(0), 1.0, 1e-9);
+}
+
+TEST(SmallestMetricModes, RejectsBadInput) {
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(3, 3);
+  EXPECT_FALSE(SmallestMetricModes(I, Eigen::MatrixXd::Identity(4, 4), 1).ok());
+  EXPECT_FALSE(SmallestMetricModes(I, I, 0).ok());
+  Eigen::MatrixXd G = I;
+  G(2, 2) = NAN;
+  Result<LatentModes> m = SmallestMetricModes(I, G, 1);
+  ASSERT_FALSE(m.ok());
+  EXPECT_EQ(m.status().code(), StatusCode::kNumericalError);
+}
+
+TEST(EnergyBoundedStep, MetricModesGiveTheSameRuleInShapeUnits) {
+  // With G-orthonormal modes the predicted change of the returned latent step is still δ, and
+  // the step moves the shape (to first order) by sqrt(2δ/Σβ̂²λ) in G's metric.
+  Eigen::VectorXd hv(4), gv(4);
+  hv << 0.2, 1.0, 3.0, 0.05;
+  gv << 0.5, 2.0, 1.0, 0.01;
+  const Eigen::MatrixXd H = Symmetric(hv, 21, nullptr), G = Symmetric(gv, 22, nullptr);
+  const LatentModes modes = *SmallestMetricModes(H, G, 2);
+  Eigen::VectorXd beta(2);
+  beta << 0.6, -0.8;
+  const double delta = 1e-3;
+  const LatentStep s = EnergyBoundedStep(modes, beta, delta, 100.0);
+  EXPECT_NEAR(s.direction.norm(), 1.0, 1e-14);
+  const Eigen::VectorXd step = s.alpha * s.direction;
+  EXPECT_NEAR(0.5 * step.dot(H * step), delta, 1e-12);
+  EXPECT_NEAR(s.predicted_energy, delta, 1e-12);
+  const double curvature = beta.cwiseAbs2().dot(modes.values);  // β is already unit
+  EXPECT_NEAR(std::sqrt(step.dot(G * step)), std::sqrt(2 * delta / curvature), 1e-10);
+  // The cap applies to the latent length.
+  const LatentStep c = EnergyBoundedStep(modes, beta, delta, 0.01);
+  EXPECT_TRUE(c.capped);
+  EXPECT_EQ(c.alpha, 0.01);
+}
+
 TEST(EnergyBoundedStep, RealisedEnergyChangeMatchesDeltaToSecondOrder) {
   // f(z) = ½ zᵀHz + c Σ z_i³ around l = 0: H is its exact Hessian there, and the realised change
   // of a step with predicted change δ differs from δ by O(α³) = O(δ^{3/2}).
@@ -256,6 +321,57 @@ TEST(ExploreSeed, WithoutProjectionTheCandidateIsKeptAsItIs) {
     EXPECT_GT(kept.energy_before, o.tolerance);
     EXPECT_LT(projected.energy_after, kept.energy_after);
   }
+}
+
+TEST(ExploreSeed, EnergyRuleSpendsTheBudgetWithoutExceedingIt) {
+  // The realised energy of the winner before projection is at most step_energy and, unless its
+  // step reached alpha_max, within the bisection's resolution of it (a few halvings of an
+  // interval that starts at a factor 2: energy ∝ α² near the seed, so ≥ budget/2 is generous).
+  const TrainedModel& m = Model();
+  const CosineSet set = TrainingSet(m);
+  for (DirectionMode dirs : {DirectionMode::kHessian, DirectionMode::kMetric}) {
+    AugmentOptions o = SmallOptions();
+    o.step_rule = StepRule::kEnergy;
+    o.directions = dirs;
+    o.step_energy = 2e-4;
+    o.tolerance = 1e-5;
+    o.reject = 1.0;
+    for (int seed = 0; seed < 3; ++seed) {
+      const SeedResult r = ExploreSeed(m.vae, m.poses[seed], set, o, MixSeed(3, seed));
+      ASSERT_NE(r.outcome, ProjectionOutcome::kFailed) << r.status.message();
+      EXPECT_LE(r.energy_before, o.step_energy * (1 + 1e-9)) << seed;
+      EXPECT_GT(r.halvings, 1) << seed;  // the search decoded more than the first guess
+      EXPECT_LE(r.halvings, o.step_evaluations) << seed;
+      if (r.alpha < o.alpha_max) EXPECT_GT(r.energy_before, 0.5 * o.step_energy) << seed;
+      // The code is the step that was measured: decode it again, same candidate energy.
+      const SeedResult again = ExploreSeed(m.vae, m.poses[seed], set, o, MixSeed(3, seed));
+      EXPECT_EQ(again.code, r.code);
+      EXPECT_EQ(again.energy_before, r.energy_before);
+    }
+  }
+}
+
+TEST(ExploreSeed, MetricDirectionsMoveTheShapeFurtherForTheSameEnergy) {
+  // Least energy per unit of displacement: at one energy budget the accepted shapes move at
+  // least as far from the seed as with the Hessian's own smallest eigenvectors (summed over
+  // seeds and draws so that one lucky draw cannot decide it).
+  const TrainedModel& m = Model();
+  const CosineSet set = TrainingSet(m);
+  double moved[2] = {0, 0};
+  for (int d = 0; d < 2; ++d) {
+    AugmentOptions o = SmallOptions();
+    o.step_rule = StepRule::kEnergy;
+    o.directions = d ? DirectionMode::kMetric : DirectionMode::kHessian;
+    o.step_energy = 2e-4;
+    o.project = false;
+    for (int seed = 0; seed < 3; ++seed)
+      for (int draw = 0; draw < 3; ++draw) {
+        const SeedResult r = ExploreSeed(m.vae, m.poses[seed], set, o, MixSeed(draw, seed));
+        ASSERT_TRUE(r.accepted) << r.status.message();
+        moved[d] += (r.shape - m.poses[seed]).norm();
+      }
+  }
+  EXPECT_GT(moved[1], moved[0]);
 }
 
 TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {

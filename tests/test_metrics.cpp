@@ -60,6 +60,36 @@ TEST(MeshSmoothness, TetrahedronByHand) {
   EXPECT_NEAR(MeshSmoothness(V, F), 0.5 * 4 * per_vertex, 1e-12);
 }
 
+TEST(Novelty, CountsCopiesAndMeasuresTheRestToTheirNearestLandmark) {
+  const Mesh m = CubeSphereMesh(3);
+  const MatrixX3d A = m.V, B = test::Perturb(m.V, 0.2, 1), C = test::Perturb(m.V, 0.3, 2);
+  const MatrixX3d near_a = test::Perturb(m.V, 0.01, 3), near_b = test::Perturb(B, 0.02, 4);
+  const MatrixX3d mid = 0.5 * (A + C);
+  Result<NoveltyResult> r = Novelty({A, B, C, near_a, near_b, mid}, {A, B, C});
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->copies, 3);
+  // Distances as Coverage measures them: after each shape's own normalisation.
+  auto d = [](const MatrixX3d& x, const MatrixX3d& y) {
+    const std::vector<MatrixX3d> n = NormalizeEach({x, y});
+    return MeanVertexDistance(n[0], n[1]);
+  };
+  auto nearest = [&](const MatrixX3d& x) { return std::min({d(x, A), d(x, B), d(x, C)}); };
+  std::vector<double> fresh = {nearest(near_a), nearest(near_b), nearest(mid)};
+  std::sort(fresh.begin(), fresh.end());
+  EXPECT_NEAR(r->median, fresh[1], 1e-12);
+  EXPECT_NEAR(r->max, fresh[2], 1e-12);
+  std::vector<double> spacing = {std::min(d(A, B), d(A, C)), std::min(d(B, A), d(B, C)),
+                                 std::min(d(C, A), d(C, B))};
+  std::sort(spacing.begin(), spacing.end());
+  EXPECT_NEAR(r->spacing, spacing[1], 1e-12);
+  // Only copies: no novelty at all.
+  r = Novelty({A, B}, {A, B, C});
+  ASSERT_TRUE(r.ok());
+  EXPECT_EQ(r->copies, 2);
+  EXPECT_EQ(r->median, 0.0);
+  EXPECT_FALSE(Novelty({A}, {A}).ok());  // one landmark has no spacing
+}
+
 TEST(Coverage, ZeroWhenTheHoldoutIsInsideTheGeneratedSet) {
   const Mesh g = GridMesh(3, 3);
   MatrixX3d other = g.V;

@@ -33,15 +33,39 @@ Result<LatentModes> SmallestModes(const Eigen::MatrixXd& H, int k) {
   return LatentModes{solver.eigenvalues().head(k), solver.eigenvectors().leftCols(k)};
 }
 
+Result<LatentModes> SmallestMetricModes(const Eigen::MatrixXd& H, const Eigen::MatrixXd& G,
+                                        int k) {
+  if (H.rows() != H.cols() || H.rows() == 0 || G.rows() != H.rows() || G.cols() != H.cols())
+    return InvalidArgument("latent Hessian " + std::to_string(H.rows()) + "×" +
+                           std::to_string(H.cols()) + " and metric " + std::to_string(G.rows()) +
+                           "×" + std::to_string(G.cols()) + " are not square of one size");
+  if (k < 1 || k > H.rows())
+    return InvalidArgument("eigen_directions = " + std::to_string(k) + " is not in 1.." +
+                           std::to_string(H.rows()));
+  if (!H.allFinite() || !G.allFinite())
+    return Status(StatusCode::kNumericalError, "latent Hessian or metric has NaN/Inf");
+  const double ridge = 1e-10 * std::max(G.trace(), std::numeric_limits<double>::min()) /
+                       static_cast<double>(G.rows());
+  const Eigen::MatrixXd Gr =
+      G + ridge * Eigen::MatrixXd::Identity(G.rows(), G.cols());  // PD for the Cholesky inside
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> solver(H, Gr);  // ascending, G-normal
+  if (solver.info() != Eigen::Success)
+    return Status(StatusCode::kNoConvergence,
+                  "generalised latent eigenproblem did not converge (metric not positive?)");
+  return LatentModes{solver.eigenvalues().head(k), solver.eigenvectors().leftCols(k), true};
+}
+
 LatentStep EnergyBoundedStep(const LatentModes& modes, const Eigen::VectorXd& beta, double delta,
                              double alpha_max) {
   assert(beta.size() == modes.values.size() && beta.norm() > 0);
   LatentStep s;
   s.beta = beta / beta.norm();
-  // U β̂ is unit because U's columns are orthonormal; normalising again removes rounding.
+  // U β̂ is unit (in latent space, or in G's metric) because U's columns are orthonormal in it.
   s.direction = modes.vectors * s.beta;
-  s.direction.normalize();
-  const double curvature = s.beta.cwiseAbs2().dot(modes.values);  // Σ β̂_i² λ_i = dᵀH̄d
+  const double length = s.direction.norm();  // latent length of the (G-)unit direction
+  s.direction /= length;
+  // Σ β̂_i² λ_i = dᵀH̄d for the (G-)unit d; per unit latent length it is that over length².
+  const double curvature = s.beta.cwiseAbs2().dot(modes.values) / (length * length);
   if (curvature <= 0.0 || 2.0 * delta / curvature >= alpha_max * alpha_max) {
     s.alpha = alpha_max;
     s.capped = true;
@@ -126,10 +150,14 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
 
   // (i) H̄ at l of z ↦ E_rel(D(z) | D(l)), and its k flattest directions.
   t = Clock::now();
-  const Eigen::MatrixXd H = vae.LatentHessian(code);
+  const bool metric = options.directions == DirectionMode::kMetric;
+  Eigen::MatrixXd G;
+  const Eigen::MatrixXd H =
+      vae.LatentHessian(code, WeightType::kCotangentClamped, metric ? &G : nullptr);
   r.timings.hessian = Since(t);
   t = Clock::now();
-  Result<LatentModes> modes = SmallestModes(H, options.eigen_directions);
+  Result<LatentModes> modes = metric ? SmallestMetricModes(H, G, options.eigen_directions)
+                                     : SmallestModes(H, options.eigen_directions);
   if (!modes.ok()) return fail(modes.status());
   r.eigenvalues = modes->values;
   r.timings.eigen = Since(t);
@@ -146,7 +174,9 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
     do {
       for (int i = 0; i < k; ++i) beta(i) = normal(rng);
     } while (beta.norm() == 0.0);
-    steps.push_back(EnergyBoundedStep(*modes, beta, options.delta, options.alpha_max));
+    // The energy rule starts its search where the quadratic model spends the whole budget.
+    const double delta = options.step_rule == StepRule::kEnergy ? options.step_energy : options.delta;
+    steps.push_back(EnergyBoundedStep(*modes, beta, delta, options.alpha_max));
     Z.row(j) = (code + steps.back().alpha * steps.back().direction).transpose();
   }
   Z.row(s) = code.transpose();
@@ -165,29 +195,81 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
   // Shorten steps whose realised energy is above max_step_energy (relative energy is
   // scale-invariant: measured in the model's space against the normalised seed).
   std::vector<int> halvings(s, 0);
-  if (options.max_step_energy > 0) {
-    const ArapEnergy energy(seed, vae.faces());
+  const ArapEnergy energy(seed, vae.faces());
+  // Decodes the candidates of the steps `which` at their current α into candidates and Z.
+  auto redecode = [&](const std::vector<int>& which) -> Status {
+    Eigen::MatrixXd Zh(which.size(), code.size());
+    for (size_t h = 0; h < which.size(); ++h)
+      Zh.row(h) = (code + steps[which[h]].alpha * steps[which[h]].direction).transpose();
+    const std::vector<MatrixX3d> again = vae.DecodeNormalized(Zh);
+    for (size_t h = 0; h < which.size(); ++h) {
+      if (!again[h].allFinite()) return Status(StatusCode::kNumericalError, "decoded NaN/Inf");
+      candidates[which[h]] = make_candidate(again[h]);
+      Z.row(which[h]) = Zh.row(h);
+    }
+    return Status::Ok();
+  };
+  if (options.step_rule == StepRule::kEnergy) {
+    // Per step: lo the largest α known within the budget (0: none yet), hi the smallest known
+    // above it (0: none). Double from the quadratic guess until bracketed or at the cap, then
+    // bisect; each pass decodes the unfinished steps in one batch. The step ends at lo.
+    std::vector<double> lo(s, 0.0), hi(s, 0.0);
+    std::vector<char> done(s, 0);
+    for (int pass = 0; pass < options.step_evaluations; ++pass) {
+      std::vector<int> next;
+      for (int j = 0; j < s; ++j) {
+        if (done[j]) continue;
+        ++halvings[j];
+        const double e = energy.RelativeValue(candidates[j]);
+        const double a = steps[j].alpha;
+        (e <= options.step_energy ? lo[j] : hi[j]) = a;
+        double na;
+        if (hi[j] == 0.0) {
+          if (a >= options.alpha_max) {  // the whole capped step is within the budget
+            done[j] = 1;
+            continue;
+          }
+          na = std::min(2.0 * a, options.alpha_max);
+        } else {
+          na = 0.5 * (lo[j] + hi[j]);
+        }
+        if (pass + 1 == options.step_evaluations) continue;  // no decode left for it
+        steps[j].alpha = na;
+        next.push_back(j);
+      }
+      if (next.empty()) break;
+      const Status st = redecode(next);
+      if (!st.ok()) return fail(st);
+    }
+    std::vector<int> back;  // steps whose last decode is not their final α
+    for (int j = 0; j < s; ++j) {
+      const double final_alpha = lo[j] > 0.0 ? lo[j] : steps[j].alpha;  // none within: the smallest
+      steps[j].capped = final_alpha >= options.alpha_max;
+      steps[j].predicted_energy *= (final_alpha * final_alpha) / (steps[j].alpha * steps[j].alpha);
+      if (steps[j].alpha != final_alpha) {
+        steps[j].alpha = final_alpha;
+        back.push_back(j);
+      }
+    }
+    if (!back.empty()) {
+      const Status st = redecode(back);
+      if (!st.ok()) return fail(st);
+    }
+  } else if (options.max_step_energy > 0) {
     for (int round = 0; round < options.max_halvings; ++round) {
       std::vector<int> high;
       for (int j = 0; j < s; ++j)
         if (energy.RelativeValue(candidates[j]) > options.max_step_energy) high.push_back(j);
       if (high.empty()) break;
-      Eigen::MatrixXd Zh(high.size(), code.size());
-      for (size_t h = 0; h < high.size(); ++h) {
-        LatentStep& st = steps[high[h]];
+      for (int j : high) {
+        LatentStep& st = steps[j];
         st.alpha *= 0.5;
         st.predicted_energy *= 0.25;
         st.capped = false;
-        ++halvings[high[h]];
-        Zh.row(h) = (code + st.alpha * st.direction).transpose();
+        ++halvings[j];
       }
-      const std::vector<MatrixX3d> again = vae.DecodeNormalized(Zh);
-      for (size_t h = 0; h < high.size(); ++h) {
-        if (!again[h].allFinite())
-          return fail(Status(StatusCode::kNumericalError, "decoded NaN/Inf"));
-        candidates[high[h]] = make_candidate(again[h]);
-        Z.row(high[h]) = Zh.row(h);
-      }
+      const Status st = redecode(high);
+      if (!st.ok()) return fail(st);
     }
   }
   r.timings.decode = Since(t);

@@ -19,10 +19,18 @@ namespace glass {
 // The k smallest eigenpairs of a symmetric K×K matrix.
 struct LatentModes {
   Eigen::VectorXd values;   // k eigenvalues, ascending
-  Eigen::MatrixXd vectors;  // K×k orthonormal columns, column i for values(i)
+  // K×k columns, column i for values(i): orthonormal (SmallestModes) or G-orthonormal,
+  // uᵢᵀGuⱼ = δᵢⱼ (SmallestMetricModes).
+  Eigen::MatrixXd vectors;
+  bool metric = false;  // vectors are G-orthonormal: a combination Σβ̂ᵢuᵢ has unit shape length
 };
 // H: K×K symmetric (only its lower triangle is read); 1 ≤ k ≤ K. Errors on NaN/Inf or bad sizes.
 Result<LatentModes> SmallestModes(const Eigen::MatrixXd& H, int k);
+// The k smallest generalised eigenpairs H u = λ G u (H, G K×K symmetric, G the pullback metric of
+// ShapeVae::LatentHessian, PSD): λ is energy per squared shape displacement. G is regularised by
+// 1e-10·tr(G)/K·I so that latent directions the decoder ignores (Gu ≈ 0) get huge λ instead of
+// breaking the solver. Errors as SmallestModes.
+Result<LatentModes> SmallestMetricModes(const Eigen::MatrixXd& H, const Eigen::MatrixXd& G, int k);
 
 // A step z = l + α·d along a unit direction d = Σ β̂_i u_i of the modes.
 struct LatentStep {
@@ -36,6 +44,8 @@ struct LatentStep {
 // α = sqrt(2δ / Σ β̂_i² λ_i), capped at alpha_max: with the modes of the exact Hessian the
 // predicted change ½α²Σβ̂²λ is δ (the authors' Q is half the Hessian, so their steps give 2δ).
 // beta: k raw weights (β ~ N(0, I_k)), not all zero; curvatures ≤ 0 (numerical noise) cap α.
+// With metric modes the rule holds for the G-unit direction Σβ̂ᵢuᵢ; the step returned is the same
+// latent vector with a unit direction and α its latent length (the cap applies to that length).
 LatentStep EnergyBoundedStep(const LatentModes& modes, const Eigen::VectorXd& beta, double delta,
                              double alpha_max);
 
@@ -77,7 +87,9 @@ struct SeedResult {
   Eigen::VectorXd code;         // K, the winning candidate's code l + α d
   Eigen::VectorXd eigenvalues;  // k eigenvalues of the latent Hessian at l, ascending
   double alpha = 0.0;           // the winner's step length (after halvings)
-  int halvings = 0;             // times the winner's α was halved (max_step_energy)
+  // Quadratic rule: times the winner's α was halved (max_step_energy); energy rule: decodes of
+  // its α search.
+  int halvings = 0;
   double predicted_energy = 0;  // its ½α²Σβ̂²λ
   double energy_before = 0.0;   // E_rel(candidate | W)
   double energy_after = 0.0;    // E_rel(shape | W) (accepted only; else = energy_before)

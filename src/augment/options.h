@@ -24,6 +24,39 @@ inline const EnumNames<CandidateMode>& CandidateModeNames() {
   return names;
 }
 
+// Which latent directions a seed explores (step (i)).
+enum class DirectionMode {
+  // The k smallest eigenpairs of the latent Hessian H̄ = JᵀHJ (the paper): they favour directions
+  // where the decoder barely moves (small J) as much as truly soft deformations.
+  kHessian,
+  // The k smallest generalised eigenpairs H̄u = λGu, G = JᵀJ/#V the pullback of the shape metric:
+  // the least energy per unit of shape displacement, so a step of a given energy moves the shape
+  // as far as any latent direction can.
+  kMetric,
+};
+
+inline const EnumNames<DirectionMode>& DirectionModeNames() {
+  static const EnumNames<DirectionMode> names = {{"hessian", DirectionMode::kHessian},
+                                                 {"metric", DirectionMode::kMetric}};
+  return names;
+}
+
+// How a step's length α is chosen.
+enum class StepRule {
+  // α = sqrt(2δ / Σβ̂²λ) from the quadratic model (the paper), capped at alpha_max, then halved
+  // while the realised energy exceeds max_step_energy.
+  kQuadratic,
+  // The largest α ≤ alpha_max whose realised candidate energy E_rel(w | W) is ≤ step_energy,
+  // by doubling from the quadratic guess and bisection: the step spends its energy budget.
+  kEnergy,
+};
+
+inline const EnumNames<StepRule>& StepRuleNames() {
+  static const EnumNames<StepRule> names = {{"quadratic", StepRule::kQuadratic},
+                                            {"energy", StepRule::kEnergy}};
+  return names;
+}
+
 struct AugmentOptions {
   int target = 2000;  // shapes in the final set, landmarks included
   // Working resolution: inputs with more vertices are decimated to this many (a vertex subset);
@@ -37,6 +70,11 @@ struct AugmentOptions {
   double delta = 5e-6;
   double alpha_max = 2.0;                               // cap on the latent step length α
   CandidateMode candidates = CandidateMode::kResidual;  // how a step becomes a candidate shape
+  DirectionMode directions = DirectionMode::kHessian;   // which latent directions are explored
+  StepRule step_rule = StepRule::kQuadratic;            // how α is chosen
+  // Energy rule: the realised relative energy a candidate may reach before projection.
+  double step_energy = 1e-3;
+  int step_evaluations = 12;  // energy rule: decodes of the α search at most (doubling + bisection)
   // The quadratic model behind α underestimates the energy once the latent Hessian flattens in
   // later rounds (α hits alpha_max, candidates land 10–100× above δ and are rejected: README).
   // A candidate whose relative energy w.r.t. the seed exceeds this has its α halved (up to
@@ -80,6 +118,12 @@ struct AugmentOptions {
     v.Field("alpha_max", alpha_max, "cap on the latent step length");
     v.Enum("candidates", candidates, CandidateModeNames(),
            "residual = W + D(l+ad) - D(l); decoded = D(l+ad) (paper)");
+    v.Enum("directions", directions, DirectionModeNames(),
+           "hessian = smallest eigenpairs of JtHJ (paper); metric = least energy per shape move");
+    v.Enum("step_rule", step_rule, StepRuleNames(),
+           "quadratic = alpha from delta (paper); energy = largest alpha within step_energy");
+    v.Field("step_energy", step_energy, "energy rule: realised candidate energy budget");
+    v.Field("step_evaluations", step_evaluations, "energy rule: alpha-search decodes at most");
     v.Field("max_step_energy", max_step_energy, "halve steps above this energy (0 = off)");
     v.Field("max_halvings", max_halvings, "halvings of a step at most");
     v.Field("mmr_gamma", mmr_gamma, "MMR weight of similarity to the seed");

@@ -14,6 +14,8 @@ Status AugmentOptions::Validate() const {
   if (!(alpha_max > 0)) return bad("alpha_max must be > 0");
   if (!(max_step_energy >= 0)) return bad("max_step_energy must be ≥ 0");
   if (max_halvings < 0) return bad("max_halvings must be ≥ 0");
+  if (!(step_energy > 0)) return bad("step_energy must be > 0");
+  if (step_evaluations < 1) return bad("step_evaluations must be ≥ 1");
   if (!(mmr_gamma >= 0 && mmr_gamma <= 1)) return bad("mmr_gamma must be in [0, 1]");
   if (!(tolerance > 0) || !(reject >= tolerance))
     return bad("tolerance must be > 0 and reject ≥ tolerance");

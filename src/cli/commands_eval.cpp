@@ -147,6 +147,12 @@ int RunEval(const std::vector<std::string>& argv) {
   std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal)\n",
               m->coverage, holdout->size());
   std::printf("generation smoothness %.6g\n", m->generation_smoothness);
+  if (m->has_landmarks)
+    std::printf(
+        "landmarks alone: coverage %.6g; novelty: median %.4g, max %.4g to the nearest landmark "
+        "(%d copies of landmarks; landmark spacing %.4g)\n",
+        m->landmarks_coverage, m->novelty.median, m->novelty.max, m->novelty.copies,
+        m->novelty.spacing);
   if (m->has_interpolation)
     for (bool extrapolate : {false, true}) {
       const InterpolationMetrics& r = extrapolate ? m->extrapolation : m->interpolation;

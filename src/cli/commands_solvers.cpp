@@ -27,13 +27,20 @@ Result<WeightType> Weights(const Args& a) { return WeightTypeFromName(a.Get("wei
 }  // namespace
 
 int RunEnergy(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv, {"weights"}, {});
+  const char* usage =
+      "usage: glass energy REST DEFORMED [--weights cotan|cotan-raw|uniform|mean-value] "
+      "[--convention glass|paper]";
+  Result<Args> a = Args::Parse(argv, {"weights", "convention"}, {});
   if (!a.ok()) return Fail(a.status());
-  if (a->positional().size() != 2)
-    return Fail(InvalidArgument(
-        "usage: glass energy REST DEFORMED [--weights cotan|cotan-raw|uniform|mean-value]"));
+  if (a->positional().size() != 2) return Fail(InvalidArgument(usage));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
+  const std::string convention = a->Get("convention", "glass");
+  if (convention != "glass" && convention != "paper")
+    return Fail(InvalidArgument("--convention " + convention + ": expected glass or paper\n" +
+                                usage));
+  if (convention == "paper" && a->Has("weights"))
+    return Fail(InvalidArgument("--convention paper fixes the weights (mean-value); drop --weights"));
   const std::string& rest_path = a->positional()[0];
   const std::string& def_path = a->positional()[1];
   Result<Mesh> rest = ReadMesh(rest_path);
@@ -48,6 +55,15 @@ int RunEnergy(const std::vector<std::string>& argv) {
     return Fail(InvalidArgument(def_path + ": face list differs from " + rest_path));
   const ArapEnergy energy(rest->V, rest->F, *w);
   const double e = energy.Value(def->V);
+  if (convention == "paper") {
+    // The authors' units beside glass's: the ratio converts their thresholds for this pair.
+    const double paper = PaperArapEnergy(rest->V, rest->F, def->V);
+    const double relative = e / energy.rest_norm();
+    std::cout << "paper " << Num(paper) << " relative " << Num(relative) << " ratio "
+              << Num(relative / paper) << " uniform-strain ratio "
+              << Num(1.0 / PaperEnergyScale(rest->V, rest->F)) << "\n";
+    return 0;
+  }
   std::cout << "energy " << Num(e) << " relative " << Num(e / energy.rest_norm()) << "\n";
   return 0;
 }

@@ -31,7 +31,9 @@ commands:
                                         split: tables.md, metrics.csv; resumable (see README)
   compare --tables DIR [DIR ...] [--md FILE]
                                         those tables over several compare folders
-  energy REST DEFORMED [--weights W]    print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST
+  energy REST DEFORMED [--weights W] [--convention glass|paper]
+                                        print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST;
+                                        paper: the authors' mean mean-value energy beside E_rel
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
          [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
                                         constrained ARAP deformation

@@ -34,6 +34,8 @@ std::string MethodName(CompareMethod m) {
 // The column headings of the paper.
 std::string Heading(CompareMethod m) {
   switch (m) {
+    case CompareMethod::kLandmarks:
+      return "Landmarks";
     case CompareMethod::kVanilla:
       return "Vanilla VAE";
     case CompareMethod::kInterp:
@@ -197,6 +199,8 @@ class Runner {
     Result<ShapeVae> model = Status(StatusCode::kInvalidArgument, "no model");
     bool sample_model = true;
 
+    if (m == CompareMethod::kLandmarks)  // no model: coverage, smoothness and novelty only
+      return EvaluateMethod(landmarks_, F_, holdout_, nullptr, landmarks_, c_.options.threads);
     if (IsAugmentMethod(m)) {
       const std::string run = dir + "/run";
       if (!IsAugmentRun(run)) {
@@ -413,6 +417,7 @@ class Runner {
 
 const EnumNames<CompareMethod>& CompareMethodNames() {
   static const EnumNames<CompareMethod> names = {
+      {"landmarks", CompareMethod::kLandmarks},
       {"vanilla", CompareMethod::kVanilla},
       {"interp", CompareMethod::kInterp},
       {"interp-energy", CompareMethod::kInterpEnergy},
@@ -628,8 +633,8 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
   md += table(
       "Generation (Table 1): mesh smoothness / coverage of the holdout, ÷ Vanilla VAE, lower is "
       "better",
-      {M::kVanilla, M::kInterp, M::kInterpEnergy, M::kLimp, M::kDeepMcmc, M::kArapInterp,
-       M::kGlass},
+      {M::kVanilla, M::kLandmarks, M::kInterp, M::kInterpEnergy, M::kLimp, M::kDeepMcmc,
+       M::kArapInterp, M::kGlass},
       {gen_smooth, coverage}, false);
   md += table(
       "Interpolation (Table 2): smoothness / ARAP / inter-frame std, ÷ Vanilla VAE, lower is "
@@ -646,7 +651,7 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
       {i_smooth, i_arap, i_std}, true);
   md += table(
       "Ablations: generation smoothness / coverage, ÷ (1) Vanilla VAE",
-      {M::kVanilla, M::kDeform, M::kPerturb, M::kDeformPerturb, M::kPerturbProject, M::kGlass},
+      {M::kVanilla, M::kLandmarks, M::kDeform, M::kPerturb, M::kDeformPerturb, M::kPerturbProject, M::kGlass},
       {gen_smooth, coverage}, false);
   // Raw values, for the record.
   md +=

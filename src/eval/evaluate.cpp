@@ -1,7 +1,5 @@
 #include "eval/evaluate.h"
 
-#include "eval/metrics.h"
-
 namespace glass {
 
 namespace {
@@ -23,6 +21,13 @@ void MethodMetrics::Write(ConfigNode* node) const {
   node->Write("holdout_count", m.holdout);
   node->Write("coverage", m.coverage);
   node->Write("generation_smoothness", m.generation_smoothness);
+  if (m.has_landmarks) {
+    node->Write("landmarks_coverage", m.landmarks_coverage);
+    node->Write("novelty_copies", m.novelty.copies);
+    node->Write("novelty_median", m.novelty.median);
+    node->Write("novelty_max", m.novelty.max);
+    node->Write("landmark_spacing", m.novelty.spacing);
+  }
   if (!m.has_interpolation) return;
   auto write = [&](const std::string& key, auto& value) { node->Write(key, value); };
   VisitInterpolation("interpolation", m.interpolation, write);
@@ -40,6 +45,15 @@ Status MethodMetrics::Read(ConfigNode& node) {
   read("holdout_count", holdout);
   read("coverage", coverage);
   read("generation_smoothness", generation_smoothness);
+  // Written only with landmarks (and absent from metrics.json files made before issue 14).
+  landmarks_coverage = -1.0;  // absent keys leave the value as it is
+  read("landmarks_coverage", landmarks_coverage);
+  read("novelty_copies", novelty.copies);
+  read("novelty_median", novelty.median);
+  read("novelty_max", novelty.max);
+  read("landmark_spacing", novelty.spacing);
+  has_landmarks = landmarks_coverage >= 0.0;
+  if (!has_landmarks) landmarks_coverage = 0.0;
   interpolation.pairs = 0;
   VisitInterpolation("interpolation", interpolation, read);
   VisitInterpolation("extrapolation", extrapolation, read);
@@ -61,6 +75,15 @@ Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, co
   if (!cov.ok()) return cov.status();
   m.coverage = cov->coverage;
   m.generation_smoothness = MeanMeshSmoothness(generated, F);
+  if (landmarks.size() >= 2) {
+    Result<CoverageResult> own = Coverage(holdout, landmarks, threads);
+    if (!own.ok()) return own.status();
+    Result<NoveltyResult> nov = Novelty(generated, landmarks, threads);
+    if (!nov.ok()) return nov.status();
+    m.landmarks_coverage = own->coverage;
+    m.novelty = *nov;
+    m.has_landmarks = true;
+  }
   if (model && landmarks.size() >= 2) {
     for (bool extrapolate : {false, true}) {
       InterpolationOptions o = interpolation;

@@ -7,6 +7,7 @@
 #include "common/mesh.h"
 #include "common/status.h"
 #include "eval/latent_metrics.h"
+#include "eval/metrics.h"
 #include "io/config.h"
 #include "vae/shape_vae.h"
 
@@ -23,6 +24,11 @@ struct MethodMetrics {
   // LandmarkReconstruction of the model (with has_interpolation): mean and worst landmark.
   double landmark_reconstruction = 0.0;
   double landmark_reconstruction_max = 0.0;
+  // With ≥ 2 landmarks (model or not): Coverage(holdout, landmarks), the "do nothing" control a
+  // method must beat, and how far the generated set leaves the landmarks (Novelty).
+  bool has_landmarks = false;
+  double landmarks_coverage = 0.0;
+  NoveltyResult novelty;
 
   // JSON keys as glass eval writes them (coverage, generation_smoothness, interpolation_arap,
   // landmark_reconstruction, …).
@@ -31,7 +37,8 @@ struct MethodMetrics {
 };
 
 // generated and holdout: shapes (each #V×3) of faces F; with `model` and ≥ 2 `landmarks`
-// (the model's topology) also the interpolation and extrapolation scores. threads as Coverage.
+// (the model's topology) also the interpolation and extrapolation scores; with ≥ 2 landmarks
+// the landmarks' own coverage and the novelty. threads as Coverage.
 Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
                                      const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
                                      const std::vector<MatrixX3d>& landmarks, int threads = 0,

@@ -99,6 +99,48 @@ Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout_in,
   return r;
 }
 
+namespace {
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  const size_t mid = v.size() / 2;
+  std::nth_element(v.begin(), v.begin() + mid, v.end());
+  if (v.size() % 2) return v[mid];
+  return 0.5 * (v[mid] + *std::max_element(v.begin(), v.begin() + mid));
+}
+
+}  // namespace
+
+Result<NoveltyResult> Novelty(const std::vector<MatrixX3d>& generated,
+                              const std::vector<MatrixX3d>& landmarks, int threads) {
+  if (landmarks.size() < 2) return InvalidArgument("novelty: needs at least two landmarks");
+  // Each generated shape's nearest landmark is Coverage with the roles swapped.
+  Result<CoverageResult> near = Coverage(generated, landmarks, threads);
+  if (!near.ok()) return near.status();
+  NoveltyResult r;
+  std::vector<double> fresh;
+  for (double d : near->nearest) {
+    if (d <= 1e-9) {
+      ++r.copies;
+    } else {
+      fresh.push_back(d);
+      r.max = std::max(r.max, d);
+    }
+  }
+  r.median = Median(fresh);
+  std::vector<double> spacing;
+  for (size_t i = 0; i < landmarks.size(); ++i) {
+    std::vector<MatrixX3d> others;
+    for (size_t j = 0; j < landmarks.size(); ++j)
+      if (j != i) others.push_back(landmarks[j]);
+    Result<CoverageResult> c = Coverage({landmarks[i]}, others, threads);
+    if (!c.ok()) return c.status();
+    spacing.push_back(c->coverage);
+  }
+  r.spacing = Median(spacing);
+  return r;
+}
+
 double MeshSmoothness(const MatrixX3d& V, const MatrixX3i& F) {
   const Eigen::SparseMatrix<double> L = CotangentLaplacian(V, F);
   const Eigen::VectorXd area = VertexAreas(V, F, AreaType::kBarycentric);

@@ -31,6 +31,19 @@ struct CoverageResult {
 Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout,
                                 const std::vector<MatrixX3d>& generated, int threads = 0);
 
+// How far a generated set leaves its landmarks, in Coverage's units (NormalizeEach, then
+// MeanVertexDistance): the issue-14 control that tells new poses from near-copies.
+struct NoveltyResult {
+  int copies = 0;         // generated shapes within 1e-9 of a landmark (the landmarks themselves)
+  double median = 0.0;    // median over the other generated shapes of the nearest-landmark distance
+  double max = 0.0;       // the largest such distance
+  double spacing = 0.0;   // median over the landmarks of the distance to the nearest other one
+};
+// generated, landmarks: #V×3 poses of one topology (raw units); ≥ 2 landmarks. With no shape
+// beyond the copies, median and max are 0. Errors as Coverage.
+Result<NoveltyResult> Novelty(const std::vector<MatrixX3d>& generated,
+                              const std::vector<MatrixX3d>& landmarks, int threads = 0);
+
 // Mesh smoothness of one pose V (#V×3) with faces F: ½ Σ_i ‖(ΔV)_i‖ with Δ = M⁻¹L the
 // area-normalised cotangent Laplace–Beltrami operator (L the cotangent Laplacian, M the
 // barycentric vertex areas), on the pose as given (callers normalise).

@@ -118,4 +118,16 @@ double ArapEnergyValue(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& 
                        double* relative = nullptr,
                        WeightType weights = WeightType::kCotangentClamped);
 
+// The GLASS authors' projection energy (their release, ../shared/reference.md; paper Sec. 3.3 (iii)):
+//   E_paper(X | V) = (1/#V) Σ_i Σ_j w_ij ‖s(x_i − x_j) − R_i s(v_i − v_j)‖²,
+// mean-value weights w (computed on the scaled rest), s = 1/(V's bounding-box diagonal) applied to
+// both poses (one similarity: a uniformly scaled X is not free). Their thresholds (τ 1e-5…1e-4,
+// reject 1e-3) are in these units. It depends on the resolution: under a uniform strain it is
+// E_rel · PaperEnergyFactor-¹, and that factor grows with the edge length. V, X #V×3, F #F×3.
+double PaperArapEnergy(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X);
+// (1/#V) Σ_i Σ_j w_ij ‖s(v_i − v_j)‖² with the weights and scale of PaperArapEnergy: the paper's
+// energy of a uniform strain ε is ε² times this, glass's relative energy is ε², so a paper
+// threshold t corresponds to the relative energy t / PaperEnergyScale(V, F).
+double PaperEnergyScale(const MatrixX3d& V, const MatrixX3i& F);
+
 }  // namespace glass

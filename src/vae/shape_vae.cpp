@@ -252,7 +252,8 @@ Eigen::MatrixXd ShapeVae::InterpolateCodes(const Eigen::VectorXd& a, const Eigen
   return Z;
 }
 
-Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType weights) const {
+Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType weights,
+                                        Eigen::MatrixXd* metric) const {
   Impl& m = *impl_;  // torch modules have no const forward
   torch::NoGradGuard g;
   const auto dtype = m.vae->parameters().front().scalar_type();
@@ -260,6 +261,10 @@ Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType we
   const torch::Tensor X = m.vae->Decode(z)[0].to(torch::kDouble);
   const torch::Tensor J = m.vae->DecoderJacobian(z)[0].to(torch::kDouble);
   const TorchArapHessian h(m.F, static_cast<int>(m.options.num_vertices), weights);
+  if (metric) {
+    const torch::Tensor Jf = J.reshape({-1, J.size(-1)});  // (N, 3, K) → (3N, K)
+    *metric = ToMatrix(torch::mm(Jf.t(), Jf) / static_cast<double>(m.options.num_vertices));
+  }
   return ToMatrix(h.LatentHessian(X, J) / h.RestNorm(X));
 }
 

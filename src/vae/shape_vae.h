@@ -64,9 +64,13 @@ class ShapeVae {
   static Eigen::MatrixXd InterpolateCodes(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
                                           int frames);
   // The latent Hessian H̄ = Jᵀ H J / Σw‖e‖² of the relative energy z ↦ E(D(z) | D(z0)) / Σw‖e‖² at
-  // z0 (K), in double precision with the exact decoder Jacobian: K×K, symmetric PSD.
+  // z0 (K), in double precision with the exact decoder Jacobian: K×K, symmetric PSD. With
+  // `metric`, also the pullback of the shape metric G = JᵀJ / #V (K×K, symmetric PSD): dᵀGd is the
+  // mean squared vertex displacement (normalised space, unit diagonal) of a latent step d, to
+  // first order.
   Eigen::MatrixXd LatentHessian(const Eigen::VectorXd& z0,
-                                WeightType weights = WeightType::kCotangentClamped) const;
+                                WeightType weights = WeightType::kCotangentClamped,
+                                Eigen::MatrixXd* metric = nullptr) const;
 
   // The latent energy field of latent-space MCMC (eval/mcmc.h): for each code z_m (row m of Z,
   // #codes×K) the smallest relative ARAP energy of its decode against the rest poses `rests`
