@@ -249,10 +249,42 @@ CosineSet TrainingSet(const TrainedModel& m) {
   return set;
 }
 
+// The paper's rule (quadratic α, Hessian eigenvectors) in relative units; tests of the energy
+// rule, metric directions and paper units set those explicitly.
 AugmentOptions SmallOptions() {
   AugmentOptions o;
   o.eigen_directions = 3;
+  o.threshold_units = ThresholdUnits::kRelative;
+  o.step_rule = StepRule::kQuadratic;
+  o.directions = DirectionMode::kHessian;
+  o.tolerance = 1e-5;
+  o.reject = 1e-3;
   return o;
+}
+
+TEST(InRelativeUnits, ConvertsEveryThresholdByTheSeedsUniformStrainRatio) {
+  const TrainedModel& m = Model();
+  AugmentOptions o;
+  o.threshold_units = ThresholdUnits::kPaper;
+  const AugmentOptions r = InRelativeUnits(o, m.poses[1], m.F);
+  const double f = 1.0 / PaperEnergyScale(m.poses[1], m.F);
+  EXPECT_GT(f, 1.0);  // the paper's energy is the smaller at this resolution
+  EXPECT_EQ(r.threshold_units, ThresholdUnits::kRelative);
+  EXPECT_DOUBLE_EQ(r.tolerance, f * o.tolerance);
+  EXPECT_DOUBLE_EQ(r.reject, f * o.reject);
+  EXPECT_DOUBLE_EQ(r.step_energy, f * o.step_energy);
+  EXPECT_DOUBLE_EQ(r.delta, f * o.delta);
+  EXPECT_DOUBLE_EQ(r.max_step_energy, f * o.max_step_energy);
+  o.threshold_units = ThresholdUnits::kRelative;
+  EXPECT_EQ(InRelativeUnits(o, m.poses[1], m.F).tolerance, o.tolerance);
+  // The defaults explore in paper units: an accepted shape is within the converted tolerance.
+  AugmentOptions d;
+  d.eigen_directions = 3;
+  const SeedResult s = ExploreSeed(m.vae, m.poses[1], TrainingSet(m), d, MixSeed(4, 1));
+  ASSERT_TRUE(s.accepted) << s.status.message();
+  const ArapEnergy e(m.poses[1], m.F);
+  EXPECT_LE(e.RelativeValue(s.shape), InRelativeUnits(d, m.poses[1], m.F).tolerance * (1 + 1e-9));
+  EXPECT_GT(e.RelativeValue(s.shape), o.tolerance);  // looser than the same number in relative
 }
 
 TEST(ExploreSeed, AcceptedShapesAreBelowTheToleranceAndDeterministic) {

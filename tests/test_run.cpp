@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "augment/explore.h"
 #include "augment/run.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
@@ -128,8 +129,9 @@ TEST(AugmentRun, ReachesTheTargetWithAValidCompleteOutputFolder) {
     EXPECT_EQ(root, std::stoi(manifest[parent + 1][3]));  // the parent's landmark
     const ArapEnergy e(set->poses[parent], set->F);
     const double energy = e.RelativeValue(set->poses[id]);
-    EXPECT_LE(energy, c.augment.tolerance * (1 + 1e-9)) << "shape " << id;
-    EXPECT_NEAR(energy, std::stod(row[7]), 1e-9 * c.augment.tolerance) << "shape " << id;
+    const double tolerance = InRelativeUnits(c.augment, set->poses[parent], set->F).tolerance;
+    EXPECT_LE(energy, tolerance * (1 + 1e-9)) << "shape " << id;
+    EXPECT_NEAR(energy, std::stod(row[7]), 1e-9 * tolerance) << "shape " << id;
     EXPECT_GT(std::stod(row[8]), 0.0);                // α
     EXPECT_GE(std::stod(row[6]), std::stod(row[7]));  // projection lowers the energy
   }
@@ -303,7 +305,9 @@ TEST(AugmentRun, RealHorsePosesEndToEnd) {
   for (int id = 5; id < 15; ++id) {
     const int parent = std::stoi(manifest[id + 1][2]);
     const ArapEnergy e(set->poses[parent], set->F);
-    EXPECT_LE(e.RelativeValue(set->poses[id]), c.augment.tolerance * (1 + 1e-9)) << id;
+    EXPECT_LE(e.RelativeValue(set->poses[id]),
+              InRelativeUnits(c.augment, set->poses[parent], set->F).tolerance * (1 + 1e-9))
+        << id;
     EXPECT_GT((set->poses[id] - set->poses[parent]).norm(), 0.0) << id;
   }
 }
@@ -316,9 +320,9 @@ void ExpectRejected(const Status& s, const std::string& out, const std::string& 
   EXPECT_FALSE(fs::exists(out + ".creating"));
 }
 
-// keep_checkpoints 1 leaves only the last round checkpoint and changes no result; the final
+// keep_checkpoints 1 leaves round 0's and the last round checkpoint and changes no result; the final
 // training is uncapped (final_epochs, here above the round cap of 40 steps).
-TEST(AugmentRun, KeepCheckpointsLeavesTheLastOneAndTheSameResult) {
+TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
   const std::string base = test::TempDir();
   RunConfig c = Tiny();
   c.augment.final_epochs = 30;
@@ -335,9 +339,11 @@ TEST(AugmentRun, KeepCheckpointsLeavesTheLastOneAndTheSameResult) {
   for (const auto& e : fs::directory_iterator(base + "/last/checkpoints"))
     last.push_back(e.path().filename().string());
   std::sort(all.begin(), all.end());
+  std::sort(last.begin(), last.end());
   ASSERT_GE(all.size(), 3u);
-  ASSERT_EQ(last.size(), 1u);
-  EXPECT_EQ(last[0], all.back());
+  ASSERT_EQ(last.size(), 2u);  // round 0's, the final training's reference, and the last
+  EXPECT_EQ(last[0], all.front());
+  EXPECT_EQ(last[1], all.back());
   // The final training ran past the per-round cap (40 steps = 20 epochs of 2 steps at 14 shapes).
   EXPECT_NE(Read(base + "/all/log.txt").find("(final): training on 14 shapes, 30 epochs"),
             std::string::npos)

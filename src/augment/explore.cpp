@@ -134,8 +134,20 @@ uint64_t MixSeed(uint64_t seed, uint64_t a, uint64_t b) {
   return mix(mix(mix(seed) ^ a) ^ b);
 }
 
+AugmentOptions InRelativeUnits(const AugmentOptions& options, const MatrixX3d& W,
+                               const MatrixX3i& F) {
+  AugmentOptions o = options;
+  if (options.threshold_units == ThresholdUnits::kRelative) return o;
+  const double f = 1.0 / PaperEnergyScale(W, F);  // relative energy per unit of the paper's
+  for (double* t : {&o.delta, &o.max_step_energy, &o.step_energy, &o.tolerance, &o.reject})
+    *t *= f;
+  o.threshold_units = ThresholdUnits::kRelative;
+  return o;
+}
+
 SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet& set,
-                       const AugmentOptions& options, uint64_t rng_seed) {
+                       const AugmentOptions& options_in, uint64_t rng_seed) {
+  const AugmentOptions options = InRelativeUnits(options_in, W, vae.faces());
   SeedResult r;
   auto fail = [&](Status s) {
     r.outcome = ProjectionOutcome::kFailed;

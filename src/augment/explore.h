@@ -97,9 +97,15 @@ struct SeedResult {
   SeedTimings timings;
 };
 
+// `options` with every energy threshold in relative units for seed W (#V×3, faces F): unchanged
+// for kRelative; for kPaper each is multiplied by W's uniform-strain ratio 1/PaperEnergyScale.
+AugmentOptions InRelativeUnits(const AugmentOptions& options, const MatrixX3d& W,
+                               const MatrixX3i& F);
+
 // Explores one seed W (#V×3, data units, the model's topology): candidates from the model `vae`,
 // MMR against `set` (shapes in the model's normalised space, see ShapeVae::normalization()), the
-// winner projected with respect to W. `rng_seed` drives the β draws.
+// winner projected with respect to W. `rng_seed` drives the β draws. Thresholds are converted
+// with InRelativeUnits; every energy reported is relative.
 SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet& set,
                        const AugmentOptions& options, uint64_t rng_seed);
 

@@ -57,6 +57,22 @@ inline const EnumNames<StepRule>& StepRuleNames() {
   return names;
 }
 
+// The units of the augment section's energy thresholds (delta, max_step_energy, step_energy,
+// tolerance, reject). Manifest and attempt energies are always relative.
+enum class ThresholdUnits {
+  kRelative,  // glass's relative energy E(·|W)/Σw‖e‖² (resolution-free)
+  // The GLASS authors' energy (PaperArapEnergy: mean over vertices of the mean-value one-ring
+  // energy at unit diagonal), converted for each seed W by its uniform-strain ratio
+  // 1/PaperEnergyScale(W): their published thresholds apply as they are.
+  kPaper,
+};
+
+inline const EnumNames<ThresholdUnits>& ThresholdUnitsNames() {
+  static const EnumNames<ThresholdUnits> names = {{"relative", ThresholdUnits::kRelative},
+                                                  {"paper", ThresholdUnits::kPaper}};
+  return names;
+}
+
 struct AugmentOptions {
   int target = 2000;  // shapes in the final set, landmarks included
   // Working resolution: inputs with more vertices are decimated to this many (a vertex subset);
@@ -70,10 +86,11 @@ struct AugmentOptions {
   double delta = 5e-6;
   double alpha_max = 2.0;                               // cap on the latent step length α
   CandidateMode candidates = CandidateMode::kResidual;  // how a step becomes a candidate shape
-  DirectionMode directions = DirectionMode::kHessian;   // which latent directions are explored
-  StepRule step_rule = StepRule::kQuadratic;            // how α is chosen
-  // Energy rule: the realised relative energy a candidate may reach before projection.
-  double step_energy = 1e-3;
+  DirectionMode directions = DirectionMode::kMetric;    // which latent directions are explored
+  StepRule step_rule = StepRule::kEnergy;               // how α is chosen
+  ThresholdUnits threshold_units = ThresholdUnits::kPaper;  // units of the energy thresholds
+  // Energy rule: the realised energy a candidate may reach before projection (3τ: README sweep).
+  double step_energy = 3e-4;
   int step_evaluations = 12;  // energy rule: decodes of the α search at most (doubling + bisection)
   // The quadratic model behind α underestimates the energy once the latent Hessian flattens in
   // later rounds (α hits alpha_max, candidates land 10–100× above δ and are rejected: README).
@@ -85,8 +102,11 @@ struct AugmentOptions {
   // Project candidates (step 4); off keeps every finite candidate as it is (the paper's
   // "+perturb" ablations without "+project").
   bool project = true;
-  double tolerance = 1e-5;  // projection: relative energy w.r.t. the seed after projection
-  double reject = 1e-3;     // projection: candidates above this relative energy are dropped
+  // Projection: the energy w.r.t. the seed after projection, and the level above which a
+  // candidate is dropped: the authors' configs' 1e-4 and 1e-3, in their units (threshold_units;
+  // ≈ 3–6× more in relative energy at 800–1000 vertices: README, "Energy units").
+  double tolerance = 1e-4;
+  double reject = 1e-3;
   std::string projection_solver = "local-global";  // local-global | newton | ceres
   int max_rounds = 15;  // exploration rounds; the run ends there even below target
   // Epochs of the first training (landmarks only); later rounds use train.epochs.
@@ -95,14 +115,21 @@ struct AugmentOptions {
   // ⌈max_round_steps / steps per epoch⌉) epochs, so late rounds on thousands of shapes stay
   // bounded (the time target of the README's table). Round 0 runs first_epochs uncapped.
   int max_round_steps = 600;
+  // Rounds r ≥ 1 and the final training put the landmarks in every batch (train.anchors = L):
+  // the landmarks are the set's only real shapes (README: the final model's reconstruction).
+  bool anchor_landmarks = true;
   bool final_training = true;  // retrain once on the final set (model.vae, codes.csv)
   // The final training runs to convergence: up to final_epochs (0 = train.epochs) epochs, not
   // capped by max_round_steps, stopping once the reconstruction has not improved for
   // final_patience epochs (a final epoch is the whole set: 125 steps at 2000 shapes).
   int final_epochs = 0;
   int final_patience = 10;
+  // The final training's early stop waits until every landmark reconstructs at least as well as
+  // under the round-0 model (checked once the patience has run out; final_epochs still bounds it).
+  bool final_until_landmarks = true;
   // Round checkpoints (checkpoints/round_RR.vae, 21 MB each at 1000 vertices) kept: the last
-  // keep_checkpoints of them; 0 keeps all. Resume needs only the last.
+  // keep_checkpoints of them and round 0's (the final training's reference); 0 keeps all.
+  // Resume needs only the last (and round 0's).
   int keep_checkpoints = 0;
   bool high_res = false;       // transfer every shape back to the input resolution at the end
   int64_t seed = 0;            // every random choice of the run (exploration and training)
@@ -122,6 +149,8 @@ struct AugmentOptions {
            "hessian = smallest eigenpairs of JtHJ (paper); metric = least energy per shape move");
     v.Enum("step_rule", step_rule, StepRuleNames(),
            "quadratic = alpha from delta (paper); energy = largest alpha within step_energy");
+    v.Enum("threshold_units", threshold_units, ThresholdUnitsNames(),
+           "units of delta/step_energy/tolerance/reject: relative or paper (the authors')");
     v.Field("step_energy", step_energy, "energy rule: realised candidate energy budget");
     v.Field("step_evaluations", step_evaluations, "energy rule: alpha-search decodes at most");
     v.Field("max_step_energy", max_step_energy, "halve steps above this energy (0 = off)");
@@ -134,9 +163,12 @@ struct AugmentOptions {
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
     v.Field("first_epochs", first_epochs, "epochs of the first training");
     v.Field("max_round_steps", max_round_steps, "Adam steps per round at most (0 = no cap)");
+    v.Field("anchor_landmarks", anchor_landmarks, "landmarks in every batch after round 0");
     v.Field("final_training", final_training, "retrain on the final set");
     v.Field("final_epochs", final_epochs, "epochs of the final training at most (0 = train.epochs)");
     v.Field("final_patience", final_patience, "final training: early-stopping patience in epochs");
+    v.Field("final_until_landmarks", final_until_landmarks,
+            "final training: no early stop before the landmarks beat round 0's reconstruction");
     v.Field("keep_checkpoints", keep_checkpoints, "round checkpoints kept, the last ones (0 = all)");
     v.Field("high_res", high_res, "transfer shapes to the input resolution at the end");
     v.Field("seed", seed, "random seed of the run");

@@ -191,8 +191,14 @@ struct Runner {
 
   // Adam steps a training round on n shapes runs (the epoch cap applied).
   int64_t RoundSteps(int round, int n, bool final_round = false) const {
-    const int per_epoch = (n + config.train.batch_size - 1) / config.train.batch_size;
+    const int per_epoch = static_cast<int>(StepsPerEpoch(n, RoundTrain(round)));
     return static_cast<int64_t>(RoundEpochs(round, per_epoch, final_round)) * per_epoch;
+  }
+  // The training options of round r (before its epoch count): anchors after round 0.
+  TrainOptions RoundTrain(int round) const {
+    TrainOptions t = config.train;
+    t.anchors = config.augment.anchor_landmarks && round > 0 ? info.landmarks : 0;
+    return t;
   }
   // Epochs (at most) of round r's training with per_epoch steps each: round 0 first_epochs; later
   // rounds train.epochs capped at max_round_steps; the final one final_epochs, uncapped.
@@ -298,10 +304,10 @@ Status Runner::TrainPhase(bool final_round) {
     vae = LoadCheckpoint(r - 1);
   }
   if (!vae.ok()) return vae.status();
-  TrainOptions t = config.train;
+  TrainOptions t = RoundTrain(r);
   t.seed = static_cast<int64_t>(MixSeed(config.augment.seed, r, 1) >> 2);
   t.threads = threads;
-  const int steps_per_epoch = (count() + t.batch_size - 1) / t.batch_size;
+  const int steps_per_epoch = static_cast<int>(StepsPerEpoch(count(), t));
   t.epochs = RoundEpochs(r, steps_per_epoch, final_round);
   if (final_round) t.patience = config.augment.final_patience;
   Say("round " + std::to_string(r) + (final_round ? " (final)" : "") + ": training on " +
@@ -322,7 +328,33 @@ Status Runner::TrainPhase(bool final_round) {
     }
     return true;
   };
-  Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop);
+  // The final model must reconstruct every landmark no worse than the round-0 model did.
+  std::function<bool()> may_stop_early;
+  std::vector<double> round0;
+  const std::vector<MatrixX3d> landmarks(shapes.begin(), shapes.begin() + info.landmarks);
+  bool held_off = false;
+  if (final_round && config.augment.final_until_landmarks && r > 0) {
+    Result<ShapeVae> first = LoadCheckpoint(0);
+    if (!first.ok()) return first.status();
+    Result<std::vector<double>> e = first->ReconstructionErrors(landmarks);
+    if (!e.ok()) return e.status();
+    round0 = *e;
+    may_stop_early = [&]() {
+      Result<std::vector<double>> now = vae->ReconstructionErrors(landmarks);
+      if (!now.ok()) return true;  // cannot judge: let the patience decide
+      for (size_t k = 0; k < round0.size(); ++k)
+        if ((*now)[k] > round0[k]) {
+          if (!held_off)
+            Say("round " + std::to_string(r) + " (final): the reconstruction plateaued but landmark " +
+                std::to_string(k) + " is at " + Short((*now)[k]) + " of its diagonal (round 0: " +
+                Short(round0[k]) + "); training on");
+          held_off = true;
+          return false;
+        }
+      return true;
+    };
+  }
+  Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop, may_stop_early);
   if (!s.ok())
     return Status(s.status().code(),
                   "round " + std::to_string(r) + " training: " + s.status().message());
@@ -330,15 +362,30 @@ Status Runner::TrainPhase(bool final_round) {
   if (s->epochs_run > 0)
     seconds_per_step = Since(t0) / (static_cast<double>(s->epochs_run) * steps_per_epoch);
   GLASS_RETURN_IF_ERROR(vae->Save(P(Checkpoint(r))));
-  // Older round checkpoints beyond keep_checkpoints: files this run wrote, named by round.
+  // Older round checkpoints beyond keep_checkpoints: files this run wrote, named by round. Round
+  // 0's stays: it is the reference of the final training (final_until_landmarks).
   if (const int keep = config.augment.keep_checkpoints; keep > 0)
-    for (int old = r - keep; old >= 0; --old) {
+    for (int old = r - keep; old >= 1; --old) {
       std::error_code ec;
       if (!fs::remove(P(Checkpoint(old)), ec)) break;  // already gone: so are the older ones
     }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
       Short(s->last.reconstruction));
+  if (!round0.empty()) {
+    Result<std::vector<double>> now = vae->ReconstructionErrors(landmarks);
+    if (!now.ok()) return now.status();
+    double worst = 0, worst0 = 0;
+    int behind = 0;
+    for (size_t k = 0; k < round0.size(); ++k) {
+      worst = std::max(worst, (*now)[k]);
+      worst0 = std::max(worst0, round0[k]);
+      behind += (*now)[k] > round0[k];
+    }
+    Say("round " + std::to_string(r) + " (final): worst landmark reconstruction " + Short(worst) +
+        " of the diagonal (round 0: " + Short(worst0) + "); " + std::to_string(behind) + " of " +
+        std::to_string(round0.size()) + " landmarks worse than under the round-0 model");
+  }
   if (r == 0) {
     // Landmark lines, with their codes under the round-0 model (rewritten from the header: a
     // killed earlier attempt may have left some).

@@ -257,7 +257,9 @@ class Runner {
           Result<std::vector<MatrixX3d>> extra = BaselineShapes(b, landmarks_, F_, target - L);
           if (!extra.ok()) return extra.status();
           poses.insert(poses.end(), extra->begin(), extra->end());
-          const int per_epoch = (static_cast<int>(poses.size()) + t.batch_size - 1) / t.batch_size;
+          // Anchored like GLASS's trainings on its augmented set, so the models compare alike.
+          if (c_.config.augment.anchor_landmarks) t.anchors = L;
+          const int per_epoch = static_cast<int>(StepsPerEpoch(static_cast<int64_t>(poses.size()), t));
           t.epochs = std::max(1, (c_.options.augmented_steps + per_epoch - 1) / per_epoch);
           Say("    " + std::to_string(extra->size()) + " shapes made in " +
               FormatDuration(Since(t0)) + "; training on " + std::to_string(poses.size()) +

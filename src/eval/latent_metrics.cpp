@@ -37,17 +37,9 @@ std::vector<MatrixX3d> DecodePath(const ShapeVae& model, const Eigen::VectorXd& 
 
 Result<std::vector<double>> LandmarkReconstruction(const ShapeVae& model,
                                                    const std::vector<MatrixX3d>& landmarks) {
-  Result<Eigen::MatrixXd> codes = model.Encode(landmarks);
-  if (!codes.ok()) return codes.status();
-  const std::vector<MatrixX3d> decoded = model.Decode(*codes);
-  std::vector<double> out;
-  for (size_t k = 0; k < landmarks.size(); ++k) {
-    const MatrixX3d& L = landmarks[k];
-    const double diagonal = (L.colwise().maxCoeff() - L.colwise().minCoeff()).norm();
-    if (!(diagonal > 0)) return InvalidArgument("landmark " + std::to_string(k) + " has zero size");
-    out.push_back((decoded[k] - L).rowwise().norm().mean() / diagonal);
-  }
-  return out;
+  Result<std::vector<double>> r = model.ReconstructionErrors(landmarks);
+  if (!r.ok()) return Status(r.status().code(), "landmark reconstruction: " + r.status().message());
+  return r;
 }
 
 Result<InterpolationMetrics> InterpolationScores(const ShapeVae& model,

@@ -3,6 +3,7 @@
 // for VaeOptions, "train" for TrainOptions.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -82,6 +83,12 @@ struct TrainOptions {
   // (1 − min_improvement) for `patience` epochs; 0 disables.
   int patience = 100;
   double min_improvement = 1e-3;
+  // The first `anchors` shapes of the training set (an augmented set's landmarks) join every
+  // batch: min(anchors, batch_size/2) of them per batch (cycling through them when there are
+  // more), the rest of the batch from the others, an epoch being one pass over the others. The
+  // landmarks are the only real data of an augmented set; without anchoring, its near-copies
+  // outvote them (README, "Augmentation"). 0 = plain shuffling; ignored when anchors ≥ #shapes.
+  int anchors = 0;
   int64_t seed = 0;            // torch and shuffling; runs with one seed are identical on CPU
   int threads = 0;             // torch intra-op threads; 0 = the cores available
   std::string device = "cpu";  // "cpu" or "cuda" (needs a CUDA build of LibTorch)
@@ -106,6 +113,7 @@ struct TrainOptions {
     v.Field("energy_every", energy_every, "ARAPReg on every n-th step");
     v.Field("patience", patience, "early stopping patience in epochs (0 = off)");
     v.Field("min_improvement", min_improvement, "relative reconstruction improvement");
+    v.Field("anchors", anchors, "leading shapes in every batch (0 = off)");
     v.Field("seed", seed, "random seed");
     v.Field("threads", threads, "torch threads (0 = all cores)");
     v.Field("device", device, "cpu or cuda");
@@ -114,6 +122,14 @@ struct TrainOptions {
   }
   Status Validate() const;
 };
+
+// Adam steps of one epoch over `shapes` shapes with o's batch size and anchors (see anchors).
+inline int64_t StepsPerEpoch(int64_t shapes, const TrainOptions& o) {
+  const int64_t A = o.anchors > 0 && o.anchors < shapes ? o.anchors : 0;
+  const int64_t per = std::min<int64_t>(A, std::max(1, o.batch_size / 2));
+  const int64_t take = o.batch_size - per;
+  return (shapes - A + take - 1) / take;
+}
 
 struct EpochReport {
   int epoch = 0;                // 1-based

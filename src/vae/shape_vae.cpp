@@ -171,7 +171,8 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
                                      const TrainOptions& options,
                                      const std::function<bool(const EpochReport&)>& on_epoch,
                                      const std::string& checkpoint_path,
-                                     const std::atomic<bool>* stop) {
+                                     const std::atomic<bool>* stop,
+                                     const std::function<bool()>& may_stop_early) {
   Impl& m = *impl_;
   for (size_t s = 0; s < poses.size(); ++s)
     if (poses[s].rows() != m.options.num_vertices)
@@ -185,6 +186,7 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
   TrainCallbacks cb;
   cb.on_epoch = on_epoch;
   cb.stop = stop;
+  cb.may_stop_early = may_stop_early;
   if (!checkpoint_path.empty())
     cb.on_checkpoint = [&](int epoch) {
       m.epochs_trained = start_epochs + epoch;
@@ -210,8 +212,27 @@ Result<Eigen::MatrixXd> ShapeVae::Encode(const std::vector<MatrixX3d>& poses) co
   }
   if (poses.empty()) return Eigen::MatrixXd(0, m.options.latent_dim);
   torch::NoGradGuard g;
+  const bool training = m.vae->is_training();
+  if (training) m.vae->eval();
   const auto dtype = m.vae->parameters().front().scalar_type();
-  return ToMatrix(m.vae->Encode(Stack(normalized, dtype).to(m.device)).mean);
+  Eigen::MatrixXd Z = ToMatrix(m.vae->Encode(Stack(normalized, dtype).to(m.device)).mean);
+  if (training) m.vae->train();
+  return Z;
+}
+
+Result<std::vector<double>> ShapeVae::ReconstructionErrors(
+    const std::vector<MatrixX3d>& poses) const {
+  Result<Eigen::MatrixXd> codes = Encode(poses);
+  if (!codes.ok()) return codes.status();
+  const std::vector<MatrixX3d> decoded = Decode(*codes);
+  std::vector<double> out;
+  for (size_t k = 0; k < poses.size(); ++k) {
+    const MatrixX3d& P = poses[k];
+    const double diagonal = (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();
+    if (!(diagonal > 0)) return InvalidArgument("pose " + std::to_string(k) + " has zero size");
+    out.push_back((decoded[k] - P).rowwise().norm().mean() / diagonal);
+  }
+  return out;
 }
 
 std::vector<MatrixX3d> ShapeVae::DecodeNormalized(const Eigen::MatrixXd& Z) const {

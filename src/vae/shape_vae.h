@@ -46,14 +46,21 @@ class ShapeVae {
   // Trains on `poses` (each #V×3, data units) warm-starting from the current weights.
   // on_epoch gets each epoch's report (return false to stop); if checkpoint_path is not empty the
   // model is saved there every options.checkpoint_every epochs, at the end, and after a NaN with
-  // the last good weights. `stop` (optional) is polled every step.
+  // the last good weights. `stop` (optional) is polled every step. may_stop_early (optional):
+  // early stopping only fires once it returns true (TrainCallbacks::may_stop_early).
   Result<TrainSummary> Train(const std::vector<MatrixX3d>& poses, const TrainOptions& options,
                              const std::function<bool(const EpochReport&)>& on_epoch = {},
                              const std::string& checkpoint_path = "",
-                             const std::atomic<bool>* stop = nullptr);
+                             const std::atomic<bool>* stop = nullptr,
+                             const std::function<bool()>& may_stop_early = {});
 
-  // Code means of `poses` (each #V×3, data units): #poses×K.
+  // Code means of `poses` (each #V×3, data units): #poses×K. Runs the encoder in eval mode (and
+  // restores train mode when called from a training callback), so BatchNorm statistics stay put.
   Result<Eigen::MatrixXd> Encode(const std::vector<MatrixX3d>& poses) const;
+  // How well the model reconstructs each pose (#V×3, data units): the mean vertex distance
+  // between D(E(P)) (the code mean) and P over P's bounding-box diagonal; one per pose. Errors on
+  // a wrong vertex count or a pose of zero size.
+  Result<std::vector<double>> ReconstructionErrors(const std::vector<MatrixX3d>& poses) const;
   // Decodes codes Z (#codes×K) to poses in data units.
   std::vector<MatrixX3d> Decode(const Eigen::MatrixXd& Z) const;
   // As Decode, in the model's normalised space.

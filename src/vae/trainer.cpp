@@ -20,6 +20,7 @@ namespace glass {
 Status TrainOptions::Validate() const {
   if (epochs < 1) return InvalidArgument("train.epochs must be >= 1");
   if (batch_size < 1) return InvalidArgument("train.batch_size must be >= 1");
+  if (anchors < 0) return InvalidArgument("train.anchors must be >= 0");
   if (!(learning_rate > 0)) return InvalidArgument("train.learning_rate must be > 0");
   if (!(gaussian_weight >= 0)) return InvalidArgument("train.gaussian_weight must be >= 0");
   if (!(sigma >= 0) || !std::isfinite(sigma)) return InvalidArgument("train.sigma must be >= 0");
@@ -197,8 +198,14 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   TrainSummary summary;
   Snapshot good;
   good.Take(*vae);
-  std::vector<int64_t> order(S);
-  std::iota(order.begin(), order.end(), 0);
+  // Anchored batches: `per` anchors (cycling through `anchor_order`) + the others in order.
+  const int64_t A = o.anchors > 0 && o.anchors < S ? o.anchors : 0;  // as StepsPerEpoch
+  const int64_t per = std::min<int64_t>(A, std::max(1, o.batch_size / 2));
+  std::vector<int64_t> order(S - A), anchor_order(A);
+  std::iota(order.begin(), order.end(), A);
+  std::iota(anchor_order.begin(), anchor_order.end(), 0);
+  size_t next_anchor = 0;
+  const int64_t others = S - A, take = o.batch_size - per;  // others per batch
   double best = INFINITY;
   int since_best = 0;
   const auto start = Clock::now();
@@ -207,21 +214,25 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
     const auto epoch_start = Clock::now();
     std::shuffle(order.begin(), order.end(), rng);
+    if (A > per) std::shuffle(anchor_order.begin(), anchor_order.end(), rng);
     EpochReport r;
     r.epoch = epoch;
     r.epochs = o.epochs;
     int steps = 0;
-    for (int64_t b0 = 0; b0 < S; b0 += o.batch_size) {
+    for (int64_t b0 = 0; b0 < others; b0 += take) {
       if (stop_requested()) {
         good.Restore(*vae);
         summary.interrupted = true;
         break;
       }
-      const int64_t B = std::min<int64_t>(o.batch_size, S - b0);
-      const torch::Tensor idx =
-          torch::tensor(std::vector<int64_t>(order.begin() + b0, order.begin() + b0 + B),
-                        torch::kInt64)
-              .to(*device);
+      const int64_t B = std::min<int64_t>(take, others - b0);
+      std::vector<int64_t> batch;
+      for (int64_t a = 0; a < per; ++a) {
+        batch.push_back(anchor_order[next_anchor]);
+        next_anchor = (next_anchor + 1) % anchor_order.size();
+      }
+      batch.insert(batch.end(), order.begin() + b0, order.begin() + b0 + B);
+      const torch::Tensor idx = torch::tensor(batch, torch::kInt64).to(*device);
       const torch::Tensor x = shapes.index_select(0, idx);
       const StepLosses l = stepper.Step(x, &rng);
       if (l.non_finite) {
@@ -262,7 +273,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     } else {
       ++since_best;
     }
-    summary.early_stopped = o.patience > 0 && since_best >= o.patience;
+    summary.early_stopped = o.patience > 0 && since_best >= o.patience &&
+                            (!cb.may_stop_early || cb.may_stop_early());
     const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
     if (!go_on || stop_requested()) summary.interrupted = true;
     const bool last = epoch == o.epochs || summary.early_stopped || summary.interrupted;

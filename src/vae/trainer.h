@@ -28,6 +28,10 @@ struct TrainCallbacks {
   // Polled before every step (e.g. set by a SIGINT handler): stops after restoring the weights
   // of the last completed epoch.
   const std::atomic<bool>* stop = nullptr;
+  // Optional: early stopping (TrainOptions::patience) fires only once this returns true, asked
+  // after each epoch at which the patience has run out (e.g. an augmentation's final training
+  // holding off until its landmarks reconstruct as well as under the round-0 model).
+  std::function<bool()> may_stop_early;
 };
 
 // One Adam step's loss values.
