@@ -42,8 +42,8 @@ run() {
   fi
 }
 EXTRA="$*"
-TABLES=vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp,glass
-for split in Horses-3 Horses-5 Cats-5 Lions-5 Horses-10; do
+TABLES=landmarks,vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp,glass
+for split in Horses-5 Horses-3 Cats-5 Lions-5 Horses-10; do
   methods=$TABLES
   [ "$split" = Horses-10 ] && methods=
   case $split in

@@ -247,7 +247,6 @@ TEST(ArapEnergy, WarmStartedRotationsEqualColdOnes) {
   EXPECT_NEAR(E.EnergyWithRotations(X2, cold), e, 1e-14 * e);
 }
 
-
 // One equilateral triangle of side a, stretched uniformly by 1 + ε: every rotation is I, each
 // corner's two edges carry w = tan(30°)/(s·a) on a scaled length s·a, s = 1/diagonal = 2/(a√7), so
 // Σ_i Σ_j w_ij ‖s e_ij‖² = 6 s a/√3 = 4√3/√7 and E_paper = ε² · 4√3/(3√7) = ε² · 4/√21 for any a.
@@ -262,7 +261,8 @@ TEST(PaperArapEnergy, MatchesHandComputedValueOnOneTriangle) {
     EXPECT_NEAR(PaperArapEnergy(V, F, (1.0 + eps) * V), expected, 1e-15) << a;
     EXPECT_NEAR(PaperEnergyScale(V, F), 4.0 / std::sqrt(21.0), 1e-15) << a;
     // A rigid motion costs nothing; glass's relative energy of the stretch is ε².
-    const Eigen::Matrix3d R = Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized()).matrix();
     EXPECT_NEAR(PaperArapEnergy(V, F, V * R.transpose()), 0.0, 1e-28);
     double relative = 0;
     ArapEnergyValue(V, F, (1.0 + eps) * V, &relative);

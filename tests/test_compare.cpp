@@ -126,8 +126,9 @@ TEST(Compare, RunsEveryMethodAndWritesItsMetrics) {
 
 TEST(Compare, TablesAreNormalisedToVanillaInThePapersLayout) {
   const std::string md = Read(Full() + "/tables.md");
-  for (const char* h : {"Vanilla VAE", "Landmarks", "+Interpolation", "+Interp. +Energy", "LIMP-ARAP",
-                        "Deep-MCMC", "+ARAP SI", "GLASS", "(2) +L_deform", "(5) (3)+project"})
+  for (const char* h :
+       {"Vanilla VAE", "Landmarks", "+Interpolation", "+Interp. +Energy", "LIMP-ARAP", "Deep-MCMC",
+        "+ARAP SI", "GLASS", "(2) +L_deform", "(5) (3)+project"})
     EXPECT_NE(md.find(h), std::string::npos) << h;
   // Vanilla's own cells are exactly 1 in every table.
   EXPECT_NE(md.find("| tubes | 1.00 / 1.00 |"), std::string::npos) << md;

@@ -4,7 +4,6 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
-
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -320,8 +319,8 @@ void ExpectRejected(const Status& s, const std::string& out, const std::string& 
   EXPECT_FALSE(fs::exists(out + ".creating"));
 }
 
-// keep_checkpoints 1 leaves round 0's and the last round checkpoint and changes no result; the final
-// training is uncapped (final_epochs, here above the round cap of 40 steps).
+// keep_checkpoints 1 leaves round 0's and the last round checkpoint and changes no result; the
+// final training is uncapped (final_epochs, here above the round cap of 40 steps).
 TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
   const std::string base = test::TempDir();
   RunConfig c = Tiny();
@@ -348,6 +347,43 @@ TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
   EXPECT_NE(Read(base + "/all/log.txt").find("(final): training on 14 shapes, 30 epochs"),
             std::string::npos)
       << Read(base + "/all/log.txt");
+}
+
+// The final training's early stop waits until every landmark reconstructs at least as well as
+// under the round-0 model (final_until_landmarks); with a generous final_epochs the final model
+// meets it. Control: with the rule off the final training stops at its patience, earlier.
+TEST(AugmentRun, FinalModelReconstructsEveryLandmarkAsWellAsRoundZero) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.final_epochs = 400;
+  c.augment.final_patience = 3;
+  ASSERT_TRUE(CreateAugmentRun(base + "/rule", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/rule").ok());
+  Result<ShapeVae> final_model = ShapeVae::Load(base + "/rule/model.vae");
+  Result<ShapeVae> first = ShapeVae::Load(base + "/rule/checkpoints/round_00.vae");
+  ASSERT_TRUE(final_model.ok() && first.ok());
+  const std::vector<MatrixX3d> landmarks = Tentacle().poses;
+  const std::vector<double> now = *final_model->ReconstructionErrors(landmarks);
+  const std::vector<double> then = *first->ReconstructionErrors(landmarks);
+  for (size_t k = 0; k < landmarks.size(); ++k) EXPECT_LE(now[k], then[k]) << "landmark " << k;
+  const std::string log = Read(base + "/rule/log.txt");
+  EXPECT_NE(log.find("0 of 5 landmarks worse than under the round-0 model"), std::string::npos)
+      << log;
+  c.augment.final_until_landmarks = false;
+  ASSERT_TRUE(CreateAugmentRun(base + "/off", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/off").ok());
+  const std::string off = Read(base + "/off/log.txt");
+  EXPECT_EQ(off.find("landmarks worse than under the round-0 model"), std::string::npos);
+  // The negative control: stopped at its patience, this final model leaves a landmark behind
+  // (seeded: landmarks 0 and 3 here), so the check above can fail.
+  Result<ShapeVae> off_model = ShapeVae::Load(base + "/off/model.vae");
+  ASSERT_TRUE(off_model.ok());
+  const std::vector<double> off_now = *off_model->ReconstructionErrors(landmarks);
+  int behind = 0;
+  for (size_t k = 0; k < landmarks.size(); ++k) behind += off_now[k] > then[k];
+  EXPECT_GT(behind, 0);
+  // Both runs explored alike: only the final training differs.
+  EXPECT_EQ(Read(base + "/off/manifest.csv"), Read(base + "/rule/manifest.csv"));
 }
 
 TEST(AugmentRun, TargetBelowTheLandmarkCountIsAnError) {

@@ -33,8 +33,7 @@ Result<LatentModes> SmallestModes(const Eigen::MatrixXd& H, int k) {
   return LatentModes{solver.eigenvalues().head(k), solver.eigenvectors().leftCols(k)};
 }
 
-Result<LatentModes> SmallestMetricModes(const Eigen::MatrixXd& H, const Eigen::MatrixXd& G,
-                                        int k) {
+Result<LatentModes> SmallestMetricModes(const Eigen::MatrixXd& H, const Eigen::MatrixXd& G, int k) {
   if (H.rows() != H.cols() || H.rows() == 0 || G.rows() != H.rows() || G.cols() != H.cols())
     return InvalidArgument("latent Hessian " + std::to_string(H.rows()) + "×" +
                            std::to_string(H.cols()) + " and metric " + std::to_string(G.rows()) +
@@ -139,8 +138,7 @@ AugmentOptions InRelativeUnits(const AugmentOptions& options, const MatrixX3d& W
   AugmentOptions o = options;
   if (options.threshold_units == ThresholdUnits::kRelative) return o;
   const double f = 1.0 / PaperEnergyScale(W, F);  // relative energy per unit of the paper's
-  for (double* t : {&o.delta, &o.max_step_energy, &o.step_energy, &o.tolerance, &o.reject})
-    *t *= f;
+  for (double* t : {&o.delta, &o.max_step_energy, &o.step_energy, &o.tolerance, &o.reject}) *t *= f;
   o.threshold_units = ThresholdUnits::kRelative;
   return o;
 }
@@ -187,7 +185,8 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
       for (int i = 0; i < k; ++i) beta(i) = normal(rng);
     } while (beta.norm() == 0.0);
     // The energy rule starts its search where the quadratic model spends the whole budget.
-    const double delta = options.step_rule == StepRule::kEnergy ? options.step_energy : options.delta;
+    const double delta =
+        options.step_rule == StepRule::kEnergy ? options.step_energy : options.delta;
     steps.push_back(EnergyBoundedStep(*modes, beta, delta, options.alpha_max));
     Z.row(j) = (code + steps.back().alpha * steps.back().direction).transpose();
   }

@@ -18,7 +18,7 @@ namespace glass {
 
 // The k smallest eigenpairs of a symmetric K×K matrix.
 struct LatentModes {
-  Eigen::VectorXd values;   // k eigenvalues, ascending
+  Eigen::VectorXd values;  // k eigenvalues, ascending
   // K×k columns, column i for values(i): orthonormal (SmallestModes) or G-orthonormal,
   // uᵢᵀGuⱼ = δᵢⱼ (SmallestMetricModes).
   Eigen::MatrixXd vectors;

@@ -84,10 +84,10 @@ struct AugmentOptions {
   // 1e-3 gives candidates far above the reject threshold; 5e-6 was measured to accept all
   // candidates at energies ~30τ with the largest moves (README, "Choosing δ").
   double delta = 5e-6;
-  double alpha_max = 2.0;                               // cap on the latent step length α
-  CandidateMode candidates = CandidateMode::kResidual;  // how a step becomes a candidate shape
-  DirectionMode directions = DirectionMode::kMetric;    // which latent directions are explored
-  StepRule step_rule = StepRule::kEnergy;               // how α is chosen
+  double alpha_max = 2.0;                                   // cap on the latent step length α
+  CandidateMode candidates = CandidateMode::kResidual;      // how a step becomes a candidate shape
+  DirectionMode directions = DirectionMode::kMetric;        // which latent directions are explored
+  StepRule step_rule = StepRule::kEnergy;                   // how α is chosen
   ThresholdUnits threshold_units = ThresholdUnits::kPaper;  // units of the energy thresholds
   // Energy rule: the realised energy a candidate may reach before projection (3τ: README sweep).
   double step_energy = 3e-4;
@@ -131,9 +131,9 @@ struct AugmentOptions {
   // keep_checkpoints of them and round 0's (the final training's reference); 0 keeps all.
   // Resume needs only the last (and round 0's).
   int keep_checkpoints = 0;
-  bool high_res = false;       // transfer every shape back to the input resolution at the end
-  int64_t seed = 0;            // every random choice of the run (exploration and training)
-  int threads = 0;             // exploration workers and torch threads; 0 = the cores available
+  bool high_res = false;  // transfer every shape back to the input resolution at the end
+  int64_t seed = 0;       // every random choice of the run (exploration and training)
+  int threads = 0;        // exploration workers and torch threads; 0 = the cores available
 
   template <class V>
   void VisitFields(V& v) {
@@ -165,11 +165,13 @@ struct AugmentOptions {
     v.Field("max_round_steps", max_round_steps, "Adam steps per round at most (0 = no cap)");
     v.Field("anchor_landmarks", anchor_landmarks, "landmarks in every batch after round 0");
     v.Field("final_training", final_training, "retrain on the final set");
-    v.Field("final_epochs", final_epochs, "epochs of the final training at most (0 = train.epochs)");
+    v.Field("final_epochs", final_epochs,
+            "epochs of the final training at most (0 = train.epochs)");
     v.Field("final_patience", final_patience, "final training: early-stopping patience in epochs");
     v.Field("final_until_landmarks", final_until_landmarks,
             "final training: no early stop before the landmarks beat round 0's reconstruction");
-    v.Field("keep_checkpoints", keep_checkpoints, "round checkpoints kept, the last ones (0 = all)");
+    v.Field("keep_checkpoints", keep_checkpoints,
+            "round checkpoints kept, the last ones (0 = all)");
     v.Field("high_res", high_res, "transfer shapes to the input resolution at the end");
     v.Field("seed", seed, "random seed of the run");
     v.Field("threads", threads, "workers and torch threads (0 = all cores)");

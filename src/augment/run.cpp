@@ -207,7 +207,8 @@ struct Runner {
     if (final_round) return a.final_epochs > 0 ? a.final_epochs : config.train.epochs;
     if (round == 0) return a.first_epochs;
     int epochs = config.train.epochs;
-    if (a.max_round_steps > 0) epochs = std::max(1, std::min(epochs, a.max_round_steps / per_epoch));
+    if (a.max_round_steps > 0)
+      epochs = std::max(1, std::min(epochs, a.max_round_steps / per_epoch));
     return epochs;
   }
   // Seconds from the end of round r's training on n shapes to the end of the run, if every seed
@@ -345,9 +346,10 @@ Status Runner::TrainPhase(bool final_round) {
       for (size_t k = 0; k < round0.size(); ++k)
         if ((*now)[k] > round0[k]) {
           if (!held_off)
-            Say("round " + std::to_string(r) + " (final): the reconstruction plateaued but landmark " +
-                std::to_string(k) + " is at " + Short((*now)[k]) + " of its diagonal (round 0: " +
-                Short(round0[k]) + "); training on");
+            Say("round " + std::to_string(r) +
+                " (final): the reconstruction plateaued but landmark " + std::to_string(k) +
+                " is at " + Short((*now)[k]) + " of its diagonal (round 0: " + Short(round0[k]) +
+                "); training on");
           held_off = true;
           return false;
         }

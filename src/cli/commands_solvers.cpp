@@ -37,10 +37,11 @@ int RunEnergy(const std::vector<std::string>& argv) {
   if (!w.ok()) return Fail(w.status());
   const std::string convention = a->Get("convention", "glass");
   if (convention != "glass" && convention != "paper")
-    return Fail(InvalidArgument("--convention " + convention + ": expected glass or paper\n" +
-                                usage));
+    return Fail(
+        InvalidArgument("--convention " + convention + ": expected glass or paper\n" + usage));
   if (convention == "paper" && a->Has("weights"))
-    return Fail(InvalidArgument("--convention paper fixes the weights (mean-value); drop --weights"));
+    return Fail(
+        InvalidArgument("--convention paper fixes the weights (mean-value); drop --weights"));
   const std::string& rest_path = a->positional()[0];
   const std::string& def_path = a->positional()[1];
   Result<Mesh> rest = ReadMesh(rest_path);

@@ -259,7 +259,8 @@ class Runner {
           poses.insert(poses.end(), extra->begin(), extra->end());
           // Anchored like GLASS's trainings on its augmented set, so the models compare alike.
           if (c_.config.augment.anchor_landmarks) t.anchors = L;
-          const int per_epoch = static_cast<int>(StepsPerEpoch(static_cast<int64_t>(poses.size()), t));
+          const int per_epoch =
+              static_cast<int>(StepsPerEpoch(static_cast<int64_t>(poses.size()), t));
           t.epochs = std::max(1, (c_.options.augmented_steps + per_epoch - 1) / per_epoch);
           Say("    " + std::to_string(extra->size()) + " shapes made in " +
               FormatDuration(Since(t0)) + "; training on " + std::to_string(poses.size()) +
@@ -651,10 +652,10 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
       "smoothness / coverage), ÷ (1) Vanilla VAE",
       {M::kVanilla, M::kDeform, M::kPerturb, M::kDeformPerturb, M::kPerturbProject, M::kGlass},
       {i_smooth, i_arap, i_std}, true);
-  md += table(
-      "Ablations: generation smoothness / coverage, ÷ (1) Vanilla VAE",
-      {M::kVanilla, M::kLandmarks, M::kDeform, M::kPerturb, M::kDeformPerturb, M::kPerturbProject, M::kGlass},
-      {gen_smooth, coverage}, false);
+  md += table("Ablations: generation smoothness / coverage, ÷ (1) Vanilla VAE",
+              {M::kVanilla, M::kLandmarks, M::kDeform, M::kPerturb, M::kDeformPerturb,
+               M::kPerturbProject, M::kGlass},
+              {gen_smooth, coverage}, false);
   // Raw values, for the record.
   md +=
       "### Raw values (coverage, generation smoothness, interpolation ARAP)\n\n| Data | method "

@@ -34,10 +34,10 @@ Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout,
 // How far a generated set leaves its landmarks, in Coverage's units (NormalizeEach, then
 // MeanVertexDistance): the issue-14 control that tells new poses from near-copies.
 struct NoveltyResult {
-  int copies = 0;         // generated shapes within 1e-9 of a landmark (the landmarks themselves)
-  double median = 0.0;    // median over the other generated shapes of the nearest-landmark distance
-  double max = 0.0;       // the largest such distance
-  double spacing = 0.0;   // median over the landmarks of the distance to the nearest other one
+  int copies = 0;        // generated shapes within 1e-9 of a landmark (the landmarks themselves)
+  double median = 0.0;   // median over the other generated shapes of the nearest-landmark distance
+  double max = 0.0;      // the largest such distance
+  double spacing = 0.0;  // median over the landmarks of the distance to the nearest other one
 };
 // generated, landmarks: #V×3 poses of one topology (raw units); ≥ 2 landmarks. With no shape
 // beyond the copies, median and max are 0. Errors as Coverage.

@@ -118,7 +118,8 @@ double ArapEnergyValue(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& 
                        double* relative = nullptr,
                        WeightType weights = WeightType::kCotangentClamped);
 
-// The GLASS authors' projection energy (their release, ../shared/reference.md; paper Sec. 3.3 (iii)):
+// The GLASS authors' projection energy (their release, ../shared/reference.md; paper Sec. 3.3
+// (iii)):
 //   E_paper(X | V) = (1/#V) Σ_i Σ_j w_ij ‖s(x_i − x_j) − R_i s(v_i − v_j)‖²,
 // mean-value weights w (computed on the scaled rest), s = 1/(V's bounding-box diagonal) applied to
 // both poses (one similarity: a uniformly scaled X is not free). Their thresholds (τ 1e-5…1e-4,

@@ -332,8 +332,9 @@ Result<Eigen::VectorXd> ShapeVae::LatentEnergy(const Eigen::MatrixXd& Z,
   at::parallel_for(0, M, 1, [&](int64_t begin, int64_t end) {
     for (int64_t i = begin; i < end; ++i) {
       // Positions of code i as #V×3 (the tensor is row-major (N, 3)).
-      const MatrixX3d Xi = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
-          Xd[i].data_ptr<double>(), n, 3);
+      const MatrixX3d Xi =
+          Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(
+              Xd[i].data_ptr<double>(), n, 3);
       double best = INFINITY;
       size_t arg = 0;
       ArapEnergy::Rotations R, best_R;

@@ -135,8 +135,8 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
     auto [X, JV] = vae_->DecodeWithJvp(z, OrthonormalProbes(M, K, P, z.options()), rows);
     decoded = X;
     const torch::Tensor rest = (rows.defined() ? X.index_select(0, rows) : X).detach();
-    energy = ArapRegProbePenalty(hessian_, rest, JV,
-                                 static_cast<double>(K) / static_cast<double>(P));
+    energy =
+        ArapRegProbePenalty(hessian_, rest, JV, static_cast<double>(K) / static_cast<double>(P));
   } else {
     decoded = vae_->Decode(z);
     if (arapreg)
@@ -273,8 +273,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     } else {
       ++since_best;
     }
-    summary.early_stopped = o.patience > 0 && since_best >= o.patience &&
-                            (!cb.may_stop_early || cb.may_stop_early());
+    summary.early_stopped =
+        o.patience > 0 && since_best >= o.patience && (!cb.may_stop_early || cb.may_stop_early());
     const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
     if (!go_on || stop_requested()) summary.interrupted = true;
     const bool last = epoch == o.epochs || summary.early_stopped || summary.interrupted;
