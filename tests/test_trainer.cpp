@@ -230,6 +230,43 @@ TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
   EXPECT_EQ(r->epochs_run, 6);  // epoch 1 sets the best, 2..6 do not improve it
 }
 
+TEST(Trainer, StepsPerEpochCountsAnchoredBatches) {
+  TrainOptions t;
+  t.batch_size = 16;
+  EXPECT_EQ(StepsPerEpoch(300, t), 19);  // ⌈300/16⌉
+  t.anchors = 5;                          // 5 anchors + 11 others per batch
+  EXPECT_EQ(StepsPerEpoch(300, t), 27);  // ⌈295/11⌉
+  t.anchors = 12;                         // at most half a batch: 8 + 8
+  EXPECT_EQ(StepsPerEpoch(300, t), 36);  // ⌈288/8⌉
+  t.anchors = 300;                        // not fewer than the set: plain shuffling
+  EXPECT_EQ(StepsPerEpoch(300, t), 19);
+}
+
+// An augmented-set-like training set: one landmark (a strongly bent tube) and 40 shapes spread
+// over milder bends. Anchored, the landmark is in every batch and is reconstructed better after
+// the same number of steps.
+TEST(Trainer, AnchoredShapesAreInEveryBatchAndReconstructBetter) {
+  std::vector<double> angles = {1.4};
+  for (int i = 0; i < 40; ++i) angles.push_back(0.02 * i);
+  Tube tube = MakeTube(angles);
+  const std::vector<MatrixX3d>& set = tube.poses;
+  double error[2] = {0, 0};
+  for (int anchors : {0, 1}) {
+    ShapeVae m = Make(set, tube.F, Small());
+    TrainOptions t;
+    t.epochs = 15;
+    t.batch_size = 8;
+    t.patience = 0;
+    t.threads = 1;
+    t.anchors = anchors;
+    Result<TrainSummary> r = m.Train(set, t);
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_EQ(r->epochs_run, 15);
+    error[anchors] = Reconstruction(m, {set[0]});
+  }
+  EXPECT_LT(error[1], 0.9 * error[0]);  // measured 0.0077 vs 0.0097
+}
+
 TEST(Trainer, CallbackStopsAndTheCheckpointHoldsTheLastEpoch) {
   Tube tube = MakeTube({0.0, 0.4, 0.8});
   const std::vector<MatrixX3d>& poses = tube.poses;
