@@ -374,7 +374,9 @@ TEST(ExploreSeed, EnergyRuleSpendsTheBudgetWithoutExceedingIt) {
       EXPECT_LE(r.energy_before, o.step_energy * (1 + 1e-9)) << seed;
       EXPECT_GT(r.halvings, 1) << seed;  // the search decoded more than the first guess
       EXPECT_LE(r.halvings, o.step_evaluations) << seed;
-      if (r.alpha < o.alpha_max) EXPECT_GT(r.energy_before, 0.5 * o.step_energy) << seed;
+      if (r.alpha < o.alpha_max) {
+        EXPECT_GT(r.energy_before, 0.5 * o.step_energy) << seed;
+      }
       // The code is the step that was measured: decode it again, same candidate energy.
       const SeedResult again = ExploreSeed(m.vae, m.poses[seed], set, o, MixSeed(3, seed));
       EXPECT_EQ(again.code, r.code);
