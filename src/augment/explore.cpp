@@ -206,7 +206,9 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
   // Shorten steps whose realised energy is above max_step_energy (relative energy is
   // scale-invariant: measured in the model's space against the normalised seed).
   std::vector<int> halvings(s, 0);
-  const ArapEnergy energy(seed, vae.faces());
+  // Only the step rules that measure candidates need the seed's energy (built once per seed).
+  const bool measures = options.step_rule == StepRule::kEnergy || options.max_step_energy > 0;
+  const ArapEnergy energy = measures ? ArapEnergy(seed, vae.faces()) : ArapEnergy();
   // Decodes the candidates of the steps `which` at their current α into candidates and Z.
   auto redecode = [&](const std::vector<int>& which) -> Status {
     Eigen::MatrixXd Zh(which.size(), code.size());

@@ -123,12 +123,25 @@ struct TrainOptions {
   Status Validate() const;
 };
 
-// Adam steps of one epoch over `shapes` shapes with o's batch size and anchors (see anchors).
+// How an epoch over `shapes` shapes splits into batches under o.anchors (see anchors).
+struct BatchSplit {
+  int64_t anchors = 0;    // shapes 0..anchors−1 join every batch (0: plain shuffling)
+  int64_t per_batch = 0;  // anchors in each batch
+  int64_t others = 0;     // the remaining shapes, one pass of them per epoch
+  int64_t take = 0;       // of those per batch
+  int64_t steps() const { return (others + take - 1) / take; }
+};
+inline BatchSplit SplitBatches(int64_t shapes, const TrainOptions& o) {
+  BatchSplit b;
+  b.anchors = o.anchors > 0 && o.anchors < shapes ? o.anchors : 0;
+  b.per_batch = std::min<int64_t>(b.anchors, std::max(1, o.batch_size / 2));
+  b.others = shapes - b.anchors;
+  b.take = o.batch_size - b.per_batch;
+  return b;
+}
+// Adam steps of one epoch over `shapes` shapes with o's batch size and anchors.
 inline int64_t StepsPerEpoch(int64_t shapes, const TrainOptions& o) {
-  const int64_t A = o.anchors > 0 && o.anchors < shapes ? o.anchors : 0;
-  const int64_t per = std::min<int64_t>(A, std::max(1, o.batch_size / 2));
-  const int64_t take = o.batch_size - per;
-  return (shapes - A + take - 1) / take;
+  return SplitBatches(shapes, o).steps();
 }
 
 struct EpochReport {

@@ -199,13 +199,12 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   Snapshot good;
   good.Take(*vae);
   // Anchored batches: `per` anchors (cycling through `anchor_order`) + the others in order.
-  const int64_t A = o.anchors > 0 && o.anchors < S ? o.anchors : 0;  // as StepsPerEpoch
-  const int64_t per = std::min<int64_t>(A, std::max(1, o.batch_size / 2));
-  std::vector<int64_t> order(S - A), anchor_order(A);
+  const BatchSplit split = SplitBatches(S, o);
+  const int64_t A = split.anchors, per = split.per_batch, others = split.others, take = split.take;
+  std::vector<int64_t> order(others), anchor_order(A);
   std::iota(order.begin(), order.end(), A);
   std::iota(anchor_order.begin(), anchor_order.end(), 0);
   size_t next_anchor = 0;
-  const int64_t others = S - A, take = o.batch_size - per;  // others per batch
   double best = INFINITY;
   int since_best = 0;
   const auto start = Clock::now();
