@@ -16,6 +16,7 @@ set(GLASS_TESTS
   test_dataset
   test_normalization
   test_text_arrays
+  test_owned_folder
   test_geometry
   test_rotation
   test_arap_energy
@@ -62,6 +63,7 @@ add_dependencies(test_cli_vae glass)
 set(GLASS_AUGMENT_TESTS
   test_explore
   test_run
+  test_run_folder
   test_cli_augment
 )
 glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment glass_test_vae)

@@ -10,6 +10,7 @@
 
 #include "augment/explore.h"
 #include "augment/run.h"
+#include "augment/run_folder.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "resolution/decimate.h"
@@ -101,49 +102,48 @@ TEST(AugmentRun, ReachesTheTargetWithAValidCompleteOutputFolder) {
   EXPECT_EQ(set->num_poses(), 14);
   EXPECT_EQ(set->F, Tentacle().F);
 
-  // The manifest: one complete line per shape, each within the tolerance of its parent.
-  const auto manifest = Csv(out + "/manifest.csv");
-  ASSERT_EQ(manifest.size(), 15u);
-  const size_t columns = 10 + c.augment.eigen_directions + c.vae.latent_dim;
-  EXPECT_EQ(manifest[0].size(), columns);
-  EXPECT_EQ(manifest[0][6], "energy_before");
+  // The manifest: one complete row per shape, each within the tolerance of its parent.
+  const RunFolder folder(out);
+  Result<std::vector<ManifestRow>> manifest =
+      folder.ReadManifest(c.augment.eigen_directions, static_cast<int>(c.vae.latent_dim));
+  ASSERT_TRUE(manifest.ok()) << manifest.status().message();
+  ASSERT_EQ(manifest->size(), 14u);
   for (int id = 0; id < 14; ++id) {
-    const auto& row = manifest[id + 1];
-    ASSERT_EQ(row.size(), columns) << "shape " << id;
-    EXPECT_EQ(row[0], std::to_string(id));
-    EXPECT_TRUE(fs::exists(out + "/" + row[1])) << row[1];
-    const int parent = std::stoi(row[2]), root = std::stoi(row[3]), round = std::stoi(row[4]);
-    for (size_t k = 10 + c.augment.eigen_directions; k < columns; ++k)
-      EXPECT_TRUE(std::isfinite(std::stod(row[k])));  // the latent code
+    const ManifestRow& row = (*manifest)[id];
+    EXPECT_TRUE(fs::exists(folder.Path(row.file))) << row.file;
+    ASSERT_EQ(row.code.size(), c.vae.latent_dim);
+    EXPECT_TRUE(row.code.allFinite());
     if (id < 5) {
-      EXPECT_EQ(parent, -1);
-      EXPECT_EQ(root, id);
-      EXPECT_EQ(round, 0);
-      EXPECT_EQ(row[5], "landmark");
+      EXPECT_EQ(row.parent, -1);
+      EXPECT_EQ(row.root, id);
+      EXPECT_EQ(row.round, 0);
+      EXPECT_EQ(row.outcome, ShapeOutcome::kLandmark);
+      EXPECT_EQ(row.eigenvalues.size(), 0);
       continue;
     }
-    ASSERT_GE(parent, 0);
-    ASSERT_LT(parent, id);
-    EXPECT_GE(round, 1);
-    EXPECT_EQ(root, std::stoi(manifest[parent + 1][3]));  // the parent's landmark
-    const ArapEnergy e(set->poses[parent], set->F);
+    ASSERT_GE(row.parent, 0);
+    ASSERT_LT(row.parent, id);
+    EXPECT_GE(row.round, 1);
+    EXPECT_EQ(row.eigenvalues.size(), c.augment.eigen_directions);
+    EXPECT_EQ(row.root, (*manifest)[row.parent].root);  // the parent's landmark
+    const ArapEnergy e(set->poses[row.parent], set->F);
     const double energy = e.RelativeValue(set->poses[id]);
-    const double tolerance = InRelativeUnits(c.augment, set->poses[parent], set->F).tolerance;
+    const double tolerance = InRelativeUnits(c.augment, set->poses[row.parent], set->F).tolerance;
     EXPECT_LE(energy, tolerance * (1 + 1e-9)) << "shape " << id;
-    EXPECT_NEAR(energy, std::stod(row[7]), 1e-9 * tolerance) << "shape " << id;
-    EXPECT_GT(std::stod(row[8]), 0.0);                // α
-    EXPECT_GE(std::stod(row[6]), std::stod(row[7]));  // projection lowers the energy
+    EXPECT_NEAR(energy, row.energy_after, 1e-9 * tolerance) << "shape " << id;
+    EXPECT_GT(row.alpha, 0.0);
+    EXPECT_GE(row.energy_before, row.energy_after);  // projection lowers the energy
   }
   // Every attempt is listed; rejected ones left no shape.
-  const auto attempts = Csv(out + "/attempts.csv");
+  Result<std::vector<AttemptRow>> attempts = folder.ReadAttempts();
+  ASSERT_TRUE(attempts.ok()) << attempts.status().message();
   int accepted = 0;
-  for (size_t i = 1; i < attempts.size(); ++i) {
-    const int id = std::stoi(attempts[i][2]);
-    if (id < 0) {
-      EXPECT_TRUE(attempts[i][3] == "rejected" || attempts[i][3] == "failed");
+  for (const AttemptRow& a : *attempts) {
+    if (a.id < 0) {
+      EXPECT_TRUE(a.outcome == ShapeOutcome::kRejected || a.outcome == ShapeOutcome::kFailed);
     } else {
       ++accepted;
-      EXPECT_EQ(manifest[id + 1][2], attempts[i][1]);  // its parent is the attempt's seed
+      EXPECT_EQ((*manifest)[a.id].parent, a.seed);  // its parent is the attempt's seed
     }
   }
   EXPECT_EQ(accepted, 9);
@@ -300,9 +300,11 @@ TEST(AugmentRun, RealHorsePosesEndToEnd) {
   ASSERT_TRUE(set.ok()) << set.status().message();
   ASSERT_EQ(set->num_poses(), 15);
   EXPECT_EQ(set->num_vertices(), 200);
-  const auto manifest = Csv(out + "/manifest.csv");
+  Result<std::vector<ManifestRow>> manifest =
+      RunFolder(out).ReadManifest(c.augment.eigen_directions, static_cast<int>(c.vae.latent_dim));
+  ASSERT_TRUE(manifest.ok()) << manifest.status().message();
   for (int id = 5; id < 15; ++id) {
-    const int parent = std::stoi(manifest[id + 1][2]);
+    const int parent = (*manifest)[id].parent;
     const ArapEnergy e(set->poses[parent], set->F);
     EXPECT_LE(e.RelativeValue(set->poses[id]),
               InRelativeUnits(c.augment, set->poses[parent], set->F).tolerance * (1 + 1e-9))
@@ -316,7 +318,8 @@ void ExpectRejected(const Status& s, const std::string& out, const std::string& 
   EXPECT_FALSE(s.ok());
   EXPECT_NE(s.message().find(what), std::string::npos) << s.message();
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_FALSE(fs::exists(out + ".creating"));
+  for (const auto& e : fs::directory_iterator(fs::path(out).parent_path()))
+    EXPECT_EQ(e.path().filename().string().find(".creating"), std::string::npos) << e.path();
 }
 
 // keep_checkpoints 1 leaves round 0's and the last round checkpoint and changes no result; the
@@ -446,7 +449,121 @@ TEST(AugmentRun, ExistingRunsAreReplacedOnlyWithForceAndOtherFoldersNever) {
 TEST(AugmentRun, ResumingAFolderWithoutARunIsAnError) {
   Result<AugmentSummary> s = RunIn(test::TempDir());
   ASSERT_FALSE(s.ok());
-  EXPECT_NE(s.status().message().find("not a glass augment run"), std::string::npos);
+  EXPECT_NE(s.status().message().find("holds no glass augment run"), std::string::npos);
+}
+
+// A folder is a run by its marker, not by a file name: a user's folder holding a state.json is
+// neither resumed nor removed by --force.
+TEST(AugmentRun, AFolderWithAStateJsonIsNotARunAndForceLeavesIt) {
+  const std::string dir = test::TempDir() + "/mine";
+  test::WriteText(dir + "/state.json", R"({"phase": "done"})");
+  test::WriteText(dir + "/thesis.tex", "years of work");
+  EXPECT_FALSE(IsAugmentRun(dir));
+  const Status s = CreateAugmentRun(dir, Tentacle(), "tentacle", Tiny(), true);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("not a glass augment run"), std::string::npos) << s.message();
+  EXPECT_EQ(Read(dir + "/thesis.tex"), "years of work");
+  EXPECT_FALSE(RunIn(dir).ok());
+}
+
+// --force replaces a run only when every file in it is glass's.
+TEST(AugmentRun, ForceRefusesARunHoldingAUsersFile) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.target = 5;
+  c.augment.first_epochs = 5;
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(out).ok());
+  test::WriteText(out + "/shapes/my-notes.txt", "keep");
+  const Status s = CreateAugmentRun(out, Tentacle(), "tentacle", c, true);
+  EXPECT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("shapes/my-notes.txt"), std::string::npos) << s.message();
+  EXPECT_TRUE(fs::exists(out + "/model.vae"));  // nothing removed
+  EXPECT_EQ(Read(out + "/shapes/my-notes.txt"), "keep");
+}
+
+// The staging folder is glass's own and unique: a user's OUT.creating is never touched.
+TEST(AugmentRun, CreatingLeavesAUsersDotCreatingFolderAlone) {
+  const std::string base = test::TempDir();
+  test::WriteText(base + "/run.creating/data.txt", "mine");
+  RunConfig c = Tiny();
+  ASSERT_TRUE(CreateAugmentRun(base + "/run", Tentacle(), "tentacle", c, false).ok());
+  EXPECT_EQ(Read(base + "/run.creating/data.txt"), "mine");
+  // A failing create (bad config) leaves it too, and no staging folder of its own.
+  c.augment.target = 3;
+  EXPECT_FALSE(CreateAugmentRun(base + "/other", Tentacle(), "tentacle", c, false).ok());
+  EXPECT_EQ(Read(base + "/run.creating/data.txt"), "mine");
+  for (const auto& e : fs::directory_iterator(base))
+    EXPECT_EQ(e.path().filename().string().find(".other.creating"), std::string::npos);
+}
+
+// "--out DIR/" names the same folder as "--out DIR": created, resumed and replaced alike.
+TEST(AugmentRun, TrailingSlashNamesTheSameFolder) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.target = 5;
+  c.augment.first_epochs = 5;
+  ASSERT_TRUE(CreateAugmentRun(base + "/run/", Tentacle(), "tentacle", c, false).ok());
+  EXPECT_TRUE(IsAugmentRun(base + "/run"));
+  ASSERT_TRUE(RunIn(base + "/run/").ok());
+  ASSERT_TRUE(fs::exists(base + "/run/model.vae"));
+  Status forced = CreateAugmentRun(base + "/run/", Tentacle(), "tentacle", c, true);
+  ASSERT_TRUE(forced.ok()) << forced.message();
+  EXPECT_TRUE(IsAugmentRun(base + "/run"));
+  EXPECT_FALSE(fs::exists(base + "/run/model.vae"));  // a fresh run, not a deleted one
+}
+
+// One process at a time: while a run holds its folder's lock, a second run, a --force and a
+// high-res request on it fail with a message that says so; after it, the lock is free.
+TEST(AugmentRun, ALockedRunRefusesASecondProcess) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.target = 5;
+  c.augment.first_epochs = 5;
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  {
+    Result<FolderLock> held = RunFolder(out).Lock();  // as the other process would hold it
+    ASSERT_TRUE(held.ok()) << held.status().message();
+    Result<AugmentSummary> second = RunIn(out);
+    ASSERT_FALSE(second.ok());
+    EXPECT_NE(second.status().message().find("in use"), std::string::npos)
+        << second.status().message();
+    const Status forced = CreateAugmentRun(out, Tentacle(), "tentacle", c, true);
+    EXPECT_FALSE(forced.ok());
+    EXPECT_NE(forced.message().find("in use"), std::string::npos) << forced.message();
+    EXPECT_TRUE(IsAugmentRun(out));
+  }
+  EXPECT_TRUE(RunIn(out).ok());
+}
+
+// A manifest or attempts file edited into nonsense is a parse error naming file, line and
+// column on resume, never a crash.
+TEST(AugmentRun, ANonIntegerFieldOnResumeIsAParseError) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  std::atomic<bool> stop{false};
+  ASSERT_TRUE(RunIn(
+                  out, [&](int id) { stop = id == 6; }, &stop)
+                  .ok());
+  const std::string manifest = Read(out + "/manifest.csv");
+  std::string bad = manifest;
+  bad.replace(bad.find("\n6,shapes/000006.obj,") + 21, 1, "x");  // the parent
+  test::WriteText(out + "/manifest.csv", bad);
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("manifest.csv: line 8: parent = 'x"), std::string::npos)
+      << s.status().message();
+  test::WriteText(out + "/manifest.csv", manifest);
+  const std::string attempts = Read(out + "/attempts.csv");
+  test::WriteText(out + "/attempts.csv",
+                  attempts + "1,seven,7,projected,0,0,0,0,0,0,0,0,0,0,0,0\n");
+  s = RunIn(out);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find("seed = 'seven' is not an integer"), std::string::npos)
+      << s.status().message();
+  test::WriteText(out + "/attempts.csv", attempts);
+  EXPECT_TRUE(RunIn(out).ok());
 }
 
 }  // namespace

@@ -59,6 +59,8 @@ MatrixX3d Perturb(const MatrixX3d& V, double scale, unsigned seed) {
 }
 
 void WriteText(const std::string& path, const std::string& text) {
+  std::error_code ec;
+  std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);
   std::ofstream out(path, std::ios::binary);
   out << text;
 }

@@ -12,6 +12,7 @@
 #include <thread>
 
 #include "augment/explore.h"
+#include "augment/run_folder.h"
 #include "common/format.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
@@ -26,26 +27,7 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string Num(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
-  return buf;
-}
-
-std::string Short(double x) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "%.2e", x);
-  return buf;
-}
-
-std::string Id(int id) { return PaddedId(id); }
-
-std::string ShapeFile(int id) { return "shapes/" + Id(id) + ".obj"; }
-std::string Checkpoint(int round) {
-  char buf[32];
-  std::snprintf(buf, sizeof buf, "checkpoints/round_%02d.vae", round);
-  return buf;
-}
+std::string Short(double x) { return FormatShort(x); }
 
 // The run's inputs, section "run" of config.json.
 struct RunInfo {
@@ -65,125 +47,38 @@ struct RunInfo {
   }
 };
 
-// Phase of the run, state.json.
-struct State {
-  std::string phase = "train";  // train (round) | explore (round) | final | done
-  int round = 0;
-  int round_start = 0;  // set size when the exploration of `round` began
-  bool reached_target = false;
-
-  template <class V>
-  void VisitFields(V& v) {
-    v.Field("phase", phase, "");
-    v.Field("round", round, "");
-    v.Field("round_start", round_start, "");
-    v.Field("reached_target", reached_target, "");
-  }
-};
-
-template <class T>
-Status WriteJson(const std::string& path, const T& value) {
-  ConfigNode node;
-  WriteConfig(value, &node);
-  return WriteFileAtomic(path, node.Dump() + "\n");
-}
-
-// Reads OUT/config.json (sections vae, train, augment, run; every key validated) and
-// OUT/state.json; returns config.json's root for rewriting.
-Result<ConfigNode> ReadRunFolder(const std::string& out, RunConfig* config, RunInfo* info,
-                                 State* state) {
-  Result<ConfigNode> root = ConfigNode::ReadFile(out + "/config.json");
+// Reads the folder's config.json (sections vae, train, augment, run; every key validated) and
+// state.json; returns config.json's root for rewriting.
+Result<ConfigNode> ReadRunFolder(const RunFolder& folder, RunConfig* config, RunInfo* info,
+                                 RunState* state) {
+  Result<ConfigNode> root = ConfigNode::ReadFile(folder.config());
   if (!root.ok()) return root.status();
   GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, config));
   Result<ConfigNode> run = root->Section("run");
   if (!run.ok()) return run.status();
   GLASS_RETURN_IF_ERROR(ReadConfig(*run, info));
   GLASS_RETURN_IF_ERROR(root->CheckAllRead());
-  Result<ConfigNode> st = ConfigNode::ReadFile(out + "/state.json");
+  if (info->landmarks < 1 || info->vertices < 1)
+    return ParseError(folder.config() + ": run.landmarks and run.vertices must be positive");
+  Result<RunState> st = folder.ReadState();
   if (!st.ok()) return st.status();
-  GLASS_RETURN_IF_ERROR(ReadConfig(*st, state));
-  GLASS_RETURN_IF_ERROR(st->CheckAllRead());
+  *state = *st;
   return root;
 }
 
-Status RewriteLines(const std::string& path, const std::vector<std::string>& lines) {
-  std::string text;
-  for (const std::string& l : lines) text += l + "\n";
-  return WriteFileAtomic(path, text);
-}
-
-// Complete lines of a text file. A trailing line without '\n' (cut by a kill) is dropped from
-// the file too, so that appending continues on a line boundary.
-Result<std::vector<std::string>> ReadLines(const std::string& path) {
-  Result<std::string> text = ReadFileToString(path);
-  if (!text.ok()) return text.status();
-  std::vector<std::string> lines;
-  size_t start = 0;
-  for (size_t end; (end = text->find('\n', start)) != std::string::npos; start = end + 1)
-    lines.push_back(text->substr(start, end - start));
-  if (start < text->size()) GLASS_RETURN_IF_ERROR(RewriteLines(path, lines));
-  return lines;
-}
-
-// Appends whole lines, flushed one by one (a kill leaves at most one partial last line).
-class LineAppender {
- public:
-  ~LineAppender() {
-    if (f_) std::fclose(f_);
-  }
-  Status Open(const std::string& path) {
-    path_ = path;
-    f_ = std::fopen(path.c_str(), "a");
-    return f_ ? Status::Ok() : IoError(path + ": cannot open for appending");
-  }
-  Status Append(const std::string& line) {
-    if (std::fputs((line + "\n").c_str(), f_) < 0 || std::fflush(f_) != 0)
-      return IoError(path_ + ": write failed (disk full?)");
-    return Status::Ok();
-  }
-
- private:
-  std::string path_;
-  FILE* f_ = nullptr;
-};
-
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  std::stringstream ss(line);
-  for (std::string field; std::getline(ss, field, ',');) out.push_back(field);
-  if (!line.empty() && line.back() == ',') out.emplace_back();
-  return out;
-}
-
-std::string ManifestHeader(int k, int K) {
-  std::string h =
-      "id,file,parent,root,round,outcome,energy_before,energy_after,alpha,predicted_energy";
-  for (int i = 0; i < k; ++i) h += ",lambda_" + std::to_string(i);
-  for (int i = 0; i < K; ++i) h += ",z_" + std::to_string(i);
-  return h;
-}
-
-const char* kAttemptsHeader =
-    "round,seed,id,outcome,energy_before,energy_after,alpha,predicted_energy,winner,halvings,"
-    "seconds_encode,seconds_hessian,seconds_eigen,seconds_decode,seconds_mmr,seconds_projection";
-
-std::string Join(const Eigen::VectorXd& v) {
-  std::string s;
-  for (Eigen::Index i = 0; i < v.size(); ++i) s += "," + Num(v(i));
-  return s;
-}
-
 struct Runner {
+  explicit Runner(const std::string& dir) : folder(dir), out(folder.dir()) {}
+  RunFolder folder;
   std::string out;
   RunConfig config;
   RunInfo info;
-  State state;
+  RunState state;
   AugmentCallbacks cb;
   int threads = 1;
   MatrixX3i F;
   std::vector<MatrixX3d> shapes;  // the set, id order
   std::vector<int> root;          // root landmark of each shape
-  LineAppender log;
+  RunAppender log;
   Clock::time_point start = Clock::now();
   AugmentSummary summary;
   // Measured in this invocation, for the run's ETA (0 = not yet measured).
@@ -234,7 +129,6 @@ struct Runner {
     return seconds < 0 ? "" : "  ETA run " + FormatDuration(seconds);
   }
 
-  std::string P(const std::string& rel) const { return out + "/" + rel; }
   int count() const { return static_cast<int>(shapes.size()); }
   bool Stopped() const { return cb.stop && cb.stop->load(); }
 
@@ -243,50 +137,43 @@ struct Runner {
     (void)log.Append(line);  // the log is a convenience: a failed write must not stop the run
   }
 
-  Status SetState(const State& s) {
+  Status SetState(const RunState& s) {
     state = s;
-    return WriteJson(P("state.json"), state);
+    return folder.WriteState(state);
   }
+  std::string Phase() const { return RunPhaseNames()[static_cast<int>(state.phase)].first; }
 
   Status Load();
   Status TrainPhase(bool final_round);
   Status ExplorePhase();
   Status FinalPhase();
   Result<ShapeVae> LoadCheckpoint(int round) const {
-    return ShapeVae::Load(P(Checkpoint(round)), config.train.device);
+    return ShapeVae::Load(folder.checkpoint(round), config.train.device);
   }
 };
 
 Status Runner::Load() {
-  GLASS_RETURN_IF_ERROR(ReadRunFolder(out, &config, &info, &state).status());
-  GLASS_RETURN_IF_ERROR(log.Open(P("log.txt")));
+  GLASS_RETURN_IF_ERROR(ReadRunFolder(folder, &config, &info, &state).status());
+  GLASS_RETURN_IF_ERROR(log.Open(folder.log()));
 
   // The set: the manifest's shapes once round 0 wrote the landmark lines, else the landmarks.
-  Result<std::vector<std::string>> manifest = ReadLines(P("manifest.csv"));
-  if (!manifest.ok()) return manifest.status();
-  std::vector<std::string> lines = *manifest;
-  if (lines.empty() || lines[0] != ManifestHeader(config.augment.eigen_directions,
-                                                  static_cast<int>(config.vae.latent_dim)))
-    return ParseError(P("manifest.csv") + ": missing or foreign header");
-  const int listed = static_cast<int>(lines.size()) - 1;
+  Result<std::vector<ManifestRow>> rows =
+      folder.ReadManifest(config.augment.eigen_directions, static_cast<int>(config.vae.latent_dim));
+  if (!rows.ok()) return rows.status();
+  const int listed = static_cast<int>(rows->size());
+  if (listed > 0 && listed < info.landmarks)
+    return ParseError(folder.manifest() + ": lists " + std::to_string(listed) +
+                      " shapes, fewer than the " + std::to_string(info.landmarks) + " landmarks");
   const int n = std::max(listed, info.landmarks);
   for (int id = 0; id < n; ++id) {
-    int parent = -1, r = id;
-    if (id < listed) {
-      const std::vector<std::string> f = SplitCsv(lines[id + 1]);
-      if (f.size() < 5 || f[0] != std::to_string(id))
-        return ParseError(P("manifest.csv") + ": line " + std::to_string(id + 2) +
-                          " is not shape " + std::to_string(id));
-      parent = std::stoi(f[2]);
-      r = std::stoi(f[3]);
-    }
-    Result<Mesh> m = ReadMesh(P(ShapeFile(id)));
+    const std::string file = folder.shape(id);
+    Result<Mesh> m = ReadMesh(file);
     if (!m.ok()) return Status(m.status().code(), m.status().message() + " (listed in manifest)");
     if (id == 0) F = m->F;
     GLASS_RETURN_IF_ERROR(CheckSameTopology(
-        *m, P(ShapeFile(id)), F, shapes.empty() ? m->V.rows() : shapes[0].rows(), P(ShapeFile(0))));
+        *m, file, F, shapes.empty() ? m->V.rows() : shapes[0].rows(), folder.shape(0)));
     shapes.push_back(std::move(m->V));
-    root.push_back(parent < 0 ? id : r);
+    root.push_back(id < listed ? (*rows)[id].root : id);
   }
   summary.landmarks = info.landmarks;
   return Status::Ok();
@@ -363,13 +250,13 @@ Status Runner::TrainPhase(bool final_round) {
   if (s->interrupted) return Status::Ok();  // the caller sees Stopped()
   if (s->epochs_run > 0)
     seconds_per_step = Since(t0) / (static_cast<double>(s->epochs_run) * steps_per_epoch);
-  GLASS_RETURN_IF_ERROR(vae->Save(P(Checkpoint(r))));
+  GLASS_RETURN_IF_ERROR(vae->Save(folder.checkpoint(r)));
   // Older round checkpoints beyond keep_checkpoints: files this run wrote, named by round. Round
   // 0's stays: it is the reference of the final training (final_until_landmarks).
   if (const int keep = config.augment.keep_checkpoints; keep > 0)
     for (int old = r - keep; old >= 1; --old) {
       std::error_code ec;
-      if (!fs::remove(P(Checkpoint(old)), ec)) break;  // already gone: so are the older ones
+      if (!fs::remove(folder.checkpoint(old), ec)) break;  // already gone: so are the older ones
     }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
@@ -394,13 +281,13 @@ Status Runner::TrainPhase(bool final_round) {
     Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
     if (!Z.ok()) return Z.status();
     const int k = config.augment.eigen_directions, K = static_cast<int>(config.vae.latent_dim);
-    std::vector<std::string> lines = {ManifestHeader(k, K)};
+    std::vector<ManifestRow> rows(count());
     for (int id = 0; id < count(); ++id) {
-      std::string l = std::to_string(id) + "," + ShapeFile(id) + ",-1," + std::to_string(id) +
-                      ",0,landmark,0,0,0,0" + std::string(k, ',');
-      lines.push_back(l + Join(Z->row(id).transpose()));
+      rows[id].id = rows[id].root = id;
+      rows[id].file = RunFolder::ShapeFile(id);
+      rows[id].code = Z->row(id).transpose();
     }
-    GLASS_RETURN_IF_ERROR(RewriteLines(P("manifest.csv"), lines));
+    GLASS_RETURN_IF_ERROR(folder.WriteManifest(rows, k, K));
   }
   return Status::Ok();
 }
@@ -411,29 +298,24 @@ Status Runner::ExplorePhase() {
   if (!vae.ok()) return vae.status();
 
   // Resume: attempts of this round whose shape is not in the manifest were cut by a kill.
-  Result<std::vector<std::string>> attempt_lines = ReadLines(P("attempts.csv"));
-  if (!attempt_lines.ok()) return attempt_lines.status();
-  std::vector<std::string> attempts = *attempt_lines;
-  if (attempts.empty() || attempts[0] != kAttemptsHeader)
-    return ParseError(P("attempts.csv") + ": missing or foreign header");
+  Result<std::vector<AttemptRow>> attempts = folder.ReadAttempts();
+  if (!attempts.ok()) return attempts.status();
   int next = 0;
-  for (size_t i = 1; i < attempts.size(); ++i) {
-    const std::vector<std::string> f = SplitCsv(attempts[i]);
-    if (f.size() < 4) return ParseError(P("attempts.csv") + ": bad line " + std::to_string(i + 1));
-    if (std::stoi(f[0]) != r) continue;
-    const int seed = std::stoi(f[1]), id = std::stoi(f[2]);
-    if (seed != next || id >= count()) {  // the first cut one: drop it and everything after
-      attempts.resize(i);
-      GLASS_RETURN_IF_ERROR(RewriteLines(P("attempts.csv"), attempts));
+  for (size_t i = 0; i < attempts->size(); ++i) {
+    const AttemptRow& a = (*attempts)[i];
+    if (a.round != r) continue;
+    if (a.seed != next || a.id >= count()) {  // the first cut one: drop it and everything after
+      attempts->resize(i);
+      GLASS_RETURN_IF_ERROR(folder.WriteAttempts(*attempts));
       break;
     }
     ++next;
   }
   // Shapes of this round beyond the attempts (a kill between the two writes cannot leave any,
   // attempts are written first) would be a foreign edit.
-  LineAppender attempts_out, manifest_out;
-  GLASS_RETURN_IF_ERROR(attempts_out.Open(P("attempts.csv")));
-  GLASS_RETURN_IF_ERROR(manifest_out.Open(P("manifest.csv")));
+  RunAppender attempts_out, manifest_out;
+  GLASS_RETURN_IF_ERROR(attempts_out.Open(folder.attempts()));
+  GLASS_RETURN_IF_ERROR(manifest_out.Open(folder.manifest()));
 
   const Normalization& norm = vae->normalization();
   CosineSet set(static_cast<int>(shapes[0].rows()));
@@ -506,27 +388,41 @@ Status Runner::ExplorePhase() {
       done.erase(i);
     }
     const int id = res.accepted ? count() : -1;
-    std::string a = std::to_string(r) + "," + std::to_string(i) + "," + std::to_string(id) + "," +
-                    (res.projected ? ProjectionOutcomeName(res.outcome) : "unprojected") + "," +
-                    Num(res.energy_before) + "," + Num(res.energy_after) + "," + Num(res.alpha) +
-                    "," + Num(res.predicted_energy) + "," + std::to_string(res.winner) + "," +
-                    std::to_string(res.halvings);
-    const SeedTimings& tm = res.timings;
-    for (double x : {tm.encode, tm.hessian, tm.eigen, tm.decode, tm.mmr, tm.projection})
-      a += "," + Num(x);
-    if (!(status = attempts_out.Append(a)).ok()) break;
+    AttemptRow a;
+    a.round = r;
+    a.seed = i;
+    a.id = id;
+    a.outcome = OutcomeOf(res);
+    a.energy_before = res.energy_before;
+    a.energy_after = res.energy_after;
+    a.alpha = res.alpha;
+    a.predicted_energy = res.predicted_energy;
+    a.winner = res.winner;
+    a.halvings = res.halvings;
+    a.timings = res.timings;
+    if (!(status = attempts_out.Append(FormatAttemptRow(a))).ok()) break;
     ++seen;
     sum_before += res.energy_before;
     sum_alpha += res.alpha;
     if (res.accepted) {
-      if (!(status = WriteMesh(P(ShapeFile(id)), {res.shape, F})).ok()) break;
-      const std::string m = std::to_string(id) + "," + ShapeFile(id) + "," + std::to_string(i) +
-                            "," + std::to_string(root[i]) + "," + std::to_string(r) + "," +
-                            (res.projected ? ProjectionOutcomeName(res.outcome) : "unprojected") +
-                            "," + Num(res.energy_before) + "," + Num(res.energy_after) + "," +
-                            Num(res.alpha) + "," + Num(res.predicted_energy) +
-                            Join(res.eigenvalues) + Join(res.code);
-      if (!(status = manifest_out.Append(m)).ok()) break;
+      // The shape file first: a manifest line always names a complete shape.
+      if (!(status = WriteMesh(folder.shape(id), {res.shape, F})).ok()) break;
+      ManifestRow m;
+      m.id = id;
+      m.file = RunFolder::ShapeFile(id);
+      m.parent = i;
+      m.root = root[i];
+      m.round = r;
+      m.outcome = a.outcome;
+      m.energy_before = res.energy_before;
+      m.energy_after = res.energy_after;
+      m.alpha = res.alpha;
+      m.predicted_energy = res.predicted_energy;
+      m.eigenvalues = res.eigenvalues;
+      m.code = res.code;
+      if (!(status = manifest_out.Append(FormatManifestRow(m, config.augment.eigen_directions)))
+               .ok())
+        break;
       shapes.push_back(std::move(res.shape));
       root.push_back(root[i]);
       ++accepted;
@@ -549,52 +445,57 @@ Status Runner::ExplorePhase() {
   progress(true);
   summary.rounds = r;
   if (count() >= target || r >= config.augment.max_rounds) {
-    State s = state;
-    s.phase = "final";
+    RunState s = state;
+    s.phase = RunPhase::kFinal;
     s.reached_target = count() >= target;
     return SetState(s);
   }
-  return SetState({"train", r, round_start, false});
+  return SetState({RunPhase::kTrain, r, round_start, false});
 }
 
 Status Runner::FinalPhase() {
   const int r = state.round;
   // The model of the final set: one more training round, or the last one's checkpoint.
-  if (config.augment.final_training && !fs::exists(P(Checkpoint(r)))) {
+  if (config.augment.final_training && !fs::exists(folder.checkpoint(r))) {
     GLASS_RETURN_IF_ERROR(TrainPhase(true));
     if (Stopped()) return Status::Ok();
   }
-  const int last = fs::exists(P(Checkpoint(r))) ? r : r - 1;
+  const int last = fs::exists(folder.checkpoint(r)) ? r : r - 1;
   Result<ShapeVae> vae = LoadCheckpoint(last);
   if (!vae.ok()) return vae.status();
-  GLASS_RETURN_IF_ERROR(vae->Save(P("model.vae")));
+  GLASS_RETURN_IF_ERROR(vae->Save(folder.model()));
   Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
   if (!Z.ok()) return Z.status();
   std::string codes = "id";
   for (Eigen::Index k = 0; k < Z->cols(); ++k) codes += ",z_" + std::to_string(k);
   codes += "\n";
-  for (int id = 0; id < count(); ++id) codes += std::to_string(id) + Join(Z->row(id)) + "\n";
-  GLASS_RETURN_IF_ERROR(WriteFileAtomic(P("codes.csv"), codes));
+  for (int id = 0; id < count(); ++id) {
+    codes += std::to_string(id);
+    for (Eigen::Index k = 0; k < Z->cols(); ++k) codes += "," + FormatNumber((*Z)(id, k));
+    codes += "\n";
+  }
+  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.codes(), codes));
 
   if (config.augment.high_res && info.decimated) {
     // Each shape is carried to the input resolution with its root landmark's full-resolution
     // pose as the rest; existing outputs are skipped, so an interrupted transfer resumes.
-    Result<std::vector<int>> map = ReadIndexMap(P("map.txt"));
+    Result<std::vector<int>> map = ReadIndexMap(folder.map());
     if (!map.ok()) return map.status();
     std::error_code ec;
-    fs::create_directories(P("shapes-highres"), ec);
-    if (ec) return IoError(P("shapes-highres") + ": cannot create folder (" + ec.message() + ")");
+    fs::create_directories(folder.shapes_highres(), ec);
+    if (ec)
+      return IoError(folder.shapes_highres() + ": cannot create folder (" + ec.message() + ")");
     std::map<int, std::unique_ptr<HighResTransfer>> transfers;
     std::map<int, MatrixX3i> high_faces;
     const auto t0 = Clock::now();
     auto last_line = Clock::now();
     for (int id = 0; id < count(); ++id) {
       if (Stopped()) return Status::Ok();
-      const std::string dst = P("shapes-highres/" + Id(id) + ".obj");
+      const std::string dst = folder.shape_highres(id);
       if (fs::exists(dst)) continue;
       const int lm = root[id];
       if (!transfers.count(lm)) {
-        Result<Mesh> rest = ReadMesh(P("landmarks-highres/" + Id(lm) + ".obj"));
+        Result<Mesh> rest = ReadMesh(folder.landmark_highres(lm));
         if (!rest.ok()) return rest.status();
         Result<HighResTransfer> t = HighResTransfer::Create(*rest, *map, F);
         if (!t.ok()) return t.status();
@@ -603,7 +504,7 @@ Status Runner::FinalPhase() {
       }
       MatrixX3d high;
       if (id < info.landmarks) {
-        Result<Mesh> m = ReadMesh(P("landmarks-highres/" + Id(id) + ".obj"));
+        Result<Mesh> m = ReadMesh(folder.landmark_highres(id));
         if (!m.ok()) return m.status();
         high = m->V;
       } else {
@@ -622,21 +523,24 @@ Status Runner::FinalPhase() {
     }
     Say("high-res transfer: " + std::to_string(count()) + " shapes in shapes-highres/");
   }
-  State s = state;
-  s.phase = "done";
+  RunState s = state;
+  s.phase = RunPhase::kDone;
   return SetState(s);
 }
 
 }  // namespace
 
-bool IsAugmentRun(const std::string& out) { return fs::is_regular_file(out + "/state.json"); }
+bool IsAugmentRun(const std::string& out) { return RunFolder::IsRun(out); }
 
 Status RequestHighResTransfer(const std::string& out) {
-  if (!IsAugmentRun(out)) return InvalidArgument(out + ": not a glass augment run (no state.json)");
+  if (!IsAugmentRun(out)) return InvalidArgument(out + " holds no glass augment run");
+  const RunFolder folder(out);
+  Result<FolderLock> lock = folder.Lock();
+  if (!lock.ok()) return lock.status();
   RunConfig config;
   RunInfo info;
-  State state;
-  Result<ConfigNode> root = ReadRunFolder(out, &config, &info, &state);
+  RunState state;
+  Result<ConfigNode> root = ReadRunFolder(folder, &config, &info, &state);
   if (!root.ok()) return root.status();
   if (!info.decimated)
     return InvalidArgument(out + ": the input was not decimated (" +
@@ -645,10 +549,10 @@ Status RequestHighResTransfer(const std::string& out) {
   if (config.augment.high_res) return Status::Ok();
   config.augment.high_res = true;
   WriteRunConfig(config, &*root);
-  GLASS_RETURN_IF_ERROR(WriteFileAtomic(out + "/config.json", root->Dump() + "\n"));
-  if (state.phase != "done") return Status::Ok();  // the final phase will transfer
-  state.phase = "final";                           // re-entered: model and codes are unchanged
-  return WriteJson(out + "/state.json", state);
+  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.config(), root->Dump() + "\n"));
+  if (state.phase != RunPhase::kDone) return Status::Ok();  // the final phase will transfer
+  state.phase = RunPhase::kFinal;  // re-entered: model and codes are unchanged
+  return folder.WriteState(state);
 }
 
 Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
@@ -666,17 +570,8 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
     return InvalidArgument(
         "augment.eigen_directions = " + std::to_string(config.augment.eigen_directions) +
         " exceeds vae.latent_dim = " + std::to_string(config.vae.latent_dim));
-  std::error_code ec;
-  if (fs::exists(out, ec)) {
-    if (IsAugmentRun(out)) {
-      if (!force)
-        return InvalidArgument(out + " holds a glass augment run: pass --resume to continue it " +
-                               "or --force to replace it");
-    } else if (!fs::is_directory(out, ec) || !fs::is_empty(out, ec)) {
-      return InvalidArgument(out + " exists and is not a glass augment run; choose another --out");
-    }
-  }
-
+  // Before the decimation: a folder that may not be replaced is an error at once.
+  GLASS_RETURN_IF_ERROR(CheckCreatable(out, AugmentRunKind(), force));
   RunInfo info;
   info.source = source;
   info.landmarks = data.num_poses();
@@ -701,79 +596,68 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
   config.vae.num_vertices = info.vertices;
   GLASS_RETURN_IF_ERROR(config.vae.Validate());
 
-  // Build beside the target and rename: a folder either is a complete new run or is not there.
-  const std::string tmp = out + ".creating";
-  fs::remove_all(tmp, ec);
-  auto build = [&]() -> Status {
-    for (const char* d : {"shapes", "checkpoints"})
-      if (!fs::create_directories(tmp + "/" + d, ec))
-        return IoError(tmp + "/" + d + ": cannot create folder (" + ec.message() + ")");
+  // Built in a staging folder and renamed: a folder either is a complete new run or is not there.
+  return RunFolder::Create(out, force, [&](const RunFolder& tmp) -> Status {
+    std::error_code ec;
+    for (const std::string& d : {tmp.shapes(), tmp.checkpoints()})
+      if (!fs::create_directories(d, ec))
+        return IoError(d + ": cannot create folder (" + ec.message() + ")");
     std::string listing = "# landmark id, source file\n";
     for (int id = 0; id < info.landmarks; ++id) {
-      GLASS_RETURN_IF_ERROR(WriteMesh(tmp + "/" + ShapeFile(id), {low[id], F}));
+      GLASS_RETURN_IF_ERROR(WriteMesh(tmp.shape(id), {low[id], F}));
       listing += std::to_string(id) + " " + data.files[id] + "\n";
     }
-    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/landmarks.txt", listing));
+    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp.landmarks(), listing));
     if (info.decimated) {
-      GLASS_RETURN_IF_ERROR(WriteIndexMap(tmp + "/map.txt", map));
-      if (!fs::create_directories(tmp + "/landmarks-highres", ec))
-        return IoError(tmp + "/landmarks-highres: cannot create folder (" + ec.message() + ")");
+      GLASS_RETURN_IF_ERROR(WriteIndexMap(tmp.map(), map));
+      if (!fs::create_directories(tmp.landmarks_highres(), ec))
+        return IoError(tmp.landmarks_highres() + ": cannot create folder (" + ec.message() + ")");
       for (int id = 0; id < info.landmarks; ++id)
-        GLASS_RETURN_IF_ERROR(
-            WriteMesh(tmp + "/landmarks-highres/" + Id(id) + ".obj", data.mesh(id)));
+        GLASS_RETURN_IF_ERROR(WriteMesh(tmp.landmark_highres(id), data.mesh(id)));
     }
     ConfigNode root, run;
     WriteRunConfig(config, &root);
     WriteConfig(info, &run);
     root.SetSection("run", run);
-    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/config.json", root.Dump() + "\n"));
-    GLASS_RETURN_IF_ERROR(WriteFileAtomic(
-        tmp + "/manifest.csv",
-        ManifestHeader(config.augment.eigen_directions, static_cast<int>(config.vae.latent_dim)) +
-            "\n"));
-    GLASS_RETURN_IF_ERROR(
-        WriteFileAtomic(tmp + "/attempts.csv", std::string(kAttemptsHeader) + "\n"));
-    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/log.txt", ""));
-    return WriteJson(tmp + "/state.json", State{});
-  };
-  Status s = build();
-  if (s.ok() && fs::exists(out)) {
-    fs::remove_all(out, ec);  // an empty folder, or a run replaced with --force
-    if (ec) s = IoError(out + ": cannot remove the old run (" + ec.message() + ")");
-  }
-  if (s.ok()) {
-    fs::rename(tmp, out, ec);
-    if (ec) s = IoError(out + ": cannot create the run folder (" + ec.message() + ")");
-  }
-  if (!s.ok()) fs::remove_all(tmp, ec);
-  return s;
+    GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp.config(), root.Dump() + "\n"));
+    GLASS_RETURN_IF_ERROR(tmp.WriteManifest({}, config.augment.eigen_directions,
+                                            static_cast<int>(config.vae.latent_dim)));
+    GLASS_RETURN_IF_ERROR(tmp.WriteAttempts({}));
+    return WriteFileAtomic(tmp.log(), "");
+  });
 }
 
 Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
                                        int threads) {
-  if (!IsAugmentRun(out)) return InvalidArgument(out + ": not a glass augment run (no state.json)");
-  Runner run;
-  run.out = out;
+  if (!IsAugmentRun(out)) return InvalidArgument(out + " holds no glass augment run");
+  Runner run(out);
   run.cb = callbacks;
+  // One process at a time: a second run or --resume on the folder gets a clear error.
+  Result<FolderLock> lock = run.folder.Lock();
+  if (!lock.ok()) return lock.status();
   GLASS_RETURN_IF_ERROR(run.Load());
   const int t = threads >= 0 ? threads : run.config.augment.threads;
   run.threads = t > 0 ? t : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (run.state.phase != "done")
-    run.Say("run " + out + ": " + std::to_string(run.count()) + " shapes, phase " +
-            run.state.phase + " of round " + std::to_string(run.state.round) + ", target " +
+  if (run.state.phase != RunPhase::kDone)
+    run.Say("run " + run.out + ": " + std::to_string(run.count()) + " shapes, phase " +
+            run.Phase() + " of round " + std::to_string(run.state.round) + ", target " +
             std::to_string(run.config.augment.target));
-  while (run.state.phase != "done" && !run.Stopped()) {
+  while (run.state.phase != RunPhase::kDone && !run.Stopped()) {
     Status s;
-    if (run.state.phase == "train") {
-      s = run.TrainPhase(false);
-      if (s.ok() && !run.Stopped())
-        s = run.SetState({"explore", run.state.round + 1, run.count(), false});
-    } else if (run.state.phase == "explore") {
-      s = run.ExplorePhase();
-    } else if (run.state.phase == "final") {
-      s = run.FinalPhase();
-    } else {
-      s = ParseError(run.P("state.json") + ": unknown phase '" + run.state.phase + "'");
+    switch (run.state.phase) {
+      case RunPhase::kTrain:
+        s = run.TrainPhase(false);
+        if (s.ok() && !run.Stopped())
+          s = run.SetState({RunPhase::kExplore, run.state.round + 1, run.count(), false});
+        break;
+      case RunPhase::kExplore:
+        s = run.ExplorePhase();
+        break;
+      case RunPhase::kFinal:
+        s = run.FinalPhase();
+        break;
+      case RunPhase::kDone:
+        break;
     }
     if (!s.ok()) {
       run.Say("error: " + s.message());
@@ -783,12 +667,12 @@ Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCall
   AugmentSummary& sum = run.summary;
   sum.shapes = run.count();
   sum.rounds = std::max(sum.rounds, run.state.round);
-  sum.done = run.state.phase == "done";
+  sum.done = run.state.phase == RunPhase::kDone;
   sum.reached_target = sum.done ? run.state.reached_target : false;
   sum.interrupted = !sum.done;
   sum.seconds = Since(run.start);
   if (sum.done)
-    run.Say("done: " + std::to_string(sum.shapes) + " shapes in " + out + "/shapes" +
+    run.Say("done: " + std::to_string(sum.shapes) + " shapes in " + run.folder.shapes() +
             (sum.reached_target ? "" : " (max_rounds reached below the target)") + ", " +
             FormatDuration(sum.seconds) + " this invocation");
   return sum;

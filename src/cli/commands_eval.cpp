@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "augment/run.h"
+#include "augment/run_folder.h"
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "eval/baselines.h"
@@ -95,19 +96,19 @@ int RunEval(const std::vector<std::string>& argv) {
   Result<ShapeVae> model = Status(StatusCode::kInvalidArgument, "no model");
   std::vector<MatrixX3d> landmarks;
   std::string map_path = a->Get("map"), kind;
-  if (IsAugmentRun(gen)) {
-    Result<Dataset> d = LoadDataset(gen + "/shapes");
+  if (RunFolder::IsRun(gen)) {
+    const RunFolder run(gen);
+    Result<Dataset> d = LoadDataset(run.shapes());
     if (!d.ok()) return Fail(d.status());
     generated = d->poses;
     F = d->F;
     kind = "augmented set";
-    if (fs::exists(gen + "/model.vae")) model = ShapeVae::Load(gen + "/model.vae");
-    std::ifstream listing(gen + "/landmarks.txt");
-    int count = 0;
-    for (std::string line; std::getline(listing, line);)
-      if (!line.empty() && line[0] != '#') ++count;
-    landmarks.assign(d->poses.begin(), d->poses.begin() + std::min(count, d->num_poses()));
-    if (map_path.empty() && fs::exists(gen + "/map.txt")) map_path = gen + "/map.txt";
+    if (fs::exists(run.model())) model = ShapeVae::Load(run.model());
+    Result<std::vector<std::string>> sources = run.ReadLandmarkSources();
+    if (!sources.ok()) return Fail(sources.status());
+    const int count = std::min(static_cast<int>(sources->size()), d->num_poses());
+    landmarks.assign(d->poses.begin(), d->poses.begin() + count);
+    if (map_path.empty() && fs::exists(run.map())) map_path = run.map();
   } else if (fs::is_directory(gen)) {
     Result<Dataset> d = LoadDataset(gen);
     if (!d.ok()) return Fail(d.status());

@@ -16,11 +16,7 @@ namespace glass::cli {
 
 namespace {
 
-std::string Num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof(buf), "%.17g", v);
-  return buf;
-}
+std::string Num(double v) { return FormatNumber(v); }
 
 Result<WeightType> Weights(const Args& a) { return WeightTypeFromName(a.Get("weights", "cotan")); }
 

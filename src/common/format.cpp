@@ -1,5 +1,6 @@
 #include "common/format.h"
 
+#include <charconv>
 #include <cstdio>
 
 namespace glass {
@@ -15,6 +16,18 @@ std::string FormatDuration(double seconds) {
     const int m = static_cast<int>(seconds / 60 + 0.5);
     std::snprintf(buf, sizeof(buf), "%dh%02dm", m / 60, m % 60);
   }
+  return buf;
+}
+
+std::string FormatNumber(double x) {
+  char buf[32];
+  const auto r = std::to_chars(buf, buf + sizeof(buf), x);
+  return std::string(buf, r.ptr);
+}
+
+std::string FormatShort(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.2e", x);
   return buf;
 }
 

@@ -12,6 +12,12 @@ inline double Since(Clock::time_point t) {
   return std::chrono::duration<double>(Clock::now() - t).count();
 }
 
+// The shortest text that reads back as exactly `x` ("0.1", "1e-05", "nan"): every number glass
+// writes to a file (manifests, meshes, arrays, JSON).
+std::string FormatNumber(double x);
+// "1.23e-04": three significant digits for progress lines.
+std::string FormatShort(double x);
+
 // "000042": the zero-padded ids of shape files (NNNNNN.obj).
 std::string PaddedId(int id);
 

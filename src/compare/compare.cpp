@@ -10,12 +10,14 @@
 #include <sstream>
 
 #include "augment/run.h"
+#include "augment/run_folder.h"
 #include "common/format.h"
 #include "eval/baselines.h"
 #include "eval/evaluate.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
+#include "io/owned_folder.h"
 #include "resolution/decimate.h"
 #include "vae/shape_vae.h"
 
@@ -464,7 +466,26 @@ Status CompareOptions::Validate() const {
   return ParseCompareMethods(methods).status();
 }
 
-bool IsCompare(const std::string& out) { return fs::exists(out + "/compare.json"); }
+const FolderKind& CompareKind() {
+  // Every method's folder holds its model and metrics, and GLASS-like methods an augment run.
+  static const FolderKind kind = [] {
+    FolderKind k{
+        "glass compare 1",
+        "a glass compare folder",
+        {R"(compare\.json|log\.txt|map\.txt|tables\.md|metrics\.csv)",
+         R"((landmarks|holdout)/\d{6,}\.obj)", R"(methods/[a-z-]+/(model\.vae|metrics\.json))",
+         R"(methods/[a-z-]+/run/glass-folder)"},
+        {R"(landmarks|holdout|methods|methods/[a-z-]+|methods/[a-z-]+/run)"}};
+    for (const std::string& f : AugmentRunKind().files)
+      k.files.push_back("methods/[a-z-]+/run/(" + f + ")");
+    for (const std::string& f : AugmentRunKind().folders)
+      k.folders.push_back("methods/[a-z-]+/run/(" + f + ")");
+    return k;
+  }();
+  return kind;
+}
+
+bool IsCompare(const std::string& out) { return IsOwnedFolder(out, CompareKind()); }
 
 Status CreateCompare(const std::string& out, const Dataset& landmarks,
                      const std::string& landmarks_source, const Dataset& holdout,
@@ -497,17 +518,8 @@ Status CreateCompare(const std::string& out, const Dataset& landmarks,
   }
   if (options.name.empty()) options.name = landmarks_source;
 
-  std::error_code ec;
-  if (fs::exists(out)) {
-    if (IsCompare(out)) {
-      if (!force)
-        return InvalidArgument(out +
-                               " holds a compare; continue it with --resume or replace it "
-                               "with --force");
-    } else if (fs::is_directory(out) && !fs::is_empty(out, ec)) {
-      return InvalidArgument(out + " exists and is not a glass compare folder; not touching it");
-    }
-  }
+  // Before the decimation: a folder that may not be replaced is an error at once.
+  GLASS_RETURN_IF_ERROR(CheckCreatable(out, CompareKind(), force));
   // Working resolution.
   std::vector<MatrixX3d> low = landmarks.poses, held = holdout.poses;
   MatrixX3i F = landmarks.F;
@@ -528,9 +540,9 @@ Status CreateCompare(const std::string& out, const Dataset& landmarks,
   config.vae.num_vertices = static_cast<int>(low[0].rows());
   GLASS_RETURN_IF_ERROR(config.vae.Validate());
 
-  const std::string tmp = out + ".creating";
-  fs::remove_all(tmp, ec);
-  auto build = [&]() -> Status {
+  // Built in a staging folder and renamed: a complete new compare or nothing.
+  return CreateOwnedFolder(out, CompareKind(), force, [&](const std::string& tmp) -> Status {
+    std::error_code ec;
     GLASS_RETURN_IF_ERROR(WriteSet(tmp + "/landmarks", low, F));
     GLASS_RETURN_IF_ERROR(WriteSet(tmp + "/holdout", held, F));
     if (!map.empty()) GLASS_RETURN_IF_ERROR(WriteIndexMap(tmp + "/map.txt", map));
@@ -547,24 +559,16 @@ Status CreateCompare(const std::string& out, const Dataset& landmarks,
     root.SetSection("split", split);
     GLASS_RETURN_IF_ERROR(WriteFileAtomic(tmp + "/log.txt", ""));
     return WriteFileAtomic(tmp + "/compare.json", root.Dump() + "\n");
-  };
-  Status s = build();
-  if (s.ok() && fs::exists(out)) {
-    fs::remove_all(out, ec);
-    if (ec) s = IoError(out + ": cannot remove the old compare (" + ec.message() + ")");
-  }
-  if (s.ok()) {
-    fs::rename(tmp, out, ec);
-    if (ec) s = IoError(out + ": cannot create the compare folder (" + ec.message() + ")");
-  }
-  if (!s.ok()) fs::remove_all(tmp, ec);
-  return s;
+  });
 }
 
 Result<CompareSummary> RunCompare(const std::string& out, const CompareCallbacks& callbacks) {
   if (!IsCompare(out)) return InvalidArgument(out + " holds no glass compare");
   Result<Compare> c = ReadCompare(out);
   if (!c.ok()) return c.status();
+  // One process at a time on the folder.
+  Result<FolderLock> lock = FolderLock::Acquire(out, CompareKind());
+  if (!lock.ok()) return lock.status();
   Runner runner(*c, callbacks);
   GLASS_RETURN_IF_ERROR(runner.Open());
   return runner.Run();

@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <string_view>
 
+#include "common/format.h"
 #include "io/atomic_file.h"
 
 namespace glass {
@@ -207,6 +208,14 @@ Result<Mesh> ReadOff(const std::string& path, std::string_view text, const ReadM
   if (counts.size() < 2 || !ParseInt(counts[0], &nv) || !ParseInt(counts[1], &nf) || nv < 0 ||
       nf < 0)
     return ParseError(At(path, lines.line_number()) + "bad vertex/face counts");
+  // Counts against the file's size before anything is reserved: a vertex line needs at least
+  // "0 0 0\n", a face line "0\n".
+  const unsigned long long rest = text.size() - std::min(lines.position(), text.size());
+  if (static_cast<unsigned long long>(nv) > rest / 6 ||
+      static_cast<unsigned long long>(nf) > rest / 2)
+    return ParseError(path + ": the header claims " + std::to_string(nv) + " vertices and " +
+                      std::to_string(nf) + " faces, more than the " + std::to_string(rest) +
+                      " bytes after it can hold");
   raw.vertices.reserve(nv);
   for (long long i = 0; i < nv; ++i) {
     if (!next())
@@ -414,6 +423,19 @@ Result<Mesh> ReadPly(const std::string& path, std::string_view text, const ReadM
   }
   if (!ended) return ParseError(path + ": PLY header has no end_header");
   if (encoding == Encoding::kUnknown) return ParseError(path + ": PLY header has no format line");
+  // Counts against the body's size before anything is reserved: a record needs at least its
+  // scalars' bytes (binary) or two characters per value (ASCII).
+  const size_t body_bytes = text.size() - std::min(lines.position(), text.size());
+  for (const PlyElement& el : elements) {
+    size_t per_record = 0;
+    for (const PlyProperty& p : el.properties)
+      per_record +=
+          encoding == Encoding::kAscii ? 2 : PlyTypeSize(p.is_list ? p.count_type : p.type);
+    if (per_record > 0 && static_cast<unsigned long long>(el.count) > body_bytes / per_record)
+      return ParseError(path + ": the header claims " + std::to_string(el.count) + " '" + el.name +
+                        "' records, more than the " + std::to_string(body_bytes) +
+                        " bytes after it can hold");
+  }
 
   RawMesh raw;
   const std::string_view body = text.substr(std::min(lines.position(), text.size()));
@@ -502,11 +524,7 @@ Result<Mesh> ReadPly(const std::string& path, std::string_view text, const ReadM
 }
 
 // ------------------------------------------------------------------------------------ writing
-void AppendDouble(std::string* out, double v) {
-  char buf[32];
-  auto r = std::to_chars(buf, buf + sizeof(buf), v);  // shortest round-trip form
-  out->append(buf, r.ptr);
-}
+void AppendDouble(std::string* out, double v) { out->append(FormatNumber(v)); }
 
 void AppendInt(std::string* out, long long v) {
   char buf[24];

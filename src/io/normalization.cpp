@@ -4,6 +4,8 @@
 #include <charconv>
 #include <cmath>
 
+#include "common/format.h"
+
 namespace glass {
 
 MatrixX3d Normalization::Apply(const MatrixX3d& V) const { return (V.rowwise() - center) * scale; }
@@ -13,11 +15,7 @@ MatrixX3d Normalization::Inverse(const MatrixX3d& V) const {
 }
 
 namespace {
-std::string Num(double v) {
-  char buf[32];
-  auto r = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, r.ptr);
-}
+std::string Num(double v) { return FormatNumber(v); }
 }  // namespace
 
 std::string Normalization::ToJson() const {

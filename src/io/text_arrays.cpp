@@ -4,6 +4,7 @@
 #include <cmath>
 #include <sstream>
 
+#include "common/format.h"
 #include "io/atomic_file.h"
 
 namespace glass {
@@ -74,12 +75,10 @@ Result<MatrixX3d> ReadPositionFile(const std::string& path) {
 
 Status WritePositionFile(const std::string& path, const MatrixX3d& X) {
   std::string out;
-  char buf[32];
   for (Eigen::Index r = 0; r < X.rows(); ++r) {
     for (int c = 0; c < 3; ++c) {
-      auto res = std::to_chars(buf, buf + sizeof(buf), X(r, c));
       if (c) out.push_back(' ');
-      out.append(buf, res.ptr);
+      out.append(FormatNumber(X(r, c)));
     }
     out.push_back('\n');
   }

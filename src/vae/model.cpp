@@ -1,20 +1,57 @@
 #include "vae/model.h"
 
+#include <cstdio>
+
 #include "vae/parallel_linear.h"
 
 namespace glass {
 
 Status VaeOptions::Validate() const {
-  if (num_vertices < 3) return InvalidArgument("VAE needs at least 3 vertices");
-  if (latent_dim < 1) return InvalidArgument("vae.latent_dim must be >= 1");
-  for (int64_t h : encoder_hidden)
-    if (h < 1) return InvalidArgument("vae.encoder_hidden widths must be >= 1");
-  for (int64_t h : point_hidden)
-    if (h < 1) return InvalidArgument("vae.point_hidden widths must be >= 1");
+  if (num_vertices != 0 && num_vertices < 3)
+    return InvalidArgument("the VAE needs at least 3 vertices, got " +
+                           std::to_string(num_vertices));
+  if (latent_dim < 1 || latent_dim > kMaxLatent)
+    return InvalidArgument("vae.latent_dim = " + std::to_string(latent_dim) + ": must be in [1, " +
+                           std::to_string(kMaxLatent) + "]");
+  const std::pair<const char*, const std::vector<int64_t>*> lists[] = {
+      {"encoder_hidden", &encoder_hidden},
+      {"point_hidden", &point_hidden},
+      {"decoder_hidden", &decoder_hidden}};
+  for (const auto& [name, widths] : lists)
+    for (int64_t h : *widths)
+      if (h < 1 || h > kMaxWidth)
+        return InvalidArgument(std::string("vae.") + name + ": width " + std::to_string(h) +
+                               " is not in [1, " + std::to_string(kMaxWidth) + "]");
+  if (architecture == VaeArchitecture::kFlat && encoder_hidden.empty())
+    return InvalidArgument("vae.encoder_hidden must not be empty for the flat architecture");
   if (decoder_hidden.empty()) return InvalidArgument("vae.decoder_hidden must not be empty");
-  for (int64_t h : decoder_hidden)
-    if (h < 1) return InvalidArgument("vae.decoder_hidden widths must be >= 1");
+  if (num_vertices > 0 && ParameterCount() > kMaxParameters) {
+    char buf[160];
+    std::snprintf(buf, sizeof buf,
+                  "the VAE would have %.3g weights at %lld vertices (limit %.3g: 16 bytes each "
+                  "to train); use narrower vae.encoder_hidden / decoder_hidden",
+                  ParameterCount(), static_cast<long long>(num_vertices), kMaxParameters);
+    return InvalidArgument(buf);
+  }
   return Status::Ok();
+}
+
+double VaeOptions::ParameterCount() const {
+  // Linear layers in → out: (in + 1)·out weights and biases, counted in double (no overflow).
+  auto chain = [](double in, const std::vector<int64_t>& widths, double out) {
+    double n = 0;
+    for (int64_t h : widths) {
+      n += (in + 1) * static_cast<double>(h);
+      in = static_cast<double>(h);
+    }
+    return n + (in + 1) * out;
+  };
+  const double n3 = 3.0 * static_cast<double>(num_vertices), K = static_cast<double>(latent_dim);
+  const double decoder = chain(K, decoder_hidden, n3);
+  if (architecture == VaeArchitecture::kFlat) return chain(n3, encoder_hidden, 2 * K) + decoder;
+  // Per-point MLP 3 → … → K with batch norm, pooled K → K, then K → 2K heads.
+  return chain(3, point_hidden, K) + 2 * K * (static_cast<double>(point_hidden.size()) + 1) +
+         (K + 1) * K + (K + 1) * 2 * K + decoder;
 }
 
 VaeImpl::VaeImpl(const VaeOptions& o) : options_(o) {

@@ -45,8 +45,18 @@ struct VaeOptions {
     v.Field("decoder_hidden", decoder_hidden, "decoder widths");
     v.Field("normalize_codes", normalize_codes, "unit-sphere codes (authors)");
   }
-  // Error naming the bad field (sizes ≥ 1, N ≥ 3).
+  // Error naming the bad field, before any tensor exists: N ≥ 3 (0 = not known yet: the size
+  // check waits), 1 ≤ K ≤ kMaxLatent, widths in [1, kMaxWidth], a non-empty flat encoder and
+  // decoder, and at most kMaxParameters weights.
   Status Validate() const;
+  // Weights and biases of the model these options build for N vertices.
+  double ParameterCount() const;
+
+  static constexpr int64_t kMaxLatent = 1024;
+  static constexpr int64_t kMaxWidth = 1 << 16;
+  // 2.5·10^8 weights: 4 GB of float32 weights, gradients and two Adam moments, a sixth of this
+  // machine's memory (the paper's model at 1000 vertices has 4.8·10^6).
+  static constexpr double kMaxParameters = 2.5e8;
 };
 
 enum class EnergyPenalty {
