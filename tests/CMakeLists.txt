@@ -64,6 +64,7 @@ set(GLASS_AUGMENT_TESTS
   test_explore
   test_run
   test_run_folder
+  test_readers_fuzz
   test_cli_augment
 )
 glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment glass_test_vae)

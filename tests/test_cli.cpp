@@ -1,6 +1,7 @@
 // The glass command line, run as a user would: output format, files written, and exit codes with
 // messages that name the file and the problem.
 #include <gtest/gtest.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 #include <array>
@@ -251,6 +252,127 @@ TEST(CliBadInput, DeformHandleOutOfRange) {
                          dir + "/to.txt --out " + dir + "/o.obj");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("out of range"), std::string::npos) << r.output;
+}
+
+
+// Exit codes: 0 success, 1 failure (bad data included), 2 usage (the command line is wrong).
+TEST(CliExitCodes, DataErrorsExitOneAndUsageErrorsExitTwo) {
+  const std::string dir = test::TempDir();
+  ASSERT_TRUE(WriteMesh(dir + "/a.obj", GridMesh(2, 2)).ok());
+  EXPECT_EQ(Glass("energy /nonexistent/rest.obj /nonexistent/def.obj").code, 1);  // data
+  EXPECT_EQ(Glass("energy " + dir + "/a.obj").code, 2);                          // one positional
+  EXPECT_EQ(Glass("energy " + dir + "/a.obj " + dir + "/a.obj --weights bogus").code, 2);
+  EXPECT_EQ(Glass("energy " + dir + "/a.obj " + dir + "/a.obj").code, 0);
+  EXPECT_EQ(Glass("sample --model m.vae --count 10 --out o --seed x").code, 2);  // not an integer
+}
+
+// Stray positionals and -h are usage errors: `glass augment -h` must never start a run.
+TEST(CliExitCodes, StrayArgumentsAndDashHAreUsageErrors) {
+  const std::string dir = test::TempDir();
+  CliRun r = Glass("augment -h --out " + dir + "/run");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("glass help"), std::string::npos) << r.output;
+  r = Glass("augment stray --out " + dir + "/run");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unexpected argument 'stray'"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run"));
+}
+
+// Flag values out of range are usage errors, before any work.
+TEST(CliExitCodes, OutOfRangeFlagValuesAreUsageErrors) {
+  const std::string dir = test::TempDir();
+  ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(3, 3)).ok());
+  test::WriteText(dir + "/moved.txt", "0\n");
+  test::WriteText(dir + "/to.txt", "0 0 1\n");
+  const std::string deform = "deform --mesh " + dir + "/g.obj --moved " + dir +
+                             "/moved.txt --to " + dir + "/to.txt --out " + dir + "/o.obj";
+  CliRun r = Glass(deform + " --tol 0");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--tol"), std::string::npos) << r.output;
+  r = Glass(deform + " --max-iters -3");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--max-iters"), std::string::npos) << r.output;
+  r = Glass("sample --model m.vae --count 10 --out o --scale -1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--scale"), std::string::npos) << r.output;
+  r = Glass("sample --model m.vae --count 2000000000 --out o");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("--count"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/o.obj"));
+}
+
+// A rest mesh whose ARAP weights are undefined is an error, not "relative -nan" with exit 0.
+TEST(CliBadInput, DegenerateOrFacelessRestMeshIsAnError) {
+  const std::string dir = test::TempDir();
+  test::WriteText(dir + "/col.obj", "v 0 0 0\nv 1 0 0\nv 2 0 0\nv 0 1 0\nf 1 2 3\nf 1 2 4\n");
+  CliRun r = Glass("energy " + dir + "/col.obj " + dir + "/col.obj");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("face 0"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("degenerate"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("nan"), std::string::npos) << r.output;
+  test::WriteText(dir + "/same.obj", "v 0 0 0\nv 0 0 0\nv 0 0 0\nf 1 2 3\n");
+  r = Glass("energy " + dir + "/same.obj " + dir + "/same.obj");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("same.obj"), std::string::npos) << r.output;
+  test::WriteText(dir + "/nof.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\n");
+  r = Glass("energy " + dir + "/nof.obj " + dir + "/nof.obj");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("no faces"), std::string::npos) << r.output;
+  test::WriteText(dir + "/moved.txt", "0\n");
+  test::WriteText(dir + "/to.txt", "0 0 1\n");
+  r = Glass("deform --mesh " + dir + "/col.obj --moved " + dir + "/moved.txt --to " + dir +
+            "/to.txt --out " + dir + "/o.obj");
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("degenerate"), std::string::npos) << r.output;
+}
+
+// A FIFO given as a mesh is refused at once instead of blocking forever.
+TEST(CliBadInput, AFifoIsRefusedNotWaitedOn) {
+  const std::string dir = test::TempDir();
+  const std::string fifo = dir + "/pipe.obj";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  const CliRun r = Glass("energy " + fifo + " " + fifo);  // would hang before
+  EXPECT_EQ(r.code, 1);
+  EXPECT_NE(r.output.find("not a regular file"), std::string::npos) << r.output;
+}
+
+// Only moved handles and a rigid motion of them: the exact answer is reached and reported as
+// success (exit 0), with both solvers.
+TEST(Cli, DeformWithOnlyMovedHandlesSucceeds) {
+  const std::string dir = test::TempDir();
+  const Mesh grid = GridMesh(4, 4);
+  ASSERT_TRUE(WriteMesh(dir + "/g.obj", grid).ok());
+  test::WriteText(dir + "/moved.txt", "0 5 10\n");
+  std::string to;
+  for (int v : {0, 5, 10})
+    to += std::to_string(grid.V(v, 0) + 1) + " " + std::to_string(grid.V(v, 1) + 2) + " " +
+          std::to_string(grid.V(v, 2) + 3) + "\n";
+  test::WriteText(dir + "/to.txt", to);
+  for (const char* solver : {"newton", "local-global"}) {
+    const CliRun r = Glass("deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " +
+                           dir + "/to.txt --out " + dir + "/o.obj --solver " + solver);
+    EXPECT_EQ(r.code, 0) << solver << ": " << r.output;
+  }
+}
+
+// A mesh file given to --data is that one pose, not a list of file names.
+TEST(Cli, DecimateDataMayBeOneMeshFile) {
+  const std::string dir = test::TempDir();
+  ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(12, 12)).ok());
+  const CliRun r =
+      Glass("decimate --data " + dir + "/g.obj --vertices 60 --out " + dir + "/low");
+  EXPECT_EQ(r.code, 0) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir + "/low/map.txt")) << r.output;
+}
+
+// Any exception left in a command is a message and exit 1 from main's handler, never an abort
+// (134): a model file that is not one exercises LibTorch's readers.
+TEST(CliBadInput, NoCommandAborts) {
+  const std::string dir = test::TempDir();
+  test::WriteText(dir + "/m.vae", "not a model");
+  const CliRun r = Glass("sample --model " + dir + "/m.vae --count 2 --out " + dir + "/s");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("m.vae"), std::string::npos) << r.output;
 }
 
 }  // namespace

@@ -48,7 +48,7 @@ TEST(CliCompare, SmallCompareWritesTablesAndResumesNothingWhenDone) {
   // A second invocation without --resume or --force refuses.
   const auto twice = RunGlass("compare --data " + dir + "/landmarks --holdout " + dir +
                               "/holdout --out " + out + kTiny);
-  EXPECT_EQ(twice.code, 2);
+  EXPECT_EQ(twice.code, 1);  // the folder's state, not the command line
   EXPECT_NE(twice.output.find("--resume"), std::string::npos);
   // Tables over two folders (the same one twice): two rows.
   const auto tables = RunGlass("compare --tables " + out + " " + out + " --md " + dir + "/t.md");
@@ -73,7 +73,7 @@ TEST(CliCompare, BadArgumentsAreRejected) {
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("only --out may be given"), std::string::npos) << r.output;
   r = RunGlass("compare --out " + dir + "/nothing --resume");
-  EXPECT_EQ(r.code, 2);
+  EXPECT_EQ(r.code, 1);
   EXPECT_NE(r.output.find("holds no glass compare"), std::string::npos) << r.output;
   r = RunGlass("compare --data " + dir + "/landmarks --holdout " + dir + "/nowhere --out " + dir +
                "/c");

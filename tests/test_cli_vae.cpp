@@ -87,7 +87,7 @@ TEST(CliVaeBadInput, UnknownConfigKeyIsNamed) {
   test::WriteText(dir + "/c.json", R"({"train": {"epocs": 3}})");
   const auto r =
       RunGlass("train --data " + Poses() + " --out " + dir + "/m.pt --config " + dir + "/c.json");
-  EXPECT_EQ(r.code, 2) << r.output;
+  EXPECT_EQ(r.code, 1) << r.output;  // a bad file is bad data, not a usage error
   EXPECT_NE(r.output.find("c.json: train: unknown key 'epocs'"), std::string::npos) << r.output;
   EXPECT_FALSE(fs::exists(dir + "/m.pt"));
 }

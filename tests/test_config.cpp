@@ -2,8 +2,11 @@
 // the resolved config round-trips.
 #include <gtest/gtest.h>
 
+#include <functional>
+
 #include "io/config.h"
 #include "test_util.h"
+#include "vae/model.h"
 #include "vae/options.h"
 
 namespace glass {
@@ -105,6 +108,51 @@ TEST(Config, WrittenConfigReadsBackExactly) {
   EXPECT_EQ(back.energy_penalty, EnergyPenalty::kPower);
   EXPECT_EQ(back.seed, t.seed);
   EXPECT_TRUE(in->CheckAllRead().ok()) << "every written key is a known key";
+}
+
+TEST(ConfigBadInput, ANumberBeyondDoubleIsAParseErrorNamingTheFile) {
+  Result<ConfigNode> c = P(R"({"train": {"learning_rate": 1e400}})");
+  ASSERT_FALSE(c.ok());
+  EXPECT_EQ(c.status().code(), StatusCode::kParseError);
+  EXPECT_NE(c.status().message().find("c.json"), std::string::npos) << c.status().message();
+}
+
+// Sizes are checked before any tensor exists: each of these once crashed or tried to allocate
+// terabytes.
+TEST(ConfigBadInput, VaeSizesOutOfRangeAreErrorsBeforeAllocation) {
+  struct Case {
+    std::function<void(VaeOptions*)> edit;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {[](VaeOptions* v) { v->latent_dim = 1000000000; }, "vae.latent_dim = 1000000000"},
+      {[](VaeOptions* v) { v->encoder_hidden = {}; }, "encoder_hidden must not be empty"},
+      {[](VaeOptions* v) { v->decoder_hidden = {1000000, 1000000}; }, "width 1000000"},
+      {[](VaeOptions* v) { v->decoder_hidden = {0}; }, "width 0"},
+      {[](VaeOptions* v) {
+         v->num_vertices = 100000;
+         v->decoder_hidden = {65536, 65536};
+       },
+       "weights at 100000 vertices"},
+  };
+  for (const Case& c : cases) {
+    VaeOptions v;
+    c.edit(&v);
+    const Status s = v.Validate();
+    ASSERT_FALSE(s.ok()) << c.message;
+    EXPECT_NE(s.message().find(c.message), std::string::npos) << s.message();
+  }
+  // The count is the model's own: both architectures, against the torch module's parameters.
+  for (VaeArchitecture arch : {VaeArchitecture::kFlat, VaeArchitecture::kPointMlp}) {
+    VaeOptions o;
+    o.num_vertices = 50;
+    o.architecture = arch;
+    EXPECT_TRUE(o.Validate().ok());
+    Vae model(o);
+    double n = 0;
+    for (const torch::Tensor& p : model->parameters()) n += static_cast<double>(p.numel());
+    EXPECT_EQ(o.ParameterCount(), n) << static_cast<int>(arch);
+  }
 }
 
 }  // namespace

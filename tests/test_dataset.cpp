@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <filesystem>
+
 #include "io/dataset.h"
 #include "shapes/primitives.h"
 #include "test_util.h"
@@ -171,6 +173,22 @@ TEST(DatasetBadInput, EmptyMeshFile) {
   const std::string msg = ErrorOf(dir);
   EXPECT_NE(msg.find("0.ply"), std::string::npos) << msg;
   EXPECT_NE(msg.find("empty"), std::string::npos) << msg;
+}
+
+TEST(DatasetBadInput, ADanglingLinkInTheFolderIsNamedNotSkipped) {
+  const std::string dir = PoseFolder(GridMesh(2, 2));
+  std::filesystem::create_symlink(dir + "/gone.obj", dir + "/5.obj");
+  const std::string msg = ErrorOf(dir);
+  EXPECT_NE(msg.find("5.obj"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("dangling"), std::string::npos) << msg;
+}
+
+TEST(Dataset, AMeshFileIsOnePoseNotAList) {
+  const std::string dir = PoseFolder(GridMesh(2, 2));
+  Result<Dataset> d = LoadDataset(dir + "/2.obj");
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->num_poses(), 1);
+  EXPECT_EQ(d->files[0], dir + "/2.obj");
 }
 
 }  // namespace

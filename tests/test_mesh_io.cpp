@@ -240,14 +240,27 @@ TEST(MeshIoBadInput, TruncatedBinaryPly) {
             "property float y\nproperty float z\nend_header\n\x01\x02");
   const std::string msg = ErrorOf(p);
   EXPECT_NE(msg.find("cut.ply"), std::string::npos);
-  EXPECT_NE(msg.find("ends"), std::string::npos) << msg;
+  // 3 records of 12 bytes cannot fit in the 2 left: refused before anything is reserved.
+  EXPECT_NE(msg.find("claims 3 'vertex' records"), std::string::npos) << msg;
+  // A body long enough for the claim but cut inside a record still says where it ends.
+  WriteText(p,
+            "ply\nformat binary_little_endian 1.0\nelement vertex 1\nproperty float x\n"
+            "property float y\nproperty float z\nelement face 2\nproperty list uchar int "
+            "vertex_indices\nend_header\n" +
+                std::string(12, '\0') + std::string(1, '\3') + std::string(3, '\0'));
+  const std::string cut = ErrorOf(p);
+  EXPECT_NE(cut.find("ends"), std::string::npos) << cut;
 }
 
 TEST(MeshIoBadInput, TruncatedOff) {
   const std::string p = TempDir() + "/cut.off";
   WriteText(p, "OFF\n4 2 0\n0 0 0\n1 0 0\n");
   const std::string msg = ErrorOf(p);
-  EXPECT_NE(msg.find("2 of 4 vertices"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("claims 4 vertices and 2 faces"), std::string::npos) << msg;
+  // Room for the claim, but the vertices stop early: where it ends is named.
+  WriteText(p, "OFF\n3 0 0\n0 0 0\n1 0 0\n# a long comment that pads the file\n");
+  const std::string cut = ErrorOf(p);
+  EXPECT_NE(cut.find("2 of 3 vertices"), std::string::npos) << cut;
 }
 
 TEST(MeshIoBadInput, DegenerateFacesAreWarningsNotErrors) {

@@ -14,6 +14,7 @@
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "resolution/decimate.h"
+#include "shapes/primitives.h"
 #include "shapes/tentacle.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
@@ -395,6 +396,28 @@ TEST(AugmentRun, TargetBelowTheLandmarkCountIsAnError) {
   c.augment.target = 3;
   ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
                  "smaller than the 5 landmarks of tentacle");
+}
+
+TEST(AugmentRun, InputBelowTwentyVerticesIsAnError) {
+  const std::string out = test::TempDir() + "/run";
+  Dataset d;
+  const Mesh tri = GridMesh(3, 2);  // 12 vertices
+  d.F = tri.F;
+  for (int k = 0; k < 3; ++k) {
+    d.poses.push_back(test::Perturb(tri.V, 0.01, k));
+    d.files.push_back("p" + std::to_string(k) + ".obj");
+  }
+  ExpectRejected(CreateAugmentRun(out, d, "small", Tiny(), false), out,
+                 "small: poses of 12 vertices; glass augment needs at least 20");
+}
+
+TEST(AugmentRun, ConfigValueErrorsNameTheFile) {
+  const std::string file = test::TempDir() + "/c.json";
+  test::WriteText(file, R"({"augment": {"samples": 0}})");
+  Result<RunConfig> c = ReadRunConfigFile(file);
+  ASSERT_FALSE(c.ok());
+  EXPECT_NE(c.status().message().find(file + ": augment.samples"), std::string::npos)
+      << c.status().message();
 }
 
 TEST(AugmentRun, TooFewWorkingVerticesIsAnError) {

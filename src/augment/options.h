@@ -78,6 +78,8 @@ struct AugmentOptions {
   // Working resolution: inputs with more vertices are decimated to this many (a vertex subset);
   // inputs with at most this many are used as they are.
   int vertices = 1000;
+  // The smallest working resolution (and input) accepted: fewer vertices are a toy, not a shape.
+  static constexpr int kMinVertices = 20;
   int eigen_directions = 4;  // k: smallest eigenvalues of the latent Hessian explored
   int samples = 3;           // s: candidate steps per seed, MMR keeps one
   // δ: second-order energy change of a step, on the relative energy E(·|D(l))/Σw‖e‖². The paper's

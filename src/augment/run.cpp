@@ -329,11 +329,25 @@ Status Runner::ExplorePhase() {
   std::map<int, SeedResult> done;
   std::atomic<int> next_seed{next};
   std::atomic<bool> quit{false};
+  Status worker_error;  // an exception from a seed (a bug or an allocation failure), under mu
   auto work = [&] {
     omp_set_num_threads(1);
     for (int i; !quit && (i = next_seed++) < round_start;) {
-      SeedResult res = ExploreSeed(*vae, seeds[i], set, config.augment,
-                                   MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
+      SeedResult res;
+      try {
+        res = ExploreSeed(*vae, seeds[i], set, config.augment,
+                          MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
+      } catch (const std::exception& e) {
+        std::lock_guard<std::mutex> lock(mu);
+        worker_error = Status(StatusCode::kNumericalError,
+                              "round " + std::to_string(r) + ", seed " + std::to_string(i) +
+                                  ": " + (dynamic_cast<const std::bad_alloc*>(&e)
+                                              ? std::string("out of memory")
+                                              : std::string(e.what())));
+        quit = true;
+        cv.notify_all();
+        return;
+      }
       {
         std::lock_guard<std::mutex> lock(mu);
         done.emplace(i, std::move(res));
@@ -382,7 +396,12 @@ Status Runner::ExplorePhase() {
     SeedResult res;
     {
       std::unique_lock<std::mutex> lock(mu);
-      while (!done.count(i) && !Stopped()) cv.wait_for(lock, std::chrono::milliseconds(100));
+      while (!done.count(i) && !Stopped() && worker_error.ok())
+        cv.wait_for(lock, std::chrono::milliseconds(100));
+      if (!worker_error.ok()) {
+        status = worker_error;
+        break;
+      }
       if (Stopped()) break;
       res = std::move(done[i]);
       done.erase(i);
@@ -562,6 +581,10 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
   GLASS_RETURN_IF_ERROR(config.augment.Validate());
   GLASS_RETURN_IF_ERROR(ProjectionOptionsFor(config.augment).status());
   if (data.num_poses() == 0) return InvalidArgument(source + ": no poses");
+  if (data.num_vertices() < AugmentOptions::kMinVertices)
+    return InvalidArgument(source + ": poses of " + std::to_string(data.num_vertices()) +
+                           " vertices; glass augment needs at least " +
+                           std::to_string(AugmentOptions::kMinVertices));
   if (config.augment.target < data.num_poses())
     return InvalidArgument("augment.target = " + std::to_string(config.augment.target) +
                            " is smaller than the " + std::to_string(data.num_poses()) +

@@ -4,12 +4,13 @@ namespace glass {
 
 Status AugmentOptions::Validate() const {
   auto bad = [](const std::string& what) { return InvalidArgument("augment." + what); };
-  if (target < 1) return bad("target = " + std::to_string(target) + ": must be ≥ 1");
-  if (vertices < 20)
+  if (target < 1 || target > 10000000)
+    return bad("target = " + std::to_string(target) + ": must be in [1, 10^7]");
+  if (vertices < kMinVertices)
     return bad("vertices = " + std::to_string(vertices) +
-               ": too few vertices to decimate to (at least 20)");
+               ": too few vertices to decimate to (at least " + std::to_string(kMinVertices) + ")");
   if (eigen_directions < 1) return bad("eigen_directions must be ≥ 1");
-  if (samples < 1) return bad("samples must be ≥ 1");
+  if (samples < 1 || samples > 1000) return bad("samples must be in [1, 1000]");
   if (!(delta > 0)) return bad("delta must be > 0");
   if (!(alpha_max > 0)) return bad("alpha_max must be > 0");
   if (!(max_step_energy >= 0)) return bad("max_step_energy must be ≥ 0");
@@ -43,8 +44,11 @@ Status ReadRunConfig(ConfigNode& root, RunConfig* c) {
   Result<ConfigNode> augment = root.Section("augment");
   if (!augment.ok()) return augment.status();
   GLASS_RETURN_IF_ERROR(ReadConfig(*augment, &c->augment));
-  GLASS_RETURN_IF_ERROR(c->train.Validate());
-  return c->augment.Validate();
+  // Value ranges now, naming the file, before any folder or tensor exists (the VAE's size is
+  // checked again once the vertex count is known).
+  for (const Status& s : {c->vae.Validate(), c->train.Validate(), c->augment.Validate()})
+    if (!s.ok()) return Status(s.code(), root.where() + ": " + s.message());
+  return Status::Ok();
 }
 
 void WriteRunConfig(const RunConfig& c, ConfigNode* root) {

@@ -11,14 +11,16 @@ namespace glass::cli {
 
 int Fail(const Status& s) {
   std::cerr << "glass: " << s.message() << "\n";
-  return s.code() == StatusCode::kInvalidArgument ? 2 : 1;
+  return s.code() == StatusCode::kUsage ? 2 : 1;
 }
 
 Result<Args> Args::Parse(const std::vector<std::string>& argv, const std::set<std::string>& options,
-                         const std::set<std::string>& flags) {
+                         const std::set<std::string>& flags, bool positional) {
   Args a;
   for (size_t k = 0; k < argv.size(); ++k) {
     const std::string& s = argv[k];
+    if (s == "-h" || s == "--help")
+      return UsageError(s + ": run `glass help` for every command and its options");
     if (s.size() > 2 && s.compare(0, 2, "--") == 0) {
       std::string name = s.substr(2), value;
       const size_t eq = name.find('=');
@@ -31,15 +33,17 @@ Result<Args> Args::Parse(const std::vector<std::string>& argv, const std::set<st
         a.flags_.insert(name);
       } else if (options.count(name)) {
         if (!inline_value) {
-          if (k + 1 >= argv.size()) return InvalidArgument("option --" + name + " needs a value");
+          if (k + 1 >= argv.size()) return UsageError("option --" + name + " needs a value");
           value = argv[++k];
         }
         a.values_[name] = value;
       } else {
-        return InvalidArgument("unknown option --" + name);
+        return UsageError("unknown option --" + name);
       }
-    } else {
+    } else if (positional) {
       a.positional_.push_back(s);
+    } else {
+      return UsageError("unexpected argument '" + s + "' (options are --name value)");
     }
   }
   return a;
@@ -61,7 +65,7 @@ Result<double> Args::GetDouble(const std::string& name, double fallback) const {
   const std::string& s = it->second;
   auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v))
-    return InvalidArgument("option --" + name + ": '" + s + "' is not a number");
+    return UsageError("option --" + name + ": '" + s + "' is not a number");
   return v;
 }
 
@@ -72,21 +76,31 @@ Result<int> Args::GetInt(const std::string& name, int fallback) const {
   const std::string& s = it->second;
   auto r = std::from_chars(s.data(), s.data() + s.size(), v);
   if (r.ec != std::errc() || r.ptr != s.data() + s.size())
-    return InvalidArgument("option --" + name + ": '" + s + "' is not an integer");
+    return UsageError("option --" + name + ": '" + s + "' is not an integer");
+  return v;
+}
+
+Result<int> Args::GetInt(const std::string& name, int fallback, int min) const {
+  Result<int> v = GetInt(name, fallback);
+  if (v.ok() && *v < min)
+    return UsageError("option --" + name + ": " + std::to_string(*v) + " is below " +
+                      std::to_string(min));
+  return v;
+}
+
+Result<double> Args::GetPositive(const std::string& name, double fallback) const {
+  Result<double> v = GetDouble(name, fallback);
+  if (v.ok() && !(*v > 0)) return UsageError("option --" + name + ": " + Get(name) + " must be > 0");
   return v;
 }
 
 Result<std::string> Args::Require(const std::string& name) const {
   auto it = values_.find(name);
-  if (it == values_.end()) return InvalidArgument("missing required option --" + name);
+  if (it == values_.end()) return UsageError("missing required option --" + name);
   return it->second;
 }
 
-Result<Dataset> Inputs(const std::string& path) {
-  std::error_code ec;
-  if (std::filesystem::is_directory(path, ec) || !HasMeshExtension(path)) return LoadDataset(path);
-  return LoadDatasetFiles({path});
-}
+Result<Dataset> Inputs(const std::string& path) { return LoadDataset(path); }
 
 Status MakeDir(const std::string& dir) {
   std::error_code ec;

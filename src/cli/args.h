@@ -17,9 +17,11 @@ namespace glass::cli {
 class Args {
  public:
   // `options`: names taking a value; `flags`: names without one (both without leading dashes).
+  // A positional argument is a usage error unless `positional` (so `glass augment -h` never
+  // starts a run).
   static Result<Args> Parse(const std::vector<std::string>& argv,
                             const std::set<std::string>& options,
-                            const std::set<std::string>& flags);
+                            const std::set<std::string>& flags, bool positional = false);
 
   const std::vector<std::string>& positional() const { return positional_; }
   bool Has(const std::string& name) const;
@@ -27,6 +29,9 @@ class Args {
   // Typed getters: error names the option and the bad value.
   Result<double> GetDouble(const std::string& name, double fallback) const;
   Result<int> GetInt(const std::string& name, int fallback) const;
+  // The same, with a usage error below `min` (or, for doubles, unless > 0).
+  Result<int> GetInt(const std::string& name, int fallback, int min) const;
+  Result<double> GetPositive(const std::string& name, double fallback) const;
   // Error unless the option is present.
   Result<std::string> Require(const std::string& name) const;
 
@@ -36,7 +41,8 @@ class Args {
   std::set<std::string> flags_;
 };
 
-// Prints "glass: <message>" to stderr; returns 2 for invalid arguments (usage), 1 otherwise.
+// Prints "glass: <message>" to stderr; returns 2 for a usage error (StatusCode::kUsage: the
+// command line itself is wrong), 1 for every other failure (bad data included).
 int Fail(const Status& s);
 
 // Meshes named by `path`: a mesh file, every mesh file of a folder, or the files a list file
@@ -52,6 +58,14 @@ class StopSignals {
   ~StopSignals();  // restores the default handlers
   static const std::atomic<bool>* flag();
 };
+
+// A flag's value as the library parsed it (e.g. WeightTypeFromName): an unknown name is a usage
+// error (exit 2), not a data error.
+template <typename T>
+Result<T> FlagValue(Result<T> r) {
+  if (!r.ok()) return UsageError(r.status().message());
+  return r;
+}
 
 // "a/b/pose.obj" → "pose".
 std::string Stem(const std::string& path);

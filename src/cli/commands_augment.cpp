@@ -46,13 +46,13 @@ int RunAugment(const std::vector<std::string>& argv) {
   if (a->Has("resume")) {
     for (const std::string& o : options)
       if (o != "out" && o != "threads" && a->Has(o))
-        return Fail(InvalidArgument("--resume continues the run with the settings in " + out +
+        return Fail(UsageError("--resume continues the run with the settings in " + out +
                                     "/config.json; only --out, --threads and --high-res may be "
                                     "given (not --" +
                                     o + ")"));
     for (const std::string& f : flags)
       if (f != "resume" && f != "high-res" && a->Has(f))
-        return Fail(InvalidArgument("--resume continues the run with the settings in " + out +
+        return Fail(UsageError("--resume continues the run with the settings in " + out +
                                     "/config.json; --" + f + " cannot be given with it"));
     if (!IsAugmentRun(out))
       return Fail(InvalidArgument(out + " holds no glass augment run to resume"));
@@ -66,7 +66,8 @@ int RunAugment(const std::vector<std::string>& argv) {
     FlagReader reader{*a, Status::Ok()};
     c->augment.VisitFields(reader);
     if (!reader.status.ok()) return Fail(reader.status);
-    if (Status s = c->augment.Validate(); !s.ok()) return Fail(s);
+    // The file's values were checked when it was read: what fails now came from a flag.
+    if (Status s = c->augment.Validate(); !s.ok()) return Fail(UsageError(s.message()));
     Result<Dataset> data = builtin ? Result<Dataset>(TentacleDataset()) : Inputs(a->Get("data"));
     if (!data.ok()) return Fail(data.status());
     for (const std::string& w : data->warnings)
@@ -83,7 +84,7 @@ int RunAugment(const std::vector<std::string>& argv) {
   if (a->Has("threads")) {
     Result<int> t = a->GetInt("threads", 0);
     if (!t.ok()) return Fail(t.status());
-    if (*t < 0) return Fail(InvalidArgument("--threads must be >= 0"));
+    if (*t < 0) return Fail(UsageError("--threads must be >= 0"));
     threads = *t;
   }
   AugmentCallbacks cb;

@@ -39,7 +39,7 @@ Status LoadCompareConfig(const std::string& path, RunConfig* run, CompareOptions
 
 int Tables(const Args& a) {
   if (a.positional().empty())
-    return Fail(InvalidArgument("glass compare --tables: name at least one compare folder\n" +
+    return Fail(UsageError("glass compare --tables: name at least one compare folder\n" +
                                 std::string(kUsage)));
   Result<std::string> md = CompareTables(a.positional());
   if (!md.ok()) return Fail(md.status());
@@ -63,28 +63,29 @@ int RunCompare(const std::vector<std::string>& argv) {
         "lr", "patience", "energy-samples", "energy-probes", "device", "md"})
     options.insert(o);
   for (const char* f : {"resume", "force", "tables"}) flags.insert(f);
-  Result<Args> a = Args::Parse(argv, options, flags);
+  // Positional arguments only after --tables (the folders), checked below.
+  Result<Args> a = Args::Parse(argv, options, flags, /*positional=*/true);
   if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
   if (a->Has("tables")) return Tables(*a);
   if (!a->positional().empty())
-    return Fail(InvalidArgument("glass compare: unexpected argument '" + a->positional()[0] +
+    return Fail(UsageError("glass compare: unexpected argument '" + a->positional()[0] +
                                 "'\n" + kUsage));
   if (!a->Has("out"))
-    return Fail(InvalidArgument("glass compare: missing --out\n" + std::string(kUsage)));
+    return Fail(UsageError("glass compare: missing --out\n" + std::string(kUsage)));
   const std::string out = a->Get("out");
 
   if (a->Has("resume")) {
     for (const std::string& o : options)
       if (o != "out" && a->Has(o))
-        return Fail(InvalidArgument("--resume continues the compare with the settings in " + out +
+        return Fail(UsageError("--resume continues the compare with the settings in " + out +
                                     "/compare.json; only --out may be given (not --" + o + ")"));
-    if (a->Has("force")) return Fail(InvalidArgument("--resume and --force exclude each other"));
+    if (a->Has("force")) return Fail(UsageError("--resume and --force exclude each other"));
     if (!IsCompare(out)) return Fail(InvalidArgument(out + " holds no glass compare to resume"));
   } else {
     for (const char* req : {"data", "holdout"})
       if (!a->Has(req))
         return Fail(
-            InvalidArgument(std::string("glass compare: missing --") + req + "\n" + kUsage));
+            UsageError(std::string("glass compare: missing --") + req + "\n" + kUsage));
     RunConfig config;
     CompareOptions compare;
     HmcOptions hmc;
@@ -96,6 +97,9 @@ int RunCompare(const std::vector<std::string>& argv) {
     config.augment.VisitFields(reader);
     compare.VisitFields(reader);
     if (!reader.status.ok()) return Fail(reader.status);
+    // The file's values were checked when it was read: what fails now came from a flag.
+    for (const Status& s : {config.augment.Validate(), compare.Validate()})
+      if (!s.ok()) return Fail(UsageError(s.message()));
     Result<Dataset> landmarks = Inputs(a->Get("data"));
     if (!landmarks.ok()) return Fail(landmarks.status());
     Result<Dataset> holdout = Inputs(a->Get("holdout"));

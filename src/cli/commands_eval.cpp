@@ -41,7 +41,7 @@ Result<std::vector<int>> ParseList(const std::string& text) {
       out.push_back(std::stoi(item, &used));
       if (used != item.size()) throw std::invalid_argument(item);
     } catch (const std::exception&) {
-      return InvalidArgument("--keyframes '" + text + "': not a comma-separated list of indices");
+      return UsageError("--keyframes '" + text + "': not a comma-separated list of indices");
     }
   }
   return out;
@@ -79,14 +79,14 @@ int RunEval(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
   for (const char* req : {"generated", "holdout"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(std::string("glass eval: missing --") + req + "\n" + kUsage));
+      return Fail(UsageError(std::string("glass eval: missing --") + req + "\n" + kUsage));
   Result<int> samples = a->GetInt("samples", 2000);
-  Result<double> scale = a->GetDouble("scale", 0.1);
+  Result<double> scale = a->GetPositive("scale", 0.1);
   Result<int> seed = a->GetInt("seed", 0);
   Result<int> threads = a->GetInt("threads", 0);
   for (const Status& s : {samples.status(), scale.status(), seed.status(), threads.status()})
     if (!s.ok()) return Fail(s);
-  if (*samples < 1) return Fail(InvalidArgument("--samples must be >= 1"));
+  if (*samples < 1) return Fail(UsageError("--samples must be >= 1"));
   SetVaeThreads(*threads);
 
   // The generated set, and the model and landmarks that come with it.
@@ -163,11 +163,11 @@ int RunEval(const std::vector<std::string>& argv) {
     }
   m->Write(&json);
   if (a->Has("sequence") != a->Has("keyframes"))
-    return Fail(InvalidArgument("--sequence and --keyframes go together"));
+    return Fail(UsageError("--sequence and --keyframes go together"));
   if (a->Has("sequence")) {
     if (!model.ok())
       return Fail(
-          InvalidArgument("--sequence needs a model (a run folder with model.vae or a "
+          UsageError("--sequence needs a model (a run folder with model.vae or a "
                           "model file as --generated)"));
     Result<std::vector<int>> keys = ParseList(a->Get("keyframes"));
     if (!keys.ok()) return Fail(keys.status());
@@ -199,15 +199,15 @@ int RunBaseline(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + usage));
   for (const char* req : {"method", "data", "count", "out"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(std::string("glass baseline: missing --") + req + "\n" + usage));
+      return Fail(UsageError(std::string("glass baseline: missing --") + req + "\n" + usage));
   Result<int> count = a->GetInt("count", 0);
   if (!count.ok()) return Fail(count.status());
-  if (*count < 1) return Fail(InvalidArgument("--count must be >= 1"));
+  if (*count < 1) return Fail(UsageError("--count must be >= 1"));
   const std::string method = a->Get("method");
   ShapeBaseline which;
   std::string valid;
   if (!FindEnum(method, ShapeBaselineNames(), &which, &valid))
-    return Fail(InvalidArgument("--method '" + method + "': use one of " + valid));
+    return Fail(UsageError("--method '" + method + "': use one of " + valid));
   Result<Dataset> data = Inputs(a->Get("data"));
   if (!data.ok()) return Fail(data.status());
   if (data->num_poses() < 2)

@@ -11,6 +11,7 @@
 #include "io/mesh_io.h"
 #include "resolution/decimate.h"
 #include "resolution/transfer.h"
+#include "solvers/geometry.h"
 #include "solvers/projection.h"
 
 namespace glass::cli {
@@ -24,20 +25,20 @@ int RunProject(const std::vector<std::string>& argv) {
   for (const char* req : {"rest", "input", "out"})
     if (!a->Has(req))
       return Fail(
-          InvalidArgument(std::string("glass project: missing --") + req +
+          UsageError(std::string("glass project: missing --") + req +
                           "\nusage: glass project --rest W --input WSTAR --out OUT "
                           "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
   ProjectionOptions o;
-  Result<ProjectionSolver> solver = ProjectionSolverFromName(a->Get("solver", "local-global"));
+  Result<ProjectionSolver> solver = FlagValue(ProjectionSolverFromName(a->Get("solver", "local-global")));
   if (!solver.ok()) return Fail(solver.status());
   o.solver = *solver;
-  Result<double> tol = a->GetDouble("tol", o.tolerance),
+  Result<double> tol = a->GetPositive("tol", o.tolerance),
                  reject = a->GetDouble("reject", o.reject_threshold);
   if (!tol.ok()) return Fail(tol.status());
   if (!reject.ok()) return Fail(reject.status());
   o.tolerance = *tol;
   o.reject_threshold = *reject;
-  Result<WeightType> w = WeightTypeFromName(a->Get("weights", "cotan"));
+  Result<WeightType> w = FlagValue(WeightTypeFromName(a->Get("weights", "cotan")));
   if (!w.ok()) return Fail(w.status());
   o.weights = *w;
 
@@ -72,6 +73,7 @@ int RunProject(const std::vector<std::string>& argv) {
     if (!projector) {
       Result<Mesh> rest = ReadMesh(rest_path);
       if (!rest.ok()) return Fail(rest.status());
+      if (Status s = CheckRestMesh(rest->V, rest->F, rest_path); !s.ok()) return Fail(s);
       Status same = CheckSameTopology(inputs->mesh(k), in, rest->F, rest->V.rows(), rest_path);
       if (!same.ok()) return Fail(same);
       Result<ArapProjector> p = ArapProjector::Create(rest->V, rest->F, o);
@@ -122,7 +124,7 @@ int RunDecimate(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"data", "vertices", "out"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(std::string("glass decimate: missing --") + req +
+      return Fail(UsageError(std::string("glass decimate: missing --") + req +
                                   "\nusage: glass decimate --data DIR --vertices N --out DIR"));
   DecimationOptions o;
   Result<int> nv = a->GetInt("vertices", o.target_vertices);
@@ -163,17 +165,17 @@ int RunTransfer(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"rest", "map", "input", "out"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(
+      return Fail(UsageError(
           std::string("glass transfer: missing --") + req +
           "\nusage: glass transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR"));
   TransferOptions o;
-  Result<double> tol = a->GetDouble("tol", o.tolerance);
+  Result<double> tol = a->GetPositive("tol", o.tolerance);
   if (!tol.ok()) return Fail(tol.status());
   o.tolerance = *tol;
-  Result<int> iters = a->GetInt("max-iters", o.max_iterations);
+  Result<int> iters = a->GetInt("max-iters", o.max_iterations, 1);
   if (!iters.ok()) return Fail(iters.status());
   o.max_iterations = *iters;
-  Result<WeightType> w = WeightTypeFromName(a->Get("weights", "cotan"));
+  Result<WeightType> w = FlagValue(WeightTypeFromName(a->Get("weights", "cotan")));
   if (!w.ok()) return Fail(w.status());
   Result<Mesh> rest = ReadMesh(a->Get("rest"));
   if (!rest.ok()) return Fail(rest.status());

@@ -1,4 +1,5 @@
 // glass energy / deform / demo: the exact ARAP module from the command line.
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -9,6 +10,7 @@
 #include "io/text_arrays.h"
 #include "shapes/primitives.h"
 #include "solvers/arap_energy.h"
+#include "solvers/geometry.h"
 #include "solvers/local_global.h"
 #include "solvers/newton.h"
 
@@ -18,7 +20,9 @@ namespace {
 
 std::string Num(double v) { return FormatNumber(v); }
 
-Result<WeightType> Weights(const Args& a) { return WeightTypeFromName(a.Get("weights", "cotan")); }
+Result<WeightType> Weights(const Args& a) {
+  return FlagValue(WeightTypeFromName(a.Get("weights", "cotan")));
+}
 
 }  // namespace
 
@@ -26,22 +30,23 @@ int RunEnergy(const std::vector<std::string>& argv) {
   const char* usage =
       "usage: glass energy REST DEFORMED [--weights cotan|cotan-raw|uniform|mean-value] "
       "[--convention glass|paper]";
-  Result<Args> a = Args::Parse(argv, {"weights", "convention"}, {});
+  Result<Args> a = Args::Parse(argv, {"weights", "convention"}, {}, /*positional=*/true);
   if (!a.ok()) return Fail(a.status());
-  if (a->positional().size() != 2) return Fail(InvalidArgument(usage));
+  if (a->positional().size() != 2) return Fail(UsageError(usage));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
   const std::string convention = a->Get("convention", "glass");
   if (convention != "glass" && convention != "paper")
     return Fail(
-        InvalidArgument("--convention " + convention + ": expected glass or paper\n" + usage));
+        UsageError("--convention " + convention + ": expected glass or paper\n" + usage));
   if (convention == "paper" && a->Has("weights"))
     return Fail(
-        InvalidArgument("--convention paper fixes the weights (mean-value); drop --weights"));
+        UsageError("--convention paper fixes the weights (mean-value); drop --weights"));
   const std::string& rest_path = a->positional()[0];
   const std::string& def_path = a->positional()[1];
   Result<Mesh> rest = ReadMesh(rest_path);
   if (!rest.ok()) return Fail(rest.status());
+  if (Status s = CheckRestMesh(rest->V, rest->F, rest_path); !s.ok()) return Fail(s);
   Result<Mesh> def = ReadMesh(def_path);
   if (!def.ok()) return Fail(def.status());
   if (def->V.rows() != rest->V.rows())
@@ -52,6 +57,9 @@ int RunEnergy(const std::vector<std::string>& argv) {
     return Fail(InvalidArgument(def_path + ": face list differs from " + rest_path));
   const ArapEnergy energy(rest->V, rest->F, *w);
   const double e = energy.Value(def->V);
+  if (!std::isfinite(e))
+    return Fail(Status(StatusCode::kNumericalError,
+                       def_path + ": the energy is not finite (NaN or Inf coordinates?)"));
   if (convention == "paper") {
     // The authors' units beside glass's: the ratio converts their thresholds for this pair.
     const double paper = PaperArapEnergy(rest->V, rest->F, def->V);
@@ -72,23 +80,24 @@ int RunDeform(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"mesh", "moved", "to", "out"})
     if (!a->Has(req))
-      return Fail(InvalidArgument(
+      return Fail(UsageError(
           std::string("glass deform: missing --") + req +
           "\nusage: glass deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT"
           " [--solver local-global|newton] [--tol T] [--max-iters N] [--weights W] [--init MESH]"));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
-  Result<double> tol = a->GetDouble("tol", 1e-6);
+  Result<double> tol = a->GetPositive("tol", 1e-6);
   if (!tol.ok()) return Fail(tol.status());
-  Result<int> iters = a->GetInt("max-iters", 0);
+  Result<int> iters = a->GetInt("max-iters", 0, 0);
   if (!iters.ok()) return Fail(iters.status());
   const std::string solver_name = a->Get("solver", "newton");
   if (solver_name != "newton" && solver_name != "local-global")
-    return Fail(InvalidArgument("unknown --solver '" + solver_name +
+    return Fail(UsageError("unknown --solver '" + solver_name +
                                 "' (expected local-global or newton)"));
 
   Result<Mesh> mesh = ReadMesh(a->Get("mesh"));
   if (!mesh.ok()) return Fail(mesh.status());
+  if (Status s = CheckRestMesh(mesh->V, mesh->F, a->Get("mesh")); !s.ok()) return Fail(s);
   std::vector<int> fixed;
   if (a->Has("fixed")) {
     Result<std::vector<int>> f = ReadIndexFile(a->Get("fixed"));

@@ -29,7 +29,7 @@ std::set<std::string> With(std::set<std::string> s, std::initializer_list<const 
 
 Status CheckFormat(const std::string& format) {
   if (format == "obj" || format == "ply" || format == "off") return Status::Ok();
-  return InvalidArgument("--format '" + format + "': use obj, ply or off");
+  return UsageError("--format '" + format + "': use obj, ply or off");
 }
 
 // Writes poses as DIR/<prefix><index>.<format>, zero-padded.
@@ -94,7 +94,7 @@ int RunTrain(const std::vector<std::string>& argv) {
     return Fail(s);
   for (const char* req : {"data", "out"})
     if (!a.Has(req))
-      return Fail(InvalidArgument(
+      return Fail(UsageError(
           std::string("glass train: missing --") + req +
           "\nusage: glass train --data DIR --out MODEL [--config FILE] [--epochs N] [--latent K] "
           "[--sigma S] [--limp W] [--init MODEL]"));
@@ -161,15 +161,23 @@ int RunSample(const std::vector<std::string>& argv) {
   if (!out.ok()) return Fail(out.status());
   Result<int> count = a.GetInt("count", 10);
   if (!count.ok()) return Fail(count.status());
-  if (*count < 1) return Fail(InvalidArgument("--count must be >= 1"));
+  // Every sample is decoded in memory before it is written: bound the count first.
+  if (*count < 1 || *count > 1000000)
+    return Fail(UsageError("--count " + std::to_string(*count) + ": must be in [1, 1000000]"));
   Result<int> seed = a.GetInt("seed", 0);
   if (!seed.ok()) return Fail(seed.status());
-  Result<double> scale = a.GetDouble("scale", 1.0);
+  Result<double> scale = a.GetPositive("scale", 1.0);
   if (!scale.ok()) return Fail(scale.status());
   const std::string format = a.Get("format", "obj");
   if (Status s = CheckFormat(format); !s.ok()) return Fail(s);
   Result<ShapeVae> model = LoadModel(a, c);
   if (!model.ok()) return Fail(model.status());
+  const double bytes = 24.0 * *count * static_cast<double>(model->num_vertices());
+  if (bytes > 4e9)
+    return Fail(UsageError("--count " + std::to_string(*count) + ": " + std::to_string(*count) +
+                           " decoded shapes of " + std::to_string(model->num_vertices()) +
+                           " vertices need " + std::to_string(static_cast<long long>(bytes / 1e9)) +
+                           " GB; sample at most 4 GB at a time (several --seed values)"));
   SetVaeThreads(c.train.threads);
   const Eigen::MatrixXd Z = model->SampleCodes(*count, static_cast<uint64_t>(*seed), *scale);
   if (Status s = WritePoses(*out, "sample_", model->Decode(Z), model->faces(), format); !s.ok())
@@ -192,12 +200,12 @@ int RunInterpolate(const std::vector<std::string>& argv) {
     return Fail(s);
   for (const char* req : {"model", "from", "to", "out"})
     if (!a.Has(req))
-      return Fail(InvalidArgument(std::string("glass interpolate: missing --") + req +
+      return Fail(UsageError(std::string("glass interpolate: missing --") + req +
                                   "\nusage: glass interpolate --model MODEL --from A --to B "
                                   "--frames N --out DIR"));
   Result<int> frames = a.GetInt("frames", 10);
   if (!frames.ok()) return Fail(frames.status());
-  if (*frames < 2) return Fail(InvalidArgument("--frames must be >= 2 (the endpoints included)"));
+  if (*frames < 2) return Fail(UsageError("--frames must be >= 2 (the endpoints included)"));
   const std::string format = a.Get("format", "obj");
   if (Status s = CheckFormat(format); !s.ok()) return Fail(s);
   Result<ShapeVae> model = LoadModel(a, c);
@@ -235,7 +243,7 @@ int RunEncode(const std::vector<std::string>& argv) {
   for (const char* req : {"model", "data", "out"})
     if (!a.Has(req))
       return Fail(
-          InvalidArgument(std::string("glass encode: missing --") + req +
+          UsageError(std::string("glass encode: missing --") + req +
                           "\nusage: glass encode --model MODEL --data DIR --out codes.csv"));
   Result<ShapeVae> model = LoadModel(a, c);
   if (!model.ok()) return Fail(model.status());

@@ -5,7 +5,8 @@ namespace glass::cli {
 Result<GlassConfig> LoadGlassConfig(const Args& args, const GlassConfig& base) {
   GlassConfig c = base;
   if (!args.Has("config")) return c;
-  Result<ConfigNode> root = ConfigNode::ReadFile(args.Get("config"));
+  const std::string file = args.Get("config");
+  Result<ConfigNode> root = ConfigNode::ReadFile(file);
   if (!root.ok()) return root.status();
   GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, &c));
   GLASS_RETURN_IF_ERROR(root->CheckAllRead());
@@ -49,9 +50,11 @@ Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
     const std::string arch = a.Get("architecture");
     std::string valid;
     if (!FindEnum(arch, ArchitectureNames(), &c->vae.architecture, &valid))
-      return InvalidArgument("--architecture '" + arch + "': use flat or point-mlp");
+      return UsageError("--architecture '" + arch + "': use flat or point-mlp");
   }
-  return c->train.Validate();
+  // The config file's values were checked when it was read: what fails now came from a flag.
+  if (Status s = c->train.Validate(); !s.ok()) return UsageError(s.message());
+  return Status::Ok();
 }
 
 }  // namespace glass::cli

@@ -1,5 +1,7 @@
 // glass: GLASS shape augmentation on exact ARAP solvers. Dispatches to the subcommands.
 #include <iostream>
+#include <new>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -67,10 +69,28 @@ IDX: text file of vertex indices (0-based, whitespace separated, # comments)
 POS: text file with one "x y z" line per index of --moved, in the same order
 )";
 
+int Dispatch(std::vector<std::string> args);
+
 }  // namespace
 
+// One top-level handler: an exception that escaped a command (a bug, or a library's allocation
+// failure) is a message and exit 1, never an abort.
 int main(int argc, char** argv) {
-  std::vector<std::string> args(argv + 1, argv + argc);
+  try {
+    return Dispatch(std::vector<std::string>(argv + 1, argv + argc));
+  } catch (const std::bad_alloc&) {
+    std::cerr << "glass: out of memory\n";
+  } catch (const std::exception& e) {
+    std::cerr << "glass: internal error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << "glass: internal error (unknown exception)\n";
+  }
+  return 1;
+}
+
+namespace {
+
+int Dispatch(std::vector<std::string> args) {
   if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
     std::cout << kUsage;
     return args.empty() ? 2 : 0;
@@ -94,3 +114,5 @@ int main(int argc, char** argv) {
   std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
   return 2;
 }
+
+}  // namespace

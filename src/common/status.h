@@ -17,6 +17,7 @@ enum class StatusCode {
   kNotPositiveDefinite,  // a matrix that must be SPD is not
   kNoConvergence,        // an iterative method hit its cap before its tolerance
   kNumericalError,       // NaN/Inf produced during a computation
+  kUsage,                // the command line itself is wrong (unknown/missing/bad flag): exit 2
 };
 
 const char* StatusCodeName(StatusCode code);
@@ -41,6 +42,7 @@ class [[nodiscard]] Status {
 inline Status InvalidArgument(std::string m) {
   return {StatusCode::kInvalidArgument, std::move(m)};
 }
+inline Status UsageError(std::string m) { return {StatusCode::kUsage, std::move(m)}; }
 inline Status IoError(std::string m) { return {StatusCode::kIoError, std::move(m)}; }
 inline Status ParseError(std::string m) { return {StatusCode::kParseError, std::move(m)}; }
 

@@ -16,7 +16,11 @@ namespace fs = std::filesystem;
 
 Result<std::string> ReadFileToString(const std::string& path) {
   std::error_code ec;
-  if (fs::is_directory(path, ec)) return IoError(path + ": is a directory, expected a file");
+  const fs::file_status st = fs::status(path, ec);
+  if (fs::is_directory(st)) return IoError(path + ": is a directory, expected a file");
+  // A FIFO or device would block or never end: only regular files are read.
+  if (fs::exists(st) && !fs::is_regular_file(st))
+    return IoError(path + ": not a regular file (a FIFO, socket or device)");
   std::ifstream in(path, std::ios::binary);
   if (!in) return IoError(path + ": cannot open for reading (" + std::strerror(errno) + ")");
   std::ostringstream ss;
@@ -25,10 +29,13 @@ Result<std::string> ReadFileToString(const std::string& path) {
   return ss.str();
 }
 
-Status WriteFileAtomic(const std::string& path, const std::string& contents) {
+std::string TemporaryPath(const std::string& path) {
   static std::atomic<unsigned> counter{0};
-  const std::string tmp =
-      path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+  return path + ".tmp." + std::to_string(::getpid()) + "." + std::to_string(counter++);
+}
+
+Status WriteFileAtomic(const std::string& path, const std::string& contents) {
+  const std::string tmp = TemporaryPath(path);
   std::FILE* f = std::fopen(tmp.c_str(), "wb");
   if (!f) return IoError(path + ": cannot create temporary file (" + std::strerror(errno) + ")");
   const bool wrote = std::fwrite(contents.data(), 1, contents.size(), f) == contents.size();

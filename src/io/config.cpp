@@ -6,6 +6,8 @@
 #include <set>
 #include <sstream>
 
+#include "io/atomic_file.h"
+
 namespace glass {
 
 struct ConfigNode::Impl {
@@ -30,18 +32,17 @@ Result<ConfigNode> ConfigNode::Parse(const std::string& text, const std::string&
     n.impl_->j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     return ParseError(origin + ": not valid JSON: " + e.what());
+  } catch (const nlohmann::json::exception& e) {  // e.g. a number beyond double (1e400)
+    return ParseError(origin + ": " + e.what());
   }
   if (!n.impl_->j.is_object()) return ParseError(origin + ": expected a JSON object at top level");
   return n;
 }
 
 Result<ConfigNode> ConfigNode::ReadFile(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return IoError(path + ": cannot open config file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) return IoError(path + ": read error");
-  return Parse(ss.str(), path);
+  Result<std::string> text = ReadFileToString(path);
+  if (!text.ok()) return text.status();
+  return Parse(*text, path);
 }
 
 const std::string& ConfigNode::where() const { return impl_->where; }

@@ -82,7 +82,11 @@ Result<Dataset> LoadDataset(const std::string& path, const DatasetOptions& optio
   std::vector<std::string> ignored;
   if (fs::is_directory(path, ec)) {
     for (const auto& entry : fs::directory_iterator(path, ec)) {
-      if (!entry.is_regular_file()) continue;
+      std::error_code st_ec;
+      // A link whose target is gone is bad input, not a file to skip in silence.
+      if (entry.is_symlink(st_ec) && !fs::exists(entry.status(st_ec)))
+        return IoError(entry.path().string() + ": dangling symbolic link in the dataset folder");
+      if (!entry.is_regular_file(st_ec)) continue;
       const std::string p = entry.path().string();
       if (HasMeshExtension(p)) {
         files.push_back(p);
@@ -98,6 +102,8 @@ Result<Dataset> LoadDataset(const std::string& path, const DatasetOptions& optio
     if (files.empty())
       return InvalidArgument(path + ": dataset folder holds no mesh files (.obj, .ply, .off)");
     std::sort(files.begin(), files.end(), NaturalLess);
+  } else if (HasMeshExtension(path)) {
+    files.push_back(path);  // one mesh, not a list of them
   } else {
     Result<std::string> text = ReadFileToString(path);
     if (!text.ok()) return text.status();

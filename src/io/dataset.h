@@ -29,7 +29,8 @@ struct Dataset {
   Mesh mesh(int k) const { return {poses[k], F}; }
 };
 
-// Loads `path`: a folder (every mesh file in it, in natural name order: 2.obj before 10.obj) or a
+// Loads `path`: a folder (every mesh file in it, in natural name order: 2.obj before 10.obj; a
+// dangling link in it is an error), one mesh file (.obj, .ply, .off), or a
 // text file listing one mesh path per line (relative paths resolve against the list's folder;
 // '#' starts a comment). Fails, naming the file(s) and the problem, on: missing or empty folder,
 // unreadable/empty/malformed files, unknown extensions in a list, NaN/Inf, out-of-range indices,

@@ -2,6 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
+#include <string>
 #include <utility>
 
 namespace glass {
@@ -27,6 +29,27 @@ const char* WeightTypeName(WeightType type) {
       return "mean-value";
   }
   return "?";
+}
+
+Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& name) {
+  if (F.rows() == 0) return InvalidArgument(name + ": the mesh has no faces (ARAP needs triangles)");
+  if (V.rows() == 0) return InvalidArgument(name + ": the mesh has no vertices");
+  const double diag = (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+  if (!(diag > 0) || !std::isfinite(diag))
+    return InvalidArgument(name + ": the mesh has no extent (all vertices coincide)");
+  // Twice the area against the squared diagonal: below 1e-12 a triangle's angles are lost to
+  // rounding and its cotangents are Inf or NaN.
+  for (Eigen::Index f = 0; f < F.rows(); ++f) {
+    const Eigen::Vector3d a = V.row(F(f, 0)), b = V.row(F(f, 1)), c = V.row(F(f, 2));
+    const double area2 = (b - a).cross(c - a).norm();
+    if (!(area2 > 1e-12 * diag * diag))
+      return InvalidArgument(name + ": face " + std::to_string(f) + " (vertices " +
+                             std::to_string(F(f, 0)) + ", " + std::to_string(F(f, 1)) + ", " +
+                             std::to_string(F(f, 2)) +
+                             ") is degenerate (collinear or coincident corners); ARAP weights "
+                             "are undefined on it");
+  }
+  return Status::Ok();
 }
 
 MeshTopology BuildTopology(int num_vertices, const MatrixX3i& F) {

@@ -47,6 +47,11 @@ struct MeshTopology {
 // contribute the edges between their distinct corners.
 MeshTopology BuildTopology(int num_vertices, const MatrixX3i& F);
 
+// Whether V (#V×3) with faces F (#F×3) can serve as an ARAP rest pose: at least one face and no
+// degenerate (collinear or coincident) triangle, whose cotangent or mean-value weights would be
+// NaN and make every energy NaN. The error names `name` and the first bad face.
+Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& name);
+
 // #E×2 directed edge weights: W(e,0) = w_ij and W(e,1) = w_ji for edge e = (i, j) of a topology.
 using EdgeWeightMatrix = Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>;
 

@@ -50,8 +50,9 @@ double VaeOptions::ParameterCount() const {
   const double decoder = chain(K, decoder_hidden, n3);
   if (architecture == VaeArchitecture::kFlat) return chain(n3, encoder_hidden, 2 * K) + decoder;
   // Per-point MLP 3 → … → K with batch norm, pooled K → K, then K → 2K heads.
-  return chain(3, point_hidden, K) + 2 * K * (static_cast<double>(point_hidden.size()) + 1) +
-         (K + 1) * K + (K + 1) * 2 * K + decoder;
+  double batch_norm = 2 * K;  // a scale and a shift per channel
+  for (int64_t h : point_hidden) batch_norm += 2.0 * static_cast<double>(h);
+  return chain(3, point_hidden, K) + batch_norm + (K + 1) * K + (K + 1) * 2 * K + decoder;
 }
 
 VaeImpl::VaeImpl(const VaeOptions& o) : options_(o) {

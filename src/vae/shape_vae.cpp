@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <random>
 
+#include "io/atomic_file.h"
 #include "io/config.h"
 #include "solvers/arap_energy.h"
 #include "vae/arap_hessian_torch.h"
@@ -98,7 +99,7 @@ Status ShapeVae::Save(const std::string& path) const {
   config.Write("epochs_trained", m.epochs_trained);
   torch::Tensor faces = torch::empty({m.F.rows(), 3}, torch::kInt32);
   std::memcpy(faces.data_ptr<int>(), m.F.data(), sizeof(int) * m.F.size());
-  const std::string tmp = path + ".tmp";
+  const std::string tmp = TemporaryPath(path);
   try {
     torch::serialize::OutputArchive archive, weights;
     archive.write("format", c10::IValue(std::string(kFormat)));
@@ -111,6 +112,9 @@ Status ShapeVae::Save(const std::string& path) const {
   } catch (const c10::Error& e) {
     std::remove(tmp.c_str());
     return IoError(path + ": cannot write model: " + e.what_without_backtrace());
+  } catch (const std::exception& e) {  // e.g. the stream writer on a full disk
+    std::remove(tmp.c_str());
+    return IoError(path + ": cannot write model (disk full?): " + e.what());
   }
   std::error_code ec;
   std::filesystem::rename(tmp, path, ec);

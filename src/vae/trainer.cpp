@@ -21,7 +21,10 @@ Status TrainOptions::Validate() const {
   if (epochs < 1) return InvalidArgument("train.epochs must be >= 1");
   if (batch_size < 1) return InvalidArgument("train.batch_size must be >= 1");
   if (anchors < 0) return InvalidArgument("train.anchors must be >= 0");
-  if (!(learning_rate > 0)) return InvalidArgument("train.learning_rate must be > 0");
+  if (!(learning_rate > 0) || !std::isfinite(learning_rate))
+    return InvalidArgument("train.learning_rate must be > 0 and finite");
+  if (epochs > 10000000) return InvalidArgument("train.epochs must be <= 10^7");
+  if (batch_size > 65536) return InvalidArgument("train.batch_size must be <= 65536");
   if (!(gaussian_weight >= 0)) return InvalidArgument("train.gaussian_weight must be >= 0");
   if (!(sigma >= 0) || !std::isfinite(sigma)) return InvalidArgument("train.sigma must be >= 0");
   if (!(limp_weight >= 0) || !std::isfinite(limp_weight))
