@@ -23,7 +23,7 @@ for seed in $SEEDS; do
   for est in exact probes; do
     run=$OUT/$est-$seed
     if [ ! -f "$run.json" ]; then
-      if [ -f "$run/state.json" ]; then
+      if [ -f "$run/glass-folder" ]; then
         "$GLASS" augment --out "$run" --resume
       else
         "$GLASS" augment --data "$OUT/horses-5.txt" --out "$run" --target 300 \

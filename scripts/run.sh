@@ -13,7 +13,7 @@ if [[ -f "$out/state.json" ]] && grep -q '"done"' "$out/state.json"; then
   echo "run.sh: $out holds a finished run (delete it or pass another folder to run again)"
   exit 0
 fi
-if [[ -f "$out/state.json" ]]; then
+if [[ -f "$out/glass-folder" ]]; then
   exec ./build/src/glass augment --out "$out" --resume
 fi
 exec ./build/src/glass augment --out "$out"

@@ -39,7 +39,7 @@ setting default-unanchored '"anchor_landmarks": false'
 SETTINGS=${*:-base A B C D E F G H default default-unanchored}
 for s in $SETTINGS; do
   [ -f "$OUT/$s.eval.json" ] && continue
-  if [ -f "$OUT/run-$s/state.json" ]; then
+  if [ -f "$OUT/run-$s/glass-folder" ]; then
     "$GLASS" augment --out "$OUT/run-$s" --resume > "$OUT/$s.log" 2>&1
   else
     "$GLASS" augment --data "$OUT/horses-5.txt" --out "$OUT/run-$s" --target 300 \

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 
+#include "augment/run_folder.h"
 #include "io/atomic_file.h"
 #include "io/dataset.h"
 #include "io/mesh_io.h"
@@ -111,6 +112,29 @@ TEST(CliAugment, KilledRunResumesToTheUninterruptedResult) {
   EXPECT_EQ(Read(b + "/manifest.csv"), Read(s.dir + "/a/manifest.csv"));
 }
 
+// Two processes on one folder: while a run holds it, a concurrent --resume stops at once with a
+// clear message (exit 1) instead of both writing the manifest; the first run finishes alone with
+// unique ids.
+TEST(CliAugment, AConcurrentResumeOfARunningRunIsRefused) {
+  const Fixture s = Make();
+  const std::string out = s.dir + "/out";
+  const std::string glass = GLASS_BINARY;
+  // The first run in the background (a long round 0), the second once the first holds the lock.
+  const auto r = test::RunGlass(
+      "augment --data " + s.data + " --out " + out + " --config " + s.config +
+      " --first-epochs 3000 > " + s.dir + "/first.log 2>&1 & first=$!; "
+      "for i in $(seq 600); do grep -q 'round 0 train' " + out +
+      "/log.txt 2>/dev/null && break; sleep 0.1; done; " + glass + " augment --out " + out +
+      " --resume 2>&1; code=$?; wait $first; echo first=$?; exit $code");
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("in use: another glass process holds its lock"), std::string::npos)
+      << r.output;
+  EXPECT_NE(r.output.find("first=0"), std::string::npos) << r.output;
+  Result<std::vector<ManifestRow>> rows = RunFolder(out).ReadManifest(4, 8);
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  EXPECT_EQ(rows->size(), 14u);  // ids 0…13 once each (ReadManifest checks the order)
+}
+
 // Bad input: a clear message naming the problem, exit code ≠ 0, and no output folder.
 void ExpectFails(const std::string& args, const std::string& out, const std::string& what) {
   const auto r = RunGlass(args);
@@ -168,7 +192,7 @@ TEST(CliAugment, BadFlagValuesAreRejected) {
   ExpectFails("augment --data " + s.data + " --out " + s.dir + "/out --candidates best",
               s.dir + "/out", "--candidates 'best': use residual, decoded");
   ExpectFails("augment --data " + s.data + " --out " + s.dir + "/out --projection-solver x",
-              s.dir + "/out", "projection_solver");
+              s.dir + "/out", "--projection-solver 'x': use local-global, newton, ceres");
   test::WriteText(s.dir + "/bad.json", R"({"augment": {"taget": 10}})");
   ExpectFails(
       "augment --data " + s.data + " --out " + s.dir + "/out --config " + s.dir + "/bad.json",

@@ -359,7 +359,6 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->energy_penalty = EnergyPenalty::kPower; }, "train.energy_probes"},
       {[](TrainOptions* t) { t->min_improvement = 1; }, "train.min_improvement"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
-      {[](TrainOptions* t) { t->arap_weights = "harmonic"; }, "train.arap_weights"},
       {[](TrainOptions* t) { t->device = "tpu"; }, "tpu"},
   };
   for (const auto& [mutate, name] : cases) {

@@ -114,12 +114,10 @@ int MmrSelect(const std::vector<MatrixX3d>& candidates, const MatrixX3d& seed, c
 }
 
 Result<ProjectionOptions> ProjectionOptionsFor(const AugmentOptions& options) {
-  Result<ProjectionSolver> solver = ProjectionSolverFromName(options.projection_solver);
-  if (!solver.ok()) return solver.status();
   ProjectionOptions p;
   p.tolerance = options.tolerance;
   p.reject_threshold = options.reject;
-  p.solver = *solver;
+  p.solver = options.projection_solver;
   return p;
 }
 

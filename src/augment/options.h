@@ -7,6 +7,7 @@
 
 #include "common/status.h"
 #include "io/config.h"
+#include "solvers/projection.h"
 
 namespace glass {
 
@@ -109,7 +110,7 @@ struct AugmentOptions {
   // ≈ 3–6× more in relative energy at 800–1000 vertices: README, "Energy units").
   double tolerance = 1e-4;
   double reject = 1e-3;
-  std::string projection_solver = "local-global";  // local-global | newton | ceres
+  ProjectionSolver projection_solver = ProjectionSolver::kLocalGlobal;  // measured fastest
   int max_rounds = 15;  // exploration rounds; the run ends there even below target
   // Epochs of the first training (landmarks only); later rounds use train.epochs.
   int first_epochs = 1000;
@@ -161,7 +162,8 @@ struct AugmentOptions {
     v.Field("project", project, "project candidates (off: keep them as they are)");
     v.Field("tolerance", tolerance, "projection tolerance (relative energy)");
     v.Field("reject", reject, "reject candidates above this relative energy");
-    v.Field("projection_solver", projection_solver, "local-global | newton | ceres");
+    v.Enum("projection_solver", projection_solver, ProjectionSolverNames(),
+           "local-global | newton | ceres");
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
     v.Field("first_epochs", first_epochs, "epochs of the first training");
     v.Field("max_round_steps", max_round_steps, "Adam steps per round at most (0 = no cap)");

@@ -141,7 +141,7 @@ struct Runner {
     state = s;
     return folder.WriteState(state);
   }
-  std::string Phase() const { return RunPhaseNames()[static_cast<int>(state.phase)].first; }
+  std::string Phase() const { return EnumName(state.phase, RunPhaseNames()); }
 
   Status Load();
   Status TrainPhase(bool final_round);

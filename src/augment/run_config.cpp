@@ -20,10 +20,6 @@ Status AugmentOptions::Validate() const {
   if (!(mmr_gamma >= 0 && mmr_gamma <= 1)) return bad("mmr_gamma must be in [0, 1]");
   if (!(tolerance > 0) || !(reject >= tolerance))
     return bad("tolerance must be > 0 and reject ≥ tolerance");
-  if (projection_solver != "local-global" && projection_solver != "newton" &&
-      projection_solver != "ceres")
-    return bad("projection_solver = '" + projection_solver +
-               "': use local-global, newton or ceres");
   if (max_rounds < 1) return bad("max_rounds must be ≥ 1");
   if (first_epochs < 1) return bad("first_epochs must be ≥ 1");
   if (final_epochs < 0) return bad("final_epochs must be ≥ 0");

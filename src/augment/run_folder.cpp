@@ -13,13 +13,6 @@ namespace glass {
 
 namespace {
 
-template <typename E>
-const char* NameOf(E value, const EnumNames<E>& names) {
-  for (const auto& [n, e] : names)
-    if (e == value) return n;
-  return "?";
-}
-
 std::vector<std::string> SplitCsv(const std::string& line) {
   std::vector<std::string> out;
   size_t start = 0;
@@ -171,7 +164,7 @@ std::string ManifestHeader(int k, int K) {
 std::string FormatManifestRow(const ManifestRow& r, int k) {
   std::string s = std::to_string(r.id) + "," + r.file + "," + std::to_string(r.parent) + "," +
                   std::to_string(r.root) + "," + std::to_string(r.round) + "," +
-                  NameOf(r.outcome, ShapeOutcomeNames()) + "," + FormatNumber(r.energy_before) +
+                  EnumName(r.outcome, ShapeOutcomeNames()) + "," + FormatNumber(r.energy_before) +
                   "," + FormatNumber(r.energy_after) + "," + FormatNumber(r.alpha) + "," +
                   FormatNumber(r.predicted_energy);
   s += r.eigenvalues.size() == 0 ? std::string(k, ',') : Join(r.eigenvalues);
@@ -217,7 +210,7 @@ std::string AttemptsHeader() {
 
 std::string FormatAttemptRow(const AttemptRow& r) {
   std::string s = std::to_string(r.round) + "," + std::to_string(r.seed) + "," +
-                  std::to_string(r.id) + "," + NameOf(r.outcome, ShapeOutcomeNames()) + "," +
+                  std::to_string(r.id) + "," + EnumName(r.outcome, ShapeOutcomeNames()) + "," +
                   FormatNumber(r.energy_before) + "," + FormatNumber(r.energy_after) + "," +
                   FormatNumber(r.alpha) + "," + FormatNumber(r.predicted_energy) + "," +
                   std::to_string(r.winner) + "," + std::to_string(r.halvings);

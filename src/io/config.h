@@ -13,6 +13,7 @@
 #include <utility>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/status.h"
 
 namespace glass {
@@ -62,25 +63,6 @@ class ConfigNode {
   struct Impl;
   std::shared_ptr<Impl> impl_;
 };
-
-// Names of an enum's values in config files: {{"flat", Arch::kFlat}, …}.
-template <typename E>
-using EnumNames = std::vector<std::pair<const char*, E>>;
-
-// Sets *value to the enum named `text` and returns true; otherwise returns false with `valid`
-// listing the names ("flat, point-mlp").
-template <typename E>
-bool FindEnum(const std::string& text, const EnumNames<E>& names, E* value, std::string* valid) {
-  valid->clear();
-  for (const auto& [n, e] : names) {
-    if (text == n) {
-      *value = e;
-      return true;
-    }
-    *valid += std::string(valid->empty() ? "" : ", ") + n;
-  }
-  return false;
-}
 
 namespace config_detail {
 

@@ -8,28 +8,22 @@
 
 namespace glass {
 
-Result<WeightType> WeightTypeFromName(const std::string& name) {
-  if (name == "cotan") return WeightType::kCotangentClamped;
-  if (name == "cotan-raw") return WeightType::kCotangent;
-  if (name == "uniform") return WeightType::kUniform;
-  if (name == "mean-value") return WeightType::kMeanValue;
-  return InvalidArgument("unknown weight type '" + name +
-                         "' (expected cotan, cotan-raw, uniform or mean-value)");
+const EnumNames<WeightType>& WeightTypeNames() {
+  static const EnumNames<WeightType> names = {{"cotan", WeightType::kCotangentClamped},
+                                              {"cotan-raw", WeightType::kCotangent},
+                                              {"uniform", WeightType::kUniform},
+                                              {"mean-value", WeightType::kMeanValue}};
+  return names;
 }
 
-const char* WeightTypeName(WeightType type) {
-  switch (type) {
-    case WeightType::kCotangentClamped:
-      return "cotan";
-    case WeightType::kCotangent:
-      return "cotan-raw";
-    case WeightType::kUniform:
-      return "uniform";
-    case WeightType::kMeanValue:
-      return "mean-value";
-  }
-  return "?";
+Result<WeightType> WeightTypeFromName(const std::string& name) {
+  WeightType w;
+  std::string valid;
+  if (FindEnum(name, WeightTypeNames(), &w, &valid)) return w;
+  return InvalidArgument("unknown weight type '" + name + "' (expected " + valid + ")");
 }
+
+const char* WeightTypeName(WeightType type) { return EnumName(type, WeightTypeNames()); }
 
 Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& name) {
   if (F.rows() == 0) return InvalidArgument(name + ": the mesh has no faces (ARAP needs triangles)");

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/mesh.h"
 #include "common/status.h"
 
@@ -26,6 +27,7 @@ enum class WeightType {
 };
 
 // "cotan" (clamped), "cotan-raw", "uniform", "mean-value".
+const EnumNames<WeightType>& WeightTypeNames();
 Result<WeightType> WeightTypeFromName(const std::string& name);
 const char* WeightTypeName(WeightType type);
 

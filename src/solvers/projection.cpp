@@ -11,24 +11,21 @@
 
 namespace glass {
 
-Result<ProjectionSolver> ProjectionSolverFromName(const std::string& name) {
-  if (name == "newton") return ProjectionSolver::kNewton;
-  if (name == "local-global") return ProjectionSolver::kLocalGlobal;
-  if (name == "ceres") return ProjectionSolver::kCeres;
-  return InvalidArgument("unknown solver '" + name + "' (expected newton, local-global or ceres)");
+const EnumNames<ProjectionSolver>& ProjectionSolverNames() {
+  static const EnumNames<ProjectionSolver> names = {{"local-global", ProjectionSolver::kLocalGlobal},
+                                                    {"newton", ProjectionSolver::kNewton},
+                                                    {"ceres", ProjectionSolver::kCeres}};
+  return names;
 }
 
-const char* ProjectionSolverName(ProjectionSolver s) {
-  switch (s) {
-    case ProjectionSolver::kNewton:
-      return "newton";
-    case ProjectionSolver::kLocalGlobal:
-      return "local-global";
-    case ProjectionSolver::kCeres:
-      return "ceres";
-  }
-  return "?";
+Result<ProjectionSolver> ProjectionSolverFromName(const std::string& name) {
+  ProjectionSolver s;
+  std::string valid;
+  if (FindEnum(name, ProjectionSolverNames(), &s, &valid)) return s;
+  return InvalidArgument("unknown solver '" + name + "' (expected " + valid + ")");
 }
+
+const char* ProjectionSolverName(ProjectionSolver s) { return EnumName(s, ProjectionSolverNames()); }
 
 const char* ProjectionOutcomeName(ProjectionOutcome o) {
   switch (o) {

@@ -14,6 +14,7 @@
 #include <memory>
 #include <string>
 
+#include "common/enum_names.h"
 #include "common/mesh.h"
 #include "common/status.h"
 #include "solvers/geometry.h"
@@ -25,6 +26,8 @@ enum class ProjectionSolver {
   kLocalGlobal,  // (I + 2μL) X = W* + μ b(R), Anderson-accelerated: the default, measured fastest
   kCeres,  // Ceres LM: proximity residuals and √μ-scaled ARAP edge residuals in one problem
 };
+// local-global, newton, ceres.
+const EnumNames<ProjectionSolver>& ProjectionSolverNames();
 Result<ProjectionSolver> ProjectionSolverFromName(
     const std::string& name);  // newton|local-global|ceres
 const char* ProjectionSolverName(ProjectionSolver s);

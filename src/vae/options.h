@@ -10,6 +10,7 @@
 
 #include "common/status.h"
 #include "io/config.h"
+#include "solvers/geometry.h"
 
 namespace glass {
 
@@ -103,7 +104,7 @@ struct TrainOptions {
   int threads = 0;             // torch intra-op threads; 0 = the cores available
   std::string device = "cpu";  // "cpu" or "cuda" (needs a CUDA build of LibTorch)
   int checkpoint_every = 10;   // epochs between checkpoint writes (and at the end)
-  std::string arap_weights = "cotan";  // edge weights of ARAPReg's Hessian (cotan|uniform|…)
+  WeightType arap_weights = WeightType::kCotangentClamped;  // edge weights of ARAPReg's Hessian
 
   template <class V>
   void VisitFields(V& v) {
@@ -128,7 +129,7 @@ struct TrainOptions {
     v.Field("threads", threads, "torch threads (0 = all cores)");
     v.Field("device", device, "cpu or cuda");
     v.Field("checkpoint_every", checkpoint_every, "epochs between checkpoints");
-    v.Field("arap_weights", arap_weights, "ARAPReg edge weights");
+    v.Enum("arap_weights", arap_weights, WeightTypeNames(), "ARAPReg edge weights");
   }
   Status Validate() const;
 };

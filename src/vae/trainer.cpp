@@ -42,8 +42,6 @@ Status TrainOptions::Validate() const {
     return InvalidArgument("train.min_improvement must be in [0, 1)");
   if (threads < 0) return InvalidArgument("train.threads must be >= 0");
   if (checkpoint_every < 1) return InvalidArgument("train.checkpoint_every must be >= 1");
-  if (Result<WeightType> w = WeightTypeFromName(arap_weights); !w.ok())
-    return InvalidArgument("train.arap_weights: " + w.status().message());
   if (Result<torch::Device> d = ParseDevice(device); !d.ok()) return d.status();
   return Status::Ok();
 }
@@ -187,15 +185,14 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
                            " vertices, the model " + std::to_string(vae->options().num_vertices));
   Result<torch::Device> device = ParseDevice(o.device);
   if (!device.ok()) return device.status();
-  Result<WeightType> weights = WeightTypeFromName(o.arap_weights);
-  if (!weights.ok()) return weights.status();
+  const WeightType weights = o.arap_weights;
   SetTorchThreads(o.threads);
   const auto dtype = vae->parameters().front().scalar_type();
   vae->to(*device);
   const torch::Tensor shapes = shapes_in.to(*device, dtype);
   torch::manual_seed(static_cast<uint64_t>(o.seed));
   std::mt19937 rng(static_cast<uint32_t>(o.seed));
-  VaeStepper stepper(vae, F, o, *weights);
+  VaeStepper stepper(vae, F, o, weights);
   vae->train();
 
   TrainSummary summary;
