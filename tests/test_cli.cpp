@@ -254,13 +254,12 @@ TEST(CliBadInput, DeformHandleOutOfRange) {
   EXPECT_NE(r.output.find("out of range"), std::string::npos) << r.output;
 }
 
-
 // Exit codes: 0 success, 1 failure (bad data included), 2 usage (the command line is wrong).
 TEST(CliExitCodes, DataErrorsExitOneAndUsageErrorsExitTwo) {
   const std::string dir = test::TempDir();
   ASSERT_TRUE(WriteMesh(dir + "/a.obj", GridMesh(2, 2)).ok());
   EXPECT_EQ(Glass("energy /nonexistent/rest.obj /nonexistent/def.obj").code, 1);  // data
-  EXPECT_EQ(Glass("energy " + dir + "/a.obj").code, 2);                          // one positional
+  EXPECT_EQ(Glass("energy " + dir + "/a.obj").code, 2);                           // one positional
   EXPECT_EQ(Glass("energy " + dir + "/a.obj " + dir + "/a.obj --weights bogus").code, 2);
   EXPECT_EQ(Glass("energy " + dir + "/a.obj " + dir + "/a.obj").code, 0);
   EXPECT_EQ(Glass("sample --model m.vae --count 10 --out o --seed x").code, 2);  // not an integer
@@ -284,8 +283,8 @@ TEST(CliExitCodes, OutOfRangeFlagValuesAreUsageErrors) {
   ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(3, 3)).ok());
   test::WriteText(dir + "/moved.txt", "0\n");
   test::WriteText(dir + "/to.txt", "0 0 1\n");
-  const std::string deform = "deform --mesh " + dir + "/g.obj --moved " + dir +
-                             "/moved.txt --to " + dir + "/to.txt --out " + dir + "/o.obj";
+  const std::string deform = "deform --mesh " + dir + "/g.obj --moved " + dir + "/moved.txt --to " +
+                             dir + "/to.txt --out " + dir + "/o.obj";
   CliRun r = Glass(deform + " --tol 0");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("--tol"), std::string::npos) << r.output;
@@ -359,8 +358,7 @@ TEST(Cli, DeformWithOnlyMovedHandlesSucceeds) {
 TEST(Cli, DecimateDataMayBeOneMeshFile) {
   const std::string dir = test::TempDir();
   ASSERT_TRUE(WriteMesh(dir + "/g.obj", GridMesh(12, 12)).ok());
-  const CliRun r =
-      Glass("decimate --data " + dir + "/g.obj --vertices 60 --out " + dir + "/low");
+  const CliRun r = Glass("decimate --data " + dir + "/g.obj --vertices 60 --out " + dir + "/low");
   EXPECT_EQ(r.code, 0) << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir + "/low/map.txt")) << r.output;
 }

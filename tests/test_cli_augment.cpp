@@ -120,12 +120,13 @@ TEST(CliAugment, AConcurrentResumeOfARunningRunIsRefused) {
   const std::string out = s.dir + "/out";
   const std::string glass = GLASS_BINARY;
   // The first run in the background (a long round 0), the second once the first holds the lock.
-  const auto r = test::RunGlass(
-      "augment --data " + s.data + " --out " + out + " --config " + s.config +
-      " --first-epochs 3000 > " + s.dir + "/first.log 2>&1 & first=$!; "
-      "for i in $(seq 600); do grep -q 'round 0 train' " + out +
-      "/log.txt 2>/dev/null && break; sleep 0.1; done; " + glass + " augment --out " + out +
-      " --resume 2>&1; code=$?; wait $first; echo first=$?; exit $code");
+  const auto r = test::RunGlass("augment --data " + s.data + " --out " + out + " --config " +
+                                s.config + " --first-epochs 3000 > " + s.dir +
+                                "/first.log 2>&1 & first=$!; "
+                                "for i in $(seq 600); do grep -q 'round 0 train' " +
+                                out + "/log.txt 2>/dev/null && break; sleep 0.1; done; " + glass +
+                                " augment --out " + out +
+                                " --resume 2>&1; code=$?; wait $first; echo first=$?; exit $code");
   EXPECT_EQ(r.code, 1) << r.output;
   EXPECT_NE(r.output.find("in use: another glass process holds its lock"), std::string::npos)
       << r.output;

@@ -127,7 +127,10 @@ TEST(ConfigBadInput, VaeSizesOutOfRangeAreErrorsBeforeAllocation) {
   const std::vector<Case> cases = {
       {[](VaeOptions* v) { v->latent_dim = 1000000000; }, "vae.latent_dim = 1000000000"},
       {[](VaeOptions* v) { v->encoder_hidden = {}; }, "encoder_hidden must not be empty"},
-      {[](VaeOptions* v) { v->decoder_hidden = {1000000, 1000000}; }, "width 1000000"},
+      {[](VaeOptions* v) {
+         v->decoder_hidden = {1000000, 1000000};
+       },
+       "width 1000000"},
       {[](VaeOptions* v) { v->decoder_hidden = {0}; }, "width 0"},
       {[](VaeOptions* v) {
          v->num_vertices = 100000;

@@ -104,6 +104,40 @@ TEST(Newton, EveryHessianModeReachesTheSameMinimum) {
   EXPECT_NEAR(energies[2], energies[0], 1e-8 * energies[0]);
 }
 
+// The proximal problem min E(X) + λ‖X − C‖² (the projection's inner solve): first-order optimal
+// to round-off, on every vertex (no gauge pinned), and strictly between C and the rest in energy.
+TEST(Newton, ProximalProblemIsSolvedToFirstOrderOptimality) {
+  const Mesh m = CubeSphereMesh(6);
+  MatrixX3d C = test::Perturb(m.V, 0.05, 3);
+  Result<NewtonSolver> s = NewtonSolver::Create(m.V, m.F, {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  const double lambda = 0.3;
+  MatrixX3d X = C;
+  NewtonOptions o;
+  o.tolerance = 1e-14;
+  o.max_iterations = 200;
+  const SolveReport r = s->SolveProximal(MatrixX3d(0, 3), C, lambda, &X, o);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  MatrixX3d g;
+  s->energy().Gradient(X, &g);
+  g += 2.0 * lambda * (X - C);
+  MatrixX3d g0;
+  s->energy().Gradient(C, &g0);
+  EXPECT_LT(g.norm(), 1e-9 * g0.norm()) << "every vertex moves: no gauge vertex is pinned";
+  EXPECT_LT(r.energy, s->energy().Value(C));
+  EXPECT_GT(r.energy, 0.0);
+  // Control: stopped after one step the gradient is far from zero, so the check can fail.
+  MatrixX3d Y = C;
+  o.max_iterations = 1;
+  s->SolveProximal(MatrixX3d(0, 3), C, lambda, &Y, o);
+  s->energy().Gradient(Y, &g);
+  g += 2.0 * lambda * (Y - C);
+  EXPECT_GT(g.norm(), 1e-6 * g0.norm());
+  // Without fixed vertices the plain problem has no unique minimum: an error, not a guess.
+  EXPECT_FALSE(s->Solve(MatrixX3d(0, 3), &X).status.ok());
+  EXPECT_FALSE(s->SolveProximal(MatrixX3d(0, 3), C, 0.0, &X).status.ok());
+}
+
 TEST(NewtonBadInput, BadConstraintsAndGuess) {
   const Mesh m = GridMesh(3, 3);
   EXPECT_FALSE(NewtonSolver::Create(m.V, m.F, {-1}).ok());

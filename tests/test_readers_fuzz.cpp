@@ -66,9 +66,8 @@ TEST(ReadersFuzz, MeshReadersEndInAValueOrAStatus) {
       const std::string path = dir + "/" + name;
       ASSERT_TRUE(WriteMesh(path, grid, w).ok());
       const std::string valid = *ReadFileToString(path);
-      const int accepted = Feed(path, Mutations(valid, 7), [](const std::string& p) {
-        return ReadMesh(p).ok();
-      });
+      const int accepted =
+          Feed(path, Mutations(valid, 7), [](const std::string& p) { return ReadMesh(p).ok(); });
       // The untouched prefix of the whole file (the last truncation is close to it) may read;
       // most mutations must not.
       EXPECT_LT(accepted, 60) << name;
@@ -105,11 +104,13 @@ TEST(ReadersFuzz, TextArrayConfigAndRunFileReadersEndInAValueOrAStatus) {
   Feed(p, Mutations("0 0 1\n1.5 -2 3e-4\n", 2),
        [](const std::string& f) { return ReadPositionFile(f).ok(); });
   Feed(p, Mutations("0\n4\n9\n12\n", 3), [](const std::string& f) { return ReadIndexMap(f).ok(); });
-  Feed(p, Mutations(R"({"vae": {"latent_dim": 8, "decoder_hidden": [64]}, "train": {"epochs": 3}})", 4),
-       [](const std::string& f) {
-         Result<ConfigNode> c = ConfigNode::ReadFile(f);
-         return c.ok();
-       });
+  Feed(
+      p,
+      Mutations(R"({"vae": {"latent_dim": 8, "decoder_hidden": [64]}, "train": {"epochs": 3}})", 4),
+      [](const std::string& f) {
+        Result<ConfigNode> c = ConfigNode::ReadFile(f);
+        return c.ok();
+      });
   const RunFolder folder(dir);
   ManifestRow row;
   row.file = RunFolder::ShapeFile(0);
@@ -122,7 +123,8 @@ TEST(ReadersFuzz, TextArrayConfigAndRunFileReadersEndInAValueOrAStatus) {
   const std::string attempts = *ReadFileToString(folder.attempts());
   Feed(folder.attempts(), Mutations(attempts, 6),
        [&](const std::string&) { return folder.ReadAttempts().ok(); });
-  Feed(folder.state(), Mutations(R"({"phase": "train", "round": 0, "round_start": 0, "reached_target": false})", 8),
+  Feed(folder.state(),
+       Mutations(R"({"phase": "train", "round": 0, "round_start": 0, "reached_target": false})", 8),
        [&](const std::string&) { return folder.ReadState().ok(); });
 }
 

@@ -339,11 +339,11 @@ Status Runner::ExplorePhase() {
                           MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
       } catch (const std::exception& e) {
         std::lock_guard<std::mutex> lock(mu);
-        worker_error = Status(StatusCode::kNumericalError,
-                              "round " + std::to_string(r) + ", seed " + std::to_string(i) +
-                                  ": " + (dynamic_cast<const std::bad_alloc*>(&e)
-                                              ? std::string("out of memory")
-                                              : std::string(e.what())));
+        worker_error =
+            Status(StatusCode::kNumericalError,
+                   "round " + std::to_string(r) + ", seed " + std::to_string(i) + ": " +
+                       (dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
+                                                                : std::string(e.what())));
         quit = true;
         cv.notify_all();
         return;

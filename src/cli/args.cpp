@@ -90,7 +90,8 @@ Result<int> Args::GetInt(const std::string& name, int fallback, int min) const {
 
 Result<double> Args::GetPositive(const std::string& name, double fallback) const {
   Result<double> v = GetDouble(name, fallback);
-  if (v.ok() && !(*v > 0)) return UsageError("option --" + name + ": " + Get(name) + " must be > 0");
+  if (v.ok() && !(*v > 0))
+    return UsageError("option --" + name + ": " + Get(name) + " must be > 0");
   return v;
 }
 

@@ -47,13 +47,13 @@ int RunAugment(const std::vector<std::string>& argv) {
     for (const std::string& o : options)
       if (o != "out" && o != "threads" && a->Has(o))
         return Fail(UsageError("--resume continues the run with the settings in " + out +
-                                    "/config.json; only --out, --threads and --high-res may be "
-                                    "given (not --" +
-                                    o + ")"));
+                               "/config.json; only --out, --threads and --high-res may be "
+                               "given (not --" +
+                               o + ")"));
     for (const std::string& f : flags)
       if (f != "resume" && f != "high-res" && a->Has(f))
         return Fail(UsageError("--resume continues the run with the settings in " + out +
-                                    "/config.json; --" + f + " cannot be given with it"));
+                               "/config.json; --" + f + " cannot be given with it"));
     if (!IsAugmentRun(out))
       return Fail(InvalidArgument(out + " holds no glass augment run to resume"));
     if (a->Has("high-res"))

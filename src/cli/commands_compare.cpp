@@ -40,7 +40,7 @@ Status LoadCompareConfig(const std::string& path, RunConfig* run, CompareOptions
 int Tables(const Args& a) {
   if (a.positional().empty())
     return Fail(UsageError("glass compare --tables: name at least one compare folder\n" +
-                                std::string(kUsage)));
+                           std::string(kUsage)));
   Result<std::string> md = CompareTables(a.positional());
   if (!md.ok()) return Fail(md.status());
   std::printf("%s", md->c_str());
@@ -68,8 +68,8 @@ int RunCompare(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
   if (a->Has("tables")) return Tables(*a);
   if (!a->positional().empty())
-    return Fail(UsageError("glass compare: unexpected argument '" + a->positional()[0] +
-                                "'\n" + kUsage));
+    return Fail(
+        UsageError("glass compare: unexpected argument '" + a->positional()[0] + "'\n" + kUsage));
   if (!a->Has("out"))
     return Fail(UsageError("glass compare: missing --out\n" + std::string(kUsage)));
   const std::string out = a->Get("out");
@@ -78,14 +78,13 @@ int RunCompare(const std::vector<std::string>& argv) {
     for (const std::string& o : options)
       if (o != "out" && a->Has(o))
         return Fail(UsageError("--resume continues the compare with the settings in " + out +
-                                    "/compare.json; only --out may be given (not --" + o + ")"));
+                               "/compare.json; only --out may be given (not --" + o + ")"));
     if (a->Has("force")) return Fail(UsageError("--resume and --force exclude each other"));
     if (!IsCompare(out)) return Fail(InvalidArgument(out + " holds no glass compare to resume"));
   } else {
     for (const char* req : {"data", "holdout"})
       if (!a->Has(req))
-        return Fail(
-            UsageError(std::string("glass compare: missing --") + req + "\n" + kUsage));
+        return Fail(UsageError(std::string("glass compare: missing --") + req + "\n" + kUsage));
     RunConfig config;
     CompareOptions compare;
     HmcOptions hmc;

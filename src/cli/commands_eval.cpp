@@ -168,7 +168,7 @@ int RunEval(const std::vector<std::string>& argv) {
     if (!model.ok())
       return Fail(
           UsageError("--sequence needs a model (a run folder with model.vae or a "
-                          "model file as --generated)"));
+                     "model file as --generated)"));
     Result<std::vector<int>> keys = ParseList(a->Get("keyframes"));
     if (!keys.ok()) return Fail(keys.status());
     Result<Dataset> seq = Inputs(a->Get("sequence"));

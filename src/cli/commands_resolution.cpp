@@ -24,12 +24,12 @@ int RunProject(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"rest", "input", "out"})
     if (!a->Has(req))
-      return Fail(
-          UsageError(std::string("glass project: missing --") + req +
-                          "\nusage: glass project --rest W --input WSTAR --out OUT "
-                          "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
+      return Fail(UsageError(std::string("glass project: missing --") + req +
+                             "\nusage: glass project --rest W --input WSTAR --out OUT "
+                             "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
   ProjectionOptions o;
-  Result<ProjectionSolver> solver = FlagValue(ProjectionSolverFromName(a->Get("solver", "local-global")));
+  Result<ProjectionSolver> solver =
+      FlagValue(ProjectionSolverFromName(a->Get("solver", "local-global")));
   if (!solver.ok()) return Fail(solver.status());
   o.solver = *solver;
   Result<double> tol = a->GetPositive("tol", o.tolerance),
@@ -125,7 +125,7 @@ int RunDecimate(const std::vector<std::string>& argv) {
   for (const char* req : {"data", "vertices", "out"})
     if (!a->Has(req))
       return Fail(UsageError(std::string("glass decimate: missing --") + req +
-                                  "\nusage: glass decimate --data DIR --vertices N --out DIR"));
+                             "\nusage: glass decimate --data DIR --vertices N --out DIR"));
   DecimationOptions o;
   Result<int> nv = a->GetInt("vertices", o.target_vertices);
   if (!nv.ok()) return Fail(nv.status());

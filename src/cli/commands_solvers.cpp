@@ -37,11 +37,9 @@ int RunEnergy(const std::vector<std::string>& argv) {
   if (!w.ok()) return Fail(w.status());
   const std::string convention = a->Get("convention", "glass");
   if (convention != "glass" && convention != "paper")
-    return Fail(
-        UsageError("--convention " + convention + ": expected glass or paper\n" + usage));
+    return Fail(UsageError("--convention " + convention + ": expected glass or paper\n" + usage));
   if (convention == "paper" && a->Has("weights"))
-    return Fail(
-        UsageError("--convention paper fixes the weights (mean-value); drop --weights"));
+    return Fail(UsageError("--convention paper fixes the weights (mean-value); drop --weights"));
   const std::string& rest_path = a->positional()[0];
   const std::string& def_path = a->positional()[1];
   Result<Mesh> rest = ReadMesh(rest_path);
@@ -92,8 +90,8 @@ int RunDeform(const std::vector<std::string>& argv) {
   if (!iters.ok()) return Fail(iters.status());
   const std::string solver_name = a->Get("solver", "newton");
   if (solver_name != "newton" && solver_name != "local-global")
-    return Fail(UsageError("unknown --solver '" + solver_name +
-                                "' (expected local-global or newton)"));
+    return Fail(
+        UsageError("unknown --solver '" + solver_name + "' (expected local-global or newton)"));
 
   Result<Mesh> mesh = ReadMesh(a->Get("mesh"));
   if (!mesh.ok()) return Fail(mesh.status());

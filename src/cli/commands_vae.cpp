@@ -85,11 +85,11 @@ Status Setup(const std::vector<std::string>& argv, const std::set<std::string>& 
 int RunTrain(const std::vector<std::string>& argv) {
   Args a;
   GlassConfig c;
-  if (Status s = Setup(
-          argv,
-          With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma", "architecture", "batch",
-                                "lr", "seed", "patience", "energy-samples", "energy-probes", "init", "limp"}),
-          {}, &a, &c);
+  if (Status s = Setup(argv,
+                       With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma",
+                                             "architecture", "batch", "lr", "seed", "patience",
+                                             "energy-samples", "energy-probes", "init", "limp"}),
+                       {}, &a, &c);
       !s.ok())
     return Fail(s);
   for (const char* req : {"data", "out"})
@@ -201,8 +201,8 @@ int RunInterpolate(const std::vector<std::string>& argv) {
   for (const char* req : {"model", "from", "to", "out"})
     if (!a.Has(req))
       return Fail(UsageError(std::string("glass interpolate: missing --") + req +
-                                  "\nusage: glass interpolate --model MODEL --from A --to B "
-                                  "--frames N --out DIR"));
+                             "\nusage: glass interpolate --model MODEL --from A --to B "
+                             "--frames N --out DIR"));
   Result<int> frames = a.GetInt("frames", 10);
   if (!frames.ok()) return Fail(frames.status());
   if (*frames < 2) return Fail(UsageError("--frames must be >= 2 (the endpoints included)"));
@@ -242,9 +242,8 @@ int RunEncode(const std::vector<std::string>& argv) {
     return Fail(s);
   for (const char* req : {"model", "data", "out"})
     if (!a.Has(req))
-      return Fail(
-          UsageError(std::string("glass encode: missing --") + req +
-                          "\nusage: glass encode --model MODEL --data DIR --out codes.csv"));
+      return Fail(UsageError(std::string("glass encode: missing --") + req +
+                             "\nusage: glass encode --model MODEL --data DIR --out codes.csv"));
   Result<ShapeVae> model = LoadModel(a, c);
   if (!model.ok()) return Fail(model.status());
   SetVaeThreads(c.train.threads);

@@ -34,7 +34,8 @@ Status ApplyConstraints(const std::vector<int>& fixed, const MatrixX3d& targets,
   return Status::Ok();
 }
 
-ConstraintSet ConstraintSet::Build(const MeshTopology& topo, const std::vector<int>& fixed) {
+ConstraintSet ConstraintSet::Build(const MeshTopology& topo, const std::vector<int>& fixed,
+                                   bool gauge) {
   const int n = topo.num_vertices;
   ConstraintSet s;
   s.fixed = fixed;
@@ -44,7 +45,7 @@ ConstraintSet ConstraintSet::Build(const MeshTopology& topo, const std::vector<i
   const int nc = ConnectedComponents(topo, &component);
   std::vector<char> anchored(nc, 0);
   for (int v : fixed) anchored[component[v]] = 1;
-  for (int v = 0; v < n; ++v)
+  for (int v = 0; v < n && gauge; ++v)
     if (!anchored[component[v]]) {
       anchored[component[v]] = 1;
       s.gauge.push_back(v);

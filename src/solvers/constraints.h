@@ -29,8 +29,11 @@ struct ConstraintSet {
   std::vector<int> free;         // the other vertices, ascending
   std::vector<int> free_slot;    // vertex → index in `free`, or -1
 
-  // Requires ValidateConstraints(topo.num_vertices, fixed, nullptr) to pass.
-  static ConstraintSet Build(const MeshTopology& topo, const std::vector<int>& fixed);
+  // Requires ValidateConstraints(topo.num_vertices, fixed, nullptr) to pass. With `gauge`, one
+  // vertex of each component without a fixed vertex is pinned (the rigid motions); without it
+  // (a proximal problem, whose proximity term removes them) every unfixed vertex is free.
+  static ConstraintSet Build(const MeshTopology& topo, const std::vector<int>& fixed,
+                             bool gauge = true);
 };
 
 }  // namespace glass

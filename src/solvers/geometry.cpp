@@ -26,7 +26,8 @@ Result<WeightType> WeightTypeFromName(const std::string& name) {
 const char* WeightTypeName(WeightType type) { return EnumName(type, WeightTypeNames()); }
 
 Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& name) {
-  if (F.rows() == 0) return InvalidArgument(name + ": the mesh has no faces (ARAP needs triangles)");
+  if (F.rows() == 0)
+    return InvalidArgument(name + ": the mesh has no faces (ARAP needs triangles)");
   if (V.rows() == 0) return InvalidArgument(name + ": the mesh has no vertices");
   const double diag = (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
   if (!(diag > 0) || !std::isfinite(diag))

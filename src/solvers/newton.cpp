@@ -8,23 +8,31 @@ namespace glass {
 
 Result<NewtonSolver> NewtonSolver::Create(const MatrixX3d& V, const MatrixX3i& F,
                                           const std::vector<int>& fixed, WeightType weights) {
-  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(V, F, fixed, weights);
-  if (!lg.ok()) return lg.status();
+  GLASS_RETURN_IF_ERROR(ValidateConstraints(static_cast<int>(V.rows()), fixed, nullptr));
+  if (!V.allFinite()) return InvalidArgument("rest positions contain NaN or Inf");
   NewtonSolver s;
+  if (!fixed.empty()) {
+    Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(V, F, fixed, weights);
+    if (!lg.ok()) return lg.status();
+    s.local_global_ = std::make_unique<LocalGlobalSolver>(std::move(lg).value());
+  }
   s.energy_ = std::make_unique<ArapEnergy>(V, F, weights);
-  s.cons_ = ConstraintSet::Build(s.energy_->topology(), fixed);
+  // Without fixed vertices only the proximal problem is solvable, and it needs no gauge.
+  s.cons_ = ConstraintSet::Build(s.energy_->topology(), fixed, /*gauge=*/!fixed.empty());
   s.assembler_ = std::make_unique<BlockSparseAssembler>(
       s.energy_->MakeHessianAssembler(s.cons_.free_slot, static_cast<int>(s.cons_.free.size())));
   s.cholesky_ = std::make_unique<SparseCholesky>();
-  s.local_global_ = std::make_unique<LocalGlobalSolver>(std::move(lg).value());
   return s;
 }
 
-Status NewtonSolver::FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_until_pd) {
+Status NewtonSolver::FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_until_pd,
+                                   double lambda) {
   ArapHessianOptions o;
   o.psd = mode;
   energy_->AssembleHessian(X, o, assembler_.get());
   Eigen::SparseMatrix<double>& H = assembler_->matrix();
+  if (lambda > 0)
+    for (int k = 0; k < H.rows(); ++k) H.coeffRef(k, k) += 2.0 * lambda;
   Status st = cholesky_->Factorize(H);
   if (!shift_until_pd) return st;
   const double scale = H.diagonal().cwiseAbs().mean();
@@ -40,12 +48,47 @@ Status NewtonSolver::FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_
 
 SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
                                 const NewtonOptions& options) {
+  if (!local_global_) {
+    SolveReport rep;
+    rep.status = InvalidArgument(
+        "Newton: no fixed vertices, so the minimum is not unique (any rigid motion); fix some "
+        "or solve a proximal problem");
+    return rep;
+  }
+  return Run(targets, nullptr, 0.0, X, options);
+}
+
+SolveReport NewtonSolver::SolveProximal(const MatrixX3d& targets, const MatrixX3d& C, double lambda,
+                                        MatrixX3d* X, const NewtonOptions& options) {
+  if (!(lambda > 0) || !std::isfinite(lambda) || C.rows() != energy_->num_vertices() ||
+      !C.allFinite()) {
+    SolveReport rep;
+    rep.status = InvalidArgument("Newton: the proximal problem needs λ > 0 and a finite #V×3 C");
+    return rep;
+  }
+  return Run(targets, &C, lambda, X, options);
+}
+
+SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, double lambda,
+                              MatrixX3d* X, const NewtonOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
   const ArapEnergy& E = *energy_;
   const int n = E.num_vertices();
   rep.status = ApplyConstraints(cons_.fixed, targets, X, n);
   if (!rep.status.ok()) return rep;
+  // The objective: E, plus λ‖X − C‖² in the proximal problem (its gradient 2λ(X − C)).
+  auto value = [&](const MatrixX3d& Y, double* e) {
+    *e = E.Value(Y);
+    return C ? *e + lambda * (Y - *C).squaredNorm() : *e;
+  };
+  auto gradient = [&](const MatrixX3d& Y, MatrixX3d* g, double* e) {
+    *e = E.Gradient(Y, g);
+    if (!C) return *e;
+    *g += 2.0 * lambda * (Y - *C);
+    return *e + lambda * (Y - *C).squaredNorm();
+  };
+  const bool bursts = options.local_global_burst > 0 && local_global_ && !C;
 
   // Anderson-accelerated local-global steps; returns false on a hard failure (in rep.status).
   // Burst length doubles after every indefinite exact Hessian (reset when one factorises), so
@@ -64,12 +107,13 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     }
     return true;
   };
-  if (options.local_global_burst > 0 && !burst(std::max(options.tolerance, 1e-4))) return rep;
+  if (bursts && !burst(std::max(options.tolerance, 1e-4))) return rep;
 
   const std::vector<int>& free = cons_.free;
   const int nf = static_cast<int>(free.size());
   MatrixX3d grad;
-  double energy = E.Gradient(*X, &grad);
+  double e_arap = 0;
+  double energy = gradient(*X, &grad, &e_arap);  // the objective
   if (options.record_energies) rep.energies.push_back(energy);
   Eigen::MatrixXd g(3 * nf, 1), d;
   MatrixX3d trial;
@@ -78,27 +122,27 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     Status st;
     switch (options.hessian) {
       case NewtonOptions::Hessian::kProjected:
-        st = FactorHessian(*X, options.psd, true);
+        st = FactorHessian(*X, options.psd, true, lambda);
         break;
       case NewtonOptions::Hessian::kExact:
-        st = FactorHessian(*X, PsdMode::kNone, true);
+        st = FactorHessian(*X, PsdMode::kNone, true, lambda);
         break;
       case NewtonOptions::Hessian::kHybrid:
-        st = FactorHessian(*X, PsdMode::kNone, false);
+        st = FactorHessian(*X, PsdMode::kNone, false, lambda);
         if (st.ok()) burst_length = options.local_global_burst;
         if (st.code() == StatusCode::kNotPositiveDefinite) {
-          if (options.local_global_burst > 0) {
+          if (bursts) {
             // A full burst (its tolerance is ~0): local-global's own stopping test reads a slow
             // linear phase as convergence, which says nothing about the distance to the minimum.
             const double before = energy;
             if (!burst(1e-15)) return rep;
             burst_length = std::min(2 * burst_length, 100 * options.local_global_burst);
-            energy = E.Gradient(*X, &grad);
+            energy = gradient(*X, &grad, &e_arap);
             if (options.record_energies) rep.energies.push_back(energy);
             // Progress: try the exact Hessian again. Stalled: a PSD-modified step below.
             if (before - energy >= options.tolerance * before) continue;
           }
-          st = FactorHessian(*X, options.psd, true);
+          st = FactorHessian(*X, options.psd, true, lambda);
         }
         break;
     }
@@ -116,13 +160,13 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
       slope = g.col(0).dot(d.col(0));
     }
     // Backtracking (Armijo) line search from the full Newton step.
-    double t = 1.0, e_trial = energy;
+    double t = 1.0, e_trial = energy, e_unused = 0;
     bool accepted = false;
     for (int ls = 0; ls < 40; ++ls) {
       trial = *X;
       for (int r = 0; r < nf; ++r)
         for (int c = 0; c < 3; ++c) trial(free[r], c) += t * d(3 * r + c, 0);
-      e_trial = E.Value(trial);
+      e_trial = value(trial, &e_unused);
       if (e_trial <= energy + 1e-4 * t * slope) {
         accepted = true;
         break;
@@ -137,7 +181,7 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     const double change = (energy - e_trial) / energy;
     const double predicted = -0.5 * slope;
     *X = trial;
-    energy = E.Gradient(*X, &grad);
+    energy = gradient(*X, &grad, &e_arap);
     if (options.record_energies) rep.energies.push_back(energy);
     if (!std::isfinite(energy)) {
       rep.status = Status(StatusCode::kNumericalError, "Newton: energy became non-finite");
@@ -148,8 +192,8 @@ SolveReport NewtonSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   if (rep.status.ok() && !converged)
     rep.status = Status(StatusCode::kNoConvergence,
                         "Newton: not converged after " + std::to_string(rep.iterations) + " steps");
-  rep.energy = energy;
-  rep.relative_energy = energy / E.rest_norm();
+  rep.energy = C ? e_arap : energy;
+  rep.relative_energy = rep.energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }

@@ -49,19 +49,31 @@ class NewtonSolver {
   // Newton steps; local-global steps are in SolveReport::inner_iterations.
   SolveReport Solve(const MatrixX3d& targets, MatrixX3d* X, const NewtonOptions& options = {});
 
+  // The same Newton iteration on E(X) + λ‖X − C‖² over the free vertices (λ > 0, C #V×3): the
+  // projection's inner problem (paper Sec. 3.3, ‖X − W*‖² + μE with λ = 1/μ). Its Hessian is
+  // ∇²E + 2λI, PD for any λ > 0 wherever ∇²E ⪰ −2λI; no local-global bursts (local-global does
+  // not know the proximity term), so options.hessian kHybrid means exact where PD, else the
+  // PSD-modified Hessian. SolveReport::energy is E(X), not the sum.
+  SolveReport SolveProximal(const MatrixX3d& targets, const MatrixX3d& C, double lambda,
+                            MatrixX3d* X, const NewtonOptions& options = {});
+
   const ArapEnergy& energy() const { return *energy_; }
 
  private:
   NewtonSolver() = default;
-  // Assembles the Hessian at X (`mode`) and factorises it; with shift_until_pd, adds μI with
-  // growing μ until the factorisation succeeds.
-  Status FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_until_pd);
+  // Assembles the Hessian at X (`mode`), adds 2λI, and factorises it; with shift_until_pd, adds
+  // μI with growing μ until the factorisation succeeds.
+  Status FactorHessian(const MatrixX3d& X, PsdMode mode, bool shift_until_pd, double lambda);
+  SolveReport Run(const MatrixX3d& targets, const MatrixX3d* C, double lambda, MatrixX3d* X,
+                  const NewtonOptions& options);
 
   std::unique_ptr<ArapEnergy> energy_;
   ConstraintSet cons_;
   std::unique_ptr<BlockSparseAssembler> assembler_;  // Hessian on the free vertices
   std::unique_ptr<SparseCholesky> cholesky_;
-  std::unique_ptr<LocalGlobalSolver> local_global_;  // same constraints, for the bursts
+  // Same constraints, for the bursts; absent without fixed vertices (its global step would be
+  // singular), where only SolveProximal applies.
+  std::unique_ptr<LocalGlobalSolver> local_global_;
 };
 
 }  // namespace glass

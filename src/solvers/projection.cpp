@@ -7,14 +7,16 @@
 #include "solvers/arap_energy.h"
 #include "solvers/ceres_arap.h"
 #include "solvers/local_global.h"
+#include "solvers/newton.h"
 #include "solvers/sparse_cholesky.h"
 
 namespace glass {
 
 const EnumNames<ProjectionSolver>& ProjectionSolverNames() {
-  static const EnumNames<ProjectionSolver> names = {{"local-global", ProjectionSolver::kLocalGlobal},
-                                                    {"newton", ProjectionSolver::kNewton},
-                                                    {"ceres", ProjectionSolver::kCeres}};
+  static const EnumNames<ProjectionSolver> names = {
+      {"local-global", ProjectionSolver::kLocalGlobal},
+      {"newton", ProjectionSolver::kNewton},
+      {"ceres", ProjectionSolver::kCeres}};
   return names;
 }
 
@@ -25,7 +27,9 @@ Result<ProjectionSolver> ProjectionSolverFromName(const std::string& name) {
   return InvalidArgument("unknown solver '" + name + "' (expected " + valid + ")");
 }
 
-const char* ProjectionSolverName(ProjectionSolver s) { return EnumName(s, ProjectionSolverNames()); }
+const char* ProjectionSolverName(ProjectionSolver s) {
+  return EnumName(s, ProjectionSolverNames());
+}
 
 const char* ProjectionOutcomeName(ProjectionOutcome o) {
   switch (o) {
@@ -46,8 +50,7 @@ struct ArapProjector::Impl {
   std::unique_ptr<ArapEnergy> energy;
   Eigen::SparseMatrix<double> A;  // 2L: the global-step matrix of ARAP (all vertices)
   SparseCholesky lg_cholesky{CholeskyMethod::kSimplicial};
-  std::unique_ptr<BlockSparseAssembler> hessian;
-  SparseCholesky newton_cholesky;
+  std::unique_ptr<NewtonSolver> newton;
   std::unique_ptr<CeresArapSolver> ceres;
   MatrixX3i F;
 
@@ -93,63 +96,18 @@ struct ArapProjector::Impl {
     return Status::Ok();
   }
 
-  // Newton on F: Hessian 2I + μ∇²E (exact if PD, else |λ|-modified per vertex), Armijo search.
+  // Newton on F = μ(E + ‖X − C‖²/μ): the one NewtonSolver, proximal with λ = 1/μ (exact Hessian
+  // where ∇²E + 2λI is PD, else |λ|-modified per vertex; Armijo search).
   Status Newton(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
-    const int n = energy->num_vertices();
-    if (!hessian) {
-      std::vector<int> blocks(n);
-      for (int i = 0; i < n; ++i) blocks[i] = i;
-      hessian = std::make_unique<BlockSparseAssembler>(energy->MakeHessianAssembler(blocks, n));
-    }
-    MatrixX3d grad;
-    double e = energy->Gradient(*X, &grad);
-    double f = (*X - C).squaredNorm() + mu * e;
-    Eigen::VectorXd g(3 * n), d;
-    for (int it = 0; it < 200; ++it) {
-      for (int i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c) g(3 * i + c) = 2.0 * ((*X)(i, c) - C(i, c)) + mu * grad(i, c);
-      Status st(StatusCode::kNotPositiveDefinite, "");
-      for (PsdMode mode : {PsdMode::kNone, PsdMode::kAbs}) {
-        ArapHessianOptions ho;
-        ho.psd = mode;
-        energy->AssembleHessian(*X, ho, hessian.get());
-        Eigen::SparseMatrix<double>& H = hessian->matrix();
-        double* val = H.valuePtr();
-        for (int k = 0; k < H.nonZeros(); ++k) val[k] *= mu;
-        for (int k = 0; k < 3 * n; ++k) H.coeffRef(k, k) += 2.0;
-        st = newton_cholesky.Factorize(H);
-        if (st.ok() || st.code() != StatusCode::kNotPositiveDefinite) break;
-      }
-      if (!st.ok()) return st;
-      Eigen::MatrixXd dm;
-      GLASS_RETURN_IF_ERROR(newton_cholesky.Solve(-g, &dm));
-      d = dm.col(0);
-      ++*iterations;
-      const double slope = g.dot(d);
-      if (!(slope < 0)) return Status::Ok();  // gradient at round-off level
-      double t = 1.0, f_trial = f, e_trial = e;
-      MatrixX3d trial;
-      bool accepted = false;
-      for (int ls = 0; ls < 40; ++ls) {
-        trial = *X;
-        for (int i = 0; i < n; ++i)
-          for (int c = 0; c < 3; ++c) trial(i, c) += t * d(3 * i + c);
-        e_trial = energy->Value(trial);
-        f_trial = (trial - C).squaredNorm() + mu * e_trial;
-        if (f_trial <= f + 1e-4 * t * slope) {
-          accepted = true;
-          break;
-        }
-        t *= 0.5;
-      }
-      if (!accepted) return Status::Ok();  // no decrease left: at the minimum to round-off
-      const double change = (f - f_trial) / std::max(f, 1e-300);
-      *X = trial;
-      e = energy->Gradient(*X, &grad);
-      f = (*X - C).squaredNorm() + mu * e;
-      if (change < 1e-14 || -0.5 * slope < 1e-14 * f) return Status::Ok();
-    }
-    return Status(StatusCode::kNoConvergence, "projection: Newton did not converge in 200 steps");
+    NewtonOptions o;
+    o.tolerance = 1e-14;
+    o.max_iterations = 200;
+    o.psd = PsdMode::kAbs;
+    const SolveReport r = newton->SolveProximal(MatrixX3d(0, 3), C, 1.0 / mu, X, o);
+    *iterations += r.iterations;
+    if (r.status.code() == StatusCode::kNoConvergence)
+      return Status(StatusCode::kNoConvergence, "projection: " + r.status.message());
+    return r.status;
   }
 
   Status Ceres(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
@@ -183,6 +141,11 @@ Result<ArapProjector> ArapProjector::Create(const MatrixX3d& W, const MatrixX3i&
   s.energy = std::make_unique<ArapEnergy>(W, F, options.weights);
   if (!(s.energy->rest_norm() > 0)) return InvalidArgument("projection: seed mesh has no edges");
   s.A = 2.0 * WeightedLaplacian(s.energy->topology(), s.energy->weights());
+  if (options.solver == ProjectionSolver::kNewton) {
+    Result<NewtonSolver> n = NewtonSolver::Create(W, F, {}, options.weights);
+    if (!n.ok()) return n.status();
+    s.newton = std::make_unique<NewtonSolver>(std::move(n).value());
+  }
   if (options.solver == ProjectionSolver::kCeres) {
     Result<CeresArapSolver> c = CeresArapSolver::Create(W, F, {}, options.weights);
     if (!c.ok()) return c.status();
