@@ -1,9 +1,11 @@
 // The torch-free VAE API: model files, units, sampling, interpolation, the latent Hessian, and
 // one test per bad input.
 #include <gtest/gtest.h>
+#include <sys/resource.h>
 #include <torch/torch.h>
 
 #include <Eigen/Eigenvalues>
+#include <csignal>
 #include <filesystem>
 #include <fstream>
 #include <random>
@@ -190,6 +192,33 @@ TEST(ShapeVaeBadInput, TruncatedModelFile) {
   const Result<ShapeVae> m = ShapeVae::Load(path);
   EXPECT_EQ(m.status().code(), StatusCode::kParseError);
   EXPECT_NE(m.status().message().find("truncated"), std::string::npos) << m.status().message();
+}
+
+// A full disk while a model is saved (simulated with a file-size limit, writes past it fail with
+// EFBIG): a clean IoError, no temporary left behind, an existing model file untouched.
+TEST(ShapeVaeBadInput, SavingOnAFullDiskIsAnErrorAndLeavesNothing) {
+  Fixture f = Make();
+  const std::string dir = test::TempDir();
+  const std::string path = dir + "/model.pt";
+  test::WriteText(path, "the previous model");
+  struct rlimit old;
+  ASSERT_EQ(::getrlimit(RLIMIT_FSIZE, &old), 0);
+  const auto old_handler = std::signal(SIGXFSZ, SIG_IGN);
+  struct rlimit small = old;
+  small.rlim_cur = 4096;
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &small), 0);
+  const Status s = f.model.Save(path);
+  ASSERT_EQ(::setrlimit(RLIMIT_FSIZE, &old), 0);
+  std::signal(SIGXFSZ, old_handler);
+  ASSERT_FALSE(s.ok());
+  EXPECT_EQ(s.code(), StatusCode::kIoError);
+  EXPECT_NE(s.message().find(path), std::string::npos) << s.message();
+  int files = 0;
+  for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir)) ++files;
+  EXPECT_EQ(files, 1) << "the temporary was removed";
+  std::ifstream in(path);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  EXPECT_EQ(text, "the previous model");
 }
 
 TEST(ShapeVaeBadInput, TorchFileThatIsNotAGlassModel) {

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <sstream>
 
 #include "io/atomic_file.h"
 #include "io/config.h"
@@ -99,7 +100,10 @@ Status ShapeVae::Save(const std::string& path) const {
   config.Write("epochs_trained", m.epochs_trained);
   torch::Tensor faces = torch::empty({m.F.rows(), 3}, torch::kInt32);
   std::memcpy(faces.data_ptr<int>(), m.F.data(), sizeof(int) * m.F.size());
-  const std::string tmp = TemporaryPath(path);
+  // Serialised to memory first: torch's file writer finishes the zip in its destructor and
+  // throws there on a full disk (terminate, not an error), so the bytes reach the disk through
+  // WriteFileAtomic, which reports a failed write and removes its temporary.
+  std::ostringstream bytes;
   try {
     torch::serialize::OutputArchive archive, weights;
     archive.write("format", c10::IValue(std::string(kFormat)));
@@ -108,20 +112,14 @@ Status ShapeVae::Save(const std::string& path) const {
     archive.write("faces", faces);
     m.vae->save(weights);
     archive.write("model", weights);
-    archive.save_to(tmp);
+    archive.save_to(bytes);
   } catch (const c10::Error& e) {
-    std::remove(tmp.c_str());
-    return IoError(path + ": cannot write model: " + e.what_without_backtrace());
-  } catch (const std::exception& e) {  // e.g. the stream writer on a full disk
-    std::remove(tmp.c_str());
-    return IoError(path + ": cannot write model (disk full?): " + e.what());
+    return IoError(path + ": cannot serialise the model: " + e.what_without_backtrace());
+  } catch (const std::exception& e) {
+    return IoError(path + ": cannot serialise the model: " + e.what());
   }
-  std::error_code ec;
-  std::filesystem::rename(tmp, path, ec);
-  if (ec) {
-    std::remove(tmp.c_str());
-    return IoError(path + ": cannot write model: " + ec.message());
-  }
+  const Status written = WriteFileAtomic(path, bytes.str());
+  if (!written.ok()) return IoError(path + ": cannot write model: " + written.message());
   return Status::Ok();
 }
 
