@@ -407,18 +407,7 @@ Status Runner::ExplorePhase() {
       done.erase(i);
     }
     const int id = res.accepted ? count() : -1;
-    AttemptRow a;
-    a.round = r;
-    a.seed = i;
-    a.id = id;
-    a.outcome = OutcomeOf(res);
-    a.energy_before = res.energy_before;
-    a.energy_after = res.energy_after;
-    a.alpha = res.alpha;
-    a.predicted_energy = res.predicted_energy;
-    a.winner = res.winner;
-    a.halvings = res.halvings;
-    a.timings = res.timings;
+    const AttemptRow a = AttemptRowOf(res, r, i, id);
     if (!(status = attempts_out.Append(FormatAttemptRow(a))).ok()) break;
     ++seen;
     sum_before += res.energy_before;
@@ -426,19 +415,7 @@ Status Runner::ExplorePhase() {
     if (res.accepted) {
       // The shape file first: a manifest line always names a complete shape.
       if (!(status = WriteMesh(folder.shape(id), {res.shape, F})).ok()) break;
-      ManifestRow m;
-      m.id = id;
-      m.file = RunFolder::ShapeFile(id);
-      m.parent = i;
-      m.root = root[i];
-      m.round = r;
-      m.outcome = a.outcome;
-      m.energy_before = res.energy_before;
-      m.energy_after = res.energy_after;
-      m.alpha = res.alpha;
-      m.predicted_energy = res.predicted_energy;
-      m.eigenvalues = res.eigenvalues;
-      m.code = res.code;
+      const ManifestRow m = ManifestRowOf(res, r, i, id, root[i]);
       if (!(status = manifest_out.Append(FormatManifestRow(m, config.augment.eigen_directions)))
                .ok())
         break;

@@ -202,6 +202,39 @@ Result<ManifestRow> ParseManifestRow(const std::string& line, int k, int K,
   return r;
 }
 
+AttemptRow AttemptRowOf(const SeedResult& r, int round, int seed, int id) {
+  AttemptRow a;
+  a.round = round;
+  a.seed = seed;
+  a.id = id;
+  a.outcome = OutcomeOf(r);
+  a.energy_before = r.energy_before;
+  a.energy_after = r.energy_after;
+  a.alpha = r.alpha;
+  a.predicted_energy = r.predicted_energy;
+  a.winner = r.winner;
+  a.halvings = r.halvings;
+  a.timings = r.timings;
+  return a;
+}
+
+ManifestRow ManifestRowOf(const SeedResult& r, int round, int seed, int id, int root) {
+  ManifestRow m;
+  m.id = id;
+  m.file = RunFolder::ShapeFile(id);
+  m.parent = seed;
+  m.root = root;
+  m.round = round;
+  m.outcome = OutcomeOf(r);
+  m.energy_before = r.energy_before;
+  m.energy_after = r.energy_after;
+  m.alpha = r.alpha;
+  m.predicted_energy = r.predicted_energy;
+  m.eigenvalues = r.eigenvalues;
+  m.code = r.code;
+  return m;
+}
+
 std::string AttemptsHeader() {
   return "round,seed,id,outcome,energy_before,energy_after,alpha,predicted_energy,winner,"
          "halvings,seconds_encode,seconds_hessian,seconds_eigen,seconds_decode,seconds_mmr,"

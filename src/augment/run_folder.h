@@ -98,6 +98,11 @@ struct AttemptRow {
   int halvings = 0;  // SeedResult::halvings
   SeedTimings timings;
 };
+// The rows of seed `seed` of round `round` explored into `r`: its attempt (id −1 unless
+// accepted), and, when accepted as shape `id` of root landmark `root`, its manifest row.
+AttemptRow AttemptRowOf(const SeedResult& r, int round, int seed, int id);
+ManifestRow ManifestRowOf(const SeedResult& r, int round, int seed, int id, int root);
+
 std::string AttemptsHeader();
 std::string FormatAttemptRow(const AttemptRow& row);
 Result<AttemptRow> ParseAttemptRow(const std::string& line, const std::string& where);
