@@ -12,6 +12,7 @@
 
 #include "solvers/arap_energy.h"
 #include "test_util.h"
+#include "vae/model.h"
 #include "vae/shape_vae.h"
 
 namespace glass {
@@ -62,6 +63,52 @@ TEST(ShapeVae, SaveLoadKeepsEverythingAndDecodesBitIdentically) {
     EXPECT_EQ(*f.model.Encode(f.poses), *back->Encode(f.poses));
     EXPECT_FALSE(std::filesystem::exists(path + ".tmp"));
   }
+}
+
+// Library calls leave torch's global generator alone: creating and training a model neither
+// reseeds nor advances it (the process's own draws are unchanged), and the model's weights are
+// still those of torch::manual_seed(seed) + construction, so seeded results did not move.
+TEST(ShapeVae, CreateAndTrainLeaveTheGlobalGeneratorAlone) {
+  torch::manual_seed(1234);
+  const torch::Tensor expected = torch::randn({8}, torch::kDouble);
+  torch::manual_seed(1234);
+  Fixture f = Make();
+  TrainOptions t;
+  t.epochs = 3;
+  t.seed = 99;
+  t.sigma = 0.1;
+  t.limp_weight = 0.5;  // every random draw of a step: codes, probes, LIMP pairs
+  ASSERT_TRUE(f.model.Train(f.poses, t).ok());
+  EXPECT_TRUE(torch::equal(torch::randn({8}, torch::kDouble), expected));
+  // Control: a draw in between does move it, so the check above can fail.
+  torch::manual_seed(1234);
+  (void)torch::rand({1});
+  EXPECT_FALSE(torch::equal(torch::randn({8}, torch::kDouble), expected));
+  // The weights of Create(seed 5) are those of manual_seed(5) + Vae(options): the same decode.
+  VaeOptions o;
+  o.num_vertices = 80;
+  o.latent_dim = 4;
+  o.encoder_hidden = {32};
+  o.decoder_hidden = {32, 64};
+  torch::manual_seed(5);
+  Vae direct(o);
+  const Fixture g = Make();
+  const Eigen::MatrixXd Z = Eigen::MatrixXd::Constant(1, 4, 0.7);
+  const std::vector<MatrixX3d> mine = g.model.DecodeNormalized(Z);
+  torch::NoGradGuard no_grad;
+  const auto dtype = direct->parameters().front().scalar_type();
+  const torch::Tensor x = direct->Decode(torch::full({1, 4}, 0.7, dtype)).to(torch::kDouble);
+  ASSERT_EQ(x.numel(), 240);
+  double worst = 0;
+  for (int v = 0; v < 80; ++v)
+    for (int c = 0; c < 3; ++c)
+      worst = std::max(worst, std::abs(x[0][v][c].item<double>() - mine[0](v, c)));
+  EXPECT_EQ(worst, 0.0);
+  // Control: another seed's weights decode differently.
+  torch::manual_seed(6);
+  Vae other(o);
+  const torch::Tensor y = other->Decode(torch::full({1, 4}, 0.7, dtype)).to(torch::kDouble);
+  EXPECT_GT((y - x).abs().max().item<double>(), 1e-3);
 }
 
 TEST(ShapeVae, DecodeIsInDataUnits) {

@@ -33,9 +33,10 @@ torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const t
   return ArapRegPenalty(hessian, vae.Decode(z).detach(), vae.DecoderJacobian(z), penalty, exponent);
 }
 
-torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts) {
+torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts,
+                                c10::optional<at::Generator> gen) {
   if (P >= K) return torch::eye(K, opts).expand({M, K, K}).contiguous();
-  const auto [Q, R] = torch::linalg_qr(torch::randn({M, K, P}, opts));
+  const auto [Q, R] = torch::linalg_qr(torch::randn({M, K, P}, gen, opts));
   // Q · sign(diag R) is Haar-distributed (Mezzadri 2007); plain Q is not.
   return Q * torch::sign(R.diagonal(0, 1, 2)).unsqueeze(1);
 }
@@ -55,11 +56,11 @@ torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, co
 }
 
 torch::Tensor LimpArapLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
-                           const torch::Tensor& decoded) {
+                           const torch::Tensor& decoded, c10::optional<at::Generator> gen) {
   const int64_t B = z.size(0);
-  const torch::Tensor a = torch::randperm(B, torch::dtype(torch::kInt64).device(z.device()));
+  const torch::Tensor a = torch::randperm(B, gen, torch::dtype(torch::kInt64).device(z.device()));
   const torch::Tensor b = a.roll(1);
-  const torch::Tensor t = torch::rand({B, 1}, z.options());
+  const torch::Tensor t = torch::rand({B, 1}, gen, z.options());
   const torch::Tensor Xt = vae.Decode((1 - t) * z.index_select(0, a) + t * z.index_select(0, b));
   const torch::Tensor Xa = decoded.index_select(0, a), Xb = decoded.index_select(0, b);
   const torch::Tensor ea = hessian.Energy(Xa, Xt) / hessian.RestNorm(Xa).detach();

@@ -34,8 +34,10 @@ torch::Tensor ArapRegLoss(VaeImpl& vae, const TorchArapHessian& hessian, const t
 
 // Probe directions for ArapRegProbeLoss: (M, K, P), each code's P columns the first P columns of
 // a Haar-random K×K orthogonal matrix (QR of a Gaussian with the signs of R's diagonal taken out),
-// so E[V Vᵀ] = (P/K) I, and P = K gives V Vᵀ = I exactly. Drawn from torch's generator.
-torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts);
+// so E[V Vᵀ] = (P/K) I, and P = K gives V Vᵀ = I exactly. Drawn from `gen` (default: torch's
+// global generator).
+torch::Tensor OrthonormalProbes(int64_t M, int64_t K, int64_t P, const torch::TensorOptions& opts,
+                                c10::optional<at::Generator> gen = c10::nullopt);
 
 // The probe estimate below from given rest poses X (M, N, 3) (constant) and JV (M, N, 3, P):
 // `scale` · mean over b of Σ_p (J v_p)ᵀ H (J v_p) / RestNorm, with scale = K/P.
@@ -55,8 +57,10 @@ torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, co
 // z_t = (1 − t) z_a + t z_b with t ~ U(0, 1) per pair, and the loss is the mean over pairs of
 // ½ (E(D(z_t) | X_a) + E(D(z_t) | X_b)), relative to Σw‖e‖² of each endpoint, with X = D(z) the
 // endpoint decodes `decoded` (B, N, 3). Differentiable through all three decodes (the
-// normalisers are held constant, as in ArapRegLoss). t and the pairing come from torch's RNG.
+// normalisers are held constant, as in ArapRegLoss). t and the pairing come from `gen`
+// (default: torch's global generator).
 torch::Tensor LimpArapLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
-                           const torch::Tensor& decoded);
+                           const torch::Tensor& decoded,
+                           c10::optional<at::Generator> gen = c10::nullopt);
 
 }  // namespace glass

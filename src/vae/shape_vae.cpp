@@ -1,5 +1,6 @@
 #include "vae/shape_vae.h"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
 #include <torch/torch.h>
 
@@ -84,8 +85,16 @@ Result<ShapeVae> ShapeVae::Create(const VaeOptions& options_in, const MatrixX3i&
   m.impl_->F = F;
   m.impl_->normalization = normalization;
   m.impl_->device = *d;
-  torch::manual_seed(static_cast<uint64_t>(seed));
-  m.impl_->vae = Vae(options);
+  {
+    // torch::nn layers draw their initial weights from torch's global generator: seed it for
+    // the construction only and put its state back, so that creating a model leaves the
+    // process's generator as it was (and the weights are those of manual_seed(seed)).
+    at::Generator global = at::detail::getDefaultCPUGenerator();
+    const at::Tensor state = global.get_state();
+    global.set_current_seed(static_cast<uint64_t>(seed));
+    m.impl_->vae = Vae(options);
+    global.set_state(state);
+  }
   m.impl_->vae->to(*d);
   m.impl_->vae->eval();
   return m;

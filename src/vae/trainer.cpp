@@ -1,5 +1,6 @@
 #include "vae/trainer.h"
 
+#include <ATen/CPUGeneratorImpl.h>
 #include <dlfcn.h>
 #include <malloc.h>
 
@@ -108,13 +109,17 @@ VaeStepper::VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options,
     : vae_(vae),
       o_(options),
       hessian_(F, static_cast<int>(vae->options().num_vertices), weights, kTrainingDamping),
-      adam_(vae->parameters(), AdamOptions{options.learning_rate}) {}
+      adam_(vae->parameters(), AdamOptions{options.learning_rate}) {
+  if (!vae->parameters().front().is_cuda())
+    gen_ = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(options.seed));
+}
 
 StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   const int64_t B = x.size(0);
   const VaeEncoding enc = vae_->Encode(x);
   const torch::Tensor z =
-      enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) * torch::randn_like(enc.mean);
+      enc.mean +
+      torch::exp(enc.log_std.clamp(-20.0, 5.0)) * torch::randn(enc.mean.sizes(), gen_, enc.mean.options());
   torch::Tensor energy = torch::zeros({}, z.options());
   const bool arapreg = o_.sigma > 0 && step_++ % o_.energy_every == 0;
   // The ARAPReg subset: energy_samples random codes of the batch, or all of them.
@@ -133,7 +138,7 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
     // Trace penalty, exact (V = I_K) or by probes: the JVP shares the decode's products.
     const int64_t K = z.size(1);
     const int64_t P = o_.energy_probes > 0 ? std::min<int64_t>(o_.energy_probes, K) : K;
-    auto [X, JV] = vae_->DecodeWithJvp(z, OrthonormalProbes(M, K, P, z.options()), rows);
+    auto [X, JV] = vae_->DecodeWithJvp(z, OrthonormalProbes(M, K, P, z.options(), gen_), rows);
     decoded = X;
     const torch::Tensor rest = (rows.defined() ? X.index_select(0, rows) : X).detach();
     energy =
@@ -154,7 +159,7 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   if (arapreg) total = total + o_.sigma * energy;
   torch::Tensor limp = torch::zeros({}, rec.options());
   if (o_.limp_weight > 0 && B >= 2) {
-    limp = LimpArapLoss(*vae_, hessian_, z, decoded);
+    limp = LimpArapLoss(*vae_, hessian_, z, decoded, gen_);
     total = total + o_.limp_weight * limp;
   }
   StepLosses l{rec.item<double>(), gauss.item<double>(), energy.item<double>(), limp.item<double>(),
@@ -190,7 +195,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   const auto dtype = vae->parameters().front().scalar_type();
   vae->to(*device);
   const torch::Tensor shapes = shapes_in.to(*device, dtype);
-  torch::manual_seed(static_cast<uint64_t>(o.seed));
+  if (device->is_cuda()) torch::manual_seed(static_cast<uint64_t>(o.seed));  // CPU: own generator
   std::mt19937 rng(static_cast<uint32_t>(o.seed));
   VaeStepper stepper(vae, F, o, weights);
   vae->train();

@@ -43,7 +43,9 @@ struct StepLosses {
 // The optimiser state and loss of training: one Step per mini-batch. Train below drives it.
 class VaeStepper {
  public:
-  // vae already on its device; F the faces; options validated by the caller.
+  // vae already on its device; F the faces; options validated by the caller. The step's noise
+  // (codes, probes, LIMP pairs) comes from the stepper's own generator seeded with
+  // options.seed, never from torch's global one (CPU; on CUDA torch's global generator).
   VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options, WeightType weights);
   // One Adam step on x (B, N, 3) (on the model's device and dtype); `rng` picks the ARAPReg
   // subset. A non-finite loss leaves the weights unchanged.
@@ -54,6 +56,7 @@ class VaeStepper {
   TrainOptions o_;
   TorchArapHessian hessian_;
   FusedAdam adam_;
+  c10::optional<at::Generator> gen_;  // CPU: seeded with options.seed; CUDA: none (global)
   int64_t step_ = 0;
 };
 
