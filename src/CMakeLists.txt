@@ -1,6 +1,7 @@
 # glass_core: I/O, geometry and solvers (no LibTorch). Later layers (vae, augment) link to it.
 add_library(glass_core
   common/format.cpp
+  common/process.cpp
   common/status.cpp
   io/atomic_file.cpp
   io/config.cpp

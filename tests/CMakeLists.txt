@@ -37,7 +37,9 @@ function(glass_add_tests)
   foreach(t ${ARG_TESTS})
     add_executable(${t} ${t}.cpp)
     target_link_libraries(${t} PRIVATE glass_test_util ${ARG_LIBS} GTest::gtest_main)
-    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+    # OpenBLAS single-threaded, as the glass executables set it (common/process.h).
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60
+      PROPERTIES TIMEOUT 600 ENVIRONMENT OPENBLAS_NUM_THREADS=1)
   endforeach()
 endfunction()
 

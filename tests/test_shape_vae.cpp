@@ -1,5 +1,6 @@
 // The torch-free VAE API: model files, units, sampling, interpolation, the latent Hessian, and
 // one test per bad input.
+#include <ATen/Parallel.h>
 #include <gtest/gtest.h>
 #include <sys/resource.h>
 #include <torch/torch.h>
@@ -9,6 +10,7 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include "solvers/arap_energy.h"
 #include "test_util.h"
@@ -109,6 +111,35 @@ TEST(ShapeVae, CreateAndTrainLeaveTheGlobalGeneratorAlone) {
   Vae other(o);
   const torch::Tensor y = other->Decode(torch::full({1, 4}, 0.7, dtype)).to(torch::kDouble);
   EXPECT_GT((y - x).abs().max().item<double>(), 1e-3);
+}
+
+// Thread counts are the calling thread's: ScopedThreads sets and restores only its own, and a
+// training on 1 thread leaves the process's default (what a new thread gets) as it was.
+TEST(ShapeVae, ThreadCountsStayThreadLocal) {
+  auto fresh_thread_count = [] {
+    int n = 0;
+    std::thread([&] { n = at::get_num_threads(); }).join();
+    return n;
+  };
+  const int process_default = fresh_thread_count();
+  const int mine = at::get_num_threads();
+  {
+    const ScopedThreads three(3);
+    EXPECT_EQ(at::get_num_threads(), 3);
+    EXPECT_EQ(fresh_thread_count(), process_default);
+  }
+  EXPECT_EQ(at::get_num_threads(), mine);
+  Fixture f = Make();
+  TrainOptions t;
+  t.epochs = 2;
+  t.threads = process_default == 1 ? 2 : 1;  // not the default, so a leak would show
+  ASSERT_TRUE(f.model.Train(f.poses, t).ok());
+  EXPECT_EQ(at::get_num_threads(), mine);
+  EXPECT_EQ(fresh_thread_count(), process_default);
+  // Control: the process-wide setter does change what a new thread gets.
+  torch::set_num_threads(process_default + 1);
+  EXPECT_EQ(fresh_thread_count(), process_default + 1);
+  torch::set_num_threads(process_default);
 }
 
 TEST(ShapeVae, DecodeIsInDataUnits) {

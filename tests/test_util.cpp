@@ -13,11 +13,17 @@
 #include <fstream>
 #include <random>
 
+#include "common/process.h"
 #include "shapes/primitives.h"
 
 namespace glass::test {
 
 namespace fs = std::filesystem;
+
+namespace {
+// The tests' process settings, as the glass executables' main makes them (common/process.h).
+const bool kProcessConfigured = (ConfigureProcess(), true);
+}  // namespace
 
 std::string TempDir() {
   static std::atomic<int> counter{0};

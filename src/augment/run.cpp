@@ -1,7 +1,5 @@
 #include "augment/run.h"
 
-#include <omp.h>
-
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
@@ -323,7 +321,6 @@ Status Runner::ExplorePhase() {
   const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
 
   const int workers = std::max(1, std::min(threads, round_start - next));
-  SetVaeInferenceThreads();
   std::mutex mu;
   std::condition_variable cv;
   std::map<int, SeedResult> done;
@@ -331,7 +328,7 @@ Status Runner::ExplorePhase() {
   std::atomic<bool> quit{false};
   Status worker_error;  // an exception from a seed (a bug or an allocation failure), under mu
   auto work = [&] {
-    omp_set_num_threads(1);
+    const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
     for (int i; !quit && (i = next_seed++) < round_start;) {
       SeedResult res;
       try {

@@ -6,6 +6,7 @@
 #include <vector>
 
 #include "cli/commands.h"
+#include "common/process.h"
 
 namespace {
 
@@ -76,6 +77,7 @@ int Dispatch(std::vector<std::string> args);
 // One top-level handler: an exception that escaped a command (a bug, or a library's allocation
 // failure) is a message and exit 1, never an abort.
 int main(int argc, char** argv) {
+  glass::ConfigureProcess();  // OpenBLAS single-threaded, large blocks kept: main's to decide
   try {
     return Dispatch(std::vector<std::string>(argv + 1, argv + argc));
   } catch (const std::bad_alloc&) {

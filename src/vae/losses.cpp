@@ -47,8 +47,8 @@ torch::Tensor ArapRegProbePenalty(const TorchArapHessian& hessian, const torch::
   return (quad / hessian.RestNorm(X.detach())).mean() * scale;
 }
 
-torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
-                               int64_t probes) {
+torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian,
+                               const torch::Tensor& z, int64_t probes) {
   const int64_t M = z.size(0), K = z.size(1), P = std::min(probes, K);
   const auto [X, JV] = vae.DecodeWithJvp(z, OrthonormalProbes(M, K, P, z.options()));
   return ArapRegProbePenalty(hessian, X.detach(), JV,

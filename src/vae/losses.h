@@ -49,8 +49,8 @@ torch::Tensor ArapRegProbePenalty(const TorchArapHessian& hessian, const torch::
 // over b. Unbiased for ArapRegLoss(kTrace) — E[v vᵀ] = (P/K) I — and equal to it for P = K; its
 // gradient in the weights is unbiased for the exact one too (H and the normaliser constant, as
 // there). Cost: P decoder-JVP columns per code instead of K.
-torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian, const torch::Tensor& z,
-                               int64_t probes);
+torch::Tensor ArapRegProbeLoss(VaeImpl& vae, const TorchArapHessian& hessian,
+                               const torch::Tensor& z, int64_t probes);
 
 // LIMP-ARAP (the paper's baseline iv, after Cosmo et al. 2020 with the ARAP energy): each code
 // z_a (B, K), B ≥ 2, is paired with another code z_b of the batch (a random cyclic pairing),

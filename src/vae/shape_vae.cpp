@@ -2,12 +2,15 @@
 
 #include <ATen/CPUGeneratorImpl.h>
 #include <ATen/Parallel.h>
+#include <omp.h>
 #include <torch/torch.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <random>
 #include <sstream>
+#include <thread>
 
 #include "io/atomic_file.h"
 #include "io/config.h"
@@ -56,6 +59,15 @@ Eigen::MatrixXd ToMatrix(const torch::Tensor& t) {
 }  // namespace
 
 void SetVaeThreads(int threads) { SetTorchThreads(threads); }
+
+ScopedThreads::ScopedThreads(int threads) {
+  (void)at::get_num_threads();  // torch's lazy per-thread initialisation, which sets the ICV
+  previous_ = omp_get_max_threads();
+  const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  omp_set_num_threads(threads > 0 ? threads : cores);
+}
+
+ScopedThreads::~ScopedThreads() { omp_set_num_threads(previous_); }
 void SetVaeInferenceThreads() { SetTorchThreads(1); }
 
 struct ShapeVae::Impl {

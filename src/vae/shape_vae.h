@@ -23,12 +23,27 @@
 
 namespace glass {
 
-// Sets torch's intra-op threads (0 = the cores available).
+// For an application's main (process-wide): torch's default intra-op threads (0 = the cores
+// available), OpenBLAS single-threaded and the allocator setting of ConfigureProcess.
 void SetVaeThreads(int threads);
-// Before inference (Encode, Decode, LatentHessian) from several worker threads at once: every
-// torch op runs on its calling thread and OpenBLAS single-threaded, so the workers do not
-// oversubscribe the cores and results do not depend on the worker count.
+// For an application's main before inference from several worker threads at once (benchmarks):
+// SetVaeThreads(1).
 void SetVaeInferenceThreads();
+
+// Runs the calling thread's torch and OpenMP work on `threads` threads (0 = the cores available)
+// while it lives and restores the thread's count after: a thread-local setting (the thread's
+// OpenMP ICV, set after torch's lazy per-thread initialisation, which would reset it), so library
+// code never changes the process's. Exploration workers run on 1 each; a training on its own.
+class ScopedThreads {
+ public:
+  explicit ScopedThreads(int threads);
+  ~ScopedThreads();
+  ScopedThreads(const ScopedThreads&) = delete;
+  ScopedThreads& operator=(const ScopedThreads&) = delete;
+
+ private:
+  int previous_;
+};
 
 class ShapeVae {
  public:

@@ -1,8 +1,6 @@
 #include "vae/trainer.h"
 
 #include <ATen/CPUGeneratorImpl.h>
-#include <dlfcn.h>
-#include <malloc.h>
 
 #include <algorithm>
 #include <chrono>
@@ -13,8 +11,10 @@
 #include <vector>
 
 #include "common/format.h"
+#include "common/process.h"
 #include "solvers/geometry.h"
 #include "vae/losses.h"
+#include "vae/shape_vae.h"
 
 namespace glass {
 
@@ -64,20 +64,12 @@ Result<torch::Device> ParseDevice(const std::string& name) {
 
 void SetTorchThreads(int threads, int blas_threads) {
   const int cores = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  const int n = threads > 0 ? threads : cores;
-  torch::set_num_threads(n);
+  torch::set_num_threads(threads > 0 ? threads : cores);
   // OpenBLAS single-threaded unless asked: its pool and torch's OpenMP pool would spin against
   // each other between ops, a training step's GEMMs (16-48 rows) are memory-bound and gained at
   // most 4% from a second BLAS thread (bench_vae TrainStepReal), and a threaded GEMM changed the
   // trained weights with the thread count (a killed run resumed on another count diverged).
-  using SetBlasThreads = void (*)(int);
-  if (auto f = reinterpret_cast<SetBlasThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads")))
-    f(blas_threads > 0 ? blas_threads : 1);
-  // glibc returns large blocks (> 32 MiB, or above its sliding threshold) to the kernel on every
-  // free, so each new gradient or Adam temporary pays its page faults again; a 1 GiB threshold
-  // keeps them in the heap (measured: Adam step 70 ms → 11 ms at N = 1000).
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  ConfigureProcess(blas_threads);
 }
 
 namespace {
@@ -117,9 +109,8 @@ VaeStepper::VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options,
 StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   const int64_t B = x.size(0);
   const VaeEncoding enc = vae_->Encode(x);
-  const torch::Tensor z =
-      enc.mean +
-      torch::exp(enc.log_std.clamp(-20.0, 5.0)) * torch::randn(enc.mean.sizes(), gen_, enc.mean.options());
+  const torch::Tensor z = enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) *
+                                         torch::randn(enc.mean.sizes(), gen_, enc.mean.options());
   torch::Tensor energy = torch::zeros({}, z.options());
   const bool arapreg = o_.sigma > 0 && step_++ % o_.energy_every == 0;
   // The ARAPReg subset: energy_samples random codes of the batch, or all of them.
@@ -191,7 +182,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   Result<torch::Device> device = ParseDevice(o.device);
   if (!device.ok()) return device.status();
   const WeightType weights = o.arap_weights;
-  SetTorchThreads(o.threads);
+  const ScopedThreads scoped_threads(o.threads);  // this thread only, restored on return
   const auto dtype = vae->parameters().front().scalar_type();
   vae->to(*device);
   const torch::Tensor shapes = shapes_in.to(*device, dtype);

@@ -61,18 +61,17 @@ class VaeStepper {
 };
 
 // Trains `vae` in place on `shapes` (S, N, 3) normalised poses (moved to options.device) with
-// faces F, with SetTorchThreads(options.threads) applied first. A NaN/Inf loss restores the last
-// completed epoch's weights, checkpoints them and returns kNumericalError naming the term, the
-// epoch and the step.
+// faces F, on options.threads threads of the calling thread (ScopedThreads). A NaN/Inf loss
+// restores the last completed epoch's weights, checkpoints them and returns kNumericalError naming
+// the term, the epoch and the step.
 Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes, const MatrixX3i& F,
                               const TrainOptions& options, const TrainCallbacks& callbacks = {});
 
 // "cpu" or "cuda[:i]"; an error when CUDA is asked for but this LibTorch has none.
 Result<torch::Device> ParseDevice(const std::string& name);
 
-// Applies TrainOptions::threads (0 = the cores available) to torch's intra-op pool, runs OpenBLAS
-// on blas_threads threads (0 = one: results then do not depend on the thread count), and stops
-// glibc from unmapping large freed blocks.
+// For an application's main (process-wide): torch's default intra-op threads (0 = the cores
+// available) and ConfigureProcess(blas_threads). Library calls use ScopedThreads instead.
 void SetTorchThreads(int threads, int blas_threads = 0);
 
 }  // namespace glass
