@@ -25,8 +25,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-std::string Short(double x) { return FormatShort(x); }
-
 // The run's inputs, section "run" of config.json.
 struct RunInfo {
   std::string source;      // the data the landmarks came from
@@ -205,8 +203,8 @@ Status Runner::TrainPhase(bool final_round) {
     if (e.epoch == e.epochs || Since(last_line) > 5.0 || e.epoch == 1) {
       last_line = Clock::now();
       Say("round " + std::to_string(r) + " train  epoch " + std::to_string(e.epoch) + "/" +
-          std::to_string(e.epochs) + "  rec " + Short(e.reconstruction) + "  gauss " +
-          Short(e.gaussian) + "  energy " + Short(e.energy) + "  ETA " +
+          std::to_string(e.epochs) + "  rec " + FormatShort(e.reconstruction) + "  gauss " +
+          FormatShort(e.gaussian) + "  energy " + FormatShort(e.energy) + "  ETA " +
           FormatDuration(e.eta_seconds) +
           (final_round                     ? EtaRun(e.eta_seconds)
            : AfterTraining(r, count()) < 0 ? ""
@@ -233,8 +231,8 @@ Status Runner::TrainPhase(bool final_round) {
           if (!held_off)
             Say("round " + std::to_string(r) +
                 " (final): the reconstruction plateaued but landmark " + std::to_string(k) +
-                " is at " + Short((*now)[k]) + " of its diagonal (round 0: " + Short(round0[k]) +
-                "); training on");
+                " is at " + FormatShort((*now)[k]) +
+                " of its diagonal (round 0: " + FormatShort(round0[k]) + "); training on");
           held_off = true;
           return false;
         }
@@ -258,7 +256,7 @@ Status Runner::TrainPhase(bool final_round) {
     }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
-      Short(s->last.reconstruction));
+      FormatShort(s->last.reconstruction));
   if (!round0.empty()) {
     Result<std::vector<double>> now = vae->ReconstructionErrors(landmarks);
     if (!now.ok()) return now.status();
@@ -269,9 +267,10 @@ Status Runner::TrainPhase(bool final_round) {
       worst0 = std::max(worst0, round0[k]);
       behind += (*now)[k] > round0[k];
     }
-    Say("round " + std::to_string(r) + " (final): worst landmark reconstruction " + Short(worst) +
-        " of the diagonal (round 0: " + Short(worst0) + "); " + std::to_string(behind) + " of " +
-        std::to_string(round0.size()) + " landmarks worse than under the round-0 model");
+    Say("round " + std::to_string(r) + " (final): worst landmark reconstruction " +
+        FormatShort(worst) + " of the diagonal (round 0: " + FormatShort(worst0) + "); " +
+        std::to_string(behind) + " of " + std::to_string(round0.size()) +
+        " landmarks worse than under the round-0 model");
   }
   if (r == 0) {
     // Landmark lines, with their codes under the round-0 model (rewritten from the header: a
@@ -383,8 +382,9 @@ Status Runner::ExplorePhase() {
         std::to_string(next + seen) + "/" + std::to_string(round_start) + "  set " +
         std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
         std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
-        Short(seen ? sum_before / seen : 0) + " -> " + Short(accepted ? sum_after / accepted : 0) +
-        "  alpha " + Short(seen ? sum_alpha / seen : 0) + "  " + Short(rate) + " seeds/s  " +
+        FormatShort(seen ? sum_before / seen : 0) + " -> " +
+        FormatShort(accepted ? sum_after / accepted : 0) + "  alpha " +
+        FormatShort(seen ? sum_alpha / seen : 0) + "  " + FormatShort(rate) + " seeds/s  " +
         (final ? "in " + FormatDuration(Since(t0))
                : "ETA round " + FormatDuration(remaining / rate)) +
         "  run " + FormatDuration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));

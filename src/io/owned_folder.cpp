@@ -89,12 +89,6 @@ bool IsOwnedFolder(const std::string& dir, const FolderKind& kind) {
   return text.ok() && FirstLine(*text) == kind.marker;
 }
 
-Result<std::vector<std::string>> ForeignEntries(const std::string& dir, const FolderKind& kind) {
-  std::vector<std::string> owned, foreign;
-  GLASS_RETURN_IF_ERROR(Walk(NormalizeFolder(dir), kind, &owned, &foreign));
-  return foreign;
-}
-
 Result<FolderLock> FolderLock::Acquire(const std::string& dir_in, const FolderKind& kind) {
   const std::string dir = NormalizeFolder(dir_in);
   if (!IsOwnedFolder(dir, kind)) return InvalidArgument(dir + " is not " + kind.description);

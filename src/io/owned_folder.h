@@ -34,10 +34,6 @@ std::string NormalizeFolder(const std::string& dir);
 // True when `dir/glass-folder` is a regular file whose first line is kind.marker.
 bool IsOwnedFolder(const std::string& dir, const FolderKind& kind);
 
-// The first (up to 5) paths under `dir`, relative to it, that are not glass's by `kind`; empty
-// when everything in it is. Error when `dir` cannot be listed.
-Result<std::vector<std::string>> ForeignEntries(const std::string& dir, const FolderKind& kind);
-
 // An exclusive advisory lock (flock) on an owned folder's marker file, held for the object's
 // life; the holder's pid is written on the marker's second line for the message a second process
 // gets. Released when the object dies or the process exits (a killed run leaves no stale lock).
