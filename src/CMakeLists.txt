@@ -20,17 +20,20 @@ add_library(glass_core
   solvers/ceres_arap.cpp
   solvers/constraints.cpp
   solvers/geometry.cpp
+  solvers/hessian_check.cpp
   solvers/local_global.cpp
   solvers/newton.cpp
   solvers/projection.cpp
   solvers/rotation.cpp
+  solvers/solver_comparison.cpp
   solvers/sparse_cholesky.cpp
 )
 target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(glass_core
   PUBLIC "-Wl,--push-state,--no-as-needed" ${GLASS_OPENBLAS} "-Wl,--pop-state"
          Eigen3::Eigen OpenMP::OpenMP_CXX
-  PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools)
+  PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools
+          Spectra::Spectra)
 
 
 # glass_vae: the LibTorch half: differentiable ARAP Hessian, the VAE, its losses and training.
@@ -54,4 +57,5 @@ target_link_libraries(glass_compare PUBLIC glass_augment glass_eval)
 
 add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_compare.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
   cli/commands_vae.cpp cli/config.cpp cli/args.cpp)
-target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment glass_eval glass_compare)
+target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment glass_eval glass_compare
+                                    nlohmann_json::nlohmann_json)

@@ -25,6 +25,8 @@ set(GLASS_TESTS
   test_newton
   test_ceres_arap
   test_projection
+  test_hessian_check
+  test_solver_comparison
   test_decimate
   test_transfer
   test_primitives
@@ -45,6 +47,7 @@ endfunction()
 
 glass_add_tests(TESTS ${GLASS_TESTS})
 add_dependencies(test_cli glass)
+target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 
 # Tests of the LibTorch layer (and the config, whose options structs live there).
 set(GLASS_VAE_TESTS

@@ -55,10 +55,10 @@ void ExpectAllSolversAgree(const DeformationProblem& p, double rel) {
   ASSERT_TRUE(lg.ok() && nt.ok() && cs.ok());
   LocalGlobalOptions lo;
   lo.anderson_depth = 5;
-  lo.tolerance = 1e-13;
+  lo.tolerance = 1e-10;  // relative gradient
   lo.max_iterations = 50000;
   NewtonOptions no;
-  no.tolerance = 1e-12;
+  no.tolerance = 1e-10;
   MatrixX3d X1 = p.initial, X2 = p.initial;
   const SolveReport r1 = lg->Solve(p.targets, &X1, lo);
   const SolveReport r2 = nt->Solve(p.targets, &X2, no);

@@ -1,6 +1,8 @@
 // The glass command line, run as a user would: output format, files written, and exit codes with
 // messages that name the file and the problem.
 #include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -337,6 +339,72 @@ TEST(CliBadInput, AFifoIsRefusedNotWaitedOn) {
 
 // Only moved handles and a rigid motion of them: the exact answer is reached and reported as
 // success (exit 0), with both solvers.
+// glass solvers: one JSON row per solver, field by field, and the table's rows.
+TEST(Cli, SolversCertifiesEverySolverFieldByField) {
+  const std::string dir = test::TempDir();
+  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+  ASSERT_TRUE(WriteMesh(dir + "/tube.off", m).ok());
+  std::string fixed, moved;
+  MatrixX3d to(10, 3);
+  for (int j = 0; j < 10; ++j) {
+    fixed += std::to_string(j) + "\n";
+    moved += std::to_string(110 + j) + " ";
+    to.row(j) = m.V.row(110 + j) + Eigen::RowVector3d(1.0, 0.0, -0.5);
+  }
+  test::WriteText(dir + "/fixed.txt", fixed);
+  test::WriteText(dir + "/moved.txt", moved);
+  ASSERT_TRUE(WritePositionFile(dir + "/to.txt", to).ok());
+  const std::string problem = "solvers --mesh " + dir + "/tube.off --fixed " + dir +
+                              "/fixed.txt --moved " + dir + "/moved.txt --to " + dir + "/to.txt";
+  const CliRun r = Glass(problem + " --threads 1 --json");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_EQ(j["vertices"], m.V.rows());
+  ASSERT_EQ(j["solvers"].size(), 9u);
+  EXPECT_EQ(j["solvers"][0]["solver"], "local-global");
+  EXPECT_EQ(j["solvers"][1]["solver"], "anderson");
+  EXPECT_EQ(j["solvers"][2]["solver"], "newton");
+  EXPECT_EQ(j["solvers"][8]["solver"], "ceres-autodiff-sparse-normal");
+  double best = 1e300, min_gap = 1.0;
+  for (const auto& row : j["solvers"]) best = std::min(best, row["energy"].get<double>());
+  for (size_t k = 0; k < j["solvers"].size(); ++k) {
+    const auto& row = j["solvers"][k];
+    SCOPED_TRACE(row["solver"].get<std::string>());
+    if (k < 3) {
+      EXPECT_EQ(row["status"], "ok");
+      EXPECT_LE(row["relative_gradient"].get<double>(), 1e-8);
+    }
+    const double e = row["energy"], gap = row["gap"];
+    EXPECT_NEAR(gap, (e - best) / best, 1e-15);
+    min_gap = std::min(min_gap, gap);
+    EXPECT_LT(gap, 1e-7);
+    EXPECT_NEAR(row["relative_energy"].get<double>(), e / ArapEnergy(m.V, m.F).rest_norm(),
+                1e-14);
+    const double g = row["gradient_norm"], g0 = row["initial_gradient_norm"],
+                 scale = row["gradient_scale"];
+    EXPECT_NEAR(row["relative_gradient"].get<double>(), g / std::max(g0, scale), 1e-18);
+    EXPECT_DOUBLE_EQ(scale, ArapEnergy(m.V, m.F).gradient_scale());
+    EXPECT_EQ(row["positive_definite"], true);
+    const std::vector<double> eig = row["smallest_eigenvalues"];
+    ASSERT_EQ(eig.size(), 3u);
+    EXPECT_GT(eig[0], 0.0);
+    EXPECT_LE(eig[0], eig[1]);
+    EXPECT_LE(eig[1], eig[2]);
+    EXPECT_GT(row["iterations"].get<int>() + row["inner_iterations"].get<int>(), 0);
+    EXPECT_GT(row["seconds"].get<double>(), 0.0);
+    EXPECT_EQ(row["threads"], 1);
+  }
+  EXPECT_EQ(min_gap, 0.0);
+  // The table: a header and one line per solver.
+  const CliRun t = Glass(problem + " --threads 1 --no-ceres");
+  ASSERT_EQ(t.code, 0) << t.output;
+  EXPECT_EQ(t.output.find("solver "), 0u) << t.output;
+  for (const char* name : {"\nlocal-global ", "\nanderson ", "\nnewton "})
+    EXPECT_NE(t.output.find(name), std::string::npos) << t.output;
+  EXPECT_EQ(t.output.find("ceres"), std::string::npos);
+  EXPECT_EQ(Glass("solvers --mesh " + dir + "/tube.off").code, 2);
+}
+
 TEST(Cli, DeformWithOnlyMovedHandlesSucceeds) {
   const std::string dir = test::TempDir();
   const Mesh grid = GridMesh(4, 4);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 
 #include "shapes/primitives.h"
 #include "solvers/local_global.h"
@@ -146,6 +147,81 @@ TEST(LocalGlobalBadInput, TargetCountAndNanTargets) {
   EXPECT_EQ(s->Solve(t, &X).status.code(), StatusCode::kInvalidArgument);
   MatrixX3d wrong(3, 3);
   EXPECT_EQ(s->Solve(MatrixX3d::Zero(2, 3), &wrong).status.code(), StatusCode::kInvalidArgument);
+}
+
+// The default stop is first-order optimality: the exact gradient over the free vertices, at the
+// returned pose, is below tolerance · max(‖∇E(X₀)‖, G), and the report says so.
+TEST(LocalGlobal, GradientStopReachesTheRequestedGradient) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  for (int depth : {0, 5}) {
+    MatrixX3d X = p.initial;
+    LocalGlobalOptions o;
+    o.anderson_depth = depth;
+    o.tolerance = 1e-7;
+    const SolveReport r = s->Solve(p.targets, &X, o);
+    ASSERT_TRUE(r.status.ok()) << r.status.message();
+    MatrixX3d g;
+    s->energy().Gradient(X, &g);
+    const double norm = FreeGradientNorm(g, s->constraints().free);
+    EXPECT_NEAR(norm, r.gradient_norm, 1e-12 * (1 + norm));
+    EXPECT_LE(norm, 1e-7 * std::max(r.initial_gradient_norm, s->energy().gradient_scale()));
+    EXPECT_GT(r.initial_gradient_norm, 1e3 * norm);
+    EXPECT_DOUBLE_EQ(r.gradient_scale, s->energy().gradient_scale());
+  }
+}
+
+// The old rule stops on a slow linear phase: at the same tolerance, its result is far from
+// first-order optimal (the reason for the new default), yet still reported with its gradient.
+TEST(LocalGlobal, RelativeChangeStopIsFarFromOptimalAndReportsIt) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  MatrixX3d Xc = p.initial, Xg = p.initial;
+  LocalGlobalOptions o;
+  o.stop = StopRule::kRelativeChange;
+  o.tolerance = 1e-6;
+  const SolveReport rc = s->Solve(p.targets, &Xc, o);
+  o.stop = StopRule::kGradient;
+  const SolveReport rg = s->Solve(p.targets, &Xg, o);
+  ASSERT_TRUE(rc.status.ok() && rg.status.ok());
+  // Measured: 2.3e-5 against the 1e-6 asked for, with the same number as tolerance.
+  EXPECT_LE(rg.relative_gradient(), 1e-6);
+  EXPECT_GT(rc.relative_gradient(), 10 * 1e-6);
+  EXPECT_GT(rc.energy, rg.energy);
+  MatrixX3d g;
+  s->energy().Gradient(Xc, &g);
+  EXPECT_NEAR(FreeGradientNorm(g, s->constraints().free), rc.gradient_norm,
+              1e-12 * rc.gradient_norm);
+}
+
+// Anderson's safeguard: with it every iterate lowers E; without it the accelerated iterates of
+// this bend raise E at some iteration (what the safeguard prevents), and the safeguarded run ends
+// no higher than plain local-global after the same number of iterations.
+TEST(LocalGlobal, AndersonSafeguardKeepsTheDecreaseThatUnsafeguardedAndersonLoses) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  auto run = [&](int depth, bool safeguard) {
+    MatrixX3d X = p.initial;
+    LocalGlobalOptions o;
+    o.anderson_depth = depth;
+    o.anderson_safeguard = safeguard;
+    o.max_iterations = 60;
+    o.tolerance = 1e-300;
+    o.record_energies = true;
+    return s->Solve(p.targets, &X, o);
+  };
+  const SolveReport plain = run(0, true), safe = run(5, true), unsafe = run(5, false);
+  auto rises = [](const std::vector<double>& e) {
+    int n = 0;
+    for (size_t k = 1; k < e.size(); ++k) n += e[k] > e[k - 1];
+    return n;
+  };
+  EXPECT_EQ(rises(safe.energies), 0);
+  EXPECT_GT(rises(unsafe.energies), 0);
+  EXPECT_LE(safe.energy, plain.energy);
 }
 
 }  // namespace

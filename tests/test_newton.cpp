@@ -57,7 +57,7 @@ TEST(Newton, ConvergesQuadraticallyNearTheMinimum) {
   ASSERT_TRUE(nt.ok());
   MatrixX3d X = m.V;
   NewtonOptions o;
-  o.tolerance = 1e-15;
+  o.tolerance = 1e-13;  // relative gradient; round-off stops near 1e-15 here
   o.record_energies = true;
   const SolveReport r = nt->Solve(targets, &X, o);
   ASSERT_TRUE(r.status.ok()) << r.status.message();
@@ -94,7 +94,7 @@ TEST(Newton, EveryHessianModeReachesTheSameMinimum) {
     MatrixX3d X = m.V;
     NewtonOptions o;
     o.hessian = mode;
-    o.tolerance = 1e-13;
+    o.tolerance = 1e-9;  // relative gradient: an energy gap ~‖g‖²/λ_min far below 1e-8·E
     o.max_iterations = 500;
     const SolveReport r = nt->Solve(targets, &X, o);
     ASSERT_TRUE(r.status.ok()) << r.status.message();

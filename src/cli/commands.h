@@ -10,6 +10,7 @@ namespace glass::cli {
 int RunEnergy(const std::vector<std::string>& argv);
 int RunDeform(const std::vector<std::string>& argv);
 int RunDemo(const std::vector<std::string>& argv);
+int RunSolvers(const std::vector<std::string>& argv);
 int RunProject(const std::vector<std::string>& argv);
 int RunDecimate(const std::vector<std::string>& argv);
 int RunTransfer(const std::vector<std::string>& argv);

@@ -1,8 +1,11 @@
-// glass energy / deform / demo: the exact ARAP module from the command line.
+// glass energy / deform / solvers / demo: the exact ARAP module from the command line.
+#include <omp.h>
+
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <nlohmann/json.hpp>
 
 #include "cli/args.h"
 #include "cli/commands.h"
@@ -13,6 +16,7 @@
 #include "solvers/geometry.h"
 #include "solvers/local_global.h"
 #include "solvers/newton.h"
+#include "solvers/solver_comparison.h"
 
 namespace glass::cli {
 
@@ -22,6 +26,61 @@ std::string Num(double v) { return FormatNumber(v); }
 
 Result<WeightType> Weights(const Args& a) {
   return FlagValue(WeightTypeFromName(a.Get("weights", "cotan")));
+}
+
+// A constrained problem from handle files (glass deform, glass solvers): --mesh, --fixed,
+// --moved, --to, --init.
+struct HandleProblem {
+  Mesh mesh;
+  std::vector<int> constrained;  // --fixed then --moved
+  MatrixX3d targets;             // #constrained×3
+  MatrixX3d initial;             // #V×3: --init, else the rest pose
+};
+
+Result<HandleProblem> ReadHandleProblem(const Args& args) {
+  const Args* a = &args;
+  HandleProblem p;
+  Result<Mesh> mesh = ReadMesh(a->Get("mesh"));
+  if (!mesh.ok()) return mesh.status();
+  if (Status s = CheckRestMesh(mesh->V, mesh->F, a->Get("mesh")); !s.ok()) return s;
+  std::vector<int> fixed;
+  if (a->Has("fixed")) {
+    Result<std::vector<int>> f = ReadIndexFile(a->Get("fixed"));
+    if (!f.ok()) return f.status();
+    fixed = *f;
+  }
+  Result<std::vector<int>> moved = ReadIndexFile(a->Get("moved"));
+  if (!moved.ok()) return moved.status();
+  Result<MatrixX3d> to = ReadPositionFile(a->Get("to"));
+  if (!to.ok()) return to.status();
+  if (to->rows() != static_cast<Eigen::Index>(moved->size()))
+    return InvalidArgument(a->Get("to") + ": " + std::to_string(to->rows()) + " positions for " +
+                           std::to_string(moved->size()) + " moved vertices in " + a->Get("moved"));
+  const int n = static_cast<int>(mesh->V.rows());
+  std::vector<int> all = fixed;
+  all.insert(all.end(), moved->begin(), moved->end());
+  MatrixX3d targets(all.size(), 3);
+  for (size_t k = 0; k < all.size(); ++k) {
+    if (all[k] >= n)
+      return InvalidArgument((k < fixed.size() ? a->Get("fixed") : a->Get("moved")) +
+                             ": vertex " + std::to_string(all[k]) + " out of range (mesh has " +
+                             std::to_string(n) + ")");
+    targets.row(k) =
+        k < fixed.size() ? MatrixX3d(mesh->V.row(all[k])) : MatrixX3d(to->row(k - fixed.size()));
+  }
+  MatrixX3d X = mesh->V;
+  if (a->Has("init")) {
+    Result<Mesh> init = ReadMesh(a->Get("init"));
+    if (!init.ok()) return init.status();
+    if (init->V.rows() != n)
+      return InvalidArgument(a->Get("init") + ": vertex count differs from the mesh");
+    X = init->V;
+  }
+  p.mesh = std::move(*mesh);
+  p.constrained = std::move(all);
+  p.targets = std::move(targets);
+  p.initial = std::move(X);
+  return p;
 }
 
 }  // namespace
@@ -74,67 +133,48 @@ int RunEnergy(const std::vector<std::string>& argv) {
 int RunDeform(const std::vector<std::string>& argv) {
   Result<Args> a = Args::Parse(
       argv,
-      {"mesh", "fixed", "moved", "to", "out", "solver", "tol", "max-iters", "weights", "init"}, {});
+      {"mesh", "fixed", "moved", "to", "out", "solver", "stop", "tol", "max-iters", "weights",
+       "init"},
+      {});
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"mesh", "moved", "to", "out"})
     if (!a->Has(req))
       return Fail(UsageError(
           std::string("glass deform: missing --") + req +
           "\nusage: glass deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT"
-          " [--solver local-global|newton] [--tol T] [--max-iters N] [--weights W] [--init MESH]"));
+          " [--solver local-global|newton] [--stop gradient|change] [--tol T] [--max-iters N]"
+          " [--weights W] [--init MESH]"));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
-  Result<double> tol = a->GetPositive("tol", 1e-6);
-  if (!tol.ok()) return Fail(tol.status());
-  Result<int> iters = a->GetInt("max-iters", 0, 0);
-  if (!iters.ok()) return Fail(iters.status());
   const std::string solver_name = a->Get("solver", "newton");
   if (solver_name != "newton" && solver_name != "local-global")
     return Fail(
         UsageError("unknown --solver '" + solver_name + "' (expected local-global or newton)"));
+  StopRule stop = StopRule::kGradient;
+  std::string valid;
+  if (!FindEnum(a->Get("stop", "gradient"), StopRuleNames(), &stop, &valid))
+    return Fail(UsageError("--stop " + a->Get("stop") + ": expected one of " + valid));
+  // Each solver's own default tolerance (Newton's gradient stop is tighter: it costs a step).
+  const double default_tol = solver_name == "newton" && stop == StopRule::kGradient
+                                 ? NewtonOptions{}.tolerance
+                                 : LocalGlobalOptions{}.tolerance;
+  Result<double> tol = a->GetPositive("tol", default_tol);
+  if (!tol.ok()) return Fail(tol.status());
+  Result<int> iters = a->GetInt("max-iters", 0, 0);
+  if (!iters.ok()) return Fail(iters.status());
 
-  Result<Mesh> mesh = ReadMesh(a->Get("mesh"));
-  if (!mesh.ok()) return Fail(mesh.status());
-  if (Status s = CheckRestMesh(mesh->V, mesh->F, a->Get("mesh")); !s.ok()) return Fail(s);
-  std::vector<int> fixed;
-  if (a->Has("fixed")) {
-    Result<std::vector<int>> f = ReadIndexFile(a->Get("fixed"));
-    if (!f.ok()) return Fail(f.status());
-    fixed = *f;
-  }
-  Result<std::vector<int>> moved = ReadIndexFile(a->Get("moved"));
-  if (!moved.ok()) return Fail(moved.status());
-  Result<MatrixX3d> to = ReadPositionFile(a->Get("to"));
-  if (!to.ok()) return Fail(to.status());
-  if (to->rows() != static_cast<Eigen::Index>(moved->size()))
-    return Fail(InvalidArgument(a->Get("to") + ": " + std::to_string(to->rows()) +
-                                " positions for " + std::to_string(moved->size()) +
-                                " moved vertices in " + a->Get("moved")));
-  const int n = static_cast<int>(mesh->V.rows());
-  std::vector<int> all = fixed;
-  all.insert(all.end(), moved->begin(), moved->end());
-  MatrixX3d targets(all.size(), 3);
-  for (size_t k = 0; k < all.size(); ++k) {
-    if (all[k] >= n)
-      return Fail(InvalidArgument((k < fixed.size() ? a->Get("fixed") : a->Get("moved")) +
-                                  ": vertex " + std::to_string(all[k]) +
-                                  " out of range (mesh has " + std::to_string(n) + ")"));
-    targets.row(k) =
-        k < fixed.size() ? MatrixX3d(mesh->V.row(all[k])) : MatrixX3d(to->row(k - fixed.size()));
-  }
-  MatrixX3d X = mesh->V;
-  if (a->Has("init")) {
-    Result<Mesh> init = ReadMesh(a->Get("init"));
-    if (!init.ok()) return Fail(init.status());
-    if (init->V.rows() != n)
-      return Fail(InvalidArgument(a->Get("init") + ": vertex count differs from the mesh"));
-    X = init->V;
-  }
+  Result<HandleProblem> problem = ReadHandleProblem(*a);
+  if (!problem.ok()) return Fail(problem.status());
+  const Mesh* mesh = &problem->mesh;
+  const std::vector<int>& all = problem->constrained;
+  const MatrixX3d& targets = problem->targets;
+  MatrixX3d X = problem->initial;
   SolveReport rep;
   if (solver_name == "newton") {
     Result<NewtonSolver> s = NewtonSolver::Create(mesh->V, mesh->F, all, *w);
     if (!s.ok()) return Fail(s.status());
     NewtonOptions o;
+    o.stop = stop;
     o.tolerance = *tol;
     if (*iters > 0) o.max_iterations = *iters;
     rep = s->Solve(targets, &X, o);
@@ -142,19 +182,121 @@ int RunDeform(const std::vector<std::string>& argv) {
     Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(mesh->V, mesh->F, all, *w);
     if (!s.ok()) return Fail(s.status());
     LocalGlobalOptions o;
+    o.stop = stop;
     o.tolerance = *tol;
     o.anderson_depth = 5;
     if (*iters > 0) o.max_iterations = *iters;
     rep = s->Solve(targets, &X, o);
   }
   std::cout << solver_name << ": iterations " << rep.iterations << " energy " << Num(rep.energy)
-            << " relative " << Num(rep.relative_energy) << " time " << rep.seconds << " s\n";
+            << " relative " << Num(rep.relative_energy) << " gradient " << Num(rep.gradient_norm)
+            << " relative gradient " << Num(rep.relative_gradient()) << " time " << rep.seconds
+            << " s\n";
   if (!rep.status.ok() && rep.status.code() != StatusCode::kNoConvergence) return Fail(rep.status);
   if (!rep.status.ok()) std::cerr << "glass: warning: " << rep.status.message() << "\n";
   Status st = WriteMesh(a->Get("out"), Mesh{X, mesh->F});
   if (!st.ok()) return Fail(st);
   std::cout << "wrote " << a->Get("out") << "\n";
   return rep.status.ok() ? 0 : 1;
+}
+
+namespace {
+
+std::string StatusWord(const Status& st) {
+  if (st.ok()) return "ok";
+  return st.code() == StatusCode::kNoConvergence ? "cap" : "failed";
+}
+
+// One row per solver: the columns of the README's Solvers section.
+void PrintSolverRows(const std::vector<SolverRow>& rows) {
+  std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9s %s\n", "solver", "status",
+              "energy", "gap", "gradient", "rel.grad", "PD", "smallest eigenvalues", "iterations",
+              "ms", "threads");
+  for (const SolverRow& r : rows) {
+    std::string eig = r.hessian_ok ? "" : "-";
+    for (double v : r.hessian.smallest) eig += (eig.empty() ? "" : " ") + FormatShort(v);
+    std::string its = std::to_string(r.report.iterations);
+    if (r.report.inner_iterations) its += "+" + std::to_string(r.report.inner_iterations);
+    std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9.1f %d\n", r.name.c_str(),
+                StatusWord(r.report.status).c_str(), Num(r.report.energy).c_str(),
+                FormatShort(r.gap).c_str(), FormatShort(r.report.gradient_norm).c_str(),
+                FormatShort(r.report.relative_gradient()).c_str(),
+                r.hessian_ok ? (r.hessian.positive_definite ? "yes" : "no") : "-", eig.c_str(),
+                its.c_str(), r.report.seconds * 1e3, r.threads);
+  }
+}
+
+nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) {
+  nlohmann::json out;
+  out["vertices"] = vertices;
+  out["solvers"] = nlohmann::json::array();
+  for (const SolverRow& r : rows) {
+    nlohmann::json j;
+    j["solver"] = r.name;
+    j["status"] = StatusWord(r.report.status);
+    j["message"] = r.report.status.message();
+    j["energy"] = r.report.energy;
+    j["relative_energy"] = r.report.relative_energy;
+    j["gap"] = r.gap;
+    j["gradient_norm"] = r.report.gradient_norm;
+    j["initial_gradient_norm"] = r.report.initial_gradient_norm;
+    j["gradient_scale"] = r.report.gradient_scale;
+    j["relative_gradient"] = r.report.relative_gradient();
+    if (r.hessian_ok) {
+      j["positive_definite"] = r.hessian.positive_definite;
+      j["smallest_eigenvalues"] = r.hessian.smallest;
+    } else {
+      j["positive_definite"] = nullptr;
+      j["hessian_message"] = r.hessian_message;
+    }
+    j["iterations"] = r.report.iterations;
+    j["inner_iterations"] = r.report.inner_iterations;
+    j["seconds"] = r.report.seconds;
+    j["threads"] = r.threads;
+    out["solvers"].push_back(j);
+  }
+  return out;
+}
+
+}  // namespace
+
+int RunSolvers(const std::vector<std::string>& argv) {
+  Result<Args> a = Args::Parse(
+      argv, {"mesh", "fixed", "moved", "to", "init", "tol", "max-iters", "threads"},
+      {"json", "no-ceres", "no-hessian"});
+  if (!a.ok()) return Fail(a.status());
+  for (const char* req : {"mesh", "moved", "to"})
+    if (!a->Has(req))
+      return Fail(UsageError(std::string("glass solvers: missing --") + req +
+                             "\nusage: glass solvers --mesh M [--fixed IDX] --moved IDX --to POS"
+                             " [--init MESH] [--tol 1e-8] [--max-iters N] [--threads T]"
+                             " [--no-ceres] [--no-hessian] [--json]"));
+  SolverComparisonOptions o;
+  Result<double> tol = a->GetPositive("tol", o.tolerance);
+  if (!tol.ok()) return Fail(tol.status());
+  Result<int> iters = a->GetInt("max-iters", o.max_iterations, 1);
+  if (!iters.ok()) return Fail(iters.status());
+  Result<int> threads = a->GetInt("threads", 1, 0);
+  if (!threads.ok()) return Fail(threads.status());
+  o.tolerance = *tol;
+  o.max_iterations = *iters;
+  o.ceres = a->Has("no-ceres") ? SolverComparisonOptions::Ceres::kNone
+                                : SolverComparisonOptions::Ceres::kAll;
+  o.hessian_check = !a->Has("no-hessian");
+  // The process's thread count is the command's to set (library code leaves it alone).
+  const int t = *threads > 0 ? *threads : omp_get_num_procs();
+  omp_set_num_threads(t);
+  o.ceres_threads = t;
+  Result<HandleProblem> p = ReadHandleProblem(*a);
+  if (!p.ok()) return Fail(p.status());
+  Result<std::vector<SolverRow>> rows =
+      CompareSolvers(p->mesh.V, p->mesh.F, p->constrained, p->targets, p->initial, o);
+  if (!rows.ok()) return Fail(rows.status());
+  if (a->Has("json"))
+    std::cout << SolverRowsJson(*rows, static_cast<int>(p->mesh.V.rows())).dump(2) << "\n";
+  else
+    PrintSolverRows(*rows);
+  return 0;
 }
 
 int RunDemo(const std::vector<std::string>& argv) {
@@ -166,37 +308,31 @@ int RunDemo(const std::vector<std::string>& argv) {
   if (ec) return Fail(IoError(out + ": cannot create folder (" + ec.message() + ")"));
   const DeformationProblem p = BentTubeProblem();
   std::cout << "bent tube: " << p.mesh.V.rows() << " vertices, " << p.fixed.size()
-            << " fixed; ring 109 rotated 60° about +y through (0,0,5)\n";
-  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
-  if (!lg.ok()) return Fail(lg.status());
-  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
-  if (!nt.ok()) return Fail(nt.status());
-  MatrixX3d X_lg = p.initial, X_aa = p.initial, X_nt = p.initial;
-  LocalGlobalOptions plain;
-  const SolveReport r1 = lg->Solve(p.targets, &X_lg, plain);
-  LocalGlobalOptions accel;
-  accel.anderson_depth = 5;
-  const SolveReport r2 = lg->Solve(p.targets, &X_aa, accel);
-  const SolveReport r3 = nt->Solve(p.targets, &X_nt, NewtonOptions{});
-  auto line = [](const char* name, const SolveReport& r) {
-    std::cout << "  " << name << ": " << r.iterations << " iterations, " << r.seconds * 1e3 << " ms"
-              << (r.inner_iterations ? " (+" + std::to_string(r.inner_iterations) + " local-global)"
-                                     : std::string())
-              << ", energy " << Num(r.energy) << " (relative " << Num(r.relative_energy) << ")"
-              << (r.status.ok() ? "" : "  [" + r.status.message() + "]") << "\n";
-  };
-  line("local-global           ", r1);
-  line("local-global + Anderson", r2);
-  line("Newton (exact Hessian) ", r3);
-  for (const auto& [name, X] :
-       {std::pair<std::string, const MatrixX3d*>{"tube-rest.obj", &p.mesh.V},
-        {"tube-newton.obj", &X_nt},
-        {"tube-local-global.obj", &X_lg}}) {
+            << " fixed; ring 109 rotated 60° about +y through (0,0,5); every solver to a relative"
+               " gradient of 1e-8 ("
+            << omp_get_max_threads() << " threads)\n";
+  SolverComparisonOptions o;
+  o.ceres = SolverComparisonOptions::Ceres::kDefault;  // glass solvers runs all six
+  Result<std::vector<SolverRow>> rows =
+      CompareSolvers(p.mesh.V, p.mesh.F, p.fixed, p.targets, p.initial, o);
+  if (!rows.ok()) return Fail(rows.status());
+  PrintSolverRows(*rows);
+  const MatrixX3d* newton = nullptr;
+  const MatrixX3d* plain = nullptr;
+  bool all_ok = true;
+  for (const SolverRow& r : *rows) {
+    if (r.name == "newton") newton = &r.X;
+    if (r.name == "local-global") plain = &r.X;
+    all_ok = all_ok && r.report.status.ok();
+  }
+  for (const auto& [name, X] : {std::pair<std::string, const MatrixX3d*>{"tube-rest.obj", &p.mesh.V},
+                                {"tube-newton.obj", newton},
+                                {"tube-local-global.obj", plain}}) {
     Status st = WriteMesh(out + "/" + name, Mesh{*X, p.mesh.F});
     if (!st.ok()) return Fail(st);
   }
   std::cout << "wrote " << out << "/tube-rest.obj, tube-newton.obj, tube-local-global.obj\n";
-  return (r1.status.ok() && r2.status.ok() && r3.status.ok()) ? 0 : 1;
+  return all_ok ? 0 : 1;
 }
 
 }  // namespace glass::cli

@@ -38,8 +38,13 @@ commands:
                                         print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST;
                                         paper: the authors' mean mean-value energy beside E_rel
   deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
-         [--solver newton|local-global] [--tol T] [--max-iters N] [--weights W] [--init MESH]
+         [--solver newton|local-global] [--stop gradient|change] [--tol T] [--max-iters N]
+         [--weights W] [--init MESH]
                                         constrained ARAP deformation
+  solvers --mesh M [--fixed IDX] --moved IDX --to POS [--init MESH] [--tol 1e-8]
+          [--max-iters N] [--threads T] [--no-ceres] [--no-hessian] [--json]
+                                        every solver on that problem: energy, gap to the best,
+                                        exact gradient, Hessian eigenvalues, iterations, time
   project --rest W --input WSTAR --out OUT [--solver local-global|newton|ceres] [--tol 1e-5]
           [--reject 1e-3] [--weights W]
                                         nearest shape to WSTAR with relative energy <= tol w.r.t. W;
@@ -60,7 +65,8 @@ commands:
                                         decode the latent segment between the codes of meshes A and B
   encode --model MODEL --data DIR --out codes.csv
                                         code means of every mesh in DIR (or one file)
-  demo [--out DIR]                      the bent-tube problem with every solver (default out/demo)
+  demo [--out DIR]                      the bent-tube problem with every solver (as glass solvers;
+                                        default out/demo)
   help                                  this text
 
 VAE commands also take --config FILE (JSON, sections "vae" and "train"; unknown keys are
@@ -102,6 +108,7 @@ int Dispatch(std::vector<std::string> args) {
   if (cmd == "energy") return glass::cli::RunEnergy(args);
   if (cmd == "deform") return glass::cli::RunDeform(args);
   if (cmd == "demo") return glass::cli::RunDemo(args);
+  if (cmd == "solvers") return glass::cli::RunSolvers(args);
   if (cmd == "project") return glass::cli::RunProject(args);
   if (cmd == "decimate") return glass::cli::RunDecimate(args);
   if (cmd == "transfer") return glass::cli::RunTransfer(args);

@@ -51,6 +51,7 @@ SolveReport HighResTransfer::Transfer(const MatrixX3d& low, MatrixX3d* high,
   *high = rest_;
   LocalGlobalOptions o;
   o.anderson_depth = 5;
+  o.stop = StopRule::kRelativeChange;
   o.tolerance = options.tolerance;
   o.max_iterations = options.max_iterations;
   if (!low_energy_) return solver_->Solve(low, high, o);

@@ -27,6 +27,8 @@ ArapEnergy::ArapEnergy(const MatrixX3d& V, const MatrixX3i& F, WeightType weight
       rest_norm_ += slot_w_[k] * slot_v_.row(k).squaredNorm();
       ring_sum_.row(i) += slot_w_[k] * slot_v_.row(k);
     }
+  const double spread = V_.rows() ? (V_.rowwise() - V_.colwise().mean()).norm() : 0.0;
+  gradient_scale_ = spread > 0 ? rest_norm_ / spread : 0.0;
 }
 
 void ArapEnergy::FitRotations(const MatrixX3d& X, Rotations* R, bool warm_start) const {

@@ -48,6 +48,10 @@ class ArapEnergy {
   const EdgeWeightMatrix& weights() const { return W_; }
   // Σ_i Σ_j w_ij ‖v_i − v_j‖², the normaliser of the relative energy.
   double rest_norm() const { return rest_norm_; }
+  // G = rest_norm / ‖V − v̄‖_F, the gradient's natural scale: under a uniform strain X = (1+ε)V,
+  // E = ε² rest_norm and ⟨∇E, V − v̄⟩ = 2ε rest_norm, so ‖∇E‖ ≥ 2εG. A gradient of t·G is that
+  // of a strain of about t/2 (the scale of the solvers' gradient stop, convergence.h).
+  double gradient_scale() const { return gradient_scale_; }
 
   // Optimal rotations R_i of pose X (#V×3), one per vertex. With warm_start, R must hold #V
   // rotations (e.g. of a nearby pose) that seed the Newton iteration of OptimalRotation; else the
@@ -110,6 +114,7 @@ class ArapEnergy {
   MatrixX3d slot_v_;  // 2#E×3
   MatrixX3d ring_sum_;
   double rest_norm_ = 0.0;
+  double gradient_scale_ = 0.0;
 };
 
 // One-shot: E(X | V) and the relative energy with default (clamped cotangent) weights.

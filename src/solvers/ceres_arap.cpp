@@ -172,8 +172,25 @@ struct CeresArapSolver::Impl {
     }
   }
 
+  // ‖∇F(Y)‖₂ over the free dofs, F the problem Ceres solves (without its ½): E(Y | V) with the
+  // fixed vertices held, or ‖Y − anchor‖² + μE(Y | V) over all vertices (μ = scale²).
+  double ObjectiveGradientNorm(bool proximal, const MatrixX3d& Y) const {
+    MatrixX3d g;
+    energy->Gradient(Y, &g);
+    if (proximal) return (scale * scale * g + 2.0 * (Y - anchor)).norm();
+    std::vector<char> held(Y.rows(), 0);
+    for (int i : fixed) held[i] = 1;
+    double sum = 0.0;
+    for (int i = 0; i < Y.rows(); ++i)
+      if (!held[i]) sum += g.row(i).squaredNorm();
+    return std::sqrt(sum);
+  }
+
   SolveReport Run(bool proximal, const CeresArapOptions& options, MatrixX3d* X,
                   std::chrono::steady_clock::time_point t0, SolveReport rep) {
+    rep.gradient_scale = (proximal ? scale * scale : 1.0) * energy->gradient_scale();
+    // Solve measures the start before its warm-up.
+    if (proximal) rep.initial_gradient_norm = ObjectiveGradientNorm(true, *X);
     ceres::Problem& problem = GetProblem(proximal, options.jacobian);
     x = *X;
     SetRotations();
@@ -223,6 +240,7 @@ struct CeresArapSolver::Impl {
     }
     rep.energy = energy->Value(*X);
     rep.relative_energy = rep.energy / energy->rest_norm();
+    rep.gradient_norm = ObjectiveGradientNorm(proximal, *X);
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   }
@@ -262,10 +280,12 @@ SolveReport CeresArapSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   const int n = s.energy->num_vertices();
   rep.status = ApplyConstraints(s.fixed, targets, X, n);
   if (!rep.status.ok()) return rep;
+  rep.initial_gradient_norm = s.ObjectiveGradientNorm(false, *X);
   if (options.local_global_warmup > 0) {
     LocalGlobalOptions lgo;
     lgo.anderson_depth = 5;
     lgo.max_iterations = options.local_global_warmup;
+    lgo.stop = StopRule::kRelativeChange;
     lgo.tolerance = options.warmup_tolerance;
     const SolveReport w = s.warmup->Solve(targets, X, lgo);
     rep.inner_iterations = w.iterations;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <functional>
 
+#include "common/format.h"
 #include "solvers/anderson.h"
 
 namespace glass {
@@ -68,12 +69,25 @@ Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::Matr
 
 bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& objective,
                         const std::function<Status(Eigen::MatrixXd*)>& global_step,
-                        const LocalGlobalOptions& options, Eigen::MatrixXd* u, double* energy,
-                        SolveReport* rep) {
+                        const std::function<double(const Eigen::MatrixXd&)>& gradient_norm,
+                        double gradient_scale, const LocalGlobalOptions& options,
+                        Eigen::MatrixXd* u, double* energy, SolveReport* rep) {
   AndersonAccelerator anderson(options.anderson_depth);
   const bool accelerate = options.anderson_depth > 0;
-  Eigen::MatrixXd g(u->rows(), u->cols());
+  const bool by_gradient = options.stop == StopRule::kGradient;
+  rep->gradient_scale = gradient_scale;
+  if (gradient_norm) rep->initial_gradient_norm = rep->gradient_norm = gradient_norm(*u);
   if (u->size() == 0) return true;
+  if (by_gradient) {
+    if (!gradient_norm) {
+      rep->status = InvalidArgument("local-global: the gradient stop rule needs the gradient");
+      return false;
+    }
+    if (rep->gradient_norm <= GradientThreshold(options.tolerance, rep->initial_gradient_norm,
+                                                gradient_scale))
+      return true;
+  }
+  Eigen::MatrixXd g(u->rows(), u->cols());
   while (rep->iterations < options.max_iterations) {
     Status st = global_step(&g);
     if (!st.ok()) {
@@ -88,8 +102,9 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
       next = Eigen::Map<const Eigen::MatrixXd>(a.data(), g.rows(), g.cols());
     }
     double e_next = objective(next);
-    if (accelerate && !(e_next <= *energy)) {
-      // Safeguard: the accelerated point raised the objective; take the plain step instead.
+    if (accelerate && options.anderson_safeguard && !(e_next <= *energy)) {
+      // The accelerated point did not lower the objective: take the plain step (a descent step
+      // of the local-global iteration) and restart the history.
       next = g;
       e_next = objective(next);
       anderson.Reset();
@@ -102,8 +117,18 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
       rep->status = Status(StatusCode::kNumericalError, "local-global: energy became non-finite");
       return false;
     }
-    if (std::abs(change) < options.tolerance) return true;
+    if (by_gradient) {
+      rep->gradient_norm = gradient_norm(*u);
+      if (rep->gradient_norm <=
+          GradientThreshold(options.tolerance, rep->initial_gradient_norm, gradient_scale))
+        return true;
+    } else if (std::abs(change) < options.tolerance) {
+      if (gradient_norm) rep->gradient_norm = gradient_norm(*u);
+      return true;
+    }
   }
+  // *u is the latest objective call's point here too.
+  if (gradient_norm && !by_gradient) rep->gradient_norm = gradient_norm(*u);
   return false;
 }
 
@@ -141,13 +166,24 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     return E.Value(*X, &R, true);
   };
   auto global = [&](Eigen::MatrixXd* g) { return GlobalStep(R, g); };
-  const bool converged = RunLocalGlobalLoop(objective, global, options, &u, &energy, &rep);
+  // The exact gradient at the pose of the latest objective call (its rotations are R).
+  MatrixX3d grad;
+  auto gradient_norm = [&](const Eigen::MatrixXd&) {
+    E.Gradient(*X, &grad, &R);
+    return FreeGradientNorm(grad, cons_.free);
+  };
+  const bool converged = RunLocalGlobalLoop(objective, global, gradient_norm,
+                                            E.gradient_scale(), options, &u, &energy, &rep);
   scatter(u);
   if (rep.status.ok() && !converged)
-    rep.status =
-        Status(StatusCode::kNoConvergence, "local-global: relative energy change still above " +
-                                               std::to_string(options.tolerance) + " after " +
-                                               std::to_string(rep.iterations) + " iterations");
+    rep.status = Status(StatusCode::kNoConvergence,
+                        "local-global: " +
+                            std::string(options.stop == StopRule::kGradient
+                                            ? "relative gradient " +
+                                                  FormatShort(rep.relative_gradient())
+                                            : "relative energy change") +
+                            " still above " + FormatShort(options.tolerance) + " after " +
+                            std::to_string(rep.iterations) + " iterations");
   rep.energy = energy;
   rep.relative_energy = energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -2,6 +2,7 @@
 // constraint set is factorised once on construction, then any number of solves reuse it.
 #pragma once
 
+#include <algorithm>
 #include <functional>
 #include <memory>
 #include <vector>
@@ -10,18 +11,25 @@
 #include "common/status.h"
 #include "solvers/arap_energy.h"
 #include "solvers/constraints.h"
+#include "solvers/convergence.h"
 #include "solvers/sparse_cholesky.h"
 
 namespace glass {
 
 struct LocalGlobalOptions {
   int max_iterations = 20000;  // iteration cap; reaching it is status kNoConvergence
-  // Stop when the relative energy change (E_{k−1} − E_k) / E_{k−1} falls below this.
+  // When to stop (convergence.h): by default once the exact gradient over the free vertices is
+  // below tolerance · max(‖∇E(X₀)‖, G); kRelativeChange: once (E_{k−1} − E_k) / E_{k−1} <
+  // tolerance.
+  StopRule stop = StopRule::kGradient;
   double tolerance = 1e-6;
   // 0: plain local-global (energy decreases monotonically). m > 0: Anderson acceleration over the
-  // last m iterates (Peng et al. 2018), safeguarded: a step that raises E falls back to the plain
-  // step, so E still decreases monotonically.
+  // last m iterates (Peng et al. 2018).
   int anderson_depth = 0;
+  // Anderson's safeguard: an accelerated point that does not lower the objective is replaced by
+  // the plain step and the history restarts, so E decreases monotonically. Off only to show what
+  // it prevents (tests).
+  bool anderson_safeguard = true;
   bool record_energies = false;  // keep E after every iteration in SolveReport::energies
 };
 
@@ -33,8 +41,20 @@ struct SolveReport {
   int inner_iterations = 0;      // Newton: local-global steps taken besides the Newton steps
   double energy = 0.0;           // E(X | V) at the returned X
   double relative_energy = 0.0;  // E / Σ w ‖v_i − v_j‖²
+  // The exact gradient of the solver's objective (E, or the proximal sum) over the free degrees
+  // of freedom, 2-norm: at the start, at the result, and the scale G of convergence.h. Filled by
+  // every solver whatever its stop rule.
+  double initial_gradient_norm = 0.0;
+  double gradient_norm = 0.0;
+  double gradient_scale = 0.0;
   double seconds = 0.0;
   std::vector<double> energies;  // with record_energies: E before iteration 1, then after each
+  // gradient_norm / max(initial_gradient_norm, gradient_scale): what StopRule::kGradient compares
+  // with its tolerance.
+  double relative_gradient() const {
+    const double d = std::max(initial_gradient_norm, gradient_scale);
+    return d > 0 ? gradient_norm / d : gradient_norm;
+  }
 };
 
 class LocalGlobalSolver {
@@ -82,11 +102,15 @@ SolveReport ArapDeform(const MatrixX3d& V, const MatrixX3i& F, const std::vector
 // projection.h): u ← global_step(rotations of u), Anderson-accelerated when options ask, with
 // the objective's monotone decrease as safeguard. objective(v) evaluates the objective at the
 // free positions v (and refits the rotations the next global step uses); *energy holds its value
-// at *u on entry. Returns true when the relative change fell below options.tolerance; counts
-// iterations (and energies, if recorded) into rep, and failures into rep->status.
+// at *u on entry. gradient_norm(v), called right after objective(v), returns the exact gradient
+// norm of the objective at v over the free dofs; StopRule::kGradient needs it (with scale G), the
+// relative-change rule takes an empty function. Returns true when the stop rule held; counts
+// iterations (and energies, if recorded) into rep, the gradient norms too, failures into
+// rep->status.
 bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& objective,
                         const std::function<Status(Eigen::MatrixXd*)>& global_step,
-                        const LocalGlobalOptions& options, Eigen::MatrixXd* u, double* energy,
-                        SolveReport* rep);
+                        const std::function<double(const Eigen::MatrixXd&)>& gradient_norm,
+                        double gradient_scale, const LocalGlobalOptions& options,
+                        Eigen::MatrixXd* u, double* energy, SolveReport* rep);
 
 }  // namespace glass

@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/format.h"
+
 namespace glass {
 
 Result<NewtonSolver> NewtonSolver::Create(const MatrixX3d& V, const MatrixX3i& F,
@@ -97,6 +99,7 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
   auto burst = [&](double tolerance) {
     LocalGlobalOptions lgo;
     lgo.max_iterations = burst_length;
+    lgo.stop = StopRule::kRelativeChange;
     lgo.tolerance = tolerance;
     lgo.anderson_depth = 5;
     const SolveReport r = local_global_->Solve(targets, X, lgo);
@@ -107,17 +110,27 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
     }
     return true;
   };
-  if (bursts && !burst(std::max(options.tolerance, 1e-4))) return rep;
-
   const std::vector<int>& free = cons_.free;
   const int nf = static_cast<int>(free.size());
+  const bool by_gradient = options.stop == StopRule::kGradient;
   MatrixX3d grad;
   double e_arap = 0;
   double energy = gradient(*X, &grad, &e_arap);  // the objective
+  rep.gradient_scale = E.gradient_scale();
+  rep.initial_gradient_norm = rep.gradient_norm = FreeGradientNorm(grad, free);
+  const double gradient_threshold =
+      GradientThreshold(options.tolerance, rep.initial_gradient_norm, rep.gradient_scale);
+  // The hybrid's test of whether a burst made progress (a relative energy decrease).
+  const double progress = by_gradient ? 1e-6 : options.tolerance;
+  if (bursts && !(by_gradient && rep.gradient_norm <= gradient_threshold)) {
+    if (!burst(by_gradient ? 1e-4 : std::max(options.tolerance, 1e-4))) return rep;
+    energy = gradient(*X, &grad, &e_arap);
+    rep.gradient_norm = FreeGradientNorm(grad, free);
+  }
   if (options.record_energies) rep.energies.push_back(energy);
   Eigen::MatrixXd g(3 * nf, 1), d;
   MatrixX3d trial;
-  bool converged = nf == 0 || energy == 0.0;
+  bool converged = nf == 0 || energy == 0.0 || (by_gradient && rep.gradient_norm <= gradient_threshold);
   while (!converged && rep.iterations < options.max_iterations) {
     Status st;
     switch (options.hessian) {
@@ -138,14 +151,20 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
             if (!burst(1e-15)) return rep;
             burst_length = std::min(2 * burst_length, 100 * options.local_global_burst);
             energy = gradient(*X, &grad, &e_arap);
+            rep.gradient_norm = FreeGradientNorm(grad, free);
             if (options.record_energies) rep.energies.push_back(energy);
+            if (by_gradient && rep.gradient_norm <= gradient_threshold) {
+              converged = true;
+              break;  // out of the switch; the loop ends below
+            }
             // Progress: try the exact Hessian again. Stalled: a PSD-modified step below.
-            if (before - energy >= options.tolerance * before) continue;
+            if (before - energy >= progress * before) continue;
           }
           st = FactorHessian(*X, options.psd, true, lambda);
         }
         break;
     }
+    if (converged) break;
     for (int r = 0; r < nf; ++r)
       for (int c = 0; c < 3; ++c) g(3 * r + c, 0) = grad(free[r], c);
     if (st.ok()) st = cholesky_->Solve(-g, &d);
@@ -174,8 +193,9 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
       t *= 0.5;
     }
     if (!accepted) {
-      // No decrease along a descent direction: E is at its minimum to round-off.
-      converged = true;
+      // No decrease along a descent direction: E is at its minimum to round-off. The gradient
+      // rule still asks for its threshold (a stall above it is reported, not hidden).
+      converged = !by_gradient;
       break;
     }
     const double change = (energy - e_trial) / energy;
@@ -187,11 +207,16 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
       rep.status = Status(StatusCode::kNumericalError, "Newton: energy became non-finite");
       break;
     }
-    if (change < options.tolerance || predicted < options.tolerance * energy) converged = true;
+    rep.gradient_norm = FreeGradientNorm(grad, free);
+    if (by_gradient ? rep.gradient_norm <= gradient_threshold
+                    : change < options.tolerance || predicted < options.tolerance * energy)
+      converged = true;
   }
   if (rep.status.ok() && !converged)
     rep.status = Status(StatusCode::kNoConvergence,
-                        "Newton: not converged after " + std::to_string(rep.iterations) + " steps");
+                        "Newton: not converged after " + std::to_string(rep.iterations) +
+                            " steps (relative gradient " + FormatShort(rep.relative_gradient()) +
+                            ")");
   rep.energy = C ? e_arap : energy;
   rep.relative_energy = rep.energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -17,9 +17,12 @@ namespace glass {
 
 struct NewtonOptions {
   int max_iterations = 100;  // Newton steps; reaching the cap is status kNoConvergence
-  // Stop when a step's relative energy change, or its predicted decrease −gᵀd/2 relative to E,
-  // falls below this.
-  double tolerance = 1e-6;
+  // When to stop (convergence.h). kGradient (default): the exact gradient of the objective over
+  // the free dofs ≤ tolerance · max(‖∇F(X₀)‖, G); Newton converges quadratically, so a tight
+  // tolerance costs a step or two. kRelativeChange: a step's relative energy change, or its
+  // predicted decrease −gᵀd/2 relative to E, below tolerance.
+  StopRule stop = StopRule::kGradient;
+  double tolerance = 1e-8;
   // Which matrix a step factorises.
   //  kHybrid (default): the exact Hessian wherever it is positive definite; where it is not
   //    (far from the minimum: buckling, large rotations) a burst of Anderson-accelerated

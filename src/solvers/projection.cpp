@@ -84,10 +84,12 @@ struct ArapProjector::Impl {
     };
     LocalGlobalOptions o;
     o.anderson_depth = 5;
+    // The projection's outer loop decides (E ≤ τ); each inner solve only needs to be done.
+    o.stop = StopRule::kRelativeChange;
     o.tolerance = 1e-12;
     o.max_iterations = 5000;
     SolveReport rep;
-    const bool converged = RunLocalGlobalLoop(objective, global, o, &u, &f, &rep);
+    const bool converged = RunLocalGlobalLoop(objective, global, {}, 0.0, o, &u, &f, &rep);
     *X = u;
     *iterations += rep.iterations;
     if (!rep.status.ok()) return rep.status;
@@ -100,6 +102,7 @@ struct ArapProjector::Impl {
   // where ∇²E + 2λI is PD, else |λ|-modified per vertex; Armijo search).
   Status Newton(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
     NewtonOptions o;
+    o.stop = StopRule::kRelativeChange;
     o.tolerance = 1e-14;
     o.max_iterations = 200;
     o.psd = PsdMode::kAbs;

@@ -1,0 +1,90 @@
+#include "solvers/solver_comparison.h"
+
+#include <omp.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include "solvers/ceres_arap.h"
+#include "solvers/constraints.h"
+#include "solvers/newton.h"
+
+namespace glass {
+
+Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3i& F,
+                                              const std::vector<int>& fixed,
+                                              const MatrixX3d& targets, const MatrixX3d& initial,
+                                              const SolverComparisonOptions& options) {
+  if (initial.rows() != V.rows())
+    return InvalidArgument("solvers: the initial pose has " + std::to_string(initial.rows()) +
+                           " vertices, the mesh " + std::to_string(V.rows()));
+  if (fixed.empty())
+    return InvalidArgument("solvers: no fixed vertex (the minimum is then any rigid motion)");
+  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(V, F, fixed);
+  if (!lg.ok()) return lg.status();
+  Result<NewtonSolver> nt = NewtonSolver::Create(V, F, fixed);
+  if (!nt.ok()) return nt.status();
+  const int omp_threads = omp_get_max_threads();
+  std::vector<SolverRow> rows;
+  auto add = [&](const std::string& name, int threads, auto&& solve) {
+    SolverRow row;
+    row.name = name;
+    row.threads = threads;
+    row.X = initial;
+    row.report = solve(&row.X);
+    rows.push_back(std::move(row));
+  };
+  for (int depth : {0, 5}) {
+    LocalGlobalOptions o;
+    o.tolerance = options.tolerance;
+    o.max_iterations = options.max_iterations;
+    o.anderson_depth = depth;
+    add(depth ? "anderson" : "local-global", omp_threads,
+        [&](MatrixX3d* X) { return lg->Solve(targets, X, o); });
+  }
+  {
+    NewtonOptions o;
+    o.tolerance = options.tolerance;
+    o.max_iterations = 200;
+    add("newton", omp_threads, [&](MatrixX3d* X) { return nt->Solve(targets, X, o); });
+  }
+  if (options.ceres != SolverComparisonOptions::Ceres::kNone) {
+    const bool all = options.ceres == SolverComparisonOptions::Ceres::kAll;
+    Result<CeresArapSolver> cs = CeresArapSolver::Create(V, F, fixed);
+    if (!cs.ok()) return cs.status();
+    using J = CeresArapOptions::Jacobian;
+    using L = CeresArapOptions::Linear;
+    for (auto [jac, jname] : {std::pair{J::kAnalytic, "analytic"}, {J::kAutodiff, "autodiff"}})
+      for (auto [lin, lname] : {std::pair{L::kIterativeSchur, "iterative-schur"},
+                                {L::kSparseSchur, "sparse-schur"},
+                                {L::kSparseNormalCholesky, "sparse-normal"}}) {
+        CeresArapOptions o;  // Ceres' own stop (function tolerance 1e-8, 50 LM iterations)
+        if (!all && (jac != o.jacobian || lin != o.linear)) continue;
+        o.jacobian = jac;
+        o.linear = lin;
+        o.threads = options.ceres_threads;
+        const int threads = lin == L::kIterativeSchur ? 1 : std::max(1, options.ceres_threads);
+        add(std::string("ceres-") + jname + "-" + lname, threads,
+            [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
+      }
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (const SolverRow& r : rows)
+    if (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence)
+      best = std::min(best, r.report.energy);
+  const ConstraintSet cons = ConstraintSet::Build(lg->energy().topology(), fixed);
+  for (SolverRow& r : rows) {
+    r.gap = best > 0 && std::isfinite(best) ? (r.report.energy - best) / best : 0.0;
+    if (!options.hessian_check) continue;
+    Result<HessianCheck> h = CheckHessian(lg->energy(), r.X, cons.free);
+    r.hessian_ok = h.ok();
+    if (h.ok())
+      r.hessian = *h;
+    else
+      r.hessian_message = h.status().message();
+  }
+  return rows;
+}
+
+}  // namespace glass

@@ -1,0 +1,48 @@
+// Every ARAP solver on one constrained problem, each certified with the exact derivatives (issue
+// 16; `glass solvers`, `glass demo`): final energy, gap to the best, exact gradient norm, the
+// reduced Hessian's smallest eigenvalues, iterations, time, threads.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "common/mesh.h"
+#include "common/status.h"
+#include "solvers/convergence.h"
+#include "solvers/hessian_check.h"
+#include "solvers/local_global.h"
+
+namespace glass {
+
+struct SolverComparisonOptions {
+  // Every solver's stop: the exact-gradient rule of convergence.h at this tolerance (Ceres keeps
+  // its own LM tests; its row reports the same gradient).
+  double tolerance = 1e-8;
+  int max_iterations = 20000;  // local-global iterations (Newton: 200 steps; Ceres: 200 LM)
+  // Ceres rows: none, its default configuration (analytic Jacobians, iterative Schur, with the
+  // local-global warm-up), or all six (analytic and autodiff × three linear solvers).
+  enum class Ceres { kNone, kDefault, kAll } ceres = Ceres::kAll;
+  bool hessian_check = true;   // the second-order certificate of each result
+  int ceres_threads = 1;       // Ceres' threads (its iterative Schur always runs on one)
+};
+
+struct SolverRow {
+  std::string name;     // "local-global", "anderson", "newton", "ceres-analytic-sparse-schur", …
+  SolveReport report;   // status, energy, gradient norms, iterations, seconds
+  double gap = 0.0;     // (E − E_best) / E_best over the rows that did not fail
+  int threads = 1;      // threads the solver ran on
+  bool hessian_ok = false;  // `hessian` holds a result (else hessian_message says why)
+  HessianCheck hessian;
+  std::string hessian_message;
+  MatrixX3d X;  // the result, #V×3
+};
+
+// V #V×3 rest, F #F×3, fixed: constrained vertex indices, targets #fixed×3 their positions,
+// initial #V×3 the start of every solver. Errors: invalid problems (as the solvers' Create); a
+// solver that fails or stops at its cap is a row with that status, not an error.
+Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3i& F,
+                                              const std::vector<int>& fixed,
+                                              const MatrixX3d& targets, const MatrixX3d& initial,
+                                              const SolverComparisonOptions& options = {});
+
+}  // namespace glass

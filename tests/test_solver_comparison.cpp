@@ -1,0 +1,78 @@
+#include "solvers/solver_comparison.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+
+#include "shapes/primitives.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+// A 60° bend of a 24-ring tube: every solver, one row each, all at the same minimum.
+TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
+  DeformationProblem p;
+  p.mesh = TubeMesh(24, 16, 1.0, 6.0);
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  p.targets.resize(32, 3);
+  for (int j = 0; j < 16; ++j) {
+    p.fixed.push_back(j);
+    p.targets.row(j) = p.mesh.V.row(j);
+  }
+  for (int j = 0; j < 16; ++j) {
+    p.fixed.push_back(23 * 16 + j);
+    p.targets.row(16 + j) = (p.mesh.V.row(23 * 16 + j) - Eigen::RowVector3d(0, 0, 3)) *
+                                R.transpose() +
+                            Eigen::RowVector3d(0, 0, 3);
+  }
+  p.initial = p.mesh.V;
+  for (size_t k = 0; k < p.fixed.size(); ++k) p.initial.row(p.fixed[k]) = p.targets.row(k);
+  SolverComparisonOptions o;
+  Result<std::vector<SolverRow>> rows =
+      CompareSolvers(p.mesh.V, p.mesh.F, p.fixed, p.targets, p.initial, o);
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  const std::vector<std::string> names = {"local-global",
+                                          "anderson",
+                                          "newton",
+                                          "ceres-analytic-iterative-schur",
+                                          "ceres-analytic-sparse-schur",
+                                          "ceres-analytic-sparse-normal",
+                                          "ceres-autodiff-iterative-schur",
+                                          "ceres-autodiff-sparse-schur",
+                                          "ceres-autodiff-sparse-normal"};
+  ASSERT_EQ(rows->size(), names.size());
+  double min_gap = 1.0;
+  for (size_t k = 0; k < names.size(); ++k) {
+    const SolverRow& r = (*rows)[k];
+    SCOPED_TRACE(r.name);
+    EXPECT_EQ(r.name, names[k]);
+    // Ceres stops on its own tests and may end at its iteration cap; the others must converge.
+    if (k < 3) {
+      EXPECT_TRUE(r.report.status.ok()) << r.report.status.message();
+      EXPECT_LE(r.report.relative_gradient(), o.tolerance);
+    }
+    // A relative gradient of 1e-8 bounds the energy gap by ~‖g‖²/(2λ_min E): far below 1e-7.
+    EXPECT_GE(r.gap, 0.0);
+    EXPECT_LT(r.gap, 1e-7);
+    min_gap = std::min(min_gap, r.gap);
+    ASSERT_TRUE(r.hessian_ok) << r.hessian_message;
+    EXPECT_TRUE(r.hessian.positive_definite);
+    ASSERT_EQ(r.hessian.smallest.size(), 3u);
+    EXPECT_GT(r.hessian.smallest[0], 0.0);
+    EXPECT_EQ(r.X.rows(), p.mesh.V.rows());
+    EXPECT_GE(r.threads, 1);
+  }
+  EXPECT_EQ(min_gap, 0.0);
+}
+
+TEST(SolverComparisonBadInput, NoFixedVertexOrWrongInitialSizeIsAnError) {
+  const Mesh m = TubeMesh(6, 6, 1.0, 3.0);
+  EXPECT_FALSE(CompareSolvers(m.V, m.F, {}, MatrixX3d(0, 3), m.V).ok());
+  EXPECT_FALSE(CompareSolvers(m.V, m.F, {0}, m.V.topRows(1), m.V.topRows(5)).ok());
+}
+
+}  // namespace
+}  // namespace glass
