@@ -7,6 +7,7 @@
 #include <sys/wait.h>
 
 #include <array>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -403,6 +404,30 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
     EXPECT_NE(t.output.find(name), std::string::npos) << t.output;
   EXPECT_EQ(t.output.find("ceres"), std::string::npos);
   EXPECT_EQ(Glass("solvers --mesh " + dir + "/tube.off").code, 2);
+  // The pair form: a candidate between τ and the reject level; one row per projection solver.
+  Mesh cand = m;
+  for (int i = 0; i < cand.V.rows(); ++i) cand.V(i, 0) += 0.02 * std::sin(7.0 * i);  // E_rel ≈ 3e-4
+  ASSERT_TRUE(WriteMesh(dir + "/cand.off", cand).ok());
+  const CliRun pr =
+      Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --json");
+  ASSERT_EQ(pr.code, 0) << pr.output;
+  const nlohmann::json pj = nlohmann::json::parse(pr.output);
+  ASSERT_EQ(pj["solvers"].size(), 4u);
+  for (const auto& row : pj["solvers"]) {
+    EXPECT_EQ(row["status"], "ok");
+    EXPECT_LE(row["relative_energy"].get<double>(), 1e-5 * (1 + 1e-12));
+    EXPECT_GT(row["distance"].get<double>(), 0.0);
+    EXPECT_GT(row["mu"].get<double>(), 0.0);
+    EXPECT_EQ(row["positive_definite"], true);
+  }
+  EXPECT_EQ(Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --mesh " +
+                  dir + "/tube.off")
+                .code,
+            2);
+  const CliRun feasible =
+      Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/tube.off");
+  EXPECT_EQ(feasible.code, 1);
+  EXPECT_NE(feasible.output.find("already feasible"), std::string::npos) << feasible.output;
 }
 
 TEST(Cli, DeformWithOnlyMovedHandlesSucceeds) {

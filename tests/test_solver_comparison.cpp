@@ -4,6 +4,8 @@
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
+#include <random>
 
 #include "shapes/primitives.h"
 #include "test_util.h"
@@ -66,6 +68,43 @@ TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
     EXPECT_GE(r.threads, 1);
   }
   EXPECT_EQ(min_gap, 0.0);
+}
+
+// The pair form: every projection solver lands in the τ band at the same nearest shape, and its
+// first-order condition 2(X − W*) + μ∇E = 0 holds.
+TEST(SolverComparison, EveryProjectionSolverFindsTheSameNearestShape) {
+  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  MatrixX3d noise(m.V.rows(), 3);
+  for (int i = 0; i < noise.rows(); ++i)
+    for (int c = 0; c < 3; ++c) noise(i, c) = normal(rng);
+  const ArapEnergy E(m.V, m.F);
+  // E_rel grows like ε² for small ε: aim at 3e-4, between τ = 1e-5 and the reject level.
+  const double e1 = E.RelativeValue(m.V + 0.01 * noise);
+  const MatrixX3d candidate = m.V + 0.01 * std::sqrt(3e-4 / e1) * noise;
+  ProjectionOptions o;
+  Result<std::vector<SolverRow>> rows = CompareProjectionSolvers(m.V, m.F, candidate, o);
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  ASSERT_EQ(rows->size(), 4u);
+  EXPECT_EQ((*rows)[0].name, "local-global");
+  EXPECT_EQ((*rows)[1].name, "newton");
+  EXPECT_EQ((*rows)[2].name, "ceres-analytic");
+  EXPECT_EQ((*rows)[3].name, "ceres-autodiff");
+  for (const SolverRow& r : *rows) {
+    SCOPED_TRACE(r.name);
+    EXPECT_TRUE(r.report.status.ok()) << r.report.status.message();
+    EXPECT_LE(r.report.relative_energy, o.tolerance * (1 + 1e-12));
+    EXPECT_GE(r.report.relative_energy, o.tolerance * (1 - o.relative_accuracy));
+    EXPECT_LT(r.gap, 1e-3);  // the μ search stops within relative_accuracy of τ
+    EXPECT_GT(r.mu, 0.0);
+    EXPECT_LT(r.report.relative_gradient(), 1e-5);
+    ASSERT_TRUE(r.hessian_ok) << r.hessian_message;
+    EXPECT_TRUE(r.hessian.positive_definite);
+  }
+  // Already feasible or rejected: nothing to compare.
+  EXPECT_FALSE(CompareProjectionSolvers(m.V, m.F, m.V, o).ok());
+  EXPECT_FALSE(CompareProjectionSolvers(m.V, m.F, m.V + 0.5 * noise, o).ok());
 }
 
 TEST(SolverComparisonBadInput, NoFixedVertexOrWrongInitialSizeIsAnError) {

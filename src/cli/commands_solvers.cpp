@@ -208,7 +208,9 @@ std::string StatusWord(const Status& st) {
 }
 
 // One row per solver: the columns of the README's Solvers section.
-void PrintSolverRows(const std::vector<SolverRow>& rows) {
+// projection: the pair form's rows (distance to the candidate and μ beside the energy).
+void PrintSolverRows(const std::vector<SolverRow>& rows, bool projection = false) {
+  if (projection) std::printf("%-22s %-9s ", "distance", "mu");
   std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9s %s\n", "solver", "status",
               "energy", "gap", "gradient", "rel.grad", "PD", "smallest eigenvalues", "iterations",
               "ms", "threads");
@@ -217,6 +219,8 @@ void PrintSolverRows(const std::vector<SolverRow>& rows) {
     for (double v : r.hessian.smallest) eig += (eig.empty() ? "" : " ") + FormatShort(v);
     std::string its = std::to_string(r.report.iterations);
     if (r.report.inner_iterations) its += "+" + std::to_string(r.report.inner_iterations);
+    if (projection)
+      std::printf("%-22s %-9s ", Num(r.distance).c_str(), FormatShort(r.mu).c_str());
     std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9.1f %d\n", r.name.c_str(),
                 StatusWord(r.report.status).c_str(), Num(r.report.energy).c_str(),
                 FormatShort(r.gap).c_str(), FormatShort(r.report.gradient_norm).c_str(),
@@ -253,6 +257,10 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
     j["inner_iterations"] = r.report.inner_iterations;
     j["seconds"] = r.report.seconds;
     j["threads"] = r.threads;
+    if (r.mu > 0) {
+      j["distance"] = r.distance;
+      j["mu"] = r.mu;
+    }
     out["solvers"].push_back(j);
   }
   return out;
@@ -261,41 +269,72 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
 }  // namespace
 
 int RunSolvers(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(
-      argv, {"mesh", "fixed", "moved", "to", "init", "tol", "max-iters", "threads"},
-      {"json", "no-ceres", "no-hessian"});
+  Result<Args> a = Args::Parse(argv,
+                               {"mesh", "fixed", "moved", "to", "init", "rest", "candidate", "tol",
+                                "reject", "max-iters", "threads"},
+                               {"json", "no-ceres", "no-hessian"});
   if (!a.ok()) return Fail(a.status());
-  for (const char* req : {"mesh", "moved", "to"})
+  const char* usage =
+      "usage: glass solvers --mesh M [--fixed IDX] --moved IDX --to POS [--init MESH]"
+      " [--tol 1e-8] [--max-iters N] [--no-ceres]\n"
+      "       glass solvers --rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3]\n"
+      "       (both: [--threads T] [--no-hessian] [--json])";
+  const bool pair = a->Has("rest") || a->Has("candidate");
+  if (pair && a->Has("mesh"))
+    return Fail(UsageError("glass solvers: --mesh (handles) or --rest/--candidate (a pair), "
+                           "not both\n" + std::string(usage)));
+  for (const char* req : pair ? std::vector<const char*>{"rest", "candidate"}
+                              : std::vector<const char*>{"mesh", "moved", "to"})
     if (!a->Has(req))
-      return Fail(UsageError(std::string("glass solvers: missing --") + req +
-                             "\nusage: glass solvers --mesh M [--fixed IDX] --moved IDX --to POS"
-                             " [--init MESH] [--tol 1e-8] [--max-iters N] [--threads T]"
-                             " [--no-ceres] [--no-hessian] [--json]"));
-  SolverComparisonOptions o;
-  Result<double> tol = a->GetPositive("tol", o.tolerance);
-  if (!tol.ok()) return Fail(tol.status());
-  Result<int> iters = a->GetInt("max-iters", o.max_iterations, 1);
-  if (!iters.ok()) return Fail(iters.status());
+      return Fail(UsageError(std::string("glass solvers: missing --") + req + "\n" + usage));
   Result<int> threads = a->GetInt("threads", 1, 0);
   if (!threads.ok()) return Fail(threads.status());
-  o.tolerance = *tol;
-  o.max_iterations = *iters;
-  o.ceres = a->Has("no-ceres") ? SolverComparisonOptions::Ceres::kNone
-                                : SolverComparisonOptions::Ceres::kAll;
-  o.hessian_check = !a->Has("no-hessian");
   // The process's thread count is the command's to set (library code leaves it alone).
   const int t = *threads > 0 ? *threads : omp_get_num_procs();
   omp_set_num_threads(t);
-  o.ceres_threads = t;
-  Result<HandleProblem> p = ReadHandleProblem(*a);
-  if (!p.ok()) return Fail(p.status());
-  Result<std::vector<SolverRow>> rows =
-      CompareSolvers(p->mesh.V, p->mesh.F, p->constrained, p->targets, p->initial, o);
+  const bool hessian = !a->Has("no-hessian");
+  Result<std::vector<SolverRow>> rows = std::vector<SolverRow>{};
+  int vertices = 0;
+  if (pair) {
+    ProjectionOptions po;
+    Result<double> tol = a->GetPositive("tol", po.tolerance);
+    if (!tol.ok()) return Fail(tol.status());
+    Result<double> reject = a->GetPositive("reject", po.reject_threshold);
+    if (!reject.ok()) return Fail(reject.status());
+    po.tolerance = *tol;
+    po.reject_threshold = *reject;
+    Result<Mesh> rest = ReadMesh(a->Get("rest"));
+    if (!rest.ok()) return Fail(rest.status());
+    if (Status s = CheckRestMesh(rest->V, rest->F, a->Get("rest")); !s.ok()) return Fail(s);
+    Result<Mesh> cand = ReadMesh(a->Get("candidate"));
+    if (!cand.ok()) return Fail(cand.status());
+    if (cand->V.rows() != rest->V.rows() || cand->F != rest->F)
+      return Fail(InvalidArgument(a->Get("candidate") + ": not a pose of " + a->Get("rest") +
+                                  " (vertex count or faces differ)"));
+    vertices = static_cast<int>(rest->V.rows());
+    rows = CompareProjectionSolvers(rest->V, rest->F, cand->V, po, hessian);
+  } else {
+    SolverComparisonOptions o;
+    Result<double> tol = a->GetPositive("tol", o.tolerance);
+    if (!tol.ok()) return Fail(tol.status());
+    Result<int> iters = a->GetInt("max-iters", o.max_iterations, 1);
+    if (!iters.ok()) return Fail(iters.status());
+    o.tolerance = *tol;
+    o.max_iterations = *iters;
+    o.ceres = a->Has("no-ceres") ? SolverComparisonOptions::Ceres::kNone
+                                 : SolverComparisonOptions::Ceres::kAll;
+    o.hessian_check = hessian;
+    o.ceres_threads = t;
+    Result<HandleProblem> p = ReadHandleProblem(*a);
+    if (!p.ok()) return Fail(p.status());
+    vertices = static_cast<int>(p->mesh.V.rows());
+    rows = CompareSolvers(p->mesh.V, p->mesh.F, p->constrained, p->targets, p->initial, o);
+  }
   if (!rows.ok()) return Fail(rows.status());
   if (a->Has("json"))
-    std::cout << SolverRowsJson(*rows, static_cast<int>(p->mesh.V.rows())).dump(2) << "\n";
+    std::cout << SolverRowsJson(*rows, vertices).dump(2) << "\n";
   else
-    PrintSolverRows(*rows);
+    PrintSolverRows(*rows, pair);
   return 0;
 }
 

@@ -42,9 +42,13 @@ commands:
          [--weights W] [--init MESH]
                                         constrained ARAP deformation
   solvers --mesh M [--fixed IDX] --moved IDX --to POS [--init MESH] [--tol 1e-8]
-          [--max-iters N] [--threads T] [--no-ceres] [--no-hessian] [--json]
-                                        every solver on that problem: energy, gap to the best,
-                                        exact gradient, Hessian eigenvalues, iterations, time
+          [--max-iters N] [--no-ceres]
+  solvers --rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3]
+          (both: [--threads T] [--no-hessian] [--json])
+                                        every solver on a deformation (as deform) or every
+                                        projection solver on a pair (as project): energy, gap to
+                                        the best, exact gradient, Hessian eigenvalues, iterations,
+                                        time, threads
   project --rest W --input WSTAR --out OUT [--solver local-global|newton|ceres] [--tol 1e-5]
           [--reject 1e-3] [--weights W]
                                         nearest shape to WSTAR with relative energy <= tol w.r.t. W;

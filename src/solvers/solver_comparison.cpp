@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 
+#include "common/format.h"
 #include "solvers/ceres_arap.h"
 #include "solvers/constraints.h"
 #include "solvers/newton.h"
@@ -83,6 +84,81 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
       r.hessian = *h;
     else
       r.hessian_message = h.status().message();
+  }
+  return rows;
+}
+
+Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, const MatrixX3i& F,
+                                                        const MatrixX3d& candidate,
+                                                        const ProjectionOptions& options,
+                                                        bool hessian_check) {
+  if (candidate.rows() != W.rows())
+    return InvalidArgument("solvers: the candidate has " + std::to_string(candidate.rows()) +
+                           " vertices, the seed " + std::to_string(W.rows()));
+  const ArapEnergy E(W, F, options.weights);
+  const double before = E.RelativeValue(candidate);
+  if (!(before > options.tolerance))
+    return InvalidArgument("solvers: the candidate is already feasible (relative energy " +
+                           FormatShort(before) + " ≤ tolerance): nothing to project");
+  if (before > options.reject_threshold)
+    return InvalidArgument("solvers: the candidate's relative energy " + FormatShort(before) +
+                           " is above the reject threshold (raise --reject)");
+  const int omp_threads = omp_get_max_threads();
+  std::vector<SolverRow> rows;
+  struct Choice {
+    const char* name;
+    ProjectionSolver solver;
+    bool autodiff;
+  };
+  for (const Choice& c : {Choice{"local-global", ProjectionSolver::kLocalGlobal, false},
+                          Choice{"newton", ProjectionSolver::kNewton, false},
+                          Choice{"ceres-analytic", ProjectionSolver::kCeres, false},
+                          Choice{"ceres-autodiff", ProjectionSolver::kCeres, true}}) {
+    ProjectionOptions o = options;
+    o.solver = c.solver;
+    o.ceres_autodiff = c.autodiff;
+    Result<ArapProjector> projector = ArapProjector::Create(W, F, o);
+    if (!projector.ok()) return projector.status();
+    SolverRow row;
+    row.name = c.name;
+    row.threads = c.solver == ProjectionSolver::kCeres ? 1 : omp_threads;
+    const ProjectionReport pr = projector->Project(candidate, &row.X);
+    row.report.status = pr.status;
+    if (pr.outcome == ProjectionOutcome::kFailed && pr.status.ok())
+      row.report.status = Status(StatusCode::kNumericalError, "projection failed");
+    row.report.energy = E.Value(row.X);
+    row.report.relative_energy = row.report.energy / E.rest_norm();
+    row.report.iterations = pr.search_steps;
+    row.report.inner_iterations = pr.solver_iterations;
+    row.report.seconds = pr.seconds;
+    row.distance = (row.X - candidate).norm();
+    row.mu = pr.mu;
+    MatrixX3d g;
+    E.Gradient(row.X, &g);
+    row.report.gradient_norm = (2.0 * (row.X - candidate) + pr.mu * g).norm();
+    E.Gradient(candidate, &g);
+    row.report.initial_gradient_norm = (pr.mu * g).norm();
+    row.report.gradient_scale = pr.mu * E.gradient_scale();
+    rows.push_back(std::move(row));
+  }
+  double best = std::numeric_limits<double>::infinity();
+  for (const SolverRow& r : rows)
+    if (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence)
+      best = std::min(best, r.distance);
+  std::vector<int> all(W.rows());
+  for (int i = 0; i < static_cast<int>(W.rows()); ++i) all[i] = i;
+  for (SolverRow& r : rows) {
+    r.gap = best > 0 && std::isfinite(best) ? (r.distance - best) / best : 0.0;
+    if (!hessian_check) continue;
+    Result<HessianCheck> h = CheckHessian(E, r.X, all);
+    r.hessian_ok = h.ok();
+    if (!h.ok()) {
+      r.hessian_message = h.status().message();
+      continue;
+    }
+    r.hessian = *h;
+    // The proximal objective's Hessian is 2I + μ∇²E.
+    r.hessian.positive_definite = 2.0 + r.mu * r.hessian.smallest.front() > 0;
   }
   return rows;
 }

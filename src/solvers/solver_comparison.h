@@ -11,6 +11,7 @@
 #include "solvers/convergence.h"
 #include "solvers/hessian_check.h"
 #include "solvers/local_global.h"
+#include "solvers/projection.h"
 
 namespace glass {
 
@@ -35,6 +36,10 @@ struct SolverRow {
   HessianCheck hessian;
   std::string hessian_message;
   MatrixX3d X;  // the result, #V×3
+  // Projection rows only: ‖X − W*‖_F (the projection's objective; gap is then relative to the
+  // smallest distance) and the final weight μ of X = argmin ‖X − W*‖² + μE(X | W).
+  double distance = 0.0;
+  double mu = 0.0;
 };
 
 // V #V×3 rest, F #F×3, fixed: constrained vertex indices, targets #fixed×3 their positions,
@@ -44,5 +49,17 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
                                               const std::vector<int>& fixed,
                                               const MatrixX3d& targets, const MatrixX3d& initial,
                                               const SolverComparisonOptions& options = {});
+
+// The pair form (as glass project): every projection solver (local-global, Newton, Ceres analytic
+// and autodiff) projects the candidate W* (#V×3) onto E_rel(· | W) ≤ options.tolerance, W #V×3
+// the seed, F #F×3. Per row: report.energy / relative_energy E(X | W); gap by distance; the exact
+// gradient of the final proximal objective ‖X − W*‖² + μE(X | W) (its first-order condition) in
+// report.gradient_norm, with gradient_scale μG; the Hessian check of ∇²E at X, and
+// positive_definite for the proximal Hessian 2I + μ∇²E. An already feasible or rejected
+// candidate is an error (nothing to compare).
+Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, const MatrixX3i& F,
+                                                        const MatrixX3d& candidate,
+                                                        const ProjectionOptions& options,
+                                                        bool hessian_check = true);
 
 }  // namespace glass
