@@ -1,7 +1,7 @@
 // Solver benchmarks of the foundation issue: the bent tube (7040 vertices) and cube-spheres of
 // ~1.5k, 7k, 25k and 100k vertices with one cap fixed and the other moved.
 //
-//   build/bench/bench_solvers --benchmark_filter=Tube
+//   OMP_NUM_THREADS=1 taskset -c 0 build/bench/bench_solvers     # and OMP_NUM_THREADS=2
 //
 // Setup (mesh generation, factorisation where not measured) is outside the timed loops.
 #include <benchmark/benchmark.h>
@@ -95,11 +95,16 @@ void BM_NewtonStep(benchmark::State& state) {
   Label(state, p);
 }
 
-// Time to a relative energy change below 1e-6. solver: 0 local-global, 1 local-global with
-// Anderson acceleration, 2 Newton (with its default local-global warm-up).
-void BM_SolveTo1e6(benchmark::State& state) {
+// Time to a solver's stop. solver: 0 local-global, 1 local-global with Anderson acceleration
+// (depth 5), 2 Newton (with its default local-global warm-up). stop: 0 the exact-gradient rule
+// at a relative gradient of 1e-8 (the default rule; convergence.h), 1 the old relative energy
+// change below 1e-6. Counters: iterations, the relative energy and gradient reached.
+void BM_Solve(benchmark::State& state) {
   const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
   const int solver = static_cast<int>(state.range(1));
+  const bool by_gradient = state.range(2) == 0;
+  const StopRule stop = by_gradient ? StopRule::kGradient : StopRule::kRelativeChange;
+  const double tol = by_gradient ? 1e-8 : 1e-6;
   Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
   Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
   SolveReport r;
@@ -108,18 +113,46 @@ void BM_SolveTo1e6(benchmark::State& state) {
     MatrixX3d X = p.initial;
     state.ResumeTiming();
     if (solver == 2) {
-      r = nt->Solve(p.targets, &X, NewtonOptions{});
+      NewtonOptions o;
+      o.stop = stop;
+      o.tolerance = tol;
+      r = nt->Solve(p.targets, &X, o);
     } else {
       LocalGlobalOptions o;
+      o.stop = stop;
+      o.tolerance = tol;
       o.anderson_depth = solver == 1 ? 5 : 0;
       o.max_iterations = 100000;
       r = lg->Solve(p.targets, &X, o);
     }
   }
   static const char* kNames[] = {"local-global", "local-global+Anderson", "Newton"};
-  state.SetLabel(p.name + " " + kNames[solver]);
+  state.SetLabel(p.name + " " + kNames[solver] + (by_gradient ? " gradient 1e-8" : " change 1e-6") +
+                 (r.status.ok() ? "" : " [" + r.status.message() + "]"));
   state.counters["iterations"] = r.iterations;
+  state.counters["inner"] = r.inner_iterations;
   state.counters["rel_energy"] = r.relative_energy;
+  state.counters["rel_gradient"] = r.relative_gradient();
+}
+
+// Anderson's depth m on the bent tube, to a relative gradient of 1e-8 (the default is 5).
+void BM_AndersonDepth(benchmark::State& state) {
+  const DeformationProblem& p = Problem(0);
+  Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  SolveReport r;
+  for (auto _ : state) {
+    state.PauseTiming();
+    MatrixX3d X = p.initial;
+    state.ResumeTiming();
+    LocalGlobalOptions o;
+    o.tolerance = 1e-8;
+    o.anderson_depth = static_cast<int>(state.range(0));
+    o.max_iterations = 100000;
+    r = lg->Solve(p.targets, &X, o);
+  }
+  state.SetLabel("bent-tube Anderson depth " + std::to_string(state.range(0)));
+  state.counters["iterations"] = r.iterations;
+  state.counters["rel_gradient"] = r.relative_gradient();
 }
 
 // 3-column solves with the factor of the tube's global-step matrix, by factor type.
@@ -173,15 +206,25 @@ BENCHMARK(BM_CholeskyFactorizeHessian)
     ->DenseRange(0, 3)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
+BENCHMARK(BM_AndersonDepth)
+    ->Arg(2)
+    ->Arg(3)
+    ->Arg(5)
+    ->Arg(8)
+    ->Arg(12)
+    ->Arg(20)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
 BENCHMARK(BM_CholeskySolve3)->ArgsProduct({{0}, {0, 1}})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_SolveTo1e6)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}})
+BENCHMARK(BM_Solve)
+    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
-BENCHMARK(BM_SolveTo1e6)
-    ->ArgsProduct({{3, 4}, {0, 1}})
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
+// The large spheres: Anderson by both rules (the 100k sphere to a gradient of 1e-8 takes 8 min
+// on one thread) and Newton on the 25k sphere (minutes: run it alone,
+// --benchmark_filter=BM_Solve/3/2/0).
+BENCHMARK(BM_Solve)->ArgsProduct({{3}, {1, 2}, {0}})->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_Solve)->ArgsProduct({{3, 4}, {1}, {1}})->Unit(benchmark::kMillisecond)->Iterations(1);
 
 }  // namespace
 }  // namespace glass

@@ -165,7 +165,9 @@ TEST(LocalGlobal, GradientStopReachesTheRequestedGradient) {
     MatrixX3d g;
     s->energy().Gradient(X, &g);
     const double norm = FreeGradientNorm(g, s->constraints().free);
-    EXPECT_NEAR(norm, r.gradient_norm, 1e-12 * (1 + norm));
+    // Two round-off paths (the loop's 2(A_ff u − b(R)) and the energy's edge sums): their
+    // difference is round-off of terms of the size of G.
+    EXPECT_NEAR(norm, r.gradient_norm, 1e-12 * s->energy().gradient_scale());
     EXPECT_LE(norm, 1e-7 * std::max(r.initial_gradient_norm, s->energy().gradient_scale()));
     EXPECT_GT(r.initial_gradient_norm, 1e3 * norm);
     EXPECT_DOUBLE_EQ(r.gradient_scale, s->energy().gradient_scale());
@@ -193,7 +195,7 @@ TEST(LocalGlobal, RelativeChangeStopIsFarFromOptimalAndReportsIt) {
   MatrixX3d g;
   s->energy().Gradient(Xc, &g);
   EXPECT_NEAR(FreeGradientNorm(g, s->constraints().free), rc.gradient_norm,
-              1e-12 * rc.gradient_norm);
+              1e-12 * s->energy().gradient_scale());
 }
 
 // Anderson's safeguard: with it every iterate lowers E; without it the accelerated iterates of

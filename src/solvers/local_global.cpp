@@ -39,7 +39,8 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
         tfc.emplace_back(free_slot[r], constrained_slot[c], it.value());
     }
   const int nf = static_cast<int>(s.cons_.free.size());
-  Eigen::SparseMatrix<double> A_ff(nf, nf);
+  Eigen::SparseMatrix<double>& A_ff = s.A_ff_;
+  A_ff.resize(nf, nf);
   A_ff.setFromTriplets(tff.begin(), tff.end());
   s.A_fc_.resize(nf, static_cast<int>(s.cons_.constrained.size()));
   s.A_fc_.setFromTriplets(tfc.begin(), tfc.end());
@@ -55,15 +56,23 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
   return s;
 }
 
-Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free) {
+void LocalGlobalSolver::GlobalRhs(const ArapEnergy::Rotations& R, Eigen::MatrixXd* rhs) const {
   const ArapEnergy& E = *energy_;
   const int nf = static_cast<int>(cons_.free.size());
-  Eigen::MatrixXd b = rhs_constant_;
+  *rhs = rhs_constant_;
+  Eigen::MatrixXd& b = *rhs;
 #pragma omp parallel for schedule(static)
   for (int r = 0; r < nf; ++r) {
     const int i = cons_.free[r];
     b.row(r) += E.GlobalStepRhs(R, i).transpose();
   }
+}
+
+Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free,
+                                     const Eigen::MatrixXd* rhs) {
+  if (rhs) return cholesky_->Solve(*rhs, free);
+  Eigen::MatrixXd b;
+  GlobalRhs(R, &b);
   return cholesky_->Solve(b, free);
 }
 
@@ -161,16 +170,22 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   double energy = E.Value(*X, &R, true);
   if (options.record_energies) rep.energies.push_back(energy);
 
+  // The right-hand side of the rotations R, valid until the next objective call refits them;
+  // the gradient test computes it and the next global step reuses it.
+  Eigen::MatrixXd rhs;
+  bool rhs_valid = false;
   auto objective = [&](const Eigen::MatrixXd& v) {
     scatter(v);
+    rhs_valid = false;
     return E.Value(*X, &R, true);
   };
-  auto global = [&](Eigen::MatrixXd* g) { return GlobalStep(R, g); };
-  // The exact gradient at the pose of the latest objective call (its rotations are R).
-  MatrixX3d grad;
-  auto gradient_norm = [&](const Eigen::MatrixXd&) {
-    E.Gradient(*X, &grad, &R);
-    return FreeGradientNorm(grad, cons_.free);
+  auto global = [&](Eigen::MatrixXd* g) { return GlobalStep(R, g, rhs_valid ? &rhs : nullptr); };
+  // The exact gradient at the pose of the latest objective call (its rotations are R): on the
+  // free rows ∇E = 2(A_ff u − rhs(R)) (the global step's residual; geometry.h's L, A = 2L).
+  auto gradient_norm = [&](const Eigen::MatrixXd& v) {
+    GlobalRhs(R, &rhs);
+    rhs_valid = true;
+    return 2.0 * (A_ff_ * v - rhs).norm();
   };
   const bool converged = RunLocalGlobalLoop(objective, global, gradient_norm,
                                             E.gradient_scale(), options, &u, &energy, &rep);

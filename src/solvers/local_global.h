@@ -81,12 +81,19 @@ class LocalGlobalSolver {
 
  private:
   LocalGlobalSolver() = default;
+  // The global step's right-hand side for rotations R: rhs_constant_ + b(R) on the free rows
+  // (#free×3). The exact gradient on the free rows at free positions u whose fitted rotations
+  // are R is then 2(A_ff u − rhs): the gradient test costs one sparse product.
+  void GlobalRhs(const ArapEnergy::Rotations& R, Eigen::MatrixXd* rhs) const;
   // One global step: the free positions minimising E for rotations R (constrained positions enter
-  // through rhs_constant_). Returns the free positions (#free×3, column-major for CHOLMOD).
-  Status GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free);
+  // through rhs_constant_). Returns the free positions (#free×3, column-major for CHOLMOD). `rhs`,
+  // if given, is GlobalRhs(R), already computed.
+  Status GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free,
+                    const Eigen::MatrixXd* rhs = nullptr);
 
   std::unique_ptr<ArapEnergy> energy_;
   ConstraintSet cons_;
+  Eigen::SparseMatrix<double> A_ff_;  // the global-step matrix on the free vertices
   Eigen::SparseMatrix<double> A_fc_;  // coupling of free rows to constrained columns
   std::unique_ptr<SparseCholesky> cholesky_;
   Eigen::MatrixXd rhs_constant_;  // −A_fc x_c for the current solve
