@@ -1,8 +1,6 @@
 // The glass command line, run as a user would: output format, files written, and exit codes with
 // messages that name the file and the problem.
 #include <gtest/gtest.h>
-
-#include <nlohmann/json.hpp>
 #include <sys/stat.h>
 #include <sys/wait.h>
 
@@ -11,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "io/mesh_io.h"
@@ -71,20 +70,27 @@ TEST(Cli, EnergyInThePapersConventionPrintsBothUnitsAndTheirRatio) {
   EXPECT_NE(bad.output.find("authors"), std::string::npos) << bad.output;
 }
 
-TEST(Cli, DeformMovesHandlesAndWritesTheResult) {
-  const std::string dir = test::TempDir();
-  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+// Writes DIR/tube.off (m, a 12×10 tube) and the handle files of a sideways pull: ring 0 fixed
+// (fixed.txt), ring 11 (moved.txt) to its positions + (1, 0, −0.5) (to.txt, also returned).
+void WriteTubeHandles(const std::string& dir, const Mesh& m, MatrixX3d* to) {
   ASSERT_TRUE(WriteMesh(dir + "/tube.off", m).ok());
   std::string fixed, moved;
-  MatrixX3d to(10, 3);
+  to->resize(10, 3);
   for (int j = 0; j < 10; ++j) {
     fixed += std::to_string(j) + "\n";
     moved += std::to_string(110 + j) + " ";
-    to.row(j) = m.V.row(110 + j) + Eigen::RowVector3d(1.0, 0.0, -0.5);
+    to->row(j) = m.V.row(110 + j) + Eigen::RowVector3d(1.0, 0.0, -0.5);
   }
   test::WriteText(dir + "/fixed.txt", fixed);
   test::WriteText(dir + "/moved.txt", moved);
-  ASSERT_TRUE(WritePositionFile(dir + "/to.txt", to).ok());
+  ASSERT_TRUE(WritePositionFile(dir + "/to.txt", *to).ok());
+}
+
+TEST(Cli, DeformMovesHandlesAndWritesTheResult) {
+  const std::string dir = test::TempDir();
+  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+  MatrixX3d to;
+  WriteTubeHandles(dir, m, &to);
   for (const std::string solver : {"newton", "local-global"}) {
     const std::string out = dir + "/out-" + solver + ".obj";
     const CliRun r =
@@ -338,23 +344,12 @@ TEST(CliBadInput, AFifoIsRefusedNotWaitedOn) {
   EXPECT_NE(r.output.find("not a regular file"), std::string::npos) << r.output;
 }
 
-// Only moved handles and a rigid motion of them: the exact answer is reached and reported as
-// success (exit 0), with both solvers.
 // glass solvers: one JSON row per solver, field by field, and the table's rows.
 TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   const std::string dir = test::TempDir();
   const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
-  ASSERT_TRUE(WriteMesh(dir + "/tube.off", m).ok());
-  std::string fixed, moved;
-  MatrixX3d to(10, 3);
-  for (int j = 0; j < 10; ++j) {
-    fixed += std::to_string(j) + "\n";
-    moved += std::to_string(110 + j) + " ";
-    to.row(j) = m.V.row(110 + j) + Eigen::RowVector3d(1.0, 0.0, -0.5);
-  }
-  test::WriteText(dir + "/fixed.txt", fixed);
-  test::WriteText(dir + "/moved.txt", moved);
-  ASSERT_TRUE(WritePositionFile(dir + "/to.txt", to).ok());
+  MatrixX3d to;
+  WriteTubeHandles(dir, m, &to);
   const std::string problem = "solvers --mesh " + dir + "/tube.off --fixed " + dir +
                               "/fixed.txt --moved " + dir + "/moved.txt --to " + dir + "/to.txt";
   const CliRun r = Glass(problem + " --threads 1 --json");
@@ -379,8 +374,7 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
     EXPECT_NEAR(gap, (e - best) / best, 1e-15);
     min_gap = std::min(min_gap, gap);
     EXPECT_LT(gap, 1e-7);
-    EXPECT_NEAR(row["relative_energy"].get<double>(), e / ArapEnergy(m.V, m.F).rest_norm(),
-                1e-14);
+    EXPECT_NEAR(row["relative_energy"].get<double>(), e / ArapEnergy(m.V, m.F).rest_norm(), 1e-14);
     const double g = row["gradient_norm"], g0 = row["initial_gradient_norm"],
                  scale = row["gradient_scale"];
     EXPECT_NEAR(row["relative_gradient"].get<double>(), g / std::max(g0, scale), 1e-18);
@@ -430,6 +424,8 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   EXPECT_NE(feasible.output.find("already feasible"), std::string::npos) << feasible.output;
 }
 
+// Only moved handles and a rigid motion of them: the exact answer is reached and reported as
+// success (exit 0), with both solvers.
 TEST(Cli, DeformWithOnlyMovedHandlesSucceeds) {
   const std::string dir = test::TempDir();
   const Mesh grid = GridMesh(4, 4);

@@ -1,11 +1,10 @@
-#include "solvers/hessian_check.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
 
 #include "shapes/primitives.h"
 #include "solvers/constraints.h"
+#include "solvers/hessian_check.h"
 #include "solvers/newton.h"
 #include "test_util.h"
 

@@ -1,5 +1,3 @@
-#include "solvers/solver_comparison.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -8,6 +6,7 @@
 #include <random>
 
 #include "shapes/primitives.h"
+#include "solvers/solver_comparison.h"
 #include "test_util.h"
 
 namespace glass {
@@ -15,23 +14,7 @@ namespace {
 
 // A 60° bend of a 24-ring tube: every solver, one row each, all at the same minimum.
 TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
-  DeformationProblem p;
-  p.mesh = TubeMesh(24, 16, 1.0, 6.0);
-  const Eigen::Matrix3d R =
-      Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
-  p.targets.resize(32, 3);
-  for (int j = 0; j < 16; ++j) {
-    p.fixed.push_back(j);
-    p.targets.row(j) = p.mesh.V.row(j);
-  }
-  for (int j = 0; j < 16; ++j) {
-    p.fixed.push_back(23 * 16 + j);
-    p.targets.row(16 + j) = (p.mesh.V.row(23 * 16 + j) - Eigen::RowVector3d(0, 0, 3)) *
-                                R.transpose() +
-                            Eigen::RowVector3d(0, 0, 3);
-  }
-  p.initial = p.mesh.V;
-  for (size_t k = 0; k < p.fixed.size(); ++k) p.initial.row(p.fixed[k]) = p.targets.row(k);
+  const DeformationProblem p = test::SmallBendProblem();
   SolverComparisonOptions o;
   Result<std::vector<SolverRow>> rows =
       CompareSolvers(p.mesh.V, p.mesh.F, p.fixed, p.targets, p.initial, o);

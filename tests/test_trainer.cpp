@@ -162,7 +162,9 @@ TEST(Trainer, LimpTermLowersTheEnergyOfSegmentMidpoints) {
     t.limp_weight = with ? 10.0 : 0.0;
     Result<TrainSummary> r = m.Train(poses, t);
     ASSERT_TRUE(r.ok()) << r.status().message();
-    if (with) EXPECT_GT(r->last.limp, 0.0);
+    if (with) {
+      EXPECT_GT(r->last.limp, 0.0);
+    }
     const Eigen::MatrixXd Z = *m.Encode(poses);
     double sum = 0;
     int count = 0;

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <array>
 #include <atomic>
@@ -109,6 +110,27 @@ CliRun RunGlass(const std::string& args) {
   while (p && fgets(buf.data(), buf.size(), p)) out += buf.data();
   const int status = p ? pclose(p) : -1;
   return {WEXITSTATUS(status), out};
+}
+
+DeformationProblem SmallBendProblem() {
+  DeformationProblem p;
+  p.mesh = TubeMesh(24, 16, 1.0, 6.0);
+  const Eigen::Matrix3d R =
+      Eigen::AngleAxisd(M_PI / 3, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  p.targets.resize(32, 3);
+  for (int j = 0; j < 16; ++j) {
+    p.fixed.push_back(j);
+    p.fixed.push_back(23 * 16 + j);
+  }
+  for (int j = 0; j < 16; ++j) {
+    p.targets.row(2 * j) = p.mesh.V.row(j);
+    p.targets.row(2 * j + 1) =
+        (p.mesh.V.row(23 * 16 + j) - Eigen::RowVector3d(0, 0, 3)) * R.transpose() +
+        Eigen::RowVector3d(0, 0, 3);
+  }
+  p.initial = p.mesh.V;
+  for (size_t k = 0; k < p.fixed.size(); ++k) p.initial.row(p.fixed[k]) = p.targets.row(k);
+  return p;
 }
 
 }  // namespace glass::test

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "common/mesh.h"
+#include "shapes/primitives.h"
 
 namespace glass::test {
 
@@ -28,6 +29,11 @@ MatrixX3d Perturb(const MatrixX3d& V, double scale, unsigned seed);
 
 // Writes `text` to `path` (test fixtures).
 void WriteText(const std::string& path, const std::string& text);
+
+// A smaller bent tube for fast solver tests: TubeMesh(24, 16, 1, 6) with ring 0 fixed and
+// ring 23 rotated by 60° about +y through (0, 0, 3); constraints in the order ring 0, ring 23
+// interleaved per vertex of the ring.
+DeformationProblem SmallBendProblem();
 
 // A tube (rings × per_ring vertices, radius 1, length 4) bent about +y through its middle by each
 // angle (radians): an articulated pose family for training tests that must run anywhere.

@@ -62,8 +62,8 @@ Result<HandleProblem> ReadHandleProblem(const Args& args) {
   MatrixX3d targets(all.size(), 3);
   for (size_t k = 0; k < all.size(); ++k) {
     if (all[k] >= n)
-      return InvalidArgument((k < fixed.size() ? a->Get("fixed") : a->Get("moved")) +
-                             ": vertex " + std::to_string(all[k]) + " out of range (mesh has " +
+      return InvalidArgument((k < fixed.size() ? a->Get("fixed") : a->Get("moved")) + ": vertex " +
+                             std::to_string(all[k]) + " out of range (mesh has " +
                              std::to_string(n) + ")");
     targets.row(k) =
         k < fixed.size() ? MatrixX3d(mesh->V.row(all[k])) : MatrixX3d(to->row(k - fixed.size()));
@@ -131,11 +131,10 @@ int RunEnergy(const std::vector<std::string>& argv) {
 }
 
 int RunDeform(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(
-      argv,
-      {"mesh", "fixed", "moved", "to", "out", "solver", "stop", "tol", "max-iters", "weights",
-       "init"},
-      {});
+  Result<Args> a = Args::Parse(argv,
+                               {"mesh", "fixed", "moved", "to", "out", "solver", "stop", "tol",
+                                "max-iters", "weights", "init"},
+                               {});
   if (!a.ok()) return Fail(a.status());
   for (const char* req : {"mesh", "moved", "to", "out"})
     if (!a->Has(req))
@@ -219,8 +218,7 @@ void PrintSolverRows(const std::vector<SolverRow>& rows, bool projection = false
     for (double v : r.hessian.smallest) eig += (eig.empty() ? "" : " ") + FormatShort(v);
     std::string its = std::to_string(r.report.iterations);
     if (r.report.inner_iterations) its += "+" + std::to_string(r.report.inner_iterations);
-    if (projection)
-      std::printf("%-22s %-9s ", Num(r.distance).c_str(), FormatShort(r.mu).c_str());
+    if (projection) std::printf("%-22s %-9s ", Num(r.distance).c_str(), FormatShort(r.mu).c_str());
     std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9.1f %d\n", r.name.c_str(),
                 StatusWord(r.report.status).c_str(), Num(r.report.energy).c_str(),
                 FormatShort(r.gap).c_str(), FormatShort(r.report.gradient_norm).c_str(),
@@ -281,8 +279,10 @@ int RunSolvers(const std::vector<std::string>& argv) {
       "       (both: [--threads T] [--no-hessian] [--json])";
   const bool pair = a->Has("rest") || a->Has("candidate");
   if (pair && a->Has("mesh"))
-    return Fail(UsageError("glass solvers: --mesh (handles) or --rest/--candidate (a pair), "
-                           "not both\n" + std::string(usage)));
+    return Fail(
+        UsageError("glass solvers: --mesh (handles) or --rest/--candidate (a pair), "
+                   "not both\n" +
+                   std::string(usage)));
   for (const char* req : pair ? std::vector<const char*>{"rest", "candidate"}
                               : std::vector<const char*>{"mesh", "moved", "to"})
     if (!a->Has(req))
@@ -364,9 +364,10 @@ int RunDemo(const std::vector<std::string>& argv) {
     if (r.name == "local-global") plain = &r.X;
     all_ok = all_ok && r.report.status.ok();
   }
-  for (const auto& [name, X] : {std::pair<std::string, const MatrixX3d*>{"tube-rest.obj", &p.mesh.V},
-                                {"tube-newton.obj", newton},
-                                {"tube-local-global.obj", plain}}) {
+  for (const auto& [name, X] :
+       {std::pair<std::string, const MatrixX3d*>{"tube-rest.obj", &p.mesh.V},
+        {"tube-newton.obj", newton},
+        {"tube-local-global.obj", plain}}) {
     Status st = WriteMesh(out + "/" + name, Mesh{*X, p.mesh.F});
     if (!st.ok()) return Fail(st);
   }

@@ -1,7 +1,8 @@
 #include "solvers/hessian_check.h"
 
-#include <Eigen/Eigenvalues>
 #include <Spectra/SymEigsShiftSolver.h>
+
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <exception>

@@ -92,8 +92,8 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
       rep->status = InvalidArgument("local-global: the gradient stop rule needs the gradient");
       return false;
     }
-    if (rep->gradient_norm <= GradientThreshold(options.tolerance, rep->initial_gradient_norm,
-                                                gradient_scale))
+    if (rep->gradient_norm <=
+        GradientThreshold(options.tolerance, rep->initial_gradient_norm, gradient_scale))
       return true;
   }
   Eigen::MatrixXd g(u->rows(), u->cols());
@@ -187,18 +187,18 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     rhs_valid = true;
     return 2.0 * (A_ff_ * v - rhs).norm();
   };
-  const bool converged = RunLocalGlobalLoop(objective, global, gradient_norm,
-                                            E.gradient_scale(), options, &u, &energy, &rep);
+  const bool converged = RunLocalGlobalLoop(objective, global, gradient_norm, E.gradient_scale(),
+                                            options, &u, &energy, &rep);
   scatter(u);
   if (rep.status.ok() && !converged)
-    rep.status = Status(StatusCode::kNoConvergence,
-                        "local-global: " +
-                            std::string(options.stop == StopRule::kGradient
-                                            ? "relative gradient " +
-                                                  FormatShort(rep.relative_gradient())
-                                            : "relative energy change") +
-                            " still above " + FormatShort(options.tolerance) + " after " +
-                            std::to_string(rep.iterations) + " iterations");
+    rep.status =
+        Status(StatusCode::kNoConvergence,
+               "local-global: " +
+                   std::string(options.stop == StopRule::kGradient
+                                   ? "relative gradient " + FormatShort(rep.relative_gradient())
+                                   : "relative energy change") +
+                   " still above " + FormatShort(options.tolerance) + " after " +
+                   std::to_string(rep.iterations) + " iterations");
   rep.energy = energy;
   rep.relative_energy = energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -130,7 +130,8 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
   if (options.record_energies) rep.energies.push_back(energy);
   Eigen::MatrixXd g(3 * nf, 1), d;
   MatrixX3d trial;
-  bool converged = nf == 0 || energy == 0.0 || (by_gradient && rep.gradient_norm <= gradient_threshold);
+  bool converged =
+      nf == 0 || energy == 0.0 || (by_gradient && rep.gradient_norm <= gradient_threshold);
   while (!converged && rep.iterations < options.max_iterations) {
     Status st;
     switch (options.hessian) {
@@ -213,10 +214,10 @@ SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, doub
       converged = true;
   }
   if (rep.status.ok() && !converged)
-    rep.status = Status(StatusCode::kNoConvergence,
-                        "Newton: not converged after " + std::to_string(rep.iterations) +
-                            " steps (relative gradient " + FormatShort(rep.relative_gradient()) +
-                            ")");
+    rep.status =
+        Status(StatusCode::kNoConvergence,
+               "Newton: not converged after " + std::to_string(rep.iterations) +
+                   " steps (relative gradient " + FormatShort(rep.relative_gradient()) + ")");
   rep.energy = C ? e_arap : energy;
   rep.relative_energy = rep.energy / E.rest_norm();
   rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -23,15 +23,15 @@ struct SolverComparisonOptions {
   // Ceres rows: none, its default configuration (analytic Jacobians, iterative Schur, with the
   // local-global warm-up), or all six (analytic and autodiff × three linear solvers).
   enum class Ceres { kNone, kDefault, kAll } ceres = Ceres::kAll;
-  bool hessian_check = true;   // the second-order certificate of each result
-  int ceres_threads = 1;       // Ceres' threads (its iterative Schur always runs on one)
+  bool hessian_check = true;  // the second-order certificate of each result
+  int ceres_threads = 1;      // Ceres' threads (its iterative Schur always runs on one)
 };
 
 struct SolverRow {
-  std::string name;     // "local-global", "anderson", "newton", "ceres-analytic-sparse-schur", …
-  SolveReport report;   // status, energy, gradient norms, iterations, seconds
-  double gap = 0.0;     // (E − E_best) / E_best over the rows that did not fail
-  int threads = 1;      // threads the solver ran on
+  std::string name;    // "local-global", "anderson", "newton", "ceres-analytic-sparse-schur", …
+  SolveReport report;  // status, energy, gradient norms, iterations, seconds
+  double gap = 0.0;    // (E − E_best) / E_best over the rows that did not fail
+  int threads = 1;     // threads the solver ran on
   bool hessian_ok = false;  // `hessian` holds a result (else hessian_message says why)
   HessianCheck hessian;
   std::string hessian_message;
