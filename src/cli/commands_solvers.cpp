@@ -9,6 +9,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "io/text_arrays.h"
 #include "shapes/primitives.h"
@@ -308,9 +309,9 @@ int RunSolvers(const std::vector<std::string>& argv) {
     if (Status s = CheckRestMesh(rest->V, rest->F, a->Get("rest")); !s.ok()) return Fail(s);
     Result<Mesh> cand = ReadMesh(a->Get("candidate"));
     if (!cand.ok()) return Fail(cand.status());
-    if (cand->V.rows() != rest->V.rows() || cand->F != rest->F)
-      return Fail(InvalidArgument(a->Get("candidate") + ": not a pose of " + a->Get("rest") +
-                                  " (vertex count or faces differ)"));
+    Status same =
+        CheckSameTopology(*cand, a->Get("candidate"), rest->F, rest->V.rows(), a->Get("rest"));
+    if (!same.ok()) return Fail(same);
     vertices = static_cast<int>(rest->V.rows());
     rows = CompareProjectionSolvers(rest->V, rest->F, cand->V, po, hessian);
   } else {

@@ -97,6 +97,7 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
       return true;
   }
   Eigen::MatrixXd g(u->rows(), u->cols());
+  bool converged = false;  // by the change rule (the gradient rule returns where it holds)
   while (rep->iterations < options.max_iterations) {
     Status st = global_step(&g);
     if (!st.ok()) {
@@ -132,13 +133,13 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
           GradientThreshold(options.tolerance, rep->initial_gradient_norm, gradient_scale))
         return true;
     } else if (std::abs(change) < options.tolerance) {
-      if (gradient_norm) rep->gradient_norm = gradient_norm(*u);
-      return true;
+      converged = true;
+      break;
     }
   }
-  // *u is the latest objective call's point here too.
+  // The change rule measures the gradient once, at the end (*u is the latest objective call's).
   if (gradient_norm && !by_gradient) rep->gradient_norm = gradient_norm(*u);
-  return false;
+  return converged;
 }
 
 SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,

@@ -8,10 +8,35 @@
 
 #include "common/format.h"
 #include "solvers/ceres_arap.h"
-#include "solvers/constraints.h"
 #include "solvers/newton.h"
 
 namespace glass {
+
+namespace {
+
+// The columns every row shares once all solvers have run: the gap of `measure(row)` to the
+// smallest over the rows that did not fail, and (with hessian_check) the Hessian check of E at
+// the row's result on the vertices `free`.
+template <class Measure>
+void FinishRows(const ArapEnergy& E, const std::vector<int>& free, bool hessian_check,
+                const Measure& measure, std::vector<SolverRow>* rows) {
+  double best = std::numeric_limits<double>::infinity();
+  for (const SolverRow& r : *rows)
+    if (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence)
+      best = std::min(best, measure(r));
+  for (SolverRow& r : *rows) {
+    r.gap = best > 0 && std::isfinite(best) ? (measure(r) - best) / best : 0.0;
+    if (!hessian_check) continue;
+    Result<HessianCheck> h = CheckHessian(E, r.X, free);
+    r.hessian_ok = h.ok();
+    if (h.ok())
+      r.hessian = *h;
+    else
+      r.hessian_message = h.status().message();
+  }
+}
+
+}  // namespace
 
 Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3i& F,
                                               const std::vector<int>& fixed,
@@ -70,21 +95,9 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
             [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
       }
   }
-  double best = std::numeric_limits<double>::infinity();
-  for (const SolverRow& r : rows)
-    if (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence)
-      best = std::min(best, r.report.energy);
-  const ConstraintSet cons = ConstraintSet::Build(lg->energy().topology(), fixed);
-  for (SolverRow& r : rows) {
-    r.gap = best > 0 && std::isfinite(best) ? (r.report.energy - best) / best : 0.0;
-    if (!options.hessian_check) continue;
-    Result<HessianCheck> h = CheckHessian(lg->energy(), r.X, cons.free);
-    r.hessian_ok = h.ok();
-    if (h.ok())
-      r.hessian = *h;
-    else
-      r.hessian_message = h.status().message();
-  }
+  FinishRows(
+      lg->energy(), lg->constraints().free, options.hessian_check,
+      [](const SolverRow& r) { return r.report.energy; }, &rows);
   return rows;
 }
 
@@ -104,6 +117,9 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
     return InvalidArgument("solvers: the candidate's relative energy " + FormatShort(before) +
                            " is above the reject threshold (raise --reject)");
   const int omp_threads = omp_get_max_threads();
+  MatrixX3d g;
+  E.Gradient(candidate, &g);
+  const double candidate_gradient = g.norm();  // ‖∇E(W*)‖: the proximal start's is μ times it
   std::vector<SolverRow> rows;
   struct Choice {
     const char* name;
@@ -133,33 +149,19 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
     row.report.seconds = pr.seconds;
     row.distance = (row.X - candidate).norm();
     row.mu = pr.mu;
-    MatrixX3d g;
     E.Gradient(row.X, &g);
     row.report.gradient_norm = (2.0 * (row.X - candidate) + pr.mu * g).norm();
-    E.Gradient(candidate, &g);
-    row.report.initial_gradient_norm = (pr.mu * g).norm();
+    row.report.initial_gradient_norm = pr.mu * candidate_gradient;
     row.report.gradient_scale = pr.mu * E.gradient_scale();
     rows.push_back(std::move(row));
   }
-  double best = std::numeric_limits<double>::infinity();
-  for (const SolverRow& r : rows)
-    if (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence)
-      best = std::min(best, r.distance);
   std::vector<int> all(W.rows());
   for (int i = 0; i < static_cast<int>(W.rows()); ++i) all[i] = i;
-  for (SolverRow& r : rows) {
-    r.gap = best > 0 && std::isfinite(best) ? (r.distance - best) / best : 0.0;
-    if (!hessian_check) continue;
-    Result<HessianCheck> h = CheckHessian(E, r.X, all);
-    r.hessian_ok = h.ok();
-    if (!h.ok()) {
-      r.hessian_message = h.status().message();
-      continue;
-    }
-    r.hessian = *h;
-    // The proximal objective's Hessian is 2I + μ∇²E.
-    r.hessian.positive_definite = 2.0 + r.mu * r.hessian.smallest.front() > 0;
-  }
+  FinishRows(
+      E, all, hessian_check, [](const SolverRow& r) { return r.distance; }, &rows);
+  // The proximal objective's Hessian is 2I + μ∇²E.
+  for (SolverRow& r : rows)
+    if (r.hessian_ok) r.hessian.positive_definite = 2.0 + r.mu * r.hessian.smallest.front() > 0;
   return rows;
 }
 
