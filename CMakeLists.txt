@@ -21,6 +21,7 @@ find_package(OpenMesh REQUIRED)
 find_package(OpenMP REQUIRED)
 find_package(nlohmann_json 3.10 REQUIRED)
 find_package(Spectra 1.0 REQUIRED)  # libspectra-dev: the Hessian check's Lanczos (issue 16)
+find_package(CLI11 2.1 REQUIRED)    # libcli11-dev: the command line (issue 17)
 # LibTorch (Debian's libtorch-dev, CPU) is for src/vae; found here so a missing install fails at
 # configure time, not in a later issue's build.
 find_package(Torch REQUIRED)

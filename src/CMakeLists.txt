@@ -3,6 +3,7 @@ add_library(glass_core
   common/format.cpp
   common/process.cpp
   common/status.cpp
+  common/suggest.cpp
   io/atomic_file.cpp
   io/config.cpp
   io/dataset.cpp
@@ -55,7 +56,12 @@ target_link_libraries(glass_eval PUBLIC glass_vae)
 add_library(glass_compare compare/compare.cpp)
 target_link_libraries(glass_compare PUBLIC glass_augment glass_eval)
 
-add_executable(glass cli/main.cpp cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_compare.cpp cli/commands_solvers.cpp cli/commands_resolution.cpp
-  cli/commands_vae.cpp cli/config.cpp cli/args.cpp)
-target_link_libraries(glass PRIVATE glass_core glass_vae glass_augment glass_eval glass_compare
-                                    nlohmann_json::nlohmann_json)
+# glass_cli: the subcommands (their CommandSpecs, parsed with CLI11); main.cpp dispatches.
+add_library(glass_cli cli/commands_augment.cpp cli/commands_eval.cpp cli/commands_compare.cpp
+  cli/commands_solvers.cpp cli/commands_resolution.cpp cli/commands_vae.cpp cli/config.cpp
+  cli/args.cpp)
+target_link_libraries(glass_cli PUBLIC glass_compare PRIVATE CLI11::CLI11
+                                       nlohmann_json::nlohmann_json)
+
+add_executable(glass cli/main.cpp)
+target_link_libraries(glass PRIVATE glass_cli)

@@ -16,6 +16,7 @@ set(GLASS_TESTS
   test_dataset
   test_normalization
   test_text_arrays
+  test_suggest
   test_owned_folder
   test_geometry
   test_rotation
@@ -82,6 +83,7 @@ add_dependencies(test_cli_eval glass)
 
 # Tests of glass compare.
 glass_add_tests(TESTS test_compare test_cli_compare LIBS glass_compare)
+glass_add_tests(TESTS test_args LIBS glass_cli)
 add_dependencies(test_cli_compare glass)
 
 # The notebooks, executed headless on a tiny run and compare; their figures checked.

@@ -10,6 +10,9 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <map>
+#include <regex>
+#include <set>
 #include <sstream>
 
 #include "io/mesh_io.h"
@@ -274,12 +277,13 @@ TEST(CliExitCodes, DataErrorsExitOneAndUsageErrorsExitTwo) {
   EXPECT_EQ(Glass("sample --model m.vae --count 10 --out o --seed x").code, 2);  // not an integer
 }
 
-// Stray positionals and -h are usage errors: `glass augment -h` must never start a run.
-TEST(CliExitCodes, StrayArgumentsAndDashHAreUsageErrors) {
+// Stray positionals are usage errors and -h prints the help: `glass augment -h` must never start
+// a run.
+TEST(CliExitCodes, StrayArgumentsAreUsageErrorsAndDashHHelps) {
   const std::string dir = test::TempDir();
   CliRun r = Glass("augment -h --out " + dir + "/run");
-  EXPECT_EQ(r.code, 2);
-  EXPECT_NE(r.output.find("glass help"), std::string::npos) << r.output;
+  EXPECT_EQ(r.code, 0);
+  EXPECT_NE(r.output.find("usage: glass augment"), std::string::npos) << r.output;
   r = Glass("augment stray --out " + dir + "/run");
   EXPECT_EQ(r.code, 2);
   EXPECT_NE(r.output.find("unexpected argument 'stray'"), std::string::npos) << r.output;
@@ -454,6 +458,80 @@ TEST(Cli, DecimateDataMayBeOneMeshFile) {
 
 // Any exception left in a command is a message and exit 1 from main's handler, never an abort
 // (134): a model file that is not one exercises LibTorch's readers.
+// The README's command section against the binary: every command it documents exists, every flag
+// it names is in that command's --help, `glass help CMD` is `glass CMD --help`, and every
+// command the binary has is documented.
+TEST(CliHelp, ReadmeCommandSectionMatchesEveryCommandsHelp) {
+  std::ifstream in(std::string(GLASS_SOURCE_DIR) + "/README.md");
+  ASSERT_TRUE(in) << "README.md not found";
+  std::map<std::string, std::set<std::string>> flags;  // command → flags the README names
+  std::string line, command;
+  bool section = false, block = false;
+  while (std::getline(in, line)) {
+    if (line == "## Command line") section = true;
+    if (!section) continue;
+    if (line.rfind("```", 0) == 0) {
+      if (block) break;  // the section's first code block is the command list
+      block = true;
+      continue;
+    }
+    if (!block) continue;
+    if (line.rfind("glass ", 0) == 0) {
+      command = line.substr(6, line.find(' ', 6) - 6);
+      flags[command];
+    }
+    // A flag belongs to the command the line names last before it ("… with glass train
+    // --sigma 0" in baseline's entry is train's flag).
+    static const std::regex token(R"(glass ([a-z]+)|--[a-z][a-z0-9-]*)");
+    std::string owner = command;
+    for (auto it = std::sregex_iterator(line.begin(), line.end(), token);
+         it != std::sregex_iterator(); ++it) {
+      if ((*it)[1].matched)
+        owner = (*it)[1].str();
+      else
+        flags[owner].insert(it->str());
+    }
+  }
+  ASSERT_GE(flags.size(), 15u) << "README command section not found or incomplete";
+  const CliRun list = Glass("help");
+  ASSERT_EQ(list.code, 0) << list.output;
+  for (const auto& [cmd, names] : flags) {
+    if (cmd == "help") continue;  // `glass help [CMD]` itself
+    SCOPED_TRACE(cmd);
+    EXPECT_NE(list.output.find("\n  " + cmd + " "), std::string::npos) << list.output;
+    const CliRun help = Glass(cmd + " --help");
+    ASSERT_EQ(help.code, 0) << help.output;
+    EXPECT_EQ(Glass("help " + cmd).output, help.output);
+    for (const std::string& f : names) {
+      const std::regex listed("\n  " + f + "( |\n)");
+      EXPECT_TRUE(std::regex_search(help.output, listed)) << f << " missing from glass " << cmd
+                                                          << " --help:\n" << help.output;
+    }
+  }
+  // The reverse: every command glass lists is in the README.
+  std::istringstream commands(list.output.substr(list.output.find("commands:")));
+  for (std::string l; std::getline(commands, l);) {
+    if (l.rfind("  ", 0) != 0 || l.size() < 3 || l[2] == ' ') continue;
+    const std::string cmd = l.substr(2, l.find(' ', 2) - 2);
+    if (cmd == "help") continue;
+    EXPECT_TRUE(flags.count(cmd)) << "glass " << cmd << " is not in the README";
+  }
+}
+
+TEST(CliBadInput, UnknownFlagAndCommandSuggestTheClosest) {
+  CliRun r = Glass("deform --mesh a.obj --moved m --to t --out o --tool 1");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown option --tool (did you mean '--tol'?)"), std::string::npos)
+      << r.output;
+  r = Glass("deforn --mesh a.obj");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("unknown command 'deforn' (did you mean 'deform'?)"), std::string::npos)
+      << r.output;
+  r = Glass("help deforn");
+  EXPECT_EQ(r.code, 2);
+  EXPECT_NE(r.output.find("did you mean 'deform'?"), std::string::npos) << r.output;
+}
+
 TEST(CliBadInput, NoCommandAborts) {
   const std::string dir = test::TempDir();
   test::WriteText(dir + "/m.vae", "not a model");

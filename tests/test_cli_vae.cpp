@@ -5,7 +5,9 @@
 #include <fstream>
 
 #include "io/dataset.h"
+#include "io/atomic_file.h"
 #include "io/mesh_io.h"
+#include "io/text_arrays.h"
 #include "test_util.h"
 #include "vae/shape_vae.h"
 
@@ -68,13 +70,19 @@ TEST(CliVae, TrainSampleInterpolateEncode) {
   const auto enc =
       RunGlass("encode --model " + dir + "/m.pt --data " + data + " --out " + dir + "/codes.csv");
   ASSERT_EQ(enc.code, 0) << enc.output;
-  std::ifstream in(dir + "/codes.csv");
-  std::string header, row;
-  std::getline(in, header);
-  EXPECT_EQ(header, "name,z0,z1,z2,z3");
-  int rows = 0;
-  while (std::getline(in, row)) ++rows;
-  EXPECT_EQ(rows, 4);
+  // One codes.csv schema everywhere: id = the mesh's file stem (encode) or the written file's.
+  Result<std::string> text = ReadFileToString(dir + "/codes.csv");
+  ASSERT_TRUE(text.ok());
+  EXPECT_EQ(text->substr(0, text->find('\n')), "id,z_0,z_1,z_2,z_3");
+  Result<Codes> codes = ParseCodesCsv(*text, "codes.csv");
+  ASSERT_TRUE(codes.ok()) << codes.status().message();
+  EXPECT_EQ(codes->ids, (std::vector<std::string>{"0", "1", "2", "3"}));
+  Result<std::string> sampled = ReadFileToString(dir + "/s/codes.csv");
+  ASSERT_TRUE(sampled.ok());
+  Result<Codes> sample_codes = ParseCodesCsv(*sampled, "s/codes.csv");
+  ASSERT_TRUE(sample_codes.ok()) << sample_codes.status().message();
+  for (const std::string& id : sample_codes->ids)
+    EXPECT_TRUE(fs::exists(dir + "/s/" + id + ".obj")) << id;
   // Warm start continues from the model.
   const auto warm = RunGlass("train --data " + data + " --out " + dir + "/m2.pt --init " + dir +
                              "/m.pt --epochs 2");

@@ -46,6 +46,24 @@ TEST(ConfigBadInput, UnknownKeyIsNamedWithItsSection) {
       << s.message();
 }
 
+// The suggestion comes from the keys the readers asked for, present in the file or not.
+TEST(ConfigBadInput, UnknownKeySuggestsTheClosestKnownKey) {
+  Result<ConfigNode> c = P(R"({"trian": {}, "train": {"learning_rat": 0.1}})");
+  ASSERT_TRUE(c.ok());
+  TrainOptions t;
+  Result<ConfigNode> ts = c->Section("train");
+  ASSERT_TRUE(ReadConfig(*ts, &t).ok());
+  EXPECT_NE(c->CheckAllRead().message().find("unknown key 'trian' (did you mean 'train'?)"),
+            std::string::npos)
+      << c->CheckAllRead().message();
+  Result<ConfigNode> d = P(R"({"train": {"learning_rat": 0.1}})");
+  ASSERT_TRUE(ReadConfig(*d->Section("train"), &t).ok());
+  EXPECT_NE(d->CheckAllRead().message().find(
+                "unknown key 'learning_rat' (did you mean 'learning_rate'?)"),
+            std::string::npos)
+      << d->CheckAllRead().message();
+}
+
 TEST(ConfigBadInput, UnknownSectionIsAnError) {
   Result<ConfigNode> c = P(R"({"trian": {}})");
   ASSERT_TRUE(c.ok());

@@ -48,5 +48,35 @@ TEST(TextArraysBadInput, EmptyFiles) {
   EXPECT_FALSE(ReadIndexFile(dir + "/missing.txt").ok());
 }
 
+TEST(CodesCsv, RoundTripIsLossless) {
+  Codes c;
+  c.ids = {"7", "sample_0001"};
+  c.Z.resize(2, 3);
+  c.Z << 0.1, -1.0 / 3.0, 1e-300, 2.5, 0, -7.25;
+  const std::string text = FormatCodesCsv(c);
+  EXPECT_EQ(text.substr(0, text.find('\n')), "id,z_0,z_1,z_2");
+  Result<Codes> back = ParseCodesCsv(text, "codes.csv");
+  ASSERT_TRUE(back.ok()) << back.status().message();
+  EXPECT_EQ(back->ids, c.ids);
+  EXPECT_EQ(back->Z, c.Z);  // bit for bit
+}
+
+TEST(CodesCsvBadInput, WrongHeaderRaggedRowAndBadNumberAreNamed) {
+  struct Case {
+    const char* text;
+    const char* error;
+  };
+  for (const Case& k : {Case{"", "codes.csv: empty"},
+                        Case{"name,z0\na,1\n", "codes.csv: line 1: expected the header"},
+                        Case{"id,z_0,z_1\na,1\n", "codes.csv: line 2: 2 fields, the header has 3"},
+                        Case{"id,z_0\na,1x\n", "codes.csv: line 2: z_0 '1x' is not a finite number"},
+                        Case{"id,z_0\na,nan\n", "'nan' is not a finite number"}}) {
+    Result<Codes> r = ParseCodesCsv(k.text, "codes.csv");
+    ASSERT_FALSE(r.ok()) << k.text;
+    EXPECT_EQ(r.status().code(), StatusCode::kParseError);
+    EXPECT_NE(r.status().message().find(k.error), std::string::npos) << r.status().message();
+  }
+}
+
 }  // namespace
 }  // namespace glass

@@ -13,6 +13,7 @@
 #include "augment/run_folder.h"
 #include "common/format.h"
 #include "io/atomic_file.h"
+#include "io/text_arrays.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
 #include "resolution/decimate.h"
@@ -459,15 +460,9 @@ Status Runner::FinalPhase() {
   GLASS_RETURN_IF_ERROR(vae->Save(folder.model()));
   Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
   if (!Z.ok()) return Z.status();
-  std::string codes = "id";
-  for (Eigen::Index k = 0; k < Z->cols(); ++k) codes += ",z_" + std::to_string(k);
-  codes += "\n";
-  for (int id = 0; id < count(); ++id) {
-    codes += std::to_string(id);
-    for (Eigen::Index k = 0; k < Z->cols(); ++k) codes += "," + FormatNumber((*Z)(id, k));
-    codes += "\n";
-  }
-  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.codes(), codes));
+  Codes codes{{}, *Z};
+  for (int id = 0; id < count(); ++id) codes.ids.push_back(std::to_string(id));
+  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.codes(), FormatCodesCsv(codes)));
 
   if (config.augment.high_res && info.decimated) {
     // Each shape is carried to the input resolution with its root landmark's full-resolution

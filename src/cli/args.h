@@ -1,5 +1,5 @@
-// Minimal command-line parsing for the glass subcommands: positional arguments, `--key value`
-// options and `--flag` switches; unknown options are errors.
+// The glass subcommands' command lines: each command declares its options once (CommandSpec);
+// CLI11 parses them and the declaration gives --help.
 #pragma once
 
 #include <atomic>
@@ -14,14 +14,57 @@
 
 namespace glass::cli {
 
+// One option of a command as its --help lists it.
+struct OptionSpec {
+  std::string name;           // without the dashes: "out" is --out
+  std::string value;          // placeholder of its value ("DIR"); empty for a switch
+  std::string help;           // one line
+  std::string default_value;  // shown in --help; empty = none shown
+  bool required = false;      // a usage error when absent
+};
+
+// A command's interface, declared once: the parser (CLI11), `glass CMD --help`, `glass help` and
+// the README test all read it.
+struct CommandSpec {
+  std::string name;        // "augment"
+  std::string summary;     // one line, for `glass help`
+  std::string positional;  // placeholder of the positional arguments ("REST DEFORMED"); "" = none
+  std::vector<std::string> usages;  // synopsis lines after "glass NAME" (default: from the options)
+  std::string notes;                // text after the option list (conventions, examples)
+  std::vector<OptionSpec> options;
+
+  CommandSpec& Option(std::string name, std::string value, std::string help,
+                      std::string default_value = "");
+  CommandSpec& Required(std::string name, std::string value, std::string help);
+  CommandSpec& Switch(std::string name, std::string help);
+  // One flag per field of an options struct (see FieldSpecs in cli/config.h).
+  template <class O>
+  CommandSpec& Fields(O defaults);
+  const OptionSpec* Find(const std::string& name) const;
+};
+
+// --weights W, shared by the solver commands.
+void AddWeightsFlag(CommandSpec* spec);
+
+// `glass NAME --help`: usage lines, summary, every option with its value, default and help, notes.
+std::string HelpText(const CommandSpec& spec);
+// `text` re-flowed to lines of at most `width` characters, every line after the first indented
+// by `indent` spaces.
+std::string Wrap(const std::string& text, size_t indent, size_t width);
+// The usage lines alone (for usage errors).
+std::string UsageText(const CommandSpec& spec);
+
+// Field "max_rounds" of an options struct is the flag --max-rounds.
+std::string FlagName(std::string field);
+
 class Args {
  public:
-  // `options`: names taking a value; `flags`: names without one (both without leading dashes).
-  // A positional argument is a usage error unless `positional` (so `glass augment -h` never
-  // starts a run).
-  static Result<Args> Parse(const std::vector<std::string>& argv,
-                            const std::set<std::string>& options,
-                            const std::set<std::string>& flags, bool positional = false);
+  // Parses argv (the arguments after the command name) against `spec` with CLI11: unknown
+  // options (with a "did you mean"), stray positionals (unless spec.positional), a missing value
+  // or a missing required option are usage errors naming the command; -h/--help gives a Status
+  // with code kHelp whose message is HelpText(spec) (Fail prints it on stdout, exit 0). An
+  // option given twice keeps its last value.
+  static Result<Args> Parse(const std::vector<std::string>& argv, const CommandSpec& spec);
 
   const std::vector<std::string>& positional() const { return positional_; }
   bool Has(const std::string& name) const;
@@ -34,15 +77,19 @@ class Args {
   Result<double> GetPositive(const std::string& name, double fallback) const;
   // Error unless the option is present.
   Result<std::string> Require(const std::string& name) const;
+  // A usage error "CMD: MESSAGE" followed by the command's usage lines.
+  Status Usage(const std::string& message) const;
 
  private:
   std::vector<std::string> positional_;
   std::map<std::string, std::string> values_;
   std::set<std::string> flags_;
+  std::string command_, usage_;
 };
 
 // Prints "glass: <message>" to stderr; returns 2 for a usage error (StatusCode::kUsage: the
-// command line itself is wrong), 1 for every other failure (bad data included).
+// command line itself is wrong), 1 for every other failure (bad data included). A kHelp status
+// (Args::Parse on --help) prints its message on stdout and returns 0.
 int Fail(const Status& s);
 
 // Meshes named by `path`: a mesh file, every mesh file of a folder, or the files a list file

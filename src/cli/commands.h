@@ -5,7 +5,26 @@
 #include <string>
 #include <vector>
 
+#include "cli/args.h"
+
 namespace glass::cli {
+
+// Each command's interface (options, help), declared once.
+CommandSpec EnergySpec();
+CommandSpec DeformSpec();
+CommandSpec DemoSpec();
+CommandSpec SolversSpec();
+CommandSpec ProjectSpec();
+CommandSpec DecimateSpec();
+CommandSpec TransferSpec();
+CommandSpec TrainSpec();
+CommandSpec SampleSpec();
+CommandSpec InterpolateSpec();
+CommandSpec EncodeSpec();
+CommandSpec AugmentSpec();
+CommandSpec EvalSpec();
+CommandSpec BaselineSpec();
+CommandSpec CompareSpec();
 
 int RunEnergy(const std::vector<std::string>& argv);
 int RunDeform(const std::vector<std::string>& argv);

@@ -14,11 +14,6 @@ namespace glass::cli {
 
 namespace {
 
-const char* kUsage =
-    "usage: glass augment [--data DIR] [--out DIR] [--target N] [--vertices N] [--config FILE]\n"
-    "                     [--resume] [--force] [--seed S] [--threads T] [--high-res] [...]\n"
-    "       every key of the config's augment section is also a flag (--delta, --samples, …)";
-
 // Defaults for the built-in dataset: a run of a few minutes on 2 cores (README).
 GlassConfig BuiltinPreset() {
   GlassConfig c;
@@ -30,30 +25,41 @@ GlassConfig BuiltinPreset() {
 
 }  // namespace
 
+CommandSpec AugmentSpec() {
+  CommandSpec spec;
+  spec.name = "augment";
+  spec.summary =
+      "GLASS augmentation (paper Algorithm 1): grows the poses of --data into --target shapes in "
+      "OUT/shapes with a manifest; resumable";
+  spec.usages = {"[--data DIR|LIST] [--out DIR] [--target N] [options]", "--out DIR --resume [--threads T] [--high-res]"};
+  spec.Option("data", "DIR|LIST", "the landmark poses: a folder, a mesh list or one file",
+              "the built-in tentacle");
+  spec.Option("out", "DIR", "the run folder", "out/augment");
+  spec.Switch("resume", "continue the run in --out with its own settings (config.json)");
+  spec.Switch("force", "replace an existing run folder (never a folder that is not a run)");
+  AddConfigFlags(&spec);
+  const GlassConfig defaults;
+  AddTrainFlags(defaults, &spec);
+  spec.Fields(defaults.augment);
+  spec.notes =
+      "Every key of the config's augment section is a flag (above); the built-in data defaults\n"
+      "to --target 200 --first-epochs 400 --max-round-steps 200. Ctrl-C stops cleanly (exit 130).";
+  return spec;
+}
+
 int RunAugment(const std::vector<std::string>& argv) {
-  OptionFlags names;
-  AugmentOptions defaults;
-  defaults.VisitFields(names);
-  std::set<std::string> options = names.options, flags = names.flags;
-  for (const char* o : {"data", "out", "config", "epochs", "latent", "sigma", "architecture",
-                        "batch", "lr", "patience", "energy-samples", "energy-probes", "device"})
-    options.insert(o);
-  for (const char* f : {"resume", "force"}) flags.insert(f);
-  Result<Args> a = Args::Parse(argv, options, flags);
-  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
+  const CommandSpec spec = AugmentSpec();
+  Result<Args> a = Args::Parse(argv, spec);
+  if (!a.ok()) return Fail(a.status());
   const std::string out = a->Get("out", "out/augment");
 
   if (a->Has("resume")) {
-    for (const std::string& o : options)
-      if (o != "out" && o != "threads" && a->Has(o))
-        return Fail(UsageError("--resume continues the run with the settings in " + out +
-                               "/config.json; only --out, --threads and --high-res may be "
-                               "given (not --" +
-                               o + ")"));
-    for (const std::string& f : flags)
-      if (f != "resume" && f != "high-res" && a->Has(f))
-        return Fail(UsageError("--resume continues the run with the settings in " + out +
-                               "/config.json; --" + f + " cannot be given with it"));
+    for (const OptionSpec& o : spec.options)
+      if (o.name != "out" && o.name != "threads" && o.name != "high-res" && o.name != "resume" &&
+          a->Has(o.name))
+        return Fail(a->Usage("--resume continues the run with the settings in " + out +
+                             "/config.json; only --out, --threads and --high-res may be given "
+                             "(not --" + o.name + ")"));
     if (!IsAugmentRun(out))
       return Fail(InvalidArgument(out + " holds no glass augment run to resume"));
     if (a->Has("high-res"))

@@ -14,14 +14,6 @@ namespace glass::cli {
 
 namespace {
 
-const char* kUsage =
-    "usage: glass compare --data LANDMARKS --holdout DIR --out DIR [--methods M,M,…] [--target N]\n"
-    "                     [--vertices N] [--augmented-steps S] [--limp-weight W] [--samples N]\n"
-    "                     [--scale S] [--name LABEL] [--config FILE] [--threads T] [--force]\n"
-    "                     [train and augment flags as for glass augment]\n"
-    "       glass compare --out DIR --resume [--threads T]\n"
-    "       glass compare --tables DIR [DIR …] [--md FILE]";
-
 // The config file of a compare: the run sections plus "compare" and "hmc".
 Status LoadCompareConfig(const std::string& path, RunConfig* run, CompareOptions* compare,
                          HmcOptions* hmc) {
@@ -39,8 +31,7 @@ Status LoadCompareConfig(const std::string& path, RunConfig* run, CompareOptions
 
 int Tables(const Args& a) {
   if (a.positional().empty())
-    return Fail(UsageError("glass compare --tables: name at least one compare folder\n" +
-                           std::string(kUsage)));
+    return Fail(a.Usage("--tables: name at least one compare folder"));
   Result<std::string> md = CompareTables(a.positional());
   if (!md.ok()) return Fail(md.status());
   std::printf("%s", md->c_str());
@@ -51,40 +42,57 @@ int Tables(const Args& a) {
 
 }  // namespace
 
+CommandSpec CompareSpec() {
+  CommandSpec spec;
+  spec.name = "compare";
+  spec.summary =
+      "every method of the paper's Tables 1-2 and its ablations on one split: trains, evaluates, "
+      "writes OUT/tables.md and OUT/metrics.csv; resumable";
+  spec.positional = "DIR…";
+  spec.usages = {"--data LANDMARKS --holdout DIR --out DIR [--methods M,M,…] [options]",
+                 "--out DIR --resume", "--tables DIR [DIR …] [--md FILE]"};
+  spec.Option("data", "LANDMARKS", "the split's landmark poses (folder, list or file)");
+  spec.Option("holdout", "DIR", "the held-out true poses the metrics are measured on");
+  spec.Option("out", "DIR", "the compare folder");
+  spec.Switch("resume", "continue the compare in --out at its first unfinished method");
+  spec.Switch("force", "replace an existing compare folder (never one that is not a compare)");
+  spec.Switch("tables", "print the tables of the compare folders given as arguments");
+  spec.Option("md", "FILE", "with --tables: also write them to FILE");
+  spec.Fields(CompareOptions{});
+  AddConfigFlags(&spec);
+  const GlassConfig defaults;
+  AddTrainFlags(defaults, &spec);
+  spec.Fields(defaults.augment);
+  spec.notes =
+      "Methods: landmarks, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp, glass,\n"
+      "deform, perturb, deform-perturb, perturb-project (landmarks = the landmarks themselves as\n"
+      "the generated set). Train and augment flags as for glass augment. Ctrl-C stops cleanly\n"
+      "(exit 130).";
+  return spec;
+}
+
 int RunCompare(const std::vector<std::string>& argv) {
-  OptionFlags names;
-  AugmentOptions augment_defaults;
-  augment_defaults.VisitFields(names);
-  CompareOptions compare_defaults;
-  compare_defaults.VisitFields(names);
-  std::set<std::string> options = names.options, flags = names.flags;
-  for (const char* o :
-       {"data", "holdout", "out", "config", "epochs", "latent", "sigma", "architecture", "batch",
-        "lr", "patience", "energy-samples", "energy-probes", "device", "md"})
-    options.insert(o);
-  for (const char* f : {"resume", "force", "tables"}) flags.insert(f);
+  const CommandSpec spec = CompareSpec();
   // Positional arguments only after --tables (the folders), checked below.
-  Result<Args> a = Args::Parse(argv, options, flags, /*positional=*/true);
-  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
+  Result<Args> a = Args::Parse(argv, spec);
+  if (!a.ok()) return Fail(a.status());
   if (a->Has("tables")) return Tables(*a);
   if (!a->positional().empty())
-    return Fail(
-        UsageError("glass compare: unexpected argument '" + a->positional()[0] + "'\n" + kUsage));
-  if (!a->Has("out"))
-    return Fail(UsageError("glass compare: missing --out\n" + std::string(kUsage)));
+    return Fail(a->Usage("unexpected argument '" + a->positional()[0] + "'"));
+  if (!a->Has("out")) return Fail(a->Usage("missing --out"));
   const std::string out = a->Get("out");
 
   if (a->Has("resume")) {
-    for (const std::string& o : options)
-      if (o != "out" && a->Has(o))
-        return Fail(UsageError("--resume continues the compare with the settings in " + out +
-                               "/compare.json; only --out may be given (not --" + o + ")"));
-    if (a->Has("force")) return Fail(UsageError("--resume and --force exclude each other"));
+    if (a->Has("force")) return Fail(a->Usage("--resume and --force exclude each other"));
+    for (const OptionSpec& o : spec.options)
+      if (o.name != "out" && o.name != "resume" && a->Has(o.name))
+        return Fail(a->Usage("--resume continues the compare with the settings in " + out +
+                             "/compare.json; only --out may be given (not --" + o.name + ")"));
     if (!IsCompare(out)) return Fail(InvalidArgument(out + " holds no glass compare to resume"));
   } else {
     for (const char* req : {"data", "holdout"})
       if (!a->Has(req))
-        return Fail(UsageError(std::string("glass compare: missing --") + req + "\n" + kUsage));
+        return Fail(a->Usage(std::string("missing --") + req));
     RunConfig config;
     CompareOptions compare;
     HmcOptions hmc;

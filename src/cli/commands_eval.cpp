@@ -26,12 +26,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-const char* kUsage =
-    "usage: glass eval --generated RUN|DIR|MODEL --holdout DIR [--landmarks DIR] [--map MAP]\n"
-    "                  [--samples 2000] [--scale 0.1] [--seed S] [--sequence DIR --keyframes "
-    "I,J,…]\n"
-    "                  [--out metrics.json] [--threads T]";
-
 Result<std::vector<int>> ParseList(const std::string& text) {
   std::vector<int> out;
   std::stringstream ss(text);
@@ -71,15 +65,31 @@ Result<std::vector<MatrixX3d>> AtResolution(const Dataset& d, int vertices,
 
 }  // namespace
 
+CommandSpec EvalSpec() {
+  CommandSpec spec;
+  spec.name = "eval";
+  spec.summary =
+      "the paper's metrics of a generated set against a holdout: coverage, generation smoothness; "
+      "with a model and landmarks, interpolation and extrapolation scores, novelty";
+  spec.Required("generated", "RUN|DIR|MODEL",
+                "a glass augment run folder, a folder of meshes, or a model file (sampled)");
+  spec.Required("holdout", "DIR", "the held-out true poses");
+  spec.Option("landmarks", "DIR", "landmarks (a run's own by default): their coverage, novelty");
+  spec.Option("map", "MAP", "decimation map restricting a full-resolution holdout",
+              "the run's map.txt");
+  spec.Option("samples", "N", "decodes of a model's z ~ N(0, scale² I)", "2000");
+  spec.Option("scale", "S", "sampling scale of those decodes", "0.1");
+  spec.Option("seed", "S", "sampling seed", "0");
+  spec.Option("sequence", "DIR", "a keyframe sequence (with --keyframes): in-between errors");
+  spec.Option("keyframes", "I,J,…", "indices of the sequence's keyframes");
+  spec.Option("out", "FILE", "also write the metrics as JSON");
+  spec.Option("threads", "T", "worker threads (0 = all cores)", "0");
+  return spec;
+}
+
 int RunEval(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv,
-                               {"generated", "holdout", "landmarks", "map", "samples", "scale",
-                                "seed", "sequence", "keyframes", "out", "threads"},
-                               {});
-  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + kUsage));
-  for (const char* req : {"generated", "holdout"})
-    if (!a->Has(req))
-      return Fail(UsageError(std::string("glass eval: missing --") + req + "\n" + kUsage));
+  Result<Args> a = Args::Parse(argv, EvalSpec());
+  if (!a.ok()) return Fail(a.status());
   Result<int> samples = a->GetInt("samples", 2000);
   Result<double> scale = a->GetPositive("scale", 0.1);
   Result<int> seed = a->GetInt("seed", 0);
@@ -191,15 +201,24 @@ int RunEval(const std::vector<std::string>& argv) {
   return 0;
 }
 
+CommandSpec BaselineSpec() {
+  CommandSpec spec;
+  spec.name = "baseline";
+  spec.summary =
+      "a baseline's training set: the landmarks (landmark_*.obj) and N shapes (shape_*.obj) spread "
+      "over all landmark pairs";
+  spec.Required("method", "interp|interp-energy|arap-interp",
+                "linear, energy-minimised or ARAP interpolation");
+  spec.Required("data", "DIR", "the landmark poses");
+  spec.Required("count", "N", "interpolants to write");
+  spec.Required("out", "DIR", "output folder");
+  spec.notes = "Train its VAE with glass train --data DIR --sigma 0.";
+  return spec;
+}
+
 int RunBaseline(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv, {"method", "data", "count", "out"}, {});
-  const char* usage =
-      "usage: glass baseline --method interp|interp-energy|arap-interp --data DIR --count N "
-      "--out DIR";
-  if (!a.ok()) return Fail(Status(a.status().code(), a.status().message() + "\n" + usage));
-  for (const char* req : {"method", "data", "count", "out"})
-    if (!a->Has(req))
-      return Fail(UsageError(std::string("glass baseline: missing --") + req + "\n" + usage));
+  Result<Args> a = Args::Parse(argv, BaselineSpec());
+  if (!a.ok()) return Fail(a.status());
   Result<int> count = a->GetInt("count", 0);
   if (!count.ok()) return Fail(count.status());
   if (*count < 1) return Fail(UsageError("--count must be >= 1"));

@@ -18,15 +18,29 @@ namespace glass::cli {
 
 namespace fs = std::filesystem;
 
+CommandSpec ProjectSpec() {
+  const ProjectionOptions o;
+  CommandSpec spec;
+  spec.name = "project";
+  spec.summary =
+      "the shape nearest to WSTAR whose relative ARAP energy w.r.t. W is <= tol (WSTAR may be a "
+      "folder: then OUT is one, and W is one mesh or a folder paired by file name)";
+  spec.Required("rest", "W", "rest mesh, or a folder of rest meshes paired by name");
+  spec.Required("input", "WSTAR", "candidate mesh or folder of candidates");
+  spec.Required("out", "OUT", "output mesh (a folder when --input is one)");
+  spec.Option("solver", "local-global|newton|ceres", "projection solver", "local-global");
+  spec.Option("tol", "T", "τ on the relative energy", FormatNumber(o.tolerance));
+  spec.Option("reject", "R",
+              "reject candidates whose relative energy is above R (real pose pairs are often "
+              "above the default: their relative energy is printed)",
+              FormatNumber(o.reject_threshold));
+  AddWeightsFlag(&spec);
+  return spec;
+}
+
 int RunProject(const std::vector<std::string>& argv) {
-  Result<Args> a =
-      Args::Parse(argv, {"rest", "input", "out", "solver", "tol", "reject", "weights"}, {});
+  Result<Args> a = Args::Parse(argv, ProjectSpec());
   if (!a.ok()) return Fail(a.status());
-  for (const char* req : {"rest", "input", "out"})
-    if (!a->Has(req))
-      return Fail(UsageError(std::string("glass project: missing --") + req +
-                             "\nusage: glass project --rest W --input WSTAR --out OUT "
-                             "[--solver local-global|newton|ceres] [--tol 1e-5] [--reject 1e-3]"));
   ProjectionOptions o;
   Result<ProjectionSolver> solver =
       FlagValue(ProjectionSolverFromName(a->Get("solver", "local-global")));
@@ -114,18 +128,33 @@ int RunProject(const std::vector<std::string>& argv) {
   }
   std::cout << "projected " << projected << ", already feasible " << feasible << ", rejected "
             << rejected << ", failed " << failed << "\n";
+  if (rejected > 0)
+    std::cerr << "glass project: " << rejected << " candidate(s) rejected: their relative energy "
+              << "(printed above, 'energy X -> X') is above --reject " << FormatNumber(o.reject_threshold)
+              << "; give a larger --reject to project them\n";
   if (failed > 0) return 1;
   return (!many && rejected > 0) ? 1 : 0;
 }
 
+CommandSpec DecimateSpec() {
+  const DecimationOptions o;
+  CommandSpec spec;
+  spec.name = "decimate";
+  spec.summary =
+      "decimates the first pose keeping a vertex subset; writes every pose of DIR at low "
+      "resolution (same names, .obj) and map.txt (low vertex -> original)";
+  spec.Required("data", "DIR", "the poses (a folder, a list file or one mesh)");
+  spec.Required("vertices", "N", "target vertex count");
+  spec.Required("out", "DIR", "output folder");
+  spec.Option("max-normal-deviation", "DEG", "largest face normal change of a collapse",
+              FormatNumber(o.max_normal_deviation_deg));
+  spec.Switch("triangulate", "accept polygon faces by fan-triangulating them");
+  return spec;
+}
+
 int RunDecimate(const std::vector<std::string>& argv) {
-  Result<Args> a =
-      Args::Parse(argv, {"data", "vertices", "out", "max-normal-deviation"}, {"triangulate"});
+  Result<Args> a = Args::Parse(argv, DecimateSpec());
   if (!a.ok()) return Fail(a.status());
-  for (const char* req : {"data", "vertices", "out"})
-    if (!a->Has(req))
-      return Fail(UsageError(std::string("glass decimate: missing --") + req +
-                             "\nusage: glass decimate --data DIR --vertices N --out DIR"));
   DecimationOptions o;
   Result<int> nv = a->GetInt("vertices", o.target_vertices);
   if (!nv.ok()) return Fail(nv.status());
@@ -159,15 +188,25 @@ int RunDecimate(const std::vector<std::string>& argv) {
   return 0;
 }
 
+CommandSpec TransferSpec() {
+  const TransferOptions o;
+  CommandSpec spec;
+  spec.name = "transfer";
+  spec.summary =
+      "carries low-res shapes back to the high-res mesh (one factorisation for all shapes)";
+  spec.Required("rest", "HIGHREST", "the high-resolution rest mesh");
+  spec.Required("map", "MAP", "decimate's map.txt (low vertex -> original)");
+  spec.Required("input", "LOWDIR_OR_FILE", "low-resolution shapes");
+  spec.Required("out", "DIR", "output folder");
+  spec.Option("tol", "T", "solver tolerance", FormatNumber(o.tolerance));
+  spec.Option("max-iters", "N", "iterations at most", std::to_string(o.max_iterations));
+  AddWeightsFlag(&spec);
+  return spec;
+}
+
 int RunTransfer(const std::vector<std::string>& argv) {
-  Result<Args> a =
-      Args::Parse(argv, {"rest", "map", "input", "out", "tol", "max-iters", "weights"}, {});
+  Result<Args> a = Args::Parse(argv, TransferSpec());
   if (!a.ok()) return Fail(a.status());
-  for (const char* req : {"rest", "map", "input", "out"})
-    if (!a->Has(req))
-      return Fail(UsageError(
-          std::string("glass transfer: missing --") + req +
-          "\nusage: glass transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR"));
   TransferOptions o;
   Result<double> tol = a->GetPositive("tol", o.tolerance);
   if (!tol.ok()) return Fail(tol.status());

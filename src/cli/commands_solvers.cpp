@@ -86,18 +86,55 @@ Result<HandleProblem> ReadHandleProblem(const Args& args) {
 
 }  // namespace
 
+namespace {
+
+// --fixed --moved --to --init: a handle problem (ReadHandleProblem).
+void AddHandleFlags(CommandSpec* spec, bool required) {
+  if (required) {
+    spec->Required("mesh", "M", "rest mesh");
+  } else {
+    spec->Option("mesh", "M", "rest mesh (a handle problem)");
+  }
+  spec->Option("fixed", "IDX", "vertices that stay where M has them (index file)");
+  if (required) {
+    spec->Required("moved", "IDX", "vertices moved to --to (index file)");
+    spec->Required("to", "POS", "one 'x y z' line per index of --moved");
+  } else {
+    spec->Option("moved", "IDX", "vertices moved to --to (index file)");
+    spec->Option("to", "POS", "one 'x y z' line per index of --moved");
+  }
+  spec->Option("init", "MESH", "starting positions", "M with the handles moved");
+}
+
+const char* kIndexNotes =
+    "IDX: text file of vertex indices (0-based, whitespace separated, # comments)\n"
+    "POS: text file with one \"x y z\" line per index of --moved, in the same order";
+
+}  // namespace
+
+CommandSpec EnergySpec() {
+  CommandSpec spec;
+  spec.name = "energy";
+  spec.summary =
+      "prints \"energy <E> relative <E_rel>\" of DEFORMED w.r.t. REST; --convention paper: the "
+      "GLASS authors' mean mean-value energy beside E_rel";
+  spec.positional = "REST DEFORMED";
+  AddWeightsFlag(&spec);
+  spec.Option("convention", "glass|paper", "energy convention", "glass");
+  return spec;
+}
+
 int RunEnergy(const std::vector<std::string>& argv) {
-  const char* usage =
-      "usage: glass energy REST DEFORMED [--weights cotan|cotan-raw|uniform|mean-value] "
-      "[--convention glass|paper]";
-  Result<Args> a = Args::Parse(argv, {"weights", "convention"}, {}, /*positional=*/true);
+  Result<Args> a = Args::Parse(argv, EnergySpec());
   if (!a.ok()) return Fail(a.status());
-  if (a->positional().size() != 2) return Fail(UsageError(usage));
+  if (a->positional().size() != 2)
+    return Fail(a->Usage("expected two meshes, REST and DEFORMED (got " +
+                         std::to_string(a->positional().size()) + ")"));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
   const std::string convention = a->Get("convention", "glass");
   if (convention != "glass" && convention != "paper")
-    return Fail(UsageError("--convention " + convention + ": expected glass or paper\n" + usage));
+    return Fail(a->Usage("--convention " + convention + ": expected glass or paper"));
   if (convention == "paper" && a->Has("weights"))
     return Fail(UsageError("--convention paper fixes the weights (mean-value); drop --weights"));
   const std::string& rest_path = a->positional()[0];
@@ -131,19 +168,28 @@ int RunEnergy(const std::vector<std::string>& argv) {
   return 0;
 }
 
+CommandSpec DeformSpec() {
+  CommandSpec spec;
+  spec.name = "deform";
+  spec.summary =
+      "constrained ARAP deformation: --fixed stay, --moved go to --to; writes the result and "
+      "prints energy, exact gradient norm and relative gradient";
+  AddHandleFlags(&spec, /*required=*/true);
+  spec.Required("out", "OUT", "result mesh (format from the extension)");
+  spec.Option("solver", "newton|local-global", "solver", "newton");
+  spec.Option("stop", "gradient|change",
+              "gradient: exact gradient below tol·max(|∇E₀|, G); change: relative energy change",
+              "gradient");
+  spec.Option("tol", "T", "stop tolerance", "1e-8 for newton, 1e-6 for local-global");
+  spec.Option("max-iters", "N", "iterations at most (0 = the solver's default)", "0");
+  AddWeightsFlag(&spec);
+  spec.notes = kIndexNotes;
+  return spec;
+}
+
 int RunDeform(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv,
-                               {"mesh", "fixed", "moved", "to", "out", "solver", "stop", "tol",
-                                "max-iters", "weights", "init"},
-                               {});
+  Result<Args> a = Args::Parse(argv, DeformSpec());
   if (!a.ok()) return Fail(a.status());
-  for (const char* req : {"mesh", "moved", "to", "out"})
-    if (!a->Has(req))
-      return Fail(UsageError(
-          std::string("glass deform: missing --") + req +
-          "\nusage: glass deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT"
-          " [--solver local-global|newton] [--stop gradient|change] [--tol T] [--max-iters N]"
-          " [--weights W] [--init MESH]"));
   Result<WeightType> w = Weights(*a);
   if (!w.ok()) return Fail(w.status());
   const std::string solver_name = a->Get("solver", "newton");
@@ -267,27 +313,39 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
 
 }  // namespace
 
+CommandSpec SolversSpec() {
+  CommandSpec spec;
+  spec.name = "solvers";
+  spec.summary =
+      "every solver on a deformation (as deform) or every projection solver on a pair (as "
+      "project), certified with the exact derivatives: energy, gap to the best, exact gradient, "
+      "Hessian eigenvalues, iterations, time, threads";
+  spec.usages = {"--mesh M [--fixed IDX] --moved IDX --to POS [--init MESH] [--tol 1e-8] "
+                 "[--max-iters N] [--no-ceres] [options]",
+                 "--rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3] [options]"};
+  AddHandleFlags(&spec, /*required=*/false);
+  spec.Option("rest", "W", "rest mesh of a pair (projection solvers)");
+  spec.Option("candidate", "WSTAR", "candidate of a pair");
+  spec.Option("tol", "T", "relative gradient (handles) or τ (a pair)", "1e-8 / 1e-5");
+  spec.Option("reject", "R", "a pair: reject threshold", "1e-3");
+  spec.Option("max-iters", "N", "iterations at most (handles)");
+  spec.Option("threads", "T", "threads of every solver (0 = all cores)", "1");
+  spec.Switch("no-ceres", "skip the six Ceres rows");
+  spec.Switch("no-hessian", "skip the Hessian certificate");
+  spec.Switch("json", "print JSON instead of the table");
+  spec.notes = kIndexNotes;
+  return spec;
+}
+
 int RunSolvers(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv,
-                               {"mesh", "fixed", "moved", "to", "init", "rest", "candidate", "tol",
-                                "reject", "max-iters", "threads"},
-                               {"json", "no-ceres", "no-hessian"});
+  Result<Args> a = Args::Parse(argv, SolversSpec());
   if (!a.ok()) return Fail(a.status());
-  const char* usage =
-      "usage: glass solvers --mesh M [--fixed IDX] --moved IDX --to POS [--init MESH]"
-      " [--tol 1e-8] [--max-iters N] [--no-ceres]\n"
-      "       glass solvers --rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3]\n"
-      "       (both: [--threads T] [--no-hessian] [--json])";
   const bool pair = a->Has("rest") || a->Has("candidate");
   if (pair && a->Has("mesh"))
-    return Fail(
-        UsageError("glass solvers: --mesh (handles) or --rest/--candidate (a pair), "
-                   "not both\n" +
-                   std::string(usage)));
+    return Fail(a->Usage("--mesh (handles) or --rest/--candidate (a pair), not both"));
   for (const char* req : pair ? std::vector<const char*>{"rest", "candidate"}
                               : std::vector<const char*>{"mesh", "moved", "to"})
-    if (!a->Has(req))
-      return Fail(UsageError(std::string("glass solvers: missing --") + req + "\n" + usage));
+    if (!a->Has(req)) return Fail(a->Usage(std::string("missing --") + req));
   Result<int> threads = a->GetInt("threads", 1, 0);
   if (!threads.ok()) return Fail(threads.status());
   // The process's thread count is the command's to set (library code leaves it alone).
@@ -339,8 +397,18 @@ int RunSolvers(const std::vector<std::string>& argv) {
   return 0;
 }
 
+CommandSpec DemoSpec() {
+  CommandSpec spec;
+  spec.name = "demo";
+  spec.summary =
+      "the bent tube with every solver (the glass solvers table, Ceres in its default "
+      "configuration); writes tube-rest.obj, tube-newton.obj, tube-local-global.obj";
+  spec.Option("out", "DIR", "output folder", "out/demo");
+  return spec;
+}
+
 int RunDemo(const std::vector<std::string>& argv) {
-  Result<Args> a = Args::Parse(argv, {"out"}, {});
+  Result<Args> a = Args::Parse(argv, DemoSpec());
   if (!a.ok()) return Fail(a.status());
   const std::string out = a->Get("out", "out/demo");
   std::error_code ec;

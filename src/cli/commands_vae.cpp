@@ -11,6 +11,7 @@
 #include "cli/config.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
+#include "io/text_arrays.h"
 #include "vae/shape_vae.h"
 
 namespace glass::cli {
@@ -19,12 +20,14 @@ namespace fs = std::filesystem;
 
 namespace {
 
-// Options every VAE command accepts.
-const std::set<std::string> kCommonOptions = {"config", "device", "threads"};
-
-std::set<std::string> With(std::set<std::string> s, std::initializer_list<const char*> more) {
-  for (const char* m : more) s.insert(m);
-  return s;
+// A VAE command's spec: its name and summary, then --config, --device and --threads.
+CommandSpec VaeSpec(const char* name, const char* summary) {
+  CommandSpec spec;
+  spec.name = name;
+  spec.summary = summary;
+  AddConfigFlags(&spec);
+  spec.Option("threads", "T", "torch threads (0 = all cores)", "0");
+  return spec;
 }
 
 Status CheckFormat(const std::string& format) {
@@ -32,33 +35,26 @@ Status CheckFormat(const std::string& format) {
   return UsageError("--format '" + format + "': use obj, ply or off");
 }
 
-// Writes poses as DIR/<prefix><index>.<format>, zero-padded.
+// <prefix><index>, zero-padded: the stems of the files WritePoses writes and their codes.csv ids.
+std::vector<std::string> PoseIds(const std::string& prefix, int count) {
+  std::vector<std::string> ids;
+  const int digits = std::max<int>(4, static_cast<int>(std::to_string(count).size()));
+  for (int i = 0; i < count; ++i) {
+    std::string id = std::to_string(i);
+    ids.push_back(prefix + std::string(digits - id.size(), '0') + id);
+  }
+  return ids;
+}
+
+// Writes poses as DIR/<id>.<format> (ids from PoseIds).
 Status WritePoses(const std::string& dir, const std::string& prefix,
                   const std::vector<MatrixX3d>& poses, const MatrixX3i& F,
                   const std::string& format) {
   GLASS_RETURN_IF_ERROR(MakeDir(dir));
-  const int digits = std::max<int>(4, static_cast<int>(std::to_string(poses.size()).size()));
-  for (size_t i = 0; i < poses.size(); ++i) {
-    std::string id = std::to_string(i);
-    id = std::string(digits - id.size(), '0') + id;
-    GLASS_RETURN_IF_ERROR(WriteMesh(dir + "/" + prefix + id + "." + format, {poses[i], F}));
-  }
+  const std::vector<std::string> ids = PoseIds(prefix, static_cast<int>(poses.size()));
+  for (size_t i = 0; i < poses.size(); ++i)
+    GLASS_RETURN_IF_ERROR(WriteMesh(dir + "/" + ids[i] + "." + format, {poses[i], F}));
   return Status::Ok();
-}
-
-// "name,z0,…" rows with a header, codes written losslessly.
-std::string CodesCsv(const std::vector<std::string>& names, const Eigen::MatrixXd& Z) {
-  std::ostringstream out;
-  out.precision(17);
-  out << "name";
-  for (Eigen::Index k = 0; k < Z.cols(); ++k) out << ",z" << k;
-  out << "\n";
-  for (Eigen::Index i = 0; i < Z.rows(); ++i) {
-    out << names[i];
-    for (Eigen::Index k = 0; k < Z.cols(); ++k) out << "," << Z(i, k);
-    out << "\n";
-  }
-  return out.str();
 }
 
 Result<ShapeVae> LoadModel(const Args& a, const GlassConfig& c) {
@@ -68,9 +64,9 @@ Result<ShapeVae> LoadModel(const Args& a, const GlassConfig& c) {
 }
 
 // Parses argv, loads --config and applies the shared flags.
-Status Setup(const std::vector<std::string>& argv, const std::set<std::string>& options,
-             const std::set<std::string>& flags, Args* args, GlassConfig* config) {
-  Result<Args> a = Args::Parse(argv, options, flags);
+Status Setup(const std::vector<std::string>& argv, const CommandSpec& spec, Args* args,
+             GlassConfig* config) {
+  Result<Args> a = Args::Parse(argv, spec);
   if (!a.ok()) return a.status();
   Result<GlassConfig> c = LoadGlassConfig(*a);
   if (!c.ok()) return c.status();
@@ -80,24 +76,33 @@ Status Setup(const std::vector<std::string>& argv, const std::set<std::string>& 
   return Status::Ok();
 }
 
+// --format F of the mesh writers.
+void AddFormatFlag(CommandSpec* spec) {
+  spec->Option("format", "obj|ply|off", "mesh file format", "obj");
+}
+
 }  // namespace
+
+CommandSpec TrainSpec() {
+  CommandSpec spec = VaeSpec(
+      "train",
+      "trains the VAE (reconstruction + batch Gaussian + sigma·ARAPReg) on the poses of DIR; "
+      "progress per epoch; Ctrl-C stops after saving the last epoch");
+  spec.Required("data", "DIR", "the training poses (folder, list or file)");
+  spec.Required("out", "MODEL", "model file (MODEL.config.json gets the resolved config)");
+  const GlassConfig defaults;
+  AddTrainFlags(defaults, &spec);
+  spec.Option("seed", "S", "weights and shuffling (train.seed)", std::to_string(defaults.train.seed));
+  spec.Option("init", "MODEL", "warm start from a model (its architecture is kept)");
+  spec.Option("limp", "W", "LIMP-ARAP loss weight (train.limp_weight, the paper's baseline iv)",
+              FormatNumber(defaults.train.limp_weight));
+  return spec;
+}
 
 int RunTrain(const std::vector<std::string>& argv) {
   Args a;
   GlassConfig c;
-  if (Status s = Setup(argv,
-                       With(kCommonOptions, {"data", "out", "epochs", "latent", "sigma",
-                                             "architecture", "batch", "lr", "seed", "patience",
-                                             "energy-samples", "energy-probes", "init", "limp"}),
-                       {}, &a, &c);
-      !s.ok())
-    return Fail(s);
-  for (const char* req : {"data", "out"})
-    if (!a.Has(req))
-      return Fail(UsageError(
-          std::string("glass train: missing --") + req +
-          "\nusage: glass train --data DIR --out MODEL [--config FILE] [--epochs N] [--latent K] "
-          "[--sigma S] [--limp W] [--init MODEL]"));
+  if (Status s = Setup(argv, TrainSpec(), &a, &c); !s.ok()) return Fail(s);
   Result<Dataset> data = LoadDataset(a.Get("data"));
   if (!data.ok()) return Fail(data.status());
   for (const std::string& w : data->warnings) std::cerr << "glass train: warning: " << w << "\n";
@@ -149,14 +154,21 @@ int RunTrain(const std::vector<std::string>& argv) {
   return r->interrupted ? 130 : 0;
 }
 
+CommandSpec SampleSpec() {
+  CommandSpec spec = VaeSpec("sample", "decodes z ~ N(0, scale² I): OUT/sample_0000.obj … and OUT/codes.csv");
+  spec.Required("model", "MODEL", "model file");
+  spec.Option("count", "N", "samples (at most 10^6 and 4 GB of shapes)", "10");
+  spec.Required("out", "DIR", "output folder");
+  spec.Option("seed", "S", "sampling seed", "0");
+  spec.Option("scale", "S", "standard deviation of the codes", "1");
+  AddFormatFlag(&spec);
+  return spec;
+}
+
 int RunSample(const std::vector<std::string>& argv) {
   Args a;
   GlassConfig c;
-  if (Status s =
-          Setup(argv, With(kCommonOptions, {"model", "count", "out", "seed", "scale", "format"}),
-                {}, &a, &c);
-      !s.ok())
-    return Fail(s);
+  if (Status s = Setup(argv, SampleSpec(), &a, &c); !s.ok()) return Fail(s);
   Result<std::string> out = a.Require("out");
   if (!out.ok()) return Fail(out.status());
   Result<int> count = a.GetInt("count", 10);
@@ -182,27 +194,31 @@ int RunSample(const std::vector<std::string>& argv) {
   const Eigen::MatrixXd Z = model->SampleCodes(*count, static_cast<uint64_t>(*seed), *scale);
   if (Status s = WritePoses(*out, "sample_", model->Decode(Z), model->faces(), format); !s.ok())
     return Fail(s);
-  std::vector<std::string> names;
-  for (int i = 0; i < *count; ++i) names.push_back("sample_" + std::to_string(i));
-  if (Status s = WriteFileAtomic(*out + "/codes.csv", CodesCsv(names, Z)); !s.ok()) return Fail(s);
+  if (Status s = WriteFileAtomic(*out + "/codes.csv", FormatCodesCsv({PoseIds("sample_", *count), Z}));
+      !s.ok())
+    return Fail(s);
   std::printf("wrote %d samples (z ~ N(0, %g^2 I), seed %d) to %s\n", *count, *scale, *seed,
               out->c_str());
   return 0;
 }
 
+CommandSpec InterpolateSpec() {
+  CommandSpec spec = VaeSpec(
+      "interpolate",
+      "decodes N codes on the segment between the codes of meshes A and B (endpoints included)");
+  spec.Required("model", "MODEL", "model file");
+  spec.Required("from", "A", "first endpoint mesh");
+  spec.Required("to", "B", "last endpoint mesh");
+  spec.Option("frames", "N", "frames, endpoints included (>= 2)", "10");
+  spec.Required("out", "DIR", "output folder (frame_0000.obj …, codes.csv)");
+  AddFormatFlag(&spec);
+  return spec;
+}
+
 int RunInterpolate(const std::vector<std::string>& argv) {
   Args a;
   GlassConfig c;
-  if (Status s =
-          Setup(argv, With(kCommonOptions, {"model", "from", "to", "frames", "out", "format"}), {},
-                &a, &c);
-      !s.ok())
-    return Fail(s);
-  for (const char* req : {"model", "from", "to", "out"})
-    if (!a.Has(req))
-      return Fail(UsageError(std::string("glass interpolate: missing --") + req +
-                             "\nusage: glass interpolate --model MODEL --from A --to B "
-                             "--frames N --out DIR"));
+  if (Status s = Setup(argv, InterpolateSpec(), &a, &c); !s.ok()) return Fail(s);
   Result<int> frames = a.GetInt("frames", 10);
   if (!frames.ok()) return Fail(frames.status());
   if (*frames < 2) return Fail(UsageError("--frames must be >= 2 (the endpoints included)"));
@@ -227,23 +243,26 @@ int RunInterpolate(const std::vector<std::string>& argv) {
   const std::string out = a.Get("out");
   if (Status s = WritePoses(out, "frame_", model->Decode(Z), model->faces(), format); !s.ok())
     return Fail(s);
-  std::vector<std::string> names;
-  for (int i = 0; i < *frames; ++i) names.push_back("frame_" + std::to_string(i));
-  if (Status s = WriteFileAtomic(out + "/codes.csv", CodesCsv(names, Z)); !s.ok()) return Fail(s);
+  if (Status s = WriteFileAtomic(out + "/codes.csv", FormatCodesCsv({PoseIds("frame_", *frames), Z}));
+      !s.ok())
+    return Fail(s);
   std::printf("wrote %d frames from %s to %s into %s\n", *frames, a.Get("from").c_str(),
               a.Get("to").c_str(), out.c_str());
   return 0;
 }
 
+CommandSpec EncodeSpec() {
+  CommandSpec spec = VaeSpec("encode", "code means of every mesh of DIR (or one file), one codes.csv row each");
+  spec.Required("model", "MODEL", "model file");
+  spec.Required("data", "DIR", "meshes (folder, list or file)");
+  spec.Required("out", "CSV", "codes file (id = the mesh's file stem)");
+  return spec;
+}
+
 int RunEncode(const std::vector<std::string>& argv) {
   Args a;
   GlassConfig c;
-  if (Status s = Setup(argv, With(kCommonOptions, {"model", "data", "out"}), {}, &a, &c); !s.ok())
-    return Fail(s);
-  for (const char* req : {"model", "data", "out"})
-    if (!a.Has(req))
-      return Fail(UsageError(std::string("glass encode: missing --") + req +
-                             "\nusage: glass encode --model MODEL --data DIR --out codes.csv"));
+  if (Status s = Setup(argv, EncodeSpec(), &a, &c); !s.ok()) return Fail(s);
   Result<ShapeVae> model = LoadModel(a, c);
   if (!model.ok()) return Fail(model.status());
   SetVaeThreads(c.train.threads);
@@ -255,9 +274,9 @@ int RunEncode(const std::vector<std::string>& argv) {
     return Fail(s);
   Result<Eigen::MatrixXd> Z = model->Encode(data->poses);
   if (!Z.ok()) return Fail(Z.status());
-  std::vector<std::string> names;
-  for (const std::string& f : data->files) names.push_back(Stem(f));
-  if (Status s = WriteFileAtomic(a.Get("out"), CodesCsv(names, *Z)); !s.ok()) return Fail(s);
+  Codes codes{{}, *Z};
+  for (const std::string& f : data->files) codes.ids.push_back(Stem(f));
+  if (Status s = WriteFileAtomic(a.Get("out"), FormatCodesCsv(codes)); !s.ok()) return Fail(s);
   std::printf("encoded %d shapes to %s (K = %d)\n", data->num_poses(), a.Get("out").c_str(),
               model->latent_dim());
   return 0;

@@ -19,6 +19,32 @@ std::string DumpGlassConfig(const GlassConfig& c) {
   return root.Dump();
 }
 
+void AddConfigFlags(CommandSpec* spec) {
+  spec->Option("config", "FILE", "JSON config (sections vae, train, augment); flags override it");
+  spec->Option("device", "cpu|cuda", "torch device", "cpu");
+}
+
+void AddTrainFlags(const GlassConfig& c, CommandSpec* spec) {
+  spec->Option("epochs", "N", "training epochs at most (train.epochs)",
+               std::to_string(c.train.epochs));
+  spec->Option("latent", "K", "latent code size (vae.latent_dim)", std::to_string(c.vae.latent_dim));
+  spec->Option("sigma", "S", "ARAPReg weight on the relative energy (train.sigma; 0 = vanilla VAE)",
+               FormatNumber(c.train.sigma));
+  spec->Option("architecture", "flat|point-mlp", "encoder (vae.architecture)",
+               EnumName(c.vae.architecture, ArchitectureNames()));
+  spec->Option("batch", "B", "shapes per Adam step (train.batch_size)",
+               std::to_string(c.train.batch_size));
+  spec->Option("lr", "LR", "Adam step size (train.learning_rate)",
+               FormatNumber(c.train.learning_rate));
+  spec->Option("patience", "P", "early-stopping patience in epochs, 0 = off (train.patience)",
+               std::to_string(c.train.patience));
+  spec->Option("energy-samples", "M", "shapes per batch in ARAPReg, 0 = all (train.energy_samples)",
+               std::to_string(c.train.energy_samples));
+  spec->Option("energy-probes", "P",
+               "probe directions per shape in ARAPReg, 0 = exact (train.energy_probes)",
+               std::to_string(c.train.energy_probes));
+}
+
 Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
   auto int_flag = [&](const char* name, auto* target) -> Status {
     if (!a.Has(name)) return Status::Ok();

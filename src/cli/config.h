@@ -26,36 +26,58 @@ std::string DumpGlassConfig(const GlassConfig& config);
 // validates.
 Status ApplyTrainFlags(const Args& args, GlassConfig* config);
 
-// One flag per field of an options struct: field "max_rounds" is --max-rounds VALUE; a bool field
-// "high_res" is the switch --high-res and its negation --no-high-res.
-struct OptionFlags {
-  std::set<std::string> options, flags;
+// --config FILE and --device: every command that builds or loads a model.
+void AddConfigFlags(CommandSpec* spec);
+// The training flags ApplyTrainFlags reads (--epochs --latent --sigma --architecture --batch
+// --lr --patience --energy-samples --energy-probes), their defaults from `c`.
+void AddTrainFlags(const GlassConfig& c, CommandSpec* spec);
+
+// Declares one flag per field of an options struct, its comment as the help and its default
+// shown: field "max_rounds" is --max-rounds VALUE; a bool field "high_res" is the switch
+// --high-res and its negation --no-high-res; an enum lists its names. A name the spec already
+// declares is skipped (compare's --target sets compare.target and augment.target alike).
+struct FieldSpecs {
+  CommandSpec* spec;
   template <typename T>
-  void Field(const char* name, T&, const char*) {
-    options.insert(FlagName(name));
+  void Field(const char* name, T& member, const char* help) {
+    if (spec->Find(FlagName(name))) return;
+    std::string value = "X", shown;
+    if constexpr (std::is_same_v<T, std::string>) {
+      value = "S";
+      shown = member;
+    } else if constexpr (std::is_floating_point_v<T>) {
+      shown = FormatNumber(member);
+    } else {
+      value = "N";
+      shown = std::to_string(member);
+    }
+    spec->Option(FlagName(name), value, help, shown);
   }
-  void Field(const char* name, bool&, const char*) {
-    flags.insert(FlagName(name));
-    flags.insert("no-" + FlagName(name));
+  void Field(const char* name, bool& member, const char* help) {
+    if (spec->Find(FlagName(name))) return;
+    spec->Switch(FlagName(name), std::string(help) + (member ? " [default on]" : ""));
+    spec->Switch("no-" + FlagName(name), "turn --" + FlagName(name) + " off" +
+                                             (member ? "" : " [default off]"));
   }
   template <typename E>
-  void Enum(const char* name, E&, const EnumNames<E>&, const char*) {
-    options.insert(FlagName(name));
-  }
-  static std::string FlagName(std::string name) {
-    for (char& c : name)
-      if (c == '_') c = '-';
-    return name;
+  void Enum(const char* name, E& member, const EnumNames<E>& names, const char* help) {
+    if (spec->Find(FlagName(name))) return;
+    std::string value, shown;
+    for (const auto& [n, e] : names) {
+      value += std::string(value.empty() ? "" : "|") + n;
+      if (e == member && shown.empty()) shown = n;
+    }
+    spec->Option(FlagName(name), value, help, shown);
   }
 };
 
-// Reads the flags OptionFlags names into the struct's fields (ints, doubles, strings, bools).
+// Reads the flags FieldSpecs declares into the struct's fields (ints, doubles, strings, bools).
 struct FlagReader {
   const Args& args;
   Status status;
   template <typename T>
   void Field(const char* name, T& member, const char*) {
-    const std::string flag = OptionFlags::FlagName(name);
+    const std::string flag = FlagName(name);
     if (!status.ok() || !args.Has(flag)) return;
     if constexpr (std::is_same_v<T, bool>) {
       member = true;
@@ -76,17 +98,24 @@ struct FlagReader {
     }
   }
   void Field(const char* name, bool& member, const char* c) {
-    if (status.ok() && args.Has("no-" + OptionFlags::FlagName(name))) member = false;
+    if (status.ok() && args.Has("no-" + FlagName(name))) member = false;
     Field<bool>(name, member, c);
   }
   template <typename E>
   void Enum(const char* name, E& member, const EnumNames<E>& names, const char*) {
-    const std::string flag = OptionFlags::FlagName(name);
+    const std::string flag = FlagName(name);
     if (!status.ok() || !args.Has(flag)) return;
     std::string valid;
     if (FindEnum(args.Get(flag), names, &member, &valid)) return;
     status = InvalidArgument("--" + flag + " '" + args.Get(flag) + "': use " + valid);
   }
 };
+
+template <class O>
+CommandSpec& CommandSpec::Fields(O defaults) {
+  FieldSpecs v{this};
+  defaults.VisitFields(v);
+  return *this;
+}
 
 }  // namespace glass::cli

@@ -7,78 +7,61 @@
 
 #include "cli/commands.h"
 #include "common/process.h"
+#include "common/suggest.h"
 
 namespace {
 
-const char* kUsage = R"(glass — augment a handful of poses of one mesh into many plausible poses
+using glass::cli::CommandSpec;
 
-usage: glass <command> [options]
+struct Command {
+  CommandSpec (*spec)();
+  int (*run)(const std::vector<std::string>&);
+};
 
-commands:
-  augment [--data DIR] [--out DIR] [--target N] [--vertices N] [--config FILE] [--resume]
-          [--force] [--seed S] [--threads T] [--high-res] [--<augment key> VALUE ...]
-                                        GLASS augmentation (paper Algorithm 1): grows the poses of
-                                        DIR (default: the built-in tentacle) into N shapes in DIR/shapes
-                                        with a manifest; resumable (--resume), see README
-  eval --generated RUN|DIR|MODEL --holdout DIR [--landmarks DIR] [--map MAP] [--samples 2000]
-       [--scale 0.1] [--sequence DIR --keyframes I,J,...] [--out metrics.json]
-                                        the paper's metrics: coverage of the holdout, generation
-                                        smoothness; with a model and landmarks, interpolation and
-                                        extrapolation scores; keyframe-sequence errors
-  baseline --method interp|interp-energy|arap-interp --data DIR --count N --out DIR
-                                        a baseline training set: the landmarks and N interpolants
-                                        (linear, energy-minimised, ARAP interpolation)
-  compare --data LANDMARKS --holdout DIR --out DIR [--methods M,...] [--target N] [--resume]
-          [--force] [--augmented-steps S] [--limp-weight W] [--name LABEL] [...]
-                                        every method of the paper's Tables 1-2 and ablations on one
-                                        split: tables.md, metrics.csv; resumable (see README)
-  compare --tables DIR [DIR ...] [--md FILE]
-                                        those tables over several compare folders
-  energy REST DEFORMED [--weights W] [--convention glass|paper]
-                                        print "energy <E> relative <E_rel>" of DEFORMED w.r.t. REST;
-                                        paper: the authors' mean mean-value energy beside E_rel
-  deform --mesh M [--fixed IDX] --moved IDX --to POS --out OUT
-         [--solver newton|local-global] [--stop gradient|change] [--tol T] [--max-iters N]
-         [--weights W] [--init MESH]
-                                        constrained ARAP deformation
-  solvers --mesh M [--fixed IDX] --moved IDX --to POS [--init MESH] [--tol 1e-8]
-          [--max-iters N] [--no-ceres]
-  solvers --rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3]
-          (both: [--threads T] [--no-hessian] [--json])
-                                        every solver on a deformation (as deform) or every
-                                        projection solver on a pair (as project): energy, gap to
-                                        the best, exact gradient, Hessian eigenvalues, iterations,
-                                        time, threads
-  project --rest W --input WSTAR --out OUT [--solver local-global|newton|ceres] [--tol 1e-5]
-          [--reject 1e-3] [--weights W]
-                                        nearest shape to WSTAR with relative energy <= tol w.r.t. W;
-                                        WSTAR may be a folder (W: one file, or a folder paired by name)
-  decimate --data DIR --vertices N --out DIR [--max-normal-deviation DEG] [--triangulate]
-                                        decimate the first pose keeping a vertex subset; writes every
-                                        pose at low resolution and map.txt (low vertex -> original)
-  transfer --rest HIGHREST --map MAP --input LOWDIR_OR_FILE --out DIR [--tol T] [--max-iters N]
-                                        carry low-res shapes back to the high-res mesh
-  train --data DIR --out MODEL [--config FILE] [--epochs N] [--latent K] [--sigma S]
-        [--architecture flat|point-mlp] [--batch B] [--lr LR] [--patience P]
-        [--energy-samples M] [--energy-probes P] [--seed S] [--init MODEL]
-                                        train the VAE (reconstruction + batch Gaussian + sigma*ARAPReg);
-                                        progress per epoch; Ctrl-C stops after saving the last epoch
-  sample --model MODEL --count N --out DIR [--seed S] [--scale 1] [--format obj|ply|off]
-                                        decode z ~ N(0, scale^2 I); writes meshes and codes.csv
-  interpolate --model MODEL --from A --to B --frames N --out DIR [--format F]
-                                        decode the latent segment between the codes of meshes A and B
-  encode --model MODEL --data DIR --out codes.csv
-                                        code means of every mesh in DIR (or one file)
-  demo [--out DIR]                      the bent-tube problem with every solver (as glass solvers;
-                                        default out/demo)
-  help                                  this text
+// In the order `glass help` lists them.
+const std::vector<Command>& Commands() {
+  namespace c = glass::cli;
+  static const std::vector<Command> commands = {
+      {c::AugmentSpec, c::RunAugment},         {c::EvalSpec, c::RunEval},
+      {c::BaselineSpec, c::RunBaseline},       {c::CompareSpec, c::RunCompare},
+      {c::EnergySpec, c::RunEnergy},           {c::DeformSpec, c::RunDeform},
+      {c::SolversSpec, c::RunSolvers},         {c::ProjectSpec, c::RunProject},
+      {c::DecimateSpec, c::RunDecimate},       {c::TransferSpec, c::RunTransfer},
+      {c::TrainSpec, c::RunTrain},             {c::SampleSpec, c::RunSample},
+      {c::InterpolateSpec, c::RunInterpolate}, {c::EncodeSpec, c::RunEncode},
+      {c::DemoSpec, c::RunDemo},
+  };
+  return commands;
+}
 
-VAE commands also take --config FILE (JSON, sections "vae" and "train"; unknown keys are
-errors), --device cpu|cuda and --threads T (0 = all cores).
-W: cotan (clamped, default) | cotan-raw | uniform | mean-value
-IDX: text file of vertex indices (0-based, whitespace separated, # comments)
-POS: text file with one "x y z" line per index of --moved, in the same order
-)";
+std::string Usage() {
+  std::string text =
+      "glass — augment a handful of poses of one mesh into many plausible poses\n\n"
+      "usage: glass <command> [options]     glass <command> --help / glass help <command>: its "
+      "options\n\ncommands:\n";
+  for (const Command& c : Commands()) {
+    const CommandSpec spec = c.spec();
+    std::string name = "  " + spec.name;
+    name += std::string(name.size() < 14 ? 14 - name.size() : 1, ' ');
+    text += name + glass::cli::Wrap(spec.summary, 14, 100) + "\n";
+  }
+  text +=
+      "  help [CMD]  this text, or CMD's options\n\n"
+      "Exit codes: 0 success, 1 failure (bad data included), 2 usage error, 130 after Ctrl-C.\n";
+  return text;
+}
+
+const Command* Find(const std::string& name) {
+  for (const Command& c : Commands())
+    if (c.spec().name == name) return &c;
+  return nullptr;
+}
+
+std::string Suggestion(const std::string& name) {
+  std::vector<std::string> names;
+  for (const Command& c : Commands()) names.push_back(c.spec().name);
+  return glass::DidYouMean(name, names);
+}
 
 int Dispatch(std::vector<std::string> args);
 
@@ -103,29 +86,32 @@ int main(int argc, char** argv) {
 namespace {
 
 int Dispatch(std::vector<std::string> args) {
-  if (args.empty() || args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
-    std::cout << kUsage;
-    return args.empty() ? 2 : 0;
+  if (args.empty()) {
+    std::cerr << Usage();
+    return 2;
   }
-  const std::string cmd = args[0];
+  if (args[0] == "help" || args[0] == "--help" || args[0] == "-h") {
+    if (args.size() == 1) {
+      std::cout << Usage();
+      return 0;
+    }
+    const Command* c = Find(args[1]);
+    if (!c) {
+      std::cerr << "glass help: unknown command '" << args[1] << "'" << Suggestion(args[1])
+                << "\n";
+      return 2;
+    }
+    std::cout << glass::cli::HelpText(c->spec());
+    return args.size() == 2 ? 0 : 2;
+  }
+  const Command* c = Find(args[0]);
+  if (!c) {
+    std::cerr << "glass: unknown command '" << args[0] << "'" << Suggestion(args[0])
+              << "; run 'glass help' for the list\n";
+    return 2;
+  }
   args.erase(args.begin());
-  if (cmd == "energy") return glass::cli::RunEnergy(args);
-  if (cmd == "deform") return glass::cli::RunDeform(args);
-  if (cmd == "demo") return glass::cli::RunDemo(args);
-  if (cmd == "solvers") return glass::cli::RunSolvers(args);
-  if (cmd == "project") return glass::cli::RunProject(args);
-  if (cmd == "decimate") return glass::cli::RunDecimate(args);
-  if (cmd == "transfer") return glass::cli::RunTransfer(args);
-  if (cmd == "train") return glass::cli::RunTrain(args);
-  if (cmd == "sample") return glass::cli::RunSample(args);
-  if (cmd == "interpolate") return glass::cli::RunInterpolate(args);
-  if (cmd == "encode") return glass::cli::RunEncode(args);
-  if (cmd == "augment") return glass::cli::RunAugment(args);
-  if (cmd == "eval") return glass::cli::RunEval(args);
-  if (cmd == "baseline") return glass::cli::RunBaseline(args);
-  if (cmd == "compare") return glass::cli::RunCompare(args);
-  std::cerr << "glass: unknown command '" << cmd << "'\n" << kUsage;
-  return 2;
+  return c->run(args);
 }
 
 }  // namespace

@@ -16,6 +16,8 @@ const char* StatusCodeName(StatusCode code) {
       return "not positive definite";
     case StatusCode::kNoConvergence:
       return "no convergence";
+    case StatusCode::kHelp:
+      return "help";
     case StatusCode::kUsage:
       return "usage error";
     case StatusCode::kNumericalError:

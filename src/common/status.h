@@ -18,6 +18,7 @@ enum class StatusCode {
   kNoConvergence,        // an iterative method hit its cap before its tolerance
   kNumericalError,       // NaN/Inf produced during a computation
   kUsage,                // the command line itself is wrong (unknown/missing/bad flag): exit 2
+  kHelp,                 // not a failure: the user asked for help, the message is the help text
 };
 
 const char* StatusCodeName(StatusCode code);

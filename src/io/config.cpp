@@ -5,7 +5,9 @@
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
+#include <vector>
 
+#include "common/suggest.h"
 #include "io/atomic_file.h"
 
 namespace glass {
@@ -14,6 +16,7 @@ struct ConfigNode::Impl {
   nlohmann::json j = nlohmann::json::object();
   std::string where;
   std::set<std::string> read;
+  std::vector<std::string> known;  // every key a reader asked for, present or not (suggestions)
   std::map<std::string, std::shared_ptr<Impl>> sections;
 };
 
@@ -56,6 +59,7 @@ Result<ConfigNode> ConfigNode::Section(const std::string& key) {
   }
   ConfigNode n;
   n.impl_->where = impl_->where + (impl_->where.find(": ") == std::string::npos ? ": " : ".") + key;
+  impl_->known.push_back(key);
   if (impl_->j.contains(key)) {
     impl_->read.insert(key);
     if (!impl_->j[key].is_object()) return InvalidArgument(n.where() + ": expected an object");
@@ -74,7 +78,8 @@ namespace {
 // Reads j[key] as T if present; error text names the key and the expected type.
 template <typename T, typename Check>
 Status ReadTyped(const nlohmann::json& j, const std::string& where, std::set<std::string>* read,
-                 const std::string& key, T* value, Check is_type, const char* type_name) {
+                 std::vector<std::string>* known, const std::string& key, T* value, Check is_type, const char* type_name) {
+  known->push_back(key);
   if (!j.contains(key)) return Status::Ok();
   read->insert(key);
   const nlohmann::json& v = j.at(key);
@@ -89,12 +94,12 @@ Status ReadTyped(const nlohmann::json& j, const std::string& where, std::set<std
 
 Status ConfigNode::Read(const std::string& key, double* value) {
   return ReadTyped(
-      impl_->j, impl_->where, &impl_->read, key, value,
+      impl_->j, impl_->where, &impl_->read, &impl_->known, key, value,
       [](const nlohmann::json& v) { return v.is_number(); }, "a number");
 }
 Status ConfigNode::Read(const std::string& key, int64_t* value) {
   return ReadTyped(
-      impl_->j, impl_->where, &impl_->read, key, value,
+      impl_->j, impl_->where, &impl_->read, &impl_->known, key, value,
       [](const nlohmann::json& v) { return v.is_number_integer(); }, "an integer");
 }
 Status ConfigNode::Read(const std::string& key, int* value) {
@@ -107,17 +112,17 @@ Status ConfigNode::Read(const std::string& key, int* value) {
 }
 Status ConfigNode::Read(const std::string& key, bool* value) {
   return ReadTyped(
-      impl_->j, impl_->where, &impl_->read, key, value,
+      impl_->j, impl_->where, &impl_->read, &impl_->known, key, value,
       [](const nlohmann::json& v) { return v.is_boolean(); }, "true or false");
 }
 Status ConfigNode::Read(const std::string& key, std::string* value) {
   return ReadTyped(
-      impl_->j, impl_->where, &impl_->read, key, value,
+      impl_->j, impl_->where, &impl_->read, &impl_->known, key, value,
       [](const nlohmann::json& v) { return v.is_string(); }, "a string");
 }
 Status ConfigNode::Read(const std::string& key, std::vector<int64_t>* value) {
   return ReadTyped(
-      impl_->j, impl_->where, &impl_->read, key, value,
+      impl_->j, impl_->where, &impl_->read, &impl_->known, key, value,
       [](const nlohmann::json& v) {
         if (!v.is_array()) return false;
         for (const auto& e : v)
@@ -128,7 +133,7 @@ Status ConfigNode::Read(const std::string& key, std::vector<int64_t>* value) {
 }
 Status ConfigNode::Read(const std::string& key, std::vector<double>* value) {
   return ReadTyped(
-      impl_->j, impl_->where, &impl_->read, key, value,
+      impl_->j, impl_->where, &impl_->read, &impl_->known, key, value,
       [](const nlohmann::json& v) {
         if (!v.is_array()) return false;
         for (const auto& e : v)
@@ -153,7 +158,8 @@ Status ConfigNode::CheckAllRead() const {
   for (const auto& [key, value] : impl_->j.items()) {
     (void)value;
     if (!impl_->read.count(key))
-      return InvalidArgument(impl_->where + ": unknown key '" + key + "'");
+      return InvalidArgument(impl_->where + ": unknown key '" + key + "'" +
+                             DidYouMean(key, impl_->known));
   }
   for (const auto& [key, section] : impl_->sections) {
     ConfigNode n;

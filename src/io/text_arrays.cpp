@@ -1,5 +1,6 @@
 #include "io/text_arrays.h"
 
+#include <cassert>
 #include <charconv>
 #include <cmath>
 #include <sstream>
@@ -83,6 +84,57 @@ Status WritePositionFile(const std::string& path, const MatrixX3d& X) {
     out.push_back('\n');
   }
   return WriteFileAtomic(path, out);
+}
+
+std::string FormatCodesCsv(const Codes& codes) {
+  assert(codes.ids.size() == static_cast<size_t>(codes.Z.rows()));
+  std::string text = "id";
+  for (Eigen::Index k = 0; k < codes.Z.cols(); ++k) text += ",z_" + std::to_string(k);
+  text += "\n";
+  for (Eigen::Index i = 0; i < codes.Z.rows(); ++i) {
+    text += codes.ids[i];
+    for (Eigen::Index k = 0; k < codes.Z.cols(); ++k) text += "," + FormatNumber(codes.Z(i, k));
+    text += "\n";
+  }
+  return text;
+}
+
+Result<Codes> ParseCodesCsv(const std::string& text, const std::string& origin) {
+  std::vector<std::vector<std::string>> rows;
+  std::istringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    std::vector<std::string> fields;
+    size_t start = 0;
+    for (size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1)
+      fields.push_back(line.substr(start, comma - start));
+    fields.push_back(line.substr(start));
+    rows.push_back(std::move(fields));
+  }
+  if (rows.empty()) return ParseError(origin + ": empty (expected the header id,z_0,…)");
+  const std::vector<std::string>& header = rows[0];
+  const size_t K = header.size() - 1;
+  bool schema = header[0] == "id" && K >= 1;
+  for (size_t k = 0; schema && k < K; ++k) schema = header[k + 1] == "z_" + std::to_string(k);
+  if (!schema) return ParseError(origin + ": line 1: expected the header id,z_0,…,z_{K-1}");
+  Codes codes;
+  codes.Z.resize(static_cast<Eigen::Index>(rows.size() - 1), static_cast<Eigen::Index>(K));
+  for (size_t r = 1; r < rows.size(); ++r) {
+    const std::string where = origin + ": line " + std::to_string(r + 1);
+    if (rows[r].size() != K + 1)
+      return ParseError(where + ": " + std::to_string(rows[r].size()) + " fields, the header has " +
+                        std::to_string(K + 1));
+    codes.ids.push_back(rows[r][0]);
+    for (size_t k = 0; k < K; ++k) {
+      const std::string& f = rows[r][k + 1];
+      double v;
+      const auto res = std::from_chars(f.data(), f.data() + f.size(), v);
+      if (res.ec != std::errc() || res.ptr != f.data() + f.size() || !std::isfinite(v))
+        return ParseError(where + ": z_" + std::to_string(k) + " '" + f + "' is not a finite number");
+      codes.Z(static_cast<Eigen::Index>(r - 1), static_cast<Eigen::Index>(k)) = v;
+    }
+  }
+  return codes;
 }
 
 }  // namespace glass
