@@ -56,7 +56,18 @@ if(GLASS_SANITIZE)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+include(GNUInstallDirs)
 add_subdirectory(src)
+
+include(CMakePackageConfigHelpers)
+set(GLASS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/glass)
+install(EXPORT glassTargets NAMESPACE glass:: DESTINATION ${GLASS_CMAKE_DIR})
+configure_package_config_file(cmake/glassConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/glassConfig.cmake INSTALL_DESTINATION ${GLASS_CMAKE_DIR})
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/glassConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/glassConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/glassConfigVersion.cmake DESTINATION ${GLASS_CMAKE_DIR})
 if(GLASS_BUILD_TESTS)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -29,7 +29,8 @@ add_library(glass_core
   solvers/solver_comparison.cpp
   solvers/sparse_cholesky.cpp
 )
-target_include_directories(glass_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_include_directories(glass_core PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}>
+                                             $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}/glass>)
 target_link_libraries(glass_core
   PUBLIC "-Wl,--push-state,--no-as-needed" ${GLASS_OPENBLAS} "-Wl,--pop-state"
          Eigen3::Eigen OpenMP::OpenMP_CXX
@@ -65,3 +66,18 @@ target_link_libraries(glass_cli PUBLIC glass_compare PRIVATE CLI11::CLI11
 
 add_executable(glass cli/main.cpp)
 target_link_libraries(glass PRIVATE glass_cli)
+
+# The CMake package (find_package(glass)): glass::core, glass::vae, glass::augment, glass::eval,
+# glass::compare and glass::glass, installed with their headers (include/glass/<module>/*.h).
+foreach(lib core vae augment eval compare)
+  set_target_properties(glass_${lib} PROPERTIES EXPORT_NAME ${lib})
+  add_library(glass::${lib} ALIAS glass_${lib})
+endforeach()
+install(TARGETS glass_core glass_vae glass_augment glass_eval glass_compare glass
+  EXPORT glassTargets
+  ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR}
+  RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/
+  DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/glass
+  FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)

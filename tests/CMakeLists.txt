@@ -87,5 +87,9 @@ glass_add_tests(TESTS test_args LIBS glass_cli)
 add_dependencies(test_cli_compare glass)
 
 # The notebooks, executed headless on a tiny run and compare; their figures checked.
+# cmake --install, then tests/consumer built against the installed tree with find_package(glass).
+add_test(NAME install_and_consume COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_install.sh
+  ${PROJECT_BINARY_DIR})
+set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 add_test(NAME notebooks COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_notebooks.sh $<TARGET_FILE:glass>)
 set_tests_properties(notebooks PROPERTIES TIMEOUT 900)

@@ -1,0 +1,19 @@
+#!/bin/sh
+# cmake --install of the build into a fresh prefix, then a project outside the tree
+# (tests/consumer) configured with find_package(glass), built and run against it.
+# Usage: tests/test_install.sh BUILD_DIR
+set -eu
+SRC=$(cd "$(dirname "$0")/.." && pwd)
+BUILD=$1
+WORK=$(mktemp -d "${TMPDIR:-/tmp}/glass-install.XXXXXX")
+trap 'rm -rf "$WORK"' EXIT
+cmake --install "$BUILD" --prefix "$WORK/prefix" > "$WORK/install.log"
+for f in glassConfig.cmake glassConfigVersion.cmake glassTargets.cmake libglass_core.a \
+         libglass_vae.a arap_energy.h shape_vae.h; do
+  [ -n "$(find "$WORK/prefix" -name "$f")" ] || { echo "test_install: $f not installed" >&2; exit 1; }
+done
+"$WORK/prefix/bin/glass" help > /dev/null
+cmake -S "$SRC/tests/consumer" -B "$WORK/consumer" -DCMAKE_PREFIX_PATH="$WORK/prefix" \
+  -DCMAKE_BUILD_TYPE=Release > "$WORK/configure.log" || { cat "$WORK/configure.log"; exit 1; }
+cmake --build "$WORK/consumer" > "$WORK/build.log" 2>&1 || { cat "$WORK/build.log"; exit 1; }
+"$WORK/consumer/consumer"
