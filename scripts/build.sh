@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Configures and builds glass (Release) into build/, or build-asan/ with --sanitize.
 # Usage: scripts/build.sh [--sanitize] [extra cmake -D options...]
+# GLASS_TARGET=glass builds only that target (scripts/run.sh: the main job needs no tests).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -16,4 +17,6 @@ generator=()
 command -v ninja >/dev/null 2>&1 && generator=(-G Ninja)
 if [[ -f "$dir/CMakeCache.txt" ]]; then generator=(); fi
 cmake -S . -B "$dir" "${generator[@]}" "${opts[@]}" "$@"
-cmake --build "$dir" --parallel "$(nproc)"
+target=()
+[[ -n "${GLASS_TARGET:-}" ]] && target=(--target "$GLASS_TARGET")
+cmake --build "$dir" --parallel "$(nproc)" "${target[@]}"

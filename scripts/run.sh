@@ -7,7 +7,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 bash scripts/install-deps.sh
-bash scripts/build.sh
+GLASS_TARGET=glass bash scripts/build.sh  # the glass executable only: no tests or benchmarks
 out="${1:-out/augment}"
 if [[ -f "$out/state.json" ]] && grep -q '"done"' "$out/state.json"; then
   echo "run.sh: $out holds a finished run (delete it or pass another folder to run again)"
