@@ -9,6 +9,7 @@ add_library(glass_core
   io/dataset.cpp
   io/mesh_io.cpp
   io/normalization.cpp
+  io/npz.cpp
   io/owned_folder.cpp
   io/text_arrays.cpp
   resolution/decimate.cpp

@@ -17,6 +17,7 @@ set(GLASS_TESTS
   test_normalization
   test_text_arrays
   test_suggest
+  test_npz
   test_owned_folder
   test_geometry
   test_rotation

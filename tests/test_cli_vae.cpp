@@ -7,6 +7,7 @@
 #include "io/dataset.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
+#include "io/npz.h"
 #include "io/text_arrays.h"
 #include "test_util.h"
 #include "vae/shape_vae.h"
@@ -47,12 +48,19 @@ TEST(CliVae, TrainSampleInterpolateEncode) {
   // The resolved config was written beside the model and is itself a valid config.
   ASSERT_TRUE(fs::exists(dir + "/m.pt.config.json"));
   const auto again = RunGlass("sample --model " + dir + "/m.pt --count 3 --seed 5 --out " + dir +
-                              "/s --config " + dir + "/m.pt.config.json");
+                              "/s --config " + dir + "/m.pt.config.json --npz");
   ASSERT_EQ(again.code, 0) << again.output;
   Result<Dataset> samples = LoadDataset(dir + "/s");
   ASSERT_TRUE(samples.ok()) << samples.status().message();
   EXPECT_EQ(samples->num_poses(), 3);
   EXPECT_EQ(samples->F, m->faces());
+  // --npz: the same shapes, bit for bit, in one archive.
+  Result<ShapeArrays> npz = ReadShapesNpz(dir + "/s/shapes.npz");
+  ASSERT_TRUE(npz.ok()) << npz.status().message();
+  ASSERT_EQ(npz->shapes.size(), 3u);
+  EXPECT_EQ(npz->F, m->faces());
+  for (int i = 0; i < 3; ++i) EXPECT_EQ(npz->shapes[i], samples->poses[i]);
+  EXPECT_EQ(npz->ids, (std::vector<int64_t>{0, 1, 2}));
   // Same seed → the library's samples, to float rounding (another process may take another
   // GEMM kernel path; within a process decodes are bit-identical, test_shape_vae).
   const std::vector<MatrixX3d> lib = m->Decode(m->SampleCodes(3, 5));

@@ -13,6 +13,7 @@
 #include "augment/run_folder.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
+#include "io/npz.h"
 #include "resolution/decimate.h"
 #include "shapes/primitives.h"
 #include "shapes/tentacle.h"
@@ -351,6 +352,25 @@ TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
   EXPECT_NE(Read(base + "/all/log.txt").find("(final): training on 14 shapes, 30 epochs"),
             std::string::npos)
       << Read(base + "/all/log.txt");
+}
+
+// augment.npz: OUT/shapes.npz holds every shape of shapes/ bit for bit, the faces and the ids.
+TEST(AugmentRun, NpzHoldsEveryShapeOfTheSet) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.npz = true;
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(out).ok());
+  Result<ShapeArrays> npz = ReadShapesNpz(out + "/shapes.npz");
+  ASSERT_TRUE(npz.ok()) << npz.status().message();
+  Result<Dataset> files = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(files.ok()) << files.status().message();
+  ASSERT_EQ(npz->shapes.size(), static_cast<size_t>(files->num_poses()));
+  EXPECT_EQ(npz->F, files->F);
+  for (int i = 0; i < files->num_poses(); ++i) {
+    EXPECT_EQ(npz->ids[i], i);
+    EXPECT_EQ(npz->shapes[i], files->poses[i]) << "shape " << i;
+  }
 }
 
 // The final training's early stop waits until every landmark reconstructs at least as well as

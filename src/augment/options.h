@@ -134,6 +134,7 @@ struct AugmentOptions {
   // keep_checkpoints of them and round 0's (the final training's reference); 0 keeps all.
   // Resume needs only the last (and round 0's).
   int keep_checkpoints = 0;
+  bool npz = false;       // also write OUT/shapes.npz (every shape, working resolution) at the end
   bool high_res = false;  // transfer every shape back to the input resolution at the end
   int64_t seed = 0;       // every random choice of the run (exploration and training)
   int threads = 0;        // exploration workers and torch threads; 0 = the cores available
@@ -176,6 +177,7 @@ struct AugmentOptions {
             "final training: no early stop before the landmarks beat round 0's reconstruction");
     v.Field("keep_checkpoints", keep_checkpoints,
             "round checkpoints kept, the last ones (0 = all)");
+    v.Field("npz", npz, "also write OUT/shapes.npz, every shape as one numpy archive");
     v.Field("high_res", high_res, "transfer shapes to the input resolution at the end");
     v.Field("seed", seed, "random seed of the run");
     v.Field("threads", threads, "workers and torch threads (0 = all cores)");

@@ -16,6 +16,7 @@
 #include "io/text_arrays.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
+#include "io/npz.h"
 #include "resolution/decimate.h"
 #include "resolution/transfer.h"
 #include "vae/shape_vae.h"
@@ -463,6 +464,11 @@ Status Runner::FinalPhase() {
   Codes codes{{}, *Z};
   for (int id = 0; id < count(); ++id) codes.ids.push_back(std::to_string(id));
   GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.codes(), FormatCodesCsv(codes)));
+  if (config.augment.npz) {
+    ShapeArrays arrays{shapes, F, {}};
+    for (int id = 0; id < count(); ++id) arrays.ids.push_back(id);
+    GLASS_RETURN_IF_ERROR(WriteShapesNpz(folder.npz(), arrays));
+  }
 
   if (config.augment.high_res && info.decimated) {
     // Each shape is carried to the input resolution with its root landmark's full-resolution

@@ -10,6 +10,7 @@
 //   OUT/attempts.csv    one AttemptRow per explored seed, accepted or not
 //   OUT/checkpoints/    round_RR.vae: the model trained at the end of round RR (0: landmarks)
 //   OUT/model.vae       the final model; OUT/codes.csv its codes of every shape
+//   OUT/shapes.npz      with augment.npz: every shape as one numpy archive (io/npz.h)
 //   OUT/map.txt, OUT/landmarks-highres/, OUT/shapes-highres/   when the input was decimated
 //   OUT/log.txt         the progress lines
 //
@@ -132,6 +133,7 @@ class RunFolder {
   std::string log() const { return Path("log.txt"); }
   std::string model() const { return Path("model.vae"); }
   std::string codes() const { return Path("codes.csv"); }
+  std::string npz() const { return Path("shapes.npz"); }
   std::string map() const { return Path("map.txt"); }
   std::string shapes() const { return Path("shapes"); }
   std::string checkpoints() const { return Path("checkpoints"); }

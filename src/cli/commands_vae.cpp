@@ -11,6 +11,7 @@
 #include "cli/config.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
+#include "io/npz.h"
 #include "io/text_arrays.h"
 #include "vae/shape_vae.h"
 
@@ -76,9 +77,19 @@ Status Setup(const std::vector<std::string>& argv, const CommandSpec& spec, Args
   return Status::Ok();
 }
 
-// --format F of the mesh writers.
+// --format F of the mesh writers and --npz.
 void AddFormatFlag(CommandSpec* spec) {
   spec->Option("format", "obj|ply|off", "mesh file format", "obj");
+  spec->Switch("npz", "also write OUT/shapes.npz: every shape as one numpy archive (ids 0…N−1)");
+}
+
+// OUT/shapes.npz when --npz was given.
+Status MaybeWriteNpz(const Args& a, const std::string& dir, std::vector<MatrixX3d> shapes,
+                     const MatrixX3i& F) {
+  if (!a.Has("npz")) return Status::Ok();
+  ShapeArrays arrays{std::move(shapes), F, {}};
+  for (size_t i = 0; i < arrays.shapes.size(); ++i) arrays.ids.push_back(static_cast<int64_t>(i));
+  return WriteShapesNpz(dir + "/shapes.npz", arrays);
 }
 
 }  // namespace
@@ -192,8 +203,10 @@ int RunSample(const std::vector<std::string>& argv) {
                            " GB; sample at most 4 GB at a time (several --seed values)"));
   SetVaeThreads(c.train.threads);
   const Eigen::MatrixXd Z = model->SampleCodes(*count, static_cast<uint64_t>(*seed), *scale);
-  if (Status s = WritePoses(*out, "sample_", model->Decode(Z), model->faces(), format); !s.ok())
+  const std::vector<MatrixX3d> decoded = model->Decode(Z);
+  if (Status s = WritePoses(*out, "sample_", decoded, model->faces(), format); !s.ok())
     return Fail(s);
+  if (Status s = MaybeWriteNpz(a, *out, decoded, model->faces()); !s.ok()) return Fail(s);
   if (Status s = WriteFileAtomic(*out + "/codes.csv", FormatCodesCsv({PoseIds("sample_", *count), Z}));
       !s.ok())
     return Fail(s);
@@ -241,8 +254,10 @@ int RunInterpolate(const std::vector<std::string>& argv) {
   if (!codes.ok()) return Fail(codes.status());
   const Eigen::MatrixXd Z = ShapeVae::InterpolateCodes(codes->row(0), codes->row(1), *frames);
   const std::string out = a.Get("out");
-  if (Status s = WritePoses(out, "frame_", model->Decode(Z), model->faces(), format); !s.ok())
+  const std::vector<MatrixX3d> decoded = model->Decode(Z);
+  if (Status s = WritePoses(out, "frame_", decoded, model->faces(), format); !s.ok())
     return Fail(s);
+  if (Status s = MaybeWriteNpz(a, out, decoded, model->faces()); !s.ok()) return Fail(s);
   if (Status s = WriteFileAtomic(out + "/codes.csv", FormatCodesCsv({PoseIds("frame_", *frames), Z}));
       !s.ok())
     return Fail(s);
