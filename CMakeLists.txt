@@ -13,6 +13,9 @@ option(GLASS_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(GLASS_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(GLASS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GLASS_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
+option(GLASS_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+# Position-independent code everywhere: the static libraries also go into the Python module.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 # Every dependency comes from Debian 12's packages (scripts/install-deps.sh).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
@@ -58,6 +61,12 @@ endif()
 
 include(GNUInstallDirs)
 add_subdirectory(src)
+if(GLASS_BUILD_TESTS)
+  enable_testing()
+endif()
+if(GLASS_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 include(CMakePackageConfigHelpers)
 set(GLASS_CMAKE_DIR ${CMAKE_INSTALL_LIBDIR}/cmake/glass)
