@@ -112,6 +112,25 @@ TEST(CliAugment, KilledRunResumesToTheUninterruptedResult) {
   EXPECT_EQ(Read(b + "/manifest.csv"), Read(s.dir + "/a/manifest.csv"));
 }
 
+// --resume --target N grows a finished run: the same manifest as a run started with N.
+TEST(CliAugment, ResumeWithALargerTargetGrowsAFinishedRun) {
+  const Fixture s = Make();
+  const auto whole = RunGlass("augment --data " + s.data + " --out " + s.dir + "/a --config " +
+                              s.config + " --target 18");
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  const auto small =
+      RunGlass("augment --data " + s.data + " --out " + s.dir + "/b --config " + s.config);
+  ASSERT_EQ(small.code, 0) << small.output;
+  const auto grown = RunGlass("augment --out " + s.dir + "/b --resume --target 18");
+  ASSERT_EQ(grown.code, 0) << grown.output;
+  EXPECT_NE(grown.output.find("18 shapes"), std::string::npos) << grown.output;
+  EXPECT_EQ(Read(s.dir + "/b/manifest.csv"), Read(s.dir + "/a/manifest.csv"));
+  EXPECT_EQ(Read(s.dir + "/b/codes.csv"), Read(s.dir + "/a/codes.csv"));
+  const auto again = RunGlass("augment --out " + s.dir + "/b --resume --target 18");
+  EXPECT_EQ(again.code, 1);
+  EXPECT_NE(again.output.find("does not grow the run"), std::string::npos) << again.output;
+}
+
 // Two processes on one folder: while a run holds it, a concurrent --resume stops at once with a
 // clear message (exit 1) instead of both writing the manifest; the first run finishes alone with
 // unique ids.
@@ -203,8 +222,8 @@ TEST(CliAugment, BadFlagValuesAreRejected) {
 TEST(CliAugment, ResumeTakesNoSettingsAndNeedsARun) {
   const Fixture s = Make();
   ExpectFails("augment --out " + s.dir + "/out --resume", s.dir + "/out", "no glass augment run");
-  ExpectFails("augment --out " + s.dir + "/out --resume --target 10", s.dir + "/out",
-              "not --target");
+  ExpectFails("augment --out " + s.dir + "/out --resume --seed 10", s.dir + "/out",
+              "not --seed");
 }
 
 TEST(CliAugment, ForeignOutputFolderIsNeverTouched) {

@@ -354,6 +354,50 @@ TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
       << Read(base + "/all/log.txt");
 }
 
+// A finished run grown with GrowAugmentRun continues its last round at the seed where it stopped:
+// the same manifest, attempts, codes and config as a run started with the larger target.
+TEST(AugmentRun, GrowingAFinishedRunMatchesARunStartedWithTheLargerTarget) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.target = 18;  // round 2 (from 10 shapes) stops at 18
+  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/a").ok());
+  c.augment.target = 12;  // stops two shapes into round 2, then its final training
+  ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/b").ok());
+  ASSERT_TRUE(fs::exists(base + "/b/model.vae"));
+  ASSERT_TRUE(GrowAugmentRun(base + "/b", 18).ok());
+  EXPECT_FALSE(fs::exists(base + "/b/model.vae"));  // the 12-shape model is gone
+  Result<AugmentSummary> s = RunIn(base + "/b");
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->done && s->reached_target);
+  EXPECT_EQ(s->shapes, 18);
+  EXPECT_EQ(Read(base + "/b/manifest.csv"), Read(base + "/a/manifest.csv"));
+  EXPECT_EQ(AttemptsWithoutTimes(base + "/b/attempts.csv"),
+            AttemptsWithoutTimes(base + "/a/attempts.csv"));
+  EXPECT_EQ(Read(base + "/b/codes.csv"), Read(base + "/a/codes.csv"));
+  EXPECT_EQ(Read(base + "/b/config.json"), Read(base + "/a/config.json"));
+  // Not a growth: the same or a smaller target.
+  EXPECT_NE(GrowAugmentRun(base + "/b", 18).message().find("does not grow the run"),
+            std::string::npos);
+  EXPECT_FALSE(GrowAugmentRun(base + "/b", 10).ok());
+}
+
+TEST(AugmentRun, GrowingARunThatEndedAtMaxRoundsOrLostItsCheckpointIsAnError) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.max_rounds = 1;  // 5 landmarks + 5: ends below the target of 14
+  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/a").ok());
+  EXPECT_NE(GrowAugmentRun(base + "/a", 20).message().find("max_rounds"), std::string::npos);
+  c = Tiny();
+  c.augment.keep_checkpoints = 1;  // the final training's checkpoint replaces round 1's
+  ASSERT_TRUE(CreateAugmentRun(base + "/k", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/k").ok());
+  EXPECT_NE(GrowAugmentRun(base + "/k", 20).message().find("pruned"), std::string::npos);
+  EXPECT_TRUE(fs::exists(base + "/k/model.vae"));  // refused: nothing removed
+}
+
 // augment.npz: OUT/shapes.npz holds every shape of shapes/ bit for bit, the faces and the ids.
 TEST(AugmentRun, NpzHoldsEveryShapeOfTheSet) {
   const std::string out = test::TempDir() + "/run";

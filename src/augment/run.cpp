@@ -549,6 +549,48 @@ Status RequestHighResTransfer(const std::string& out) {
   return folder.WriteState(state);
 }
 
+Status GrowAugmentRun(const std::string& out, int target) {
+  if (!IsAugmentRun(out)) return InvalidArgument(out + " holds no glass augment run");
+  const RunFolder folder(out);
+  Result<FolderLock> lock = folder.Lock();
+  if (!lock.ok()) return lock.status();
+  RunConfig config;
+  RunInfo info;
+  RunState state;
+  Result<ConfigNode> root = ReadRunFolder(folder, &config, &info, &state);
+  if (!root.ok()) return root.status();
+  Result<std::vector<ManifestRow>> manifest =
+      folder.ReadManifest(config.augment.eigen_directions, static_cast<int>(config.vae.latent_dim));
+  if (!manifest.ok()) return manifest.status();
+  const int count = static_cast<int>(manifest->size());
+  const bool finished = state.phase == RunPhase::kDone || state.phase == RunPhase::kFinal;
+  // A repeat after a kill finds the new target written and the state not yet reset.
+  if (target < config.augment.target || (target == config.augment.target && !(finished && count < target)))
+    return InvalidArgument(out + ": --target " + std::to_string(target) +
+                           " does not grow the run (its target is " +
+                           std::to_string(config.augment.target) + ")");
+  if (finished && !state.reached_target)
+    return InvalidArgument(out + ": the run ended at augment.max_rounds = " +
+                           std::to_string(config.augment.max_rounds) + " with " +
+                           std::to_string(count) + " shapes; growing it needs more rounds");
+  if (finished && state.round >= 1 && !fs::exists(folder.checkpoint(state.round - 1)))
+    return InvalidArgument(out + ": " + folder.checkpoint(state.round - 1) +
+                           " was pruned (keep_checkpoints); round " + std::to_string(state.round) +
+                           " cannot be explored further");
+  config.augment.target = target;
+  WriteRunConfig(config, &*root);
+  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.config(), root->Dump() + "\n"));
+  if (!finished) return Status::Ok();
+  // The final phase's outputs; the transfers of shapes-highres/ stay valid (one per shape).
+  for (const std::string& f :
+       {folder.checkpoint(state.round), folder.model(), folder.codes(), folder.npz()}) {
+    std::error_code ec;
+    fs::remove(f, ec);
+    if (ec) return IoError(f + ": cannot remove (" + ec.message() + ")");
+  }
+  return folder.WriteState({RunPhase::kExplore, state.round, state.round_start, false});
+}
+
 Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
                         const RunConfig& config_in, bool force) {
   RunConfig config = config_in;

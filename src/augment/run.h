@@ -71,6 +71,15 @@ Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCall
 // the same model.vae and codes.csv again).
 Status RequestHighResTransfer(const std::string& out);
 
+// Raises augment.target of the run in `out` to `target`, so that the next RunAugmentation grows
+// it to the same set, manifest, attempts and model as a run started with `target`: a run that
+// has not finished just gets the new target; a finished one (ended by its target) re-enters the
+// exploration of its last round at the seed where it stopped, its final outputs (the final
+// training's checkpoint, model.vae, codes.csv, shapes.npz) removed. Errors: a target not above
+// the current one, a run that ended at max_rounds below its target, or a pruned checkpoint of
+// the round to re-explore (keep_checkpoints 1). Safe to repeat after a kill.
+Status GrowAugmentRun(const std::string& out, int target);
+
 // True when `out` holds a glass augment run (state.json present).
 bool IsAugmentRun(const std::string& out);
 

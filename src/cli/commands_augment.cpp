@@ -31,11 +31,14 @@ CommandSpec AugmentSpec() {
   spec.summary =
       "GLASS augmentation (paper Algorithm 1): grows the poses of --data into --target shapes in "
       "OUT/shapes with a manifest; resumable";
-  spec.usages = {"[--data DIR|LIST] [--out DIR] [--target N] [options]", "--out DIR --resume [--threads T] [--high-res]"};
+  spec.usages = {"[--data DIR|LIST] [--out DIR] [--target N] [options]",
+                 "--out DIR --resume [--threads T] [--high-res] [--target N]"};
   spec.Option("data", "DIR|LIST", "the landmark poses: a folder, a mesh list or one file",
               "the built-in tentacle");
   spec.Option("out", "DIR", "the run folder", "out/augment");
-  spec.Switch("resume", "continue the run in --out with its own settings (config.json)");
+  spec.Switch("resume",
+              "continue the run in --out with its own settings (config.json); with --target N, "
+              "grow it (a finished one too) to N shapes, the same set as a run started with N");
   spec.Switch("force", "replace an existing run folder (never a folder that is not a run)");
   AddConfigFlags(&spec);
   const GlassConfig defaults;
@@ -56,14 +59,19 @@ int RunAugment(const std::vector<std::string>& argv) {
   if (a->Has("resume")) {
     for (const OptionSpec& o : spec.options)
       if (o.name != "out" && o.name != "threads" && o.name != "high-res" && o.name != "resume" &&
-          a->Has(o.name))
+          o.name != "target" && a->Has(o.name))
         return Fail(a->Usage("--resume continues the run with the settings in " + out +
-                             "/config.json; only --out, --threads and --high-res may be given "
-                             "(not --" + o.name + ")"));
+                             "/config.json; only --out, --threads, --high-res and --target may "
+                             "be given (not --" + o.name + ")"));
     if (!IsAugmentRun(out))
       return Fail(InvalidArgument(out + " holds no glass augment run to resume"));
     if (a->Has("high-res"))
       if (Status s = RequestHighResTransfer(out); !s.ok()) return Fail(s);
+    if (a->Has("target")) {
+      Result<int> target = a->GetInt("target", 0, 1);
+      if (!target.ok()) return Fail(target.status());
+      if (Status s = GrowAugmentRun(out, *target); !s.ok()) return Fail(s);
+    }
   } else {
     const bool builtin = !a->Has("data");
     Result<GlassConfig> c = LoadGlassConfig(*a, builtin ? BuiltinPreset() : GlassConfig{});
