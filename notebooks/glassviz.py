@@ -81,21 +81,42 @@ class Camera:
     """A fixed orthographic camera for every shape of a set: it looks along the smallest
     principal axis of the reference shapes taken together (each centred; e.g. the landmarks), so
     the plane in which they differ most faces the viewer (a side view of an animal, a tentacle's
-    bending plane), with the largest axis across the picture."""
+    bending plane). The picture's up is the data's up axis (`up`, default +y, the OBJ convention
+    of the Sumner-Popovic animals; GLASS_UP=x|y|z|-x|-y|-z overrides) projected onto that plane,
+    so a horse stands; where the data's up is nearly the viewing axis (a shape lying in that
+    plane) the second principal axis is up instead."""
 
-    def __init__(self, references):
+    def __init__(self, references, up=None):
         if isinstance(references, np.ndarray):
             references = [references]
         c = np.concatenate([R - R.mean(axis=0) for R in references])
         _, _, vt = np.linalg.svd(c, full_matrices=False)
-        self.right, self.up, self.view = vt[0], vt[1], vt[2]
-        # Deterministic signs: the first vertex on the positive side of each axis.
-        for name in ("right", "up", "view"):
-            axis = getattr(self, name)
-            if np.dot(c[np.argmax(np.abs(c @ axis))], axis) < 0:
-                setattr(self, name, -axis)
+        self.view = vt[2]
+        world_up = self.axis(up or os.environ.get("GLASS_UP", "y"))
+        along = float(np.dot(world_up, self.view))
+        if abs(along) < 0.9:
+            self.up = world_up - along * self.view
+            self.up /= np.linalg.norm(self.up)
+        else:
+            self.up = vt[1]
+            if np.dot(c[np.argmax(np.abs(c @ self.up))], self.up) < 0:
+                self.up = -self.up
+        # Deterministic view sign: the first vertex on the positive side; right completes a
+        # right-handed frame (right x up = view, the viewer on +view).
+        if np.dot(c[np.argmax(np.abs(c @ self.view))], self.view) < 0:
+            self.view = -self.view
+        self.right = np.cross(self.up, self.view)
         self.light = (0.3 * self.right + 0.5 * self.up + 0.8 * self.view)
         self.light /= np.linalg.norm(self.light)
+
+    @staticmethod
+    def axis(name):
+        """The unit world axis named "x", "y", "z", "-x", "-y" or "-z"."""
+        sign = -1.0 if name.startswith("-") else 1.0
+        key = name.lstrip("+-")
+        if key not in ("x", "y", "z"):
+            raise ValueError(f"GLASS_UP {name!r}: use x, y, z, -x, -y or -z")
+        return sign * np.eye(3)["xyz".index(key)]
 
 
 def draw_mesh(ax, V, F, camera, color=(0.55, 0.62, 0.85), extent=None):
@@ -127,6 +148,15 @@ def glass_energy(glass, rest, deformed):
 
 
 def save(fig, path):
-    fig.savefig(path, dpi=100, facecolor="white")
+    """Writes the figure (its bounding box grown to every label, none clipped) and, in a notebook,
+    shows it inline so that the executed notebook keeps the picture."""
+    fig.savefig(path, dpi=100, facecolor="white", bbox_inches="tight", pad_inches=0.1)
+    try:
+        from IPython import get_ipython
+        from IPython.display import Image, display
+        if get_ipython() is not None:
+            display(Image(filename=path))
+    except ImportError:
+        pass
     plt.close(fig)
     print("wrote", path)

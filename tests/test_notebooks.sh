@@ -38,4 +38,31 @@ done
 for nb in latent_map gallery interpolation metrics; do
   [ -f "$F/$nb.ipynb" ] || { echo "test_notebooks: no executed $nb.ipynb" >&2; exit 1; }
 done
-echo "test_notebooks: 4 notebooks executed, 6 figures checked"
+# The executed notebooks keep their figures inline (image/png outputs), one per figure written.
+"$PY" -c "
+import json, sys
+want = {'latent_map': 2, 'gallery': 1, 'interpolation': 1, 'metrics': 2}
+for nb, n in want.items():
+    cells = json.load(open('$F/' + nb + '.ipynb'))['cells']
+    images = sum('image/png' in o.get('data', {}) for c in cells for o in c.get('outputs', []))
+    if images < n:
+        sys.exit(f'test_notebooks: {nb}.ipynb keeps {images} inline images, expected {n}')
+"
+# The camera keeps the data's up axis: a four-legged box, long along z, legs down (-y), is drawn
+# with +y up (the legs at the bottom) even though its smallest principal axis is x; GLASS_UP flips it.
+cd "$ROOT/notebooks" && "$PY" -c "
+import numpy as np, glassviz as gv
+g = np.random.default_rng(0)
+body = g.uniform([-0.3, 0.0, -1.0], [0.3, 0.5, 1.0], (400, 3))
+legs = np.concatenate([g.uniform([x - 0.05, -0.8, z - 0.05], [x + 0.05, 0.0, z + 0.05], (50, 3))
+                       for x in (-0.2, 0.2) for z in (-0.8, 0.8)])
+V = np.concatenate([body, legs])
+cam = gv.Camera(V)
+assert cam.up @ [0, 1, 0] > 0.99, cam.up
+assert abs(cam.view @ [1, 0, 0]) > 0.99, cam.view
+assert np.allclose(np.cross(cam.right, cam.up), cam.view)
+assert gv.Camera(V, up='-y').up @ [0, 1, 0] < -0.99
+feet = V[:, 1] < -0.7
+assert (V[feet] @ cam.up).max() < (V[~feet] @ cam.up).min(), 'legs not at the bottom'
+"
+echo "test_notebooks: 4 notebooks executed with inline figures, 6 figures checked, camera up kept"
