@@ -7,11 +7,12 @@ PKGS=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libsuitesparse-dev libceres-dev libopenmesh-dev libtorch-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
-  libcgal-demo nlohmann-json3-dev libspectra-dev libcli11-dev pybind11-dev python3-dev python3-pytest python3-scipy
-  libopenblas0-pthread
-  # notebooks/ (issue 7): Debian's Python 3 with the plotting and notebook-execution packages
+  libcgal-demo nlohmann-json3-dev libspectra-dev libopenblas0-pthread
+  # the command line (CLI11) and the Python module (pybind11, pytest, scipy), issue 17
+  libcli11-dev pybind11-dev python3-dev python3-pytest python3-scipy
+  # notebooks/ (issues 7, 17): Debian's Python 3 with the plotting and notebook packages, Jupyter
   python3-numpy python3-matplotlib python3-sklearn python3-nbformat python3-nbclient
-  python3-ipykernel
+  python3-ipykernel jupyter-notebook jupyter-nbconvert
 )
 
 missing=()

@@ -330,6 +330,7 @@ TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
   const std::string base = test::TempDir();
   RunConfig c = Tiny();
   c.augment.final_epochs = 30;
+  c.augment.keep_checkpoints = 0;  // all
   ASSERT_TRUE(CreateAugmentRun(base + "/all", Tentacle(), "tentacle", c, false).ok());
   ASSERT_TRUE(RunIn(base + "/all").ok());
   c.augment.keep_checkpoints = 1;

@@ -132,8 +132,9 @@ struct AugmentOptions {
   bool final_until_landmarks = true;
   // Round checkpoints (checkpoints/round_RR.vae, 21 MB each at 1000 vertices) kept: the last
   // keep_checkpoints of them and round 0's (the final training's reference); 0 keeps all.
-  // Resume needs only the last (and round 0's).
-  int keep_checkpoints = 0;
+  // Resume needs only the last (and round 0's); growing a finished run (--resume --target) also
+  // the one before the final training's, hence 2: the fewest that keep both possible.
+  int keep_checkpoints = 2;
   bool npz = false;       // also write OUT/shapes.npz (every shape, working resolution) at the end
   bool high_res = false;  // transfer every shape back to the input resolution at the end
   int64_t seed = 0;       // every random choice of the run (exploration and training)
@@ -176,7 +177,7 @@ struct AugmentOptions {
     v.Field("final_until_landmarks", final_until_landmarks,
             "final training: no early stop before the landmarks beat round 0's reconstruction");
     v.Field("keep_checkpoints", keep_checkpoints,
-            "round checkpoints kept, the last ones (0 = all)");
+            "round checkpoints kept, the last ones and round 0's (0 = all)");
     v.Field("npz", npz, "also write OUT/shapes.npz, every shape as one numpy archive");
     v.Field("high_res", high_res, "transfer shapes to the input resolution at the end");
     v.Field("seed", seed, "random seed of the run");
