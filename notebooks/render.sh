@@ -13,6 +13,8 @@ HERE=$(cd "$(dirname "$0")" && pwd)
 GLASS_RUN=$(cd "$1" && pwd)
 export GLASS_RUN
 GLASS_FIGURES=${GLASS_FIGURES:-$GLASS_RUN/figures}
+mkdir -p "$GLASS_FIGURES"
+GLASS_FIGURES=$(cd "$GLASS_FIGURES" && pwd)  # the kernels run in notebooks/
 export GLASS_FIGURES
 GLASS=${GLASS:-$HERE/../build/src/glass}
 case $GLASS in /*) ;; */*) GLASS=$(pwd)/$GLASS ;; esac  # the kernels run in notebooks/
