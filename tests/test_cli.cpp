@@ -195,6 +195,9 @@ TEST(CliBadInput, ProjectRejectsAHighEnergyCandidate) {
                          out + "/p.obj --reject 1.5e-5");
   EXPECT_NE(r.code, 0);
   EXPECT_NE(r.output.find("rejected"), std::string::npos) << r.output;
+  // It says why, and what to do.
+  EXPECT_NE(r.output.find("is above --reject 1.5e-05; give a larger --reject"), std::string::npos)
+      << r.output;
   EXPECT_FALSE(std::ifstream(out + "/p.obj").good());
 }
 
