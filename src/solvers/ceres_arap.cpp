@@ -191,7 +191,8 @@ struct CeresArapSolver::Impl {
     rep.gradient_scale = (proximal ? scale * scale : 1.0) * energy->gradient_scale();
     // Solve measures the start before its warm-up.
     if (proximal) rep.initial_gradient_norm = ObjectiveGradientNorm(true, *X);
-    ceres::Problem& problem = GetProblem(proximal, options.jacobian);
+    // The parameter blocks hold the start before the problem is built: Ceres checks their values
+    // when a manifold is attached (uninitialised rotations aborted the process there, at random).
     x = *X;
     SetRotations();
     if (!x.allFinite() || !q.allFinite()) {
@@ -199,6 +200,7 @@ struct CeresArapSolver::Impl {
       rep.status = InvalidArgument("Ceres: initial positions or rotations are not finite");
       return rep;
     }
+    ceres::Problem& problem = GetProblem(proximal, options.jacobian);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -265,7 +267,8 @@ Result<CeresArapSolver> CeresArapSolver::Create(const MatrixX3d& V, const Matrix
   s.impl_->warmup = std::make_unique<LocalGlobalSolver>(std::move(lg).value());
   s.impl_->fixed = fixed;
   s.impl_->x = V;
-  s.impl_->q.resize(V.rows(), 4);
+  s.impl_->q.setZero(V.rows(), 4);
+  s.impl_->q.col(0).setOnes();  // identity rotations: never uninitialised memory in a block
   s.impl_->anchor = V;
   return s;
 }
