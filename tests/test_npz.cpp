@@ -5,6 +5,7 @@
 
 #include <cstdio>
 #include <fstream>
+#include <random>
 
 #include "common/format.h"
 #include "io/atomic_file.h"
@@ -91,6 +92,42 @@ TEST(NpzBadInput, CorruptOrForeignArchivesAreNamed) {
     EXPECT_NE(r.status().message().find(f), std::string::npos) << r.status().message();
   }
   EXPECT_NE(ReadShapesNpz(dir + "/flipped.npz").status().message().find("CRC"), std::string::npos);
+}
+
+// Fuzz: the archive truncated at every 40th of its length, with 1-4 bytes flipped (seeded), and a
+// shapes.npy header edited to claim 10^12 shapes (refused before anything is allocated: the
+// archive's offsets and CRC no longer match); every read ends in a value or a Status (ASan-clean).
+TEST(NpzBadInput, MutatedArchivesEndInAValueOrAStatus) {
+  const std::string dir = test::TempDir(), path = dir + "/s.npz";
+  ASSERT_TRUE(WriteShapesNpz(path, Sample()).ok());
+  const std::string valid = *ReadFileToString(path);
+  std::vector<std::string> inputs;
+  for (size_t n = 0; n < valid.size(); n += valid.size() / 40) inputs.push_back(valid.substr(0, n));
+  std::mt19937 rng(11);
+  std::uniform_int_distribution<size_t> pos(0, valid.size() - 1);
+  for (int k = 0; k < 200; ++k) {
+    std::string m = valid;
+    for (int f = 0; f <= k % 4; ++f) m[pos(rng)] = static_cast<char>(rng() & 0xFF);
+    inputs.push_back(m);
+  }
+  std::string huge = valid;
+  const size_t at = huge.find("(3, 20, 3)");
+  ASSERT_NE(at, std::string::npos);
+  huge.replace(at, 10, "(1000000000000, 20, 3)");
+  inputs.push_back(huge);
+  int accepted = 0;
+  for (const std::string& in : inputs) {
+    test::WriteText(dir + "/m.npz", in);
+    Result<ShapeArrays> r = ReadShapesNpz(dir + "/m.npz");
+    if (r.ok()) {
+      ++accepted;
+      EXPECT_EQ(r->shapes.size(), r->ids.size());
+    } else {
+      EXPECT_NE(r.status().message().find("m.npz"), std::string::npos) << r.status().message();
+    }
+  }
+  EXPECT_FALSE(ReadShapesNpz(dir + "/m.npz").ok());  // the huge header, last
+  EXPECT_LT(accepted, static_cast<int>(inputs.size()) / 2);  // the CRC catches flipped data
 }
 
 }  // namespace

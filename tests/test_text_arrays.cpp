@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <random>
+
 #include "io/text_arrays.h"
 #include "test_util.h"
 
@@ -75,6 +77,26 @@ TEST(CodesCsvBadInput, WrongHeaderRaggedRowAndBadNumberAreNamed) {
     ASSERT_FALSE(r.ok()) << k.text;
     EXPECT_EQ(r.status().code(), StatusCode::kParseError);
     EXPECT_NE(r.status().message().find(k.error), std::string::npos) << r.status().message();
+  }
+}
+
+// Fuzz: truncations and flipped bytes (seeded) of a valid codes.csv end in a value or a Status.
+TEST(CodesCsvBadInput, MutatedFilesEndInAValueOrAStatus) {
+  Codes c;
+  c.ids = {"0", "1", "2"};
+  c.Z = Eigen::MatrixXd::Random(3, 4);
+  const std::string valid = FormatCodesCsv(c);
+  std::mt19937 rng(12);
+  std::uniform_int_distribution<size_t> pos(0, valid.size() - 1);
+  for (int k = 0; k < 300; ++k) {
+    std::string m = k < 60 ? valid.substr(0, valid.size() * k / 60) : valid;
+    if (k >= 60)
+      for (int f = 0; f <= k % 4; ++f) m[pos(rng)] = static_cast<char>(rng() & 0xFF);
+    Result<Codes> r = ParseCodesCsv(m, "codes.csv");
+    if (r.ok())
+      EXPECT_EQ(r->ids.size(), static_cast<size_t>(r->Z.rows()));
+    else
+      EXPECT_NE(r.status().message().find("codes.csv"), std::string::npos);
   }
 }
 
