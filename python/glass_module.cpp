@@ -133,10 +133,9 @@ PYBIND11_MODULE(glass, m) {
       "write_npz",
       [](const std::string& path, const py::array_t<double>& poses, const MatrixX3i& F,
          std::vector<int64_t> ids) {
-        std::vector<MatrixX3d> shapes = Unstack(poses);
-        if (ids.empty())
-          for (size_t i = 0; i < shapes.size(); ++i) ids.push_back(static_cast<int64_t>(i));
-        Check(WriteShapesNpz(path, ShapeArrays{std::move(shapes), F, std::move(ids)}));
+        ShapeArrays arrays = NumberedShapes(Unstack(poses), F);
+        if (!ids.empty()) arrays.ids = std::move(ids);
+        Check(WriteShapesNpz(path, arrays));
       },
       py::arg("path"), py::arg("poses"), py::arg("F"), py::arg("ids") = std::vector<int64_t>{},
       "shapes.npz as glass writes it (ids default 0…N−1)");

@@ -465,9 +465,7 @@ Status Runner::FinalPhase() {
   for (int id = 0; id < count(); ++id) codes.ids.push_back(std::to_string(id));
   GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.codes(), FormatCodesCsv(codes)));
   if (config.augment.npz) {
-    ShapeArrays arrays{shapes, F, {}};
-    for (int id = 0; id < count(); ++id) arrays.ids.push_back(id);
-    GLASS_RETURN_IF_ERROR(WriteShapesNpz(folder.npz(), arrays));
+    GLASS_RETURN_IF_ERROR(WriteShapesNpz(folder.npz(), NumberedShapes(shapes, F)));  // shape ids are 0…N−1
   }
 
   if (config.augment.high_res && info.decimated) {
@@ -526,7 +524,24 @@ Status Runner::FinalPhase() {
 
 bool IsAugmentRun(const std::string& out) { return RunFolder::IsRun(out); }
 
-Status RequestHighResTransfer(const std::string& out) {
+namespace {
+
+// A run opened to change its settings (not to run it): locked for the edit, its files read.
+struct RunEdit {
+  RunFolder folder;
+  FolderLock lock;
+  RunConfig config;
+  RunInfo info;
+  RunState state;
+  ConfigNode root;  // config.json as read; SaveConfig writes `config` back into it
+
+  Status SaveConfig() {
+    WriteRunConfig(config, &root);
+    return WriteFileAtomic(folder.config(), root.Dump() + "\n");
+  }
+};
+
+Result<RunEdit> OpenRunEdit(const std::string& out) {
   if (!IsAugmentRun(out)) return InvalidArgument(out + " holds no glass augment run");
   const RunFolder folder(out);
   Result<FolderLock> lock = folder.Lock();
@@ -536,36 +551,41 @@ Status RequestHighResTransfer(const std::string& out) {
   RunState state;
   Result<ConfigNode> root = ReadRunFolder(folder, &config, &info, &state);
   if (!root.ok()) return root.status();
-  if (!info.decimated)
+  return RunEdit{folder, std::move(lock).value(), config, info, state, *root};
+}
+
+}  // namespace
+
+Status RequestHighResTransfer(const std::string& out) {
+  Result<RunEdit> run = OpenRunEdit(out);
+  if (!run.ok()) return run.status();
+  if (!run->info.decimated)
     return InvalidArgument(out + ": the input was not decimated (" +
-                           std::to_string(info.input_vertices) +
+                           std::to_string(run->info.input_vertices) +
                            " vertices); the shapes are at its resolution already");
-  if (config.augment.high_res) return Status::Ok();
-  config.augment.high_res = true;
-  WriteRunConfig(config, &*root);
-  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.config(), root->Dump() + "\n"));
-  if (state.phase != RunPhase::kDone) return Status::Ok();  // the final phase will transfer
+  if (run->config.augment.high_res) return Status::Ok();
+  run->config.augment.high_res = true;
+  GLASS_RETURN_IF_ERROR(run->SaveConfig());
+  if (run->state.phase != RunPhase::kDone) return Status::Ok();  // the final phase will transfer
+  RunState state = run->state;
   state.phase = RunPhase::kFinal;  // re-entered: model and codes are unchanged
-  return folder.WriteState(state);
+  return run->folder.WriteState(state);
 }
 
 Status GrowAugmentRun(const std::string& out, int target) {
-  if (!IsAugmentRun(out)) return InvalidArgument(out + " holds no glass augment run");
-  const RunFolder folder(out);
-  Result<FolderLock> lock = folder.Lock();
-  if (!lock.ok()) return lock.status();
-  RunConfig config;
-  RunInfo info;
-  RunState state;
-  Result<ConfigNode> root = ReadRunFolder(folder, &config, &info, &state);
-  if (!root.ok()) return root.status();
+  Result<RunEdit> run = OpenRunEdit(out);
+  if (!run.ok()) return run.status();
+  const RunFolder& folder = run->folder;
+  const RunConfig& config = run->config;
+  const RunState& state = run->state;
   Result<std::vector<ManifestRow>> manifest =
       folder.ReadManifest(config.augment.eigen_directions, static_cast<int>(config.vae.latent_dim));
   if (!manifest.ok()) return manifest.status();
   const int count = static_cast<int>(manifest->size());
   const bool finished = state.phase == RunPhase::kDone || state.phase == RunPhase::kFinal;
   // A repeat after a kill finds the new target written and the state not yet reset.
-  if (target < config.augment.target || (target == config.augment.target && !(finished && count < target)))
+  if (target < config.augment.target ||
+      (target == config.augment.target && !(finished && count < target)))
     return InvalidArgument(out + ": --target " + std::to_string(target) +
                            " does not grow the run (its target is " +
                            std::to_string(config.augment.target) + ")");
@@ -577,9 +597,8 @@ Status GrowAugmentRun(const std::string& out, int target) {
     return InvalidArgument(out + ": " + folder.checkpoint(state.round - 1) +
                            " was pruned (keep_checkpoints); round " + std::to_string(state.round) +
                            " cannot be explored further");
-  config.augment.target = target;
-  WriteRunConfig(config, &*root);
-  GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.config(), root->Dump() + "\n"));
+  run->config.augment.target = target;
+  GLASS_RETURN_IF_ERROR(run->SaveConfig());
   if (!finished) return Status::Ok();
   // The final phase's outputs; the transfers of shapes-highres/ stay valid (one per shape).
   for (const std::string& f :

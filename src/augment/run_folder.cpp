@@ -8,25 +8,17 @@
 #include "common/format.h"
 #include "io/atomic_file.h"
 #include "io/config.h"
+#include "io/text_arrays.h"
 
 namespace glass {
 
 namespace {
 
-std::vector<std::string> SplitCsv(const std::string& line) {
-  std::vector<std::string> out;
-  size_t start = 0;
-  for (size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1)
-    out.push_back(line.substr(start, comma - start));
-  out.push_back(line.substr(start));
-  return out;
-}
-
 // Field-by-field reader of one CSV line; the first error sticks and names the column.
 class Fields {
  public:
   Fields(const std::string& line, const std::string& where, const std::vector<std::string>& names)
-      : f_(SplitCsv(line)), where_(where), names_(names) {}
+      : f_(SplitCsvLine(line)), where_(where), names_(names) {}
   bool Count(size_t n) {
     if (f_.size() != n && status_.ok())
       status_ = ParseError(where_ + ": " + std::to_string(f_.size()) + " fields, expected " +
@@ -42,9 +34,7 @@ class Fields {
   }
   double Double(size_t i) {
     double v = 0;
-    const std::string& s = f_[i];
-    const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-    if (r.ec != std::errc() || r.ptr != s.data() + s.size() || s.empty()) Bad(i, "a number");
+    if (!ParseNumber(f_[i], &v)) Bad(i, "a number");
     return v;
   }
   ShapeOutcome Outcome(size_t i) {
@@ -77,7 +67,7 @@ std::string Join(const Eigen::VectorXd& v) {
 }
 
 const std::vector<std::string>& AttemptColumns() {
-  static const std::vector<std::string> c = SplitCsv(AttemptsHeader());
+  static const std::vector<std::string> c = SplitCsvLine(AttemptsHeader());
   return c;
 }
 
@@ -173,7 +163,7 @@ std::string FormatManifestRow(const ManifestRow& r, int k) {
 
 Result<ManifestRow> ParseManifestRow(const std::string& line, int k, int K,
                                      const std::string& where) {
-  const std::vector<std::string> names = SplitCsv(ManifestHeader(k, K));
+  const std::vector<std::string> names = SplitCsvLine(ManifestHeader(k, K));
   Fields f(line, where, names);
   if (!f.Count(10 + static_cast<size_t>(k) + K)) return f.status();
   ManifestRow r;

@@ -181,8 +181,7 @@ Result<double> Args::GetDouble(const std::string& name, double fallback) const {
   if (it == values_.end()) return fallback;
   double v;
   const std::string& s = it->second;
-  auto r = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (r.ec != std::errc() || r.ptr != s.data() + s.size() || !std::isfinite(v))
+  if (!ParseNumber(s, &v) || !std::isfinite(v))
     return UsageError(command_ + ": option --" + name + ": '" + s + "' is not a number");
   return v;
 }

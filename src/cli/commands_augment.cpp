@@ -40,10 +40,7 @@ CommandSpec AugmentSpec() {
               "continue the run in --out with its own settings (config.json); with --target N, "
               "grow it (a finished one too) to N shapes, the same set as a run started with N");
   spec.Switch("force", "replace an existing run folder (never a folder that is not a run)");
-  AddConfigFlags(&spec);
-  const GlassConfig defaults;
-  AddTrainFlags(defaults, &spec);
-  spec.Fields(defaults.augment);
+  AddRunFlags(&spec);
   spec.notes =
       "Every key of the config's augment section is a flag (above); the built-in data defaults\n"
       "to --target 200 --first-epochs 400 --max-round-steps 200. Ctrl-C stops cleanly (exit 130).";

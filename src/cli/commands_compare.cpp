@@ -59,10 +59,7 @@ CommandSpec CompareSpec() {
   spec.Switch("tables", "print the tables of the compare folders given as arguments");
   spec.Option("md", "FILE", "with --tables: also write them to FILE");
   spec.Fields(CompareOptions{});
-  AddConfigFlags(&spec);
-  const GlassConfig defaults;
-  AddTrainFlags(defaults, &spec);
-  spec.Fields(defaults.augment);
+  AddRunFlags(&spec);
   spec.notes =
       "Methods: landmarks, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp, glass,\n"
       "deform, perturb, deform-perturb, perturb-project (landmarks = the landmarks themselves as\n"

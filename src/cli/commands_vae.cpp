@@ -87,9 +87,7 @@ void AddFormatFlag(CommandSpec* spec) {
 Status MaybeWriteNpz(const Args& a, const std::string& dir, std::vector<MatrixX3d> shapes,
                      const MatrixX3i& F) {
   if (!a.Has("npz")) return Status::Ok();
-  ShapeArrays arrays{std::move(shapes), F, {}};
-  for (size_t i = 0; i < arrays.shapes.size(); ++i) arrays.ids.push_back(static_cast<int64_t>(i));
-  return WriteShapesNpz(dir + "/shapes.npz", arrays);
+  return WriteShapesNpz(dir + "/shapes.npz", NumberedShapes(std::move(shapes), F));
 }
 
 }  // namespace

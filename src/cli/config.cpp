@@ -45,6 +45,13 @@ void AddTrainFlags(const GlassConfig& c, CommandSpec* spec) {
                std::to_string(c.train.energy_probes));
 }
 
+void AddRunFlags(CommandSpec* spec) {
+  AddConfigFlags(spec);
+  const GlassConfig defaults;
+  AddTrainFlags(defaults, spec);
+  spec->Fields(defaults.augment);
+}
+
 Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
   auto int_flag = [&](const char* name, auto* target) -> Status {
     if (!a.Has(name)) return Status::Ok();

@@ -31,6 +31,9 @@ void AddConfigFlags(CommandSpec* spec);
 // The training flags ApplyTrainFlags reads (--epochs --latent --sigma --architecture --batch
 // --lr --patience --energy-samples --energy-probes), their defaults from `c`.
 void AddTrainFlags(const GlassConfig& c, CommandSpec* spec);
+// The flags of a GLASS run (glass augment, glass compare): --config, --device, the training
+// flags and every key of the augment section, with the defaults of GlassConfig{}.
+void AddRunFlags(CommandSpec* spec);
 
 // Declares one flag per field of an options struct, its comment as the help and its default
 // shown: field "max_rounds" is --max-rounds VALUE; a bool field "high_res" is the switch

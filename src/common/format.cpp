@@ -19,6 +19,11 @@ std::string FormatDuration(double seconds) {
   return buf;
 }
 
+bool ParseNumber(const std::string& text, double* value) {
+  const auto r = std::from_chars(text.data(), text.data() + text.size(), *value);
+  return r.ec == std::errc() && r.ptr == text.data() + text.size();
+}
+
 std::string FormatNumber(double x) {
   char buf[32];
   const auto r = std::to_chars(buf, buf + sizeof(buf), x);

@@ -15,6 +15,9 @@ inline double Since(Clock::time_point t) {
 // The shortest text that reads back as exactly `x` ("0.1", "1e-05", "nan"): every number glass
 // writes to a file (manifests, meshes, arrays, JSON).
 std::string FormatNumber(double x);
+// Reads what FormatNumber writes: true when the whole of `text` is one number (nan and inf
+// included: callers that need a finite value check it).
+bool ParseNumber(const std::string& text, double* value);
 // "1.23e-04": three significant digits for progress lines.
 std::string FormatShort(double x);
 

@@ -172,6 +172,12 @@ Result<std::string> NpyData(const std::string& npy, const std::string& descr,
 
 }  // namespace
 
+ShapeArrays NumberedShapes(std::vector<MatrixX3d> shapes, const MatrixX3i& F) {
+  ShapeArrays a{std::move(shapes), F, {}};
+  for (size_t i = 0; i < a.shapes.size(); ++i) a.ids.push_back(static_cast<int64_t>(i));
+  return a;
+}
+
 Status WriteShapesNpz(const std::string& path, const ShapeArrays& a) {
   const size_t n = a.shapes.size();
   if (a.ids.size() != n)

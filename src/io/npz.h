@@ -21,6 +21,9 @@ struct ShapeArrays {
   std::vector<int64_t> ids;       // N
 };
 
+// `shapes` with ids 0…N−1 (a run's shape ids, and the numbering of sample and interpolate).
+ShapeArrays NumberedShapes(std::vector<MatrixX3d> shapes, const MatrixX3i& F);
+
 // Writes `path` atomically (temp + rename). Errors: shapes of different sizes, ids not one per
 // shape, an archive beyond the zip format's 4 GiB (without zip64), or the write itself.
 Status WriteShapesNpz(const std::string& path, const ShapeArrays& arrays);

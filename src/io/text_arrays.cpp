@@ -64,9 +64,7 @@ Result<MatrixX3d> ReadPositionFile(const std::string& path) {
       return ParseError(where + "expected 3 numbers (x y z), got " + std::to_string(tok.size()));
     for (int c = 0; c < 3; ++c) {
       double v;
-      auto res = std::from_chars(tok[c].data(), tok[c].data() + tok[c].size(), v);
-      if (res.ec != std::errc() || res.ptr != tok[c].data() + tok[c].size())
-        return ParseError(where + "bad number '" + tok[c] + "'");
+      if (!ParseNumber(tok[c], &v)) return ParseError(where + "bad number '" + tok[c] + "'");
       if (!std::isfinite(v)) return ParseError(where + "non-finite coordinate");
       X(r, c) = v;
     }
@@ -84,6 +82,15 @@ Status WritePositionFile(const std::string& path, const MatrixX3d& X) {
     out.push_back('\n');
   }
   return WriteFileAtomic(path, out);
+}
+
+std::vector<std::string> SplitCsvLine(const std::string& line) {
+  std::vector<std::string> out;
+  size_t start = 0;
+  for (size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1)
+    out.push_back(line.substr(start, comma - start));
+  out.push_back(line.substr(start));
+  return out;
 }
 
 std::string FormatCodesCsv(const Codes& codes) {
@@ -104,12 +111,7 @@ Result<Codes> ParseCodesCsv(const std::string& text, const std::string& origin) 
   std::istringstream in(text);
   for (std::string line; std::getline(in, line);) {
     if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::vector<std::string> fields;
-    size_t start = 0;
-    for (size_t comma; (comma = line.find(',', start)) != std::string::npos; start = comma + 1)
-      fields.push_back(line.substr(start, comma - start));
-    fields.push_back(line.substr(start));
-    rows.push_back(std::move(fields));
+    rows.push_back(SplitCsvLine(line));
   }
   if (rows.empty()) return ParseError(origin + ": empty (expected the header id,z_0,…)");
   const std::vector<std::string>& header = rows[0];
@@ -128,8 +130,7 @@ Result<Codes> ParseCodesCsv(const std::string& text, const std::string& origin) 
     for (size_t k = 0; k < K; ++k) {
       const std::string& f = rows[r][k + 1];
       double v;
-      const auto res = std::from_chars(f.data(), f.data() + f.size(), v);
-      if (res.ec != std::errc() || res.ptr != f.data() + f.size() || !std::isfinite(v))
+      if (!ParseNumber(f, &v) || !std::isfinite(v))
         return ParseError(where + ": z_" + std::to_string(k) + " '" + f + "' is not a finite number");
       codes.Z(static_cast<Eigen::Index>(r - 1), static_cast<Eigen::Index>(k)) = v;
     }

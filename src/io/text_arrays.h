@@ -19,6 +19,9 @@ Result<MatrixX3d> ReadPositionFile(const std::string& path);
 // Writes rows of X as "x y z" lines (lossless doubles), atomically.
 Status WritePositionFile(const std::string& path, const MatrixX3d& X);
 
+// The comma-separated fields of one CSV line (no quoting: glass's CSV fields hold no commas).
+std::vector<std::string> SplitCsvLine(const std::string& line);
+
 // codes.csv, the one schema of every file of latent codes (glass augment's final codes, glass
 // sample / interpolate / encode): a header "id,z_0,…,z_{K-1}", then one row per shape, its id (a
 // run's shape id, or a mesh's file stem; no commas) and its code, numbers lossless.
