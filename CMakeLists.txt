@@ -14,6 +14,7 @@ option(GLASS_BUILD_BENCH "Build the Google Benchmark programs" ON)
 option(GLASS_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
 option(GLASS_NATIVE "Optimise for the build machine's CPU (-march=native)" OFF)
 option(GLASS_BUILD_PYTHON "Build the Python module (pybind11)" ON)
+option(GLASS_WITH_MPI "The MPI path (mpirun glass augment/compare) when MPI is found" ON)
 # Position-independent code everywhere: the static libraries also go into the Python module.
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
@@ -32,6 +33,19 @@ if(Torch_VERSION AND Torch_VERSION VERSION_LESS 1.13)
   message(FATAL_ERROR "LibTorch ${Torch_VERSION} found, glass needs 1.13 (libtorch-dev)")
 endif()
 find_package(Threads REQUIRED)
+# Open MPI (Debian's libopenmpi-dev), optional: without it glass builds and `mpirun glass` says
+# that this build has no MPI path (issue 18).
+set(GLASS_HAVE_MPI OFF)
+if(GLASS_WITH_MPI)
+  set(MPI_CXX_SKIP_MPICXX ON)  # the C API only, from C++ (no deprecated C++ bindings)
+  find_package(MPI COMPONENTS CXX)
+  if(MPI_CXX_FOUND)
+    set(GLASS_HAVE_MPI ON)
+    message(STATUS "glass: MPI path on (MPI ${MPI_CXX_VERSION})")
+  else()
+    message(STATUS "glass: MPI not found, the MPI path is off (install libopenmpi-dev)")
+  endif()
+endif()
 # BLAS. Debian's Ceres was built against ATLAS and names libf77blas/libatlas in its link
 # interface; ATLAS's sgemm_ then came first in the executables' symbol scope and served
 # LibTorch's GEMMs, 2-3x slower than OpenBLAS (README, "VAE training"). OpenBLAS (Debian's

@@ -13,6 +13,8 @@ PKGS=(
   # notebooks/ (issues 7, 17): Debian's Python 3 with the plotting and notebook packages, Jupyter
   python3-numpy python3-matplotlib python3-sklearn python3-nbformat python3-nbclient
   python3-ipykernel jupyter-notebook jupyter-nbconvert
+  # mpirun glass augment / compare (issue 18): Open MPI
+  libopenmpi-dev openmpi-bin
 )
 
 missing=()

@@ -1,5 +1,6 @@
 # glass_core: I/O, geometry and solvers (no LibTorch). Later layers (vae, augment) link to it.
 add_library(glass_core
+  common/comm.cpp
   common/format.cpp
   common/process.cpp
   common/status.cpp
@@ -37,6 +38,11 @@ target_link_libraries(glass_core
          Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools
           Spectra::Spectra)
+if(GLASS_HAVE_MPI)
+  target_sources(glass_core PRIVATE common/comm_mpi.cpp)
+  target_compile_definitions(glass_core PRIVATE GLASS_HAVE_MPI=1)
+  target_link_libraries(glass_core PRIVATE MPI::MPI_CXX)
+endif()
 
 
 # glass_vae: the LibTorch half: differentiable ARAP Hessian, the VAE, its losses and training.

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "augment/options.h"
+#include "common/comm.h"
 #include "common/mesh.h"
 #include "common/status.h"
 #include "solvers/projection.h"
@@ -96,6 +97,11 @@ struct SeedResult {
   int winner = 0;               // index among the s candidates
   SeedTimings timings;
 };
+
+// A seed's result as bytes and back (every field, the shape's coordinates bit for bit): how the
+// ranks of an MPI job hand their seeds to rank 0. Read returns false on a short or bad message.
+void WriteSeedResult(const SeedResult& r, ByteWriter* out);
+bool ReadSeedResult(ByteReader* in, SeedResult* r);
 
 // `options` with every energy threshold in relative units for seed W (#V×3, faces F): unchanged
 // for kRelative; for kPaper each is multiplied by W's uniform-strain ratio 1/PaperEnergyScale.

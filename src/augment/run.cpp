@@ -3,6 +3,7 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -64,8 +65,92 @@ Result<ConfigNode> ReadRunFolder(const RunFolder& folder, RunConfig* config, Run
   return root;
 }
 
+// The MPI job's protocol (issue 18). Rank 0 runs the run as a single process would and, before
+// each training or exploration, broadcasts an order; the other ranks (workers) hold a copy of the
+// set and the model from the orders and never touch the folder.
+enum class OrderKind : int32_t { kStop = 0, kTrain = 1, kExplore = 2 };
+
+template <class M>
+void PutRows(const M& m, ByteWriter* out) {
+  out->Put<int64_t>(m.rows());
+  out->PutBytes(m.data(), sizeof(typename M::Scalar) * m.size());
+}
+template <class M>
+bool GetRows(ByteReader* in, M* m) {
+  int64_t rows = 0;
+  std::string bytes;
+  if (!in->Get(&rows) || rows < 0 || !in->GetBytes(&bytes) ||
+      bytes.size() != sizeof(typename M::Scalar) * 3 * static_cast<uint64_t>(rows))
+    return false;
+  m->resize(rows, 3);
+  std::memcpy(m->data(), bytes.data(), bytes.size());
+  return true;
+}
+
+// Explores the seeds i in [begin, end) with i ≡ rank (mod ranks) on `threads` threads, as
+// (i, ok, result or error message) records in seed order.
+std::string ExploreBlock(const ShapeVae& vae, const std::vector<MatrixX3d>& seeds,
+                         const CosineSet& set, const AugmentOptions& options, int round,
+                         int begin, int end, int rank, int ranks, int threads) {
+  std::vector<int> ids;
+  for (int i = begin; i < end; ++i)
+    if (i % ranks == rank) ids.push_back(i);
+  std::vector<SeedResult> results(ids.size());
+  std::vector<std::string> errors(ids.size());
+  std::atomic<size_t> next{0};
+  auto work = [&] {
+    const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
+    for (size_t k; (k = next++) < ids.size();) {
+      try {
+        results[k] = ExploreSeed(vae, seeds[ids[k]], set, options,
+                                 MixSeed(static_cast<uint64_t>(options.seed), round, ids[k]));
+      } catch (const std::exception& e) {
+        errors[k] = dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
+                                                            : std::string(e.what());
+      }
+    }
+  };
+  std::vector<std::thread> pool;
+  for (int w = 1; w < std::min<int>(threads, static_cast<int>(ids.size())); ++w)
+    pool.emplace_back(work);
+  work();
+  for (std::thread& t : pool) t.join();
+  ByteWriter out;
+  for (size_t k = 0; k < ids.size(); ++k) {
+    out.Put<int32_t>(ids[k]);
+    out.Put<char>(errors[k].empty());
+    if (errors[k].empty())
+      WriteSeedResult(results[k], &out);
+    else
+      out.PutString(errors[k]);
+  }
+  return out.Take();
+}
+
+// Rank 0's side of the workers: every exit of the run releases them once (a stop order).
+struct Workers {
+  const Comm* comm = &SelfComm();
+  bool released = false;
+  bool any() const { return comm->size() > 1; }
+  // Aborts the job when the message cannot be sent: the workers would wait for it.
+  void Send(const std::string& order) const {
+    std::string bytes = order;
+    const Status s = comm->Broadcast(&bytes);
+    if (!s.ok()) comm->Abort("rank 0 cannot send its order: " + s.message(), 1);
+  }
+  void Release() {
+    if (!any() || released) return;
+    released = true;
+    ByteWriter w;
+    w.Put(OrderKind::kStop);
+    Send(w.Take());
+  }
+};
+
 struct Runner {
   explicit Runner(const std::string& dir) : folder(dir), out(folder.dir()) {}
+  Workers* workers = nullptr;  // the MPI job's other ranks (none: a single process)
+  int synced = 0;              // shapes the workers hold (the set's first ones)
   RunFolder folder;
   std::string out;
   RunConfig config;
@@ -140,6 +225,37 @@ struct Runner {
     return folder.WriteState(state);
   }
   std::string Phase() const { return EnumName(state.phase, RunPhaseNames()); }
+
+  bool Distributed() const { return workers && workers->any(); }
+  // Broadcasts an order: the run's config, round, the shapes the workers lack, the model, and for
+  // a training its options.
+  Status SendOrder(OrderKind kind, const ShapeVae& vae, const TrainOptions* train) {
+    ByteWriter w;
+    w.Put(kind);
+    ConfigNode root;
+    WriteRunConfig(config, &root);
+    w.PutString(root.Dump());
+    w.Put<int32_t>(state.round);
+    w.Put<int32_t>(state.round_start);
+    w.Put<int32_t>(synced);
+    w.Put<int32_t>(count() - synced);
+    if (synced == 0) {
+      w.Put<int64_t>(F.rows());
+      w.PutBytes(F.data(), sizeof(int) * F.size());
+    }
+    for (int id = synced; id < count(); ++id) PutRows(shapes[id], &w);
+    Result<std::string> model = vae.ToBytes();
+    if (!model.ok()) return model.status();
+    w.PutString(*model);
+    if (train) {
+      ConfigNode t;
+      WriteConfig(*train, &t);
+      w.PutString(t.Dump());
+    }
+    workers->Send(w.Take());
+    synced = count();
+    return Status::Ok();
+  }
 
   Status Load();
   Status TrainPhase(bool final_round);
@@ -241,7 +357,9 @@ Status Runner::TrainPhase(bool final_round) {
       return true;
     };
   }
-  Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop, may_stop_early);
+  if (Distributed()) GLASS_RETURN_IF_ERROR(SendOrder(OrderKind::kTrain, *vae, &t));
+  Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop, may_stop_early,
+                                      workers ? workers->comm : nullptr);
   if (!s.ok())
     return Status(s.status().code(),
                   "round " + std::to_string(r) + " training: " + s.status().message());
@@ -321,7 +439,123 @@ Status Runner::ExplorePhase() {
   for (int i = 0; i < round_start; ++i) set.Add(norm.Apply(shapes[i]));
   const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
 
-  const int workers = std::max(1, std::min(threads, round_start - next));
+  const auto t0 = Clock::now();
+  auto last_line = Clock::now();
+  int accepted = 0, rejected = 0, seen = 0;
+  double sum_before = 0, sum_after = 0, sum_alpha = 0;
+  Status status;
+  // Seconds to the end of the run with `left` seeds of this round to go.
+  auto ExploreEta = [&](int left) {
+    const int n = count() + left;
+    const double after = AfterTraining(r, n);
+    if (after < 0) return -1.0;
+    const bool more = n < target && r < config.augment.max_rounds;
+    return seconds_per_seed * left +
+           (more || config.augment.final_training ? seconds_per_step * RoundSteps(r, n, !more)
+                                                  : 0.0) +
+           (more ? after : 0.0);
+  };
+  auto progress = [&](bool final) {
+    const double rate = seen / std::max(Since(t0), 1e-9);
+    if (seen > 0) seconds_per_seed = 1.0 / rate;
+    const int remaining = std::max(0, std::min(round_start - next - seen, target - count()));
+    Say("round " + std::to_string(r) + (final ? " done" : "") + "  seeds " +
+        std::to_string(next + seen) + "/" + std::to_string(round_start) + "  set " +
+        std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
+        std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
+        FormatShort(seen ? sum_before / seen : 0) + " -> " +
+        FormatShort(accepted ? sum_after / accepted : 0) + "  alpha " +
+        FormatShort(seen ? sum_alpha / seen : 0) + "  " + FormatShort(rate) + " seeds/s  " +
+        (final ? "in " + FormatDuration(Since(t0))
+               : "ETA round " + FormatDuration(remaining / rate)) +
+        "  run " + FormatDuration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));
+  };
+  // Commits seed i's result: its attempt line, and when accepted its shape file, then its
+  // manifest line (a manifest line always names a complete shape).
+  auto commit = [&](int i, SeedResult res) -> Status {
+    const int id = res.accepted ? count() : -1;
+    const AttemptRow a = AttemptRowOf(res, r, i, id);
+    GLASS_RETURN_IF_ERROR(attempts_out.Append(FormatAttemptRow(a)));
+    ++seen;
+    sum_before += res.energy_before;
+    sum_alpha += res.alpha;
+    if (res.accepted) {
+      // The shape file first: a manifest line always names a complete shape.
+      GLASS_RETURN_IF_ERROR(WriteMesh(folder.shape(id), {res.shape, F}));
+      const ManifestRow m = ManifestRowOf(res, r, i, id, root[i]);
+      GLASS_RETURN_IF_ERROR(
+          manifest_out.Append(FormatManifestRow(m, config.augment.eigen_directions)));
+      shapes.push_back(std::move(res.shape));
+      root.push_back(root[i]);
+      ++accepted;
+      sum_after += res.energy_after;
+      if (cb.on_shape) cb.on_shape(id);
+    } else {
+      ++rejected;
+    }
+    if (Since(last_line) > 2.0) {
+      last_line = Clock::now();
+      progress(false);
+    }
+    return Status::Ok();
+  };
+  if (Distributed()) {
+    // Blocks of seeds spread over the ranks (seed i on rank i mod N), gathered, committed in
+    // seed order: the same files as one process for every N, up to the timing columns.
+    const int ranks = workers->comm->size();
+    const int block = ranks * std::max(1, threads) * 2;
+    Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
+        " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
+        std::to_string(count()) + "/" + std::to_string(target) + ", " + std::to_string(ranks) +
+        " ranks x " + std::to_string(threads) + " threads");
+    GLASS_RETURN_IF_ERROR(SendOrder(OrderKind::kExplore, *vae, nullptr));
+    const AugmentOptions& a = config.augment;
+    for (int i = next;;) {
+      const bool go = status.ok() && i < round_start && count() < target && !Stopped();
+      const int end = go ? std::min(round_start, i + block) : i;
+      ByteWriter control;
+      control.Put<int32_t>(i);
+      control.Put<int32_t>(end);
+      workers->Send(control.Take());
+      if (!go) break;
+      std::vector<std::string> all;
+      const std::string mine = ExploreBlock(*vae, seeds, set, a, r, i, end, 0, ranks, threads);
+      const Status gathered = workers->comm->Gather(mine, &all);
+      if (!gathered.ok()) workers->comm->Abort("exploration: " + gathered.message(), 1);
+      std::map<int, SeedResult> results;
+      for (int k = 0; k < ranks && status.ok(); ++k) {
+        ByteReader in(all[k]);
+        for (int32_t id; status.ok() && in.Get(&id);) {
+          char ok = 0;
+          SeedResult res;
+          std::string error;
+          if (!in.Get(&ok) || (ok ? !ReadSeedResult(&in, &res) : !in.GetBytes(&error)) ||
+              id < i || id >= end || id % ranks != k)
+            status = Status(StatusCode::kIoError,
+                            "round " + std::to_string(r) + ": a bad message from rank " +
+                                std::to_string(k));
+          else if (!ok)
+            status = Status(StatusCode::kNumericalError,
+                            "round " + std::to_string(r) + ", seed " + std::to_string(id) +
+                                " (rank " + std::to_string(k) + "): " + error);
+          else
+            results.emplace(id, std::move(res));
+        }
+      }
+      for (; i < end && count() < target && status.ok(); ++i) {
+        if (!results.count(i)) {
+          status = Status(StatusCode::kIoError, "round " + std::to_string(r) + ": seed " +
+                                                    std::to_string(i) + " missing from rank " +
+                                                    std::to_string(i % ranks));
+          break;
+        }
+        status = commit(i, std::move(results[i]));
+      }
+      i = end;
+    }
+    GLASS_RETURN_IF_ERROR(status);
+  } else {
+  const int pool_size = std::max(1, std::min(threads, round_start - next));
   std::mutex mu;
   std::condition_variable cv;
   std::map<int, SeedResult> done;
@@ -354,43 +588,12 @@ Status Runner::ExplorePhase() {
     }
   };
   std::vector<std::thread> pool;
-  for (int w = 0; w < workers; ++w) pool.emplace_back(work);
+  for (int w = 0; w < pool_size; ++w) pool.emplace_back(work);
 
   Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
       " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
-      std::to_string(count()) + "/" + std::to_string(target) + ", " + std::to_string(workers) +
-      " workers");
-  const auto t0 = Clock::now();
-  auto last_line = Clock::now();
-  int accepted = 0, rejected = 0, seen = 0;
-  double sum_before = 0, sum_after = 0, sum_alpha = 0;
-  Status status;
-  // Seconds to the end of the run with `left` seeds of this round to go.
-  auto ExploreEta = [&](int left) {
-    const int n = count() + left;
-    const double after = AfterTraining(r, n);
-    if (after < 0) return -1.0;
-    const bool more = n < target && r < config.augment.max_rounds;
-    return seconds_per_seed * left +
-           (more || config.augment.final_training ? seconds_per_step * RoundSteps(r, n, !more)
-                                                  : 0.0) +
-           (more ? after : 0.0);
-  };
-  auto progress = [&](bool final) {
-    const double rate = seen / std::max(Since(t0), 1e-9);
-    if (seen > 0) seconds_per_seed = 1.0 / rate;
-    const int remaining = std::max(0, std::min(round_start - next - seen, target - count()));
-    Say("round " + std::to_string(r) + (final ? " done" : "") + "  seeds " +
-        std::to_string(next + seen) + "/" + std::to_string(round_start) + "  set " +
-        std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
-        std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
-        FormatShort(seen ? sum_before / seen : 0) + " -> " +
-        FormatShort(accepted ? sum_after / accepted : 0) + "  alpha " +
-        FormatShort(seen ? sum_alpha / seen : 0) + "  " + FormatShort(rate) + " seeds/s  " +
-        (final ? "in " + FormatDuration(Since(t0))
-               : "ETA round " + FormatDuration(remaining / rate)) +
-        "  run " + FormatDuration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));
-  };
+      std::to_string(count()) + "/" + std::to_string(target) + ", " +
+      std::to_string(pool_size) + " workers");
   for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
     SeedResult res;
     {
@@ -405,35 +608,12 @@ Status Runner::ExplorePhase() {
       res = std::move(done[i]);
       done.erase(i);
     }
-    const int id = res.accepted ? count() : -1;
-    const AttemptRow a = AttemptRowOf(res, r, i, id);
-    if (!(status = attempts_out.Append(FormatAttemptRow(a))).ok()) break;
-    ++seen;
-    sum_before += res.energy_before;
-    sum_alpha += res.alpha;
-    if (res.accepted) {
-      // The shape file first: a manifest line always names a complete shape.
-      if (!(status = WriteMesh(folder.shape(id), {res.shape, F})).ok()) break;
-      const ManifestRow m = ManifestRowOf(res, r, i, id, root[i]);
-      if (!(status = manifest_out.Append(FormatManifestRow(m, config.augment.eigen_directions)))
-               .ok())
-        break;
-      shapes.push_back(std::move(res.shape));
-      root.push_back(root[i]);
-      ++accepted;
-      sum_after += res.energy_after;
-      if (cb.on_shape) cb.on_shape(id);
-    } else {
-      ++rejected;
-    }
-    if (Since(last_line) > 2.0) {
-      last_line = Clock::now();
-      progress(false);
-    }
+    status = commit(i, std::move(res));
   }
   quit = true;
   for (std::thread& t : pool) t.join();
   GLASS_RETURN_IF_ERROR(status);
+  }
   summary.accepted += accepted;
   summary.rejected += rejected;
   if (Stopped()) return Status::Ok();
@@ -455,6 +635,7 @@ Status Runner::FinalPhase() {
     GLASS_RETURN_IF_ERROR(TrainPhase(true));
     if (Stopped()) return Status::Ok();
   }
+  if (workers) workers->Release();  // the rest is rank 0's alone
   const int last = fs::exists(folder.checkpoint(r)) ? r : r - 1;
   Result<ShapeVae> vae = LoadCheckpoint(last);
   if (!vae.ok()) return vae.status();
@@ -686,17 +867,100 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
   });
 }
 
-Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
-                                       int threads) {
+namespace {
+
+// An MPI job's rank > 0: follows rank 0's orders until it stops the job.
+Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
+  const auto start = Clock::now();
+  MatrixX3i F;
+  std::vector<MatrixX3d> shapes;
+  auto bad = [&](const std::string& what) {
+    comm.Abort("a bad order from rank 0 (" + what + ")", 1);
+  };
+  for (;;) {
+    std::string order;
+    const Status got = comm.Broadcast(&order);
+    if (!got.ok()) comm.Abort("cannot receive rank 0's order: " + got.message(), 1);
+    ByteReader in(order);
+    OrderKind kind = OrderKind::kStop;
+    if (!in.Get(&kind)) bad("empty");
+    if (kind == OrderKind::kStop) break;
+    std::string config_text, model_bytes;
+    int32_t round = 0, round_start = 0, from = 0, added = 0;
+    if (!in.GetBytes(&config_text) || !in.Get(&round) || !in.Get(&round_start) ||
+        !in.Get(&from) || !in.Get(&added) || from != static_cast<int>(shapes.size()) || added < 0)
+      bad("header");
+    if (from == 0) {
+      int64_t faces = 0;
+      std::string bytes;
+      if (!in.Get(&faces) || faces < 0 || !in.GetBytes(&bytes) ||
+          bytes.size() != sizeof(int) * 3 * static_cast<uint64_t>(faces))
+        bad("faces");
+      F.resize(faces, 3);
+      std::memcpy(F.data(), bytes.data(), bytes.size());
+    }
+    for (int k = 0; k < added; ++k) {
+      MatrixX3d X;
+      if (!GetRows(&in, &X)) bad("shape");
+      shapes.push_back(std::move(X));
+    }
+    if (!in.GetBytes(&model_bytes)) bad("model");
+    RunConfig config;
+    Result<ConfigNode> root = ConfigNode::Parse(config_text, "rank 0's config");
+    if (!root.ok() || !ReadRunConfig(*root, &config).ok()) bad("config");
+    Result<ShapeVae> vae = ShapeVae::FromBytes(model_bytes, "rank 0's model", config.train.device);
+    if (!vae.ok()) bad(vae.status().message());
+    const int t = threads_flag >= 0 ? threads_flag : config.augment.threads;
+    const int threads =
+        t > 0 ? t : CoresPerRank();
+    if (kind == OrderKind::kTrain) {
+      std::string train_text;
+      TrainOptions train;
+      if (!in.GetBytes(&train_text)) bad("training options");
+      Result<ConfigNode> tn = ConfigNode::Parse(train_text, "rank 0's training options");
+      if (!tn.ok() || !ReadConfig(*tn, &train).ok()) bad("training options");
+      train.threads = threads;
+      // Its errors are rank 0's too (every rank takes the same steps); rank 0 reports them.
+      (void)vae->Train(shapes, train, {}, "", nullptr, {}, &comm);
+      continue;
+    }
+    if (kind != OrderKind::kExplore || round_start > static_cast<int>(shapes.size())) bad("kind");
+    const Normalization& norm = vae->normalization();
+    CosineSet set(static_cast<int>(shapes[0].rows()));
+    for (int i = 0; i < round_start; ++i) set.Add(norm.Apply(shapes[i]));
+    const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
+    for (;;) {
+      std::string control;
+      const Status c = comm.Broadcast(&control);
+      if (!c.ok()) comm.Abort("cannot receive rank 0's block: " + c.message(), 1);
+      ByteReader block(control);
+      int32_t begin = 0, end = 0;
+      if (!block.Get(&begin) || !block.Get(&end)) bad("block");
+      if (end <= begin) break;
+      std::vector<std::string> unused;
+      const Status g = comm.Gather(ExploreBlock(*vae, seeds, set, config.augment, round, begin,
+                                                end, comm.rank(), comm.size(), threads),
+                                   &unused);
+      if (!g.ok()) comm.Abort("cannot send seeds to rank 0: " + g.message(), 1);
+    }
+  }
+  AugmentSummary sum;
+  sum.seconds = Since(start);
+  return sum;
+}
+
+Result<AugmentSummary> RunAsRoot(const std::string& out, const AugmentCallbacks& callbacks,
+                                 int threads, Workers* workers) {
   if (!IsAugmentRun(out)) return InvalidArgument(out + " holds no glass augment run");
   Runner run(out);
+  run.workers = workers;
   run.cb = callbacks;
   // One process at a time: a second run or --resume on the folder gets a clear error.
   Result<FolderLock> lock = run.folder.Lock();
   if (!lock.ok()) return lock.status();
   GLASS_RETURN_IF_ERROR(run.Load());
   const int t = threads >= 0 ? threads : run.config.augment.threads;
-  run.threads = t > 0 ? t : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  run.threads = t > 0 ? t : CoresPerRank();
   if (run.state.phase != RunPhase::kDone)
     run.Say("run " + run.out + ": " + std::to_string(run.count()) + " shapes, phase " +
             run.Phase() + " of round " + std::to_string(run.state.round) + ", target " +
@@ -735,6 +999,18 @@ Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCall
             (sum.reached_target ? "" : " (max_rounds reached below the target)") + ", " +
             FormatDuration(sum.seconds) + " this invocation");
   return sum;
+}
+
+}  // namespace
+
+Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
+                                       int threads, const Comm* comm) {
+  if (comm && comm->size() > 1 && !comm->is_root()) return RunWorker(*comm, threads);
+  Workers workers;
+  if (comm) workers.comm = comm;
+  Result<AugmentSummary> r = RunAsRoot(out, callbacks, threads, &workers);
+  workers.Release();  // every exit, errors included: the workers wait for an order
+  return r;
 }
 
 }  // namespace glass

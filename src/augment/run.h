@@ -27,6 +27,7 @@
 #include <string>
 
 #include "augment/run_config.h"
+#include "common/comm.h"
 #include "common/status.h"
 #include "io/dataset.h"
 
@@ -63,8 +64,16 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
 
 // Runs or resumes the run in `out` until it is done, stopped or failed. threads ≥ 0 overrides
 // augment.threads for this invocation (results do not depend on it).
+//
+// comm (optional, issue 18): every rank of an MPI job calls this with the same arguments. Rank 0
+// owns the folder and does everything a single process does, in the same order; it hands each
+// training and exploration to the others (the set, the model, the options travel in the
+// message): exploration seeds are spread over the ranks (seed i on rank i mod N) and committed
+// in seed order, so the folder is byte-identical for every N (the timing columns of attempts.csv
+// aside); training is data-parallel (TrainOptions::micro_batches). Only rank 0 reads or writes
+// `out` and uses `callbacks`; the others return an empty summary when rank 0 releases them.
 Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
-                                       int threads = -1);
+                                       int threads = -1, const Comm* comm = nullptr);
 
 // Turns augment.high_res on for the run in `out` (its input must have been decimated); a finished
 // run re-enters its final phase, so the next RunAugmentation transfers every shape (and writes

@@ -15,7 +15,40 @@
 
 namespace glass::cli {
 
+namespace {
+MpiSession* mpi_session = nullptr;
+}  // namespace
+
+void SetWorld(MpiSession* session) { mpi_session = session; }
+const Comm& World() { return mpi_session ? mpi_session->world() : SelfComm(); }
+
+Status ApplyMpiTimeout(const Args& a) {
+  if (!a.Has("mpi-timeout")) return Status::Ok();
+  Result<double> t = a.GetDouble("mpi-timeout", 600);
+  if (!t.ok()) return t.status();
+  if (!(*t > 0)) return UsageError("--mpi-timeout must be > 0 seconds");
+  if (mpi_session) mpi_session->set_timeout(*t);
+  return Status::Ok();
+}
+
+Status AgreeOnSetup(const Status& rank0) {
+  const Comm& world = World();
+  if (world.size() == 1) return rank0;
+  ByteWriter w;
+  w.Put<int32_t>(static_cast<int32_t>(rank0.code()));
+  w.PutString(rank0.message());
+  std::string bytes = w.Take();
+  GLASS_RETURN_IF_ERROR(world.Broadcast(&bytes));
+  ByteReader in(bytes);
+  int32_t code = 0;
+  std::string message;
+  if (!in.Get(&code) || !in.GetBytes(&message)) return IoError("a bad message from rank 0");
+  return code == 0 ? Status::Ok() : Status(static_cast<StatusCode>(code), message);
+}
+
 int Fail(const Status& s) {
+  if (!World().is_root())
+    return s.code() == StatusCode::kHelp ? 0 : s.code() == StatusCode::kUsage ? 2 : 1;
   if (s.code() == StatusCode::kHelp) {
     std::cout << s.message();
     return 0;

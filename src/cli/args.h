@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "common/format.h"  // FormatDuration, used by every command
+#include "common/comm.h"
 #include "common/status.h"
 #include "io/dataset.h"
 
@@ -90,7 +91,17 @@ class Args {
 // Prints "glass: <message>" to stderr; returns 2 for a usage error (StatusCode::kUsage: the
 // command line itself is wrong), 1 for every other failure (bad data included). A kHelp status
 // (Args::Parse on --help) prints its message on stdout and returns 0.
+// Only rank 0 of an MPI job prints (the others fail the same way, or follow rank 0).
 int Fail(const Status& s);
+
+// The MPI job this process belongs to (main's to set; SelfComm() when not under mpirun).
+void SetWorld(MpiSession* session);
+const Comm& World();
+// --mpi-timeout S (when given and under MPI): the longest wait of a collective.
+Status ApplyMpiTimeout(const Args& a);
+// Rank 0's preparation result (creating or editing a run) for every rank: rank 0 passes its
+// own, the others receive it (their argument is ignored), so no rank starts on a failed setup.
+Status AgreeOnSetup(const Status& rank0);
 
 // Meshes named by `path`: a mesh file, every mesh file of a folder, or the files a list file
 // names (one per line), all of one topology.

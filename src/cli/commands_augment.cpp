@@ -53,43 +53,50 @@ int RunAugment(const std::vector<std::string>& argv) {
   if (!a.ok()) return Fail(a.status());
   const std::string out = a->Get("out", "out/augment");
 
-  if (a->Has("resume")) {
-    for (const OptionSpec& o : spec.options)
-      if (o.name != "out" && o.name != "threads" && o.name != "high-res" && o.name != "resume" &&
-          o.name != "target" && a->Has(o.name))
-        return Fail(a->Usage("--resume continues the run with the settings in " + out +
-                             "/config.json; only --out, --threads, --high-res and --target may "
-                             "be given (not --" + o.name + ")"));
-    if (!IsAugmentRun(out))
-      return Fail(InvalidArgument(out + " holds no glass augment run to resume"));
-    if (a->Has("high-res"))
-      if (Status s = RequestHighResTransfer(out); !s.ok()) return Fail(s);
-    if (a->Has("target")) {
-      Result<int> target = a->GetInt("target", 0, 1);
-      if (!target.ok()) return Fail(target.status());
-      if (Status s = GrowAugmentRun(out, *target); !s.ok()) return Fail(s);
+  if (Status s = ApplyMpiTimeout(*a); !s.ok()) return Fail(s);
+  // Rank 0 alone creates or edits the run; the others learn how that went.
+  auto prepare = [&]() -> Status {
+    if (a->Has("resume")) {
+      for (const OptionSpec& o : spec.options)
+        if (o.name != "out" && o.name != "threads" && o.name != "high-res" && o.name != "resume" &&
+            o.name != "target" && o.name != "mpi-timeout" && a->Has(o.name))
+          return (a->Usage("--resume continues the run with the settings in " + out +
+                               "/config.json; only --out, --threads, --high-res, --target and "
+                               "--mpi-timeout may be given (not --" + o.name + ")"));
+      if (!IsAugmentRun(out))
+        return (InvalidArgument(out + " holds no glass augment run to resume"));
+      if (a->Has("high-res"))
+        if (Status s = RequestHighResTransfer(out); !s.ok()) return (s);
+      if (a->Has("target")) {
+        Result<int> target = a->GetInt("target", 0, 1);
+        if (!target.ok()) return (target.status());
+        if (Status s = GrowAugmentRun(out, *target); !s.ok()) return (s);
+      }
+    } else {
+      const bool builtin = !a->Has("data");
+      Result<GlassConfig> c = LoadGlassConfig(*a, builtin ? BuiltinPreset() : GlassConfig{});
+      if (!c.ok()) return (c.status());
+      if (Status s = ApplyTrainFlags(*a, &*c); !s.ok()) return (s);
+      FlagReader reader{*a, Status::Ok()};
+      c->augment.VisitFields(reader);
+      if (!reader.status.ok()) return (reader.status);
+      // The file's values were checked when it was read: what fails now came from a flag.
+      if (Status s = c->augment.Validate(); !s.ok()) return (UsageError(s.message()));
+      Result<Dataset> data = builtin ? Result<Dataset>(TentacleDataset()) : Inputs(a->Get("data"));
+      if (!data.ok()) return (data.status());
+      for (const std::string& w : data->warnings)
+        std::cerr << "glass augment: warning: " << w << "\n";
+      const std::string source = builtin ? "builtin:tentacle" : a->Get("data");
+      std::cerr << "glass augment: " << data->num_poses() << " landmarks of " << data->num_vertices()
+                << " vertices from " << source << " -> " << out << " (target " << c->augment.target
+                << ")\n";
+      if (Status s = CreateAugmentRun(out, *data, source, *c, a->Has("force")); !s.ok())
+        return (s);
     }
-  } else {
-    const bool builtin = !a->Has("data");
-    Result<GlassConfig> c = LoadGlassConfig(*a, builtin ? BuiltinPreset() : GlassConfig{});
-    if (!c.ok()) return Fail(c.status());
-    if (Status s = ApplyTrainFlags(*a, &*c); !s.ok()) return Fail(s);
-    FlagReader reader{*a, Status::Ok()};
-    c->augment.VisitFields(reader);
-    if (!reader.status.ok()) return Fail(reader.status);
-    // The file's values were checked when it was read: what fails now came from a flag.
-    if (Status s = c->augment.Validate(); !s.ok()) return Fail(UsageError(s.message()));
-    Result<Dataset> data = builtin ? Result<Dataset>(TentacleDataset()) : Inputs(a->Get("data"));
-    if (!data.ok()) return Fail(data.status());
-    for (const std::string& w : data->warnings)
-      std::cerr << "glass augment: warning: " << w << "\n";
-    const std::string source = builtin ? "builtin:tentacle" : a->Get("data");
-    std::cerr << "glass augment: " << data->num_poses() << " landmarks of " << data->num_vertices()
-              << " vertices from " << source << " -> " << out << " (target " << c->augment.target
-              << ")\n";
-    if (Status s = CreateAugmentRun(out, *data, source, *c, a->Has("force")); !s.ok())
-      return Fail(s);
-  }
+    return Status::Ok();
+  };
+  if (Status s = AgreeOnSetup(World().is_root() ? prepare() : Status::Ok()); !s.ok())
+    return Fail(s);
 
   int threads = -1;
   if (a->Has("threads")) {
@@ -102,8 +109,10 @@ int RunAugment(const std::vector<std::string>& argv) {
   cb.on_message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   const StopSignals signals;  // Ctrl-C stops cleanly from here on
   cb.stop = StopSignals::flag();
-  Result<AugmentSummary> r = RunAugmentation(out, cb, threads);
+  if (!World().is_root()) cb.on_message = nullptr;
+  Result<AugmentSummary> r = RunAugmentation(out, cb, threads, &World());
   if (!r.ok()) return Fail(r.status());
+  if (!World().is_root()) return 0;
   if (r->interrupted) {
     std::fprintf(
         stderr,

@@ -79,52 +79,61 @@ int RunCompare(const std::vector<std::string>& argv) {
   if (!a->Has("out")) return Fail(a->Usage("missing --out"));
   const std::string out = a->Get("out");
 
-  if (a->Has("resume")) {
-    if (a->Has("force")) return Fail(a->Usage("--resume and --force exclude each other"));
-    for (const OptionSpec& o : spec.options)
-      if (o.name != "out" && o.name != "resume" && a->Has(o.name))
-        return Fail(a->Usage("--resume continues the compare with the settings in " + out +
-                             "/compare.json; only --out may be given (not --" + o.name + ")"));
-    if (!IsCompare(out)) return Fail(InvalidArgument(out + " holds no glass compare to resume"));
-  } else {
-    for (const char* req : {"data", "holdout"})
-      if (!a->Has(req))
-        return Fail(a->Usage(std::string("missing --") + req));
-    RunConfig config;
-    CompareOptions compare;
-    HmcOptions hmc;
-    if (a->Has("config"))
-      if (Status s = LoadCompareConfig(a->Get("config"), &config, &compare, &hmc); !s.ok())
-        return Fail(s);
-    if (Status s = ApplyTrainFlags(*a, &config); !s.ok()) return Fail(s);
-    FlagReader reader{*a, Status::Ok()};
-    config.augment.VisitFields(reader);
-    compare.VisitFields(reader);
-    if (!reader.status.ok()) return Fail(reader.status);
-    // The file's values were checked when it was read: what fails now came from a flag.
-    for (const Status& s : {config.augment.Validate(), compare.Validate()})
-      if (!s.ok()) return Fail(UsageError(s.message()));
-    Result<Dataset> landmarks = Inputs(a->Get("data"));
-    if (!landmarks.ok()) return Fail(landmarks.status());
-    Result<Dataset> holdout = Inputs(a->Get("holdout"));
-    if (!holdout.ok()) return Fail(holdout.status());
-    for (const Dataset* d : {&*landmarks, &*holdout})
-      for (const std::string& w : d->warnings) std::cerr << "glass compare: warning: " << w << "\n";
-    std::cerr << "glass compare: " << landmarks->num_poses() << " landmarks from " << a->Get("data")
-              << ", " << holdout->num_poses() << " holdout shapes from " << a->Get("holdout")
-              << " -> " << out << "\n";
-    if (Status s = CreateCompare(out, *landmarks, a->Get("data"), *holdout, a->Get("holdout"),
-                                 config, hmc, compare, a->Has("force"));
-        !s.ok())
-      return Fail(s);
-  }
+  if (Status s = ApplyMpiTimeout(*a); !s.ok()) return Fail(s);
+  // Rank 0 alone creates the compare; the others learn how that went.
+  auto prepare = [&]() -> Status {
+    if (a->Has("resume")) {
+      if (a->Has("force")) return (a->Usage("--resume and --force exclude each other"));
+      for (const OptionSpec& o : spec.options)
+        if (o.name != "out" && o.name != "resume" && o.name != "mpi-timeout" && a->Has(o.name))
+          return (a->Usage("--resume continues the compare with the settings in " + out +
+                               "/compare.json; only --out may be given (not --" + o.name + ")"));
+      if (!IsCompare(out)) return (InvalidArgument(out + " holds no glass compare to resume"));
+    } else {
+      for (const char* req : {"data", "holdout"})
+        if (!a->Has(req))
+          return (a->Usage(std::string("missing --") + req));
+      RunConfig config;
+      CompareOptions compare;
+      HmcOptions hmc;
+      if (a->Has("config"))
+        if (Status s = LoadCompareConfig(a->Get("config"), &config, &compare, &hmc); !s.ok())
+          return (s);
+      if (Status s = ApplyTrainFlags(*a, &config); !s.ok()) return (s);
+      FlagReader reader{*a, Status::Ok()};
+      config.augment.VisitFields(reader);
+      compare.VisitFields(reader);
+      if (!reader.status.ok()) return (reader.status);
+      // The file's values were checked when it was read: what fails now came from a flag.
+      for (const Status& s : {config.augment.Validate(), compare.Validate()})
+        if (!s.ok()) return (UsageError(s.message()));
+      Result<Dataset> landmarks = Inputs(a->Get("data"));
+      if (!landmarks.ok()) return (landmarks.status());
+      Result<Dataset> holdout = Inputs(a->Get("holdout"));
+      if (!holdout.ok()) return (holdout.status());
+      for (const Dataset* d : {&*landmarks, &*holdout})
+        for (const std::string& w : d->warnings) std::cerr << "glass compare: warning: " << w << "\n";
+      std::cerr << "glass compare: " << landmarks->num_poses() << " landmarks from " << a->Get("data")
+                << ", " << holdout->num_poses() << " holdout shapes from " << a->Get("holdout")
+                << " -> " << out << "\n";
+      if (Status s = CreateCompare(out, *landmarks, a->Get("data"), *holdout, a->Get("holdout"),
+                                   config, hmc, compare, a->Has("force"));
+          !s.ok())
+        return (s);
+    }
+    return Status::Ok();
+  };
+  if (Status s = AgreeOnSetup(World().is_root() ? prepare() : Status::Ok()); !s.ok())
+    return Fail(s);
 
   CompareCallbacks cb;
   cb.on_message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   const StopSignals signals;  // Ctrl-C stops cleanly from here on
   cb.stop = StopSignals::flag();
+  cb.comm = &World();
   Result<CompareSummary> r = glass::RunCompare(out, cb);
   if (!r.ok()) return Fail(r.status());
+  if (!World().is_root()) return 0;
   if (r->interrupted) {
     std::fprintf(stderr,
                  "glass compare: stopped with %d of %d methods done; continue with: glass compare "

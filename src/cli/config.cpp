@@ -43,10 +43,19 @@ void AddTrainFlags(const GlassConfig& c, CommandSpec* spec) {
   spec->Option("energy-probes", "P",
                "probe directions per shape in ARAPReg, 0 = exact (train.energy_probes)",
                std::to_string(c.train.energy_probes));
+  spec->Option("micro-batches", "S",
+               "fixed shards of each batch, their gradients summed exactly: the weights depend on "
+               "S, never on the MPI rank count (train.micro_batches; 0 = one per rank)",
+               std::to_string(c.train.micro_batches));
 }
 
 void AddRunFlags(CommandSpec* spec) {
   AddConfigFlags(spec);
+  spec->Option("mpi-timeout", "S",
+               "under mpirun: the longest a rank waits in a collective before the job is ended "
+               "with a message (a rank died or hangs; rank 0's own reading and writing between "
+               "phases counts)",
+               "600");
   const GlassConfig defaults;
   AddTrainFlags(defaults, spec);
   spec->Fields(defaults.augment);
@@ -75,6 +84,7 @@ Status ApplyTrainFlags(const Args& a, GlassConfig* c) {
   GLASS_RETURN_IF_ERROR(int_flag("patience", &c->train.patience));
   GLASS_RETURN_IF_ERROR(int_flag("energy-samples", &c->train.energy_samples));
   GLASS_RETURN_IF_ERROR(int_flag("energy-probes", &c->train.energy_probes));
+  GLASS_RETURN_IF_ERROR(int_flag("micro-batches", &c->train.micro_batches));
   GLASS_RETURN_IF_ERROR(double_flag("sigma", &c->train.sigma));
   GLASS_RETURN_IF_ERROR(double_flag("lr", &c->train.learning_rate));
   GLASS_RETURN_IF_ERROR(double_flag("limp", &c->train.limp_weight));

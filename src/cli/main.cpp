@@ -1,10 +1,12 @@
 // glass: GLASS shape augmentation on exact ARAP solvers. Dispatches to the subcommands.
 #include <iostream>
+#include <memory>
 #include <new>
 #include <stdexcept>
 #include <string>
 #include <vector>
 
+#include "cli/args.h"
 #include "cli/commands.h"
 #include "common/process.h"
 #include "common/suggest.h"
@@ -71,8 +73,22 @@ int Dispatch(std::vector<std::string> args);
 // failure) is a message and exit 1, never an abort.
 int main(int argc, char** argv) {
   glass::ConfigureProcess();  // OpenBLAS single-threaded, large blocks kept: main's to decide
+  // Under mpirun/srun: one MPI session for the process (augment and compare use its ranks).
+  std::unique_ptr<glass::MpiSession> mpi;
+  if (glass::LaunchedByMpi()) {
+    auto session = glass::MpiSession::Start(&argc, &argv, 600.0);
+    if (!session.ok()) {
+      std::cerr << "glass: started by an MPI launcher, but " << session.status().message()
+                << "\n";
+      return 2;
+    }
+    mpi = std::move(session).value();
+    glass::cli::SetWorld(mpi.get());
+  }
   try {
-    return Dispatch(std::vector<std::string>(argv + 1, argv + argc));
+    const int code = Dispatch(std::vector<std::string>(argv + 1, argv + argc));
+    glass::cli::SetWorld(nullptr);
+    return code;
   } catch (const std::bad_alloc&) {
     std::cerr << "glass: out of memory\n";
   } catch (const std::exception& e) {
@@ -111,6 +127,13 @@ int Dispatch(std::vector<std::string> args) {
     return 2;
   }
   args.erase(args.begin());
+  const std::string name = c->spec().name;
+  if (glass::cli::World().size() > 1 && name != "augment" && name != "compare") {
+    if (glass::cli::World().is_root())
+      std::cerr << "glass " << name << " runs in one process; only augment and compare use MPI "
+                << "ranks: start it without mpirun (or with -np 1)\n";
+    return 2;
+  }
   return c->run(args);
 }
 

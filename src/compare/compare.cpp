@@ -1,5 +1,7 @@
 #include "compare/compare.h"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -139,9 +141,15 @@ class Runner {
  public:
   Runner(Compare c, const CompareCallbacks& cb) : c_(std::move(c)), cb_(cb) {}
 
+  const Comm& comm() const { return cb_.comm ? *cb_.comm : SelfComm(); }
+  std::string LogFile(int rank) const {
+    return c_.out + (rank == 0 ? "/log.txt" : "/log-rank-" + std::to_string(rank) + ".txt");
+  }
+
   Status Open() {
-    log_.open(c_.out + "/log.txt", std::ios::app);
-    if (!log_) return IoError(c_.out + "/log.txt: cannot open for appending");
+    const std::string log = LogFile(comm().rank());
+    log_.open(log, std::ios::app);
+    if (!log_) return IoError(log + ": cannot open for appending");
     Result<Dataset> l = LoadDataset(c_.out + "/landmarks");
     if (!l.ok()) return l.status();
     Result<Dataset> h = LoadDataset(c_.out + "/holdout");
@@ -319,16 +327,20 @@ class Runner {
     if (!methods.ok()) return methods.status();
     CompareSummary summary;
     summary.methods = static_cast<int>(methods->size());
-    int k = 0;
+    const int rank = comm().rank(), ranks = comm().size();
+    int k = 0, unfinished = 0;
+    Status status;
     for (CompareMethod m : *methods) {
       ++k;
       const std::string metrics = Dir(m) + "/metrics.json";
-      const std::string tag =
-          "[" + std::to_string(k) + "/" + std::to_string(summary.methods) + "] " + MethodName(m);
+      const std::string tag = (ranks > 1 ? "rank " + std::to_string(rank) + ": " : "") + "[" +
+                              std::to_string(k) + "/" + std::to_string(summary.methods) + "] " +
+                              MethodName(m);
       if (fs::exists(metrics)) {
         ++summary.done;
         continue;
       }
+      if (unfinished++ % ranks != rank) continue;  // another rank's method
       if (Stopped()) {
         summary.interrupted = true;
         break;
@@ -337,7 +349,10 @@ class Runner {
       const Clock::time_point tm = Clock::now();
       bool stopped = false;
       Result<MethodMetrics> r = RunMethod(m, &stopped);
-      if (!r.ok()) return Status(r.status().code(), MethodName(m) + ": " + r.status().message());
+      if (!r.ok()) {
+        status = Status(r.status().code(), MethodName(m) + ": " + r.status().message());
+        break;
+      }
       if (stopped) {
         Say(tag + ": stopped; resume with glass compare --out " + c_.out + " --resume");
         summary.interrupted = true;
@@ -347,7 +362,7 @@ class Runner {
       json.Write("method", MethodName(m));
       json.Write("seconds", Since(tm));
       r->Write(&json);
-      GLASS_RETURN_IF_ERROR(WriteFileAtomic(metrics, json.Dump() + "\n"));
+      if (!(status = WriteFileAtomic(metrics, json.Dump() + "\n")).ok()) break;
       char buf[200];
       std::snprintf(buf, sizeof buf, "%s done in %s: coverage %.4g, smoothness %.4g", tag.c_str(),
                     FormatDuration(Since(tm)).c_str(), r->coverage, r->generation_smoothness);
@@ -361,9 +376,54 @@ class Runner {
       Say(line);
       ++summary.done;
     }
+    if (ranks > 1) {
+      // Every rank's outcome at rank 0; the wait may be as long as the longest method, so it
+      // counts as progress while any rank's log keeps growing.
+      ByteWriter w;
+      w.Put<int32_t>(static_cast<int32_t>(status.code()));
+      w.PutString(status.message());
+      w.Put<char>(summary.interrupted);
+      w.Put<int32_t>(summary.done);
+      std::vector<std::string> all;
+      GLASS_RETURN_IF_ERROR(comm().Gather(w.Take(), &all, [&] { return IdleSeconds(); }));
+      if (rank != 0) {
+        GLASS_RETURN_IF_ERROR(status);
+        return summary;
+      }
+      summary.done = 0;
+      for (int q = 0; q < ranks; ++q) {
+        ByteReader in(all[q]);
+        int32_t code = 0, done = 0;
+        std::string message;
+        char interrupted = 0;
+        if (!in.Get(&code) || !in.GetBytes(&message) || !in.Get(&interrupted) || !in.Get(&done))
+          return IoError("a bad message from rank " + std::to_string(q));
+        if (code != 0 && status.ok())
+          status = Status(static_cast<StatusCode>(code), "rank " + std::to_string(q) + ": " + message);
+        summary.interrupted = summary.interrupted || interrupted;
+        summary.done = std::max<int>(summary.done, done);  // each counts the finished ones it saw
+      }
+      // Finished methods, recounted from the folder (each rank saw only its own finish).
+      summary.done = 0;
+      for (CompareMethod m : *methods) summary.done += fs::exists(Dir(m) + "/metrics.json");
+    }
+    GLASS_RETURN_IF_ERROR(status);
     GLASS_RETURN_IF_ERROR(WriteReports(*methods));
     summary.seconds = Since(t0);
     return summary;
+  }
+
+  // Seconds since any rank's log last grew (their progress lines come every few seconds).
+  double IdleSeconds() const {
+    double idle = 1e30;
+    for (int q = 0; q < comm().size(); ++q) {
+      std::error_code ec;
+      const auto t = fs::last_write_time(LogFile(q), ec);
+      if (ec) continue;
+      idle = std::min(idle, std::chrono::duration<double>(fs::file_time_type::clock::now() - t)
+                                .count());
+    }
+    return idle;
   }
 
   Status WriteReports(const std::vector<CompareMethod>& methods) {
@@ -562,15 +622,54 @@ Status CreateCompare(const std::string& out, const Dataset& landmarks,
   });
 }
 
+namespace {
+
+// Whether every rank sees rank 0's `out` (a shared filesystem): rank 0 creates a marker file of
+// its own there, every rank looks for it, rank 0 removes it. The verdict is every rank's.
+Status CheckSharedFolder(const Comm& comm, const std::string& out) {
+  std::string marker = out + "/.glass-mpi-check-" + std::to_string(::getpid());
+  if (comm.is_root() && !std::ofstream(marker)) marker.clear();  // told to every rank below
+  GLASS_RETURN_IF_ERROR(comm.Broadcast(&marker));
+  if (marker.empty()) return IoError(out + ": rank 0 cannot create a file there");
+  std::vector<std::string> seen;
+  GLASS_RETURN_IF_ERROR(comm.Gather(fs::exists(marker) ? "1" : "0", &seen));
+  std::string verdict;
+  if (comm.is_root()) {
+    std::error_code ec;
+    fs::remove(marker, ec);
+    for (size_t q = 0; q < seen.size(); ++q)
+      if (seen[q] != "1")
+        verdict = "rank " + std::to_string(q) + " does not see " + out +
+                  ": glass compare under MPI needs the folder on a filesystem every rank shares";
+  }
+  GLASS_RETURN_IF_ERROR(comm.Broadcast(&verdict));
+  return verdict.empty() ? Status::Ok() : IoError(verdict);
+}
+
+}  // namespace
+
 Result<CompareSummary> RunCompare(const std::string& out, const CompareCallbacks& callbacks) {
+  const Comm& comm = callbacks.comm ? *callbacks.comm : SelfComm();
+  if (comm.size() > 1) GLASS_RETURN_IF_ERROR(CheckSharedFolder(comm, out));
   if (!IsCompare(out)) return InvalidArgument(out + " holds no glass compare");
   Result<Compare> c = ReadCompare(out);
   if (!c.ok()) return c.status();
-  // One process at a time on the folder.
-  Result<FolderLock> lock = FolderLock::Acquire(out, CompareKind());
-  if (!lock.ok()) return lock.status();
+  // One job at a time on the folder: rank 0 holds the lock for all of its ranks.
+  Result<FolderLock> lock = Status(StatusCode::kInvalidArgument, "not rank 0");
+  Status ready;
+  if (comm.is_root()) {
+    lock = FolderLock::Acquire(out, CompareKind());
+    if (!lock.ok()) ready = lock.status();
+  }
   Runner runner(*c, callbacks);
-  GLASS_RETURN_IF_ERROR(runner.Open());
+  if (ready.ok()) ready = runner.Open();
+  if (comm.size() > 1) {  // every rank starts, or none does
+    std::vector<std::string> all;
+    GLASS_RETURN_IF_ERROR(comm.AllGather(ready.ok() ? "" : ready.message(), &all));
+    for (size_t q = 0; q < all.size() && ready.ok(); ++q)
+      if (!all[q].empty()) ready = IoError("rank " + std::to_string(q) + ": " + all[q]);
+  }
+  GLASS_RETURN_IF_ERROR(ready);
   return runner.Run();
 }
 

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "augment/run_config.h"
+#include "common/comm.h"
 #include "common/status.h"
 #include "eval/mcmc.h"
 #include "io/config.h"
@@ -87,6 +88,11 @@ Result<std::vector<CompareMethod>> ParseCompareMethods(const std::string& list);
 struct CompareCallbacks {
   std::function<void(const std::string& line)> on_message;  // also appended to log.txt
   const std::atomic<bool>* stop = nullptr;                  // polled between and inside methods
+  // The ranks of an MPI job (null: this process alone): the unfinished methods are spread over
+  // them (the k-th on rank k mod N), each rank running its own in full as one process would,
+  // in OUT/methods/NAME — so OUT must be on a filesystem every rank sees (checked). Rank 0 holds
+  // the folder's lock and writes metrics.csv and tables.md; rank k > 0 logs to log-rank-K.txt.
+  const Comm* comm = nullptr;
 };
 
 struct CompareSummary {

@@ -102,6 +102,12 @@ struct TrainOptions {
   int anchors = 0;
   int64_t seed = 0;            // torch and shuffling; runs with one seed are identical on CPU
   int threads = 0;             // torch intra-op threads; 0 = the cores available
+  // Data-parallel training (issue 18): each batch is split into this many fixed shards (rows
+  // m·B/S … (m+1)·B/S), the ranks of an MPI job take shards m ≡ rank (mod ranks), and the shards'
+  // gradients are summed exactly (fixed point, integer sums), so the weights depend on this
+  // number and never on the rank count. 0 = one shard per rank (1 in a single process: the
+  // unsharded step, bit for bit; N ranks then train like a single process with N shards).
+  int micro_batches = 0;
   std::string device = "cpu";  // "cpu" or "cuda" (needs a CUDA build of LibTorch)
   int checkpoint_every = 10;   // epochs between checkpoint writes (and at the end)
   WeightType arap_weights = WeightType::kCotangentClamped;  // edge weights of ARAPReg's Hessian
@@ -127,6 +133,9 @@ struct TrainOptions {
     v.Field("anchors", anchors, "leading shapes in every batch (0 = off)");
     v.Field("seed", seed, "random seed");
     v.Field("threads", threads, "torch threads (0 = all cores)");
+    v.Field("micro_batches", micro_batches,
+            "fixed batch shards summed exactly; results depend on it, not on MPI ranks (0 = one "
+            "per rank)");
     v.Field("device", device, "cpu or cuda");
     v.Field("checkpoint_every", checkpoint_every, "epochs between checkpoints");
     v.Enum("arap_weights", arap_weights, WeightTypeNames(), "ARAPReg edge weights");

@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <random>
+#include <fstream>
 #include <sstream>
 #include <thread>
 
@@ -112,7 +113,7 @@ Result<ShapeVae> ShapeVae::Create(const VaeOptions& options_in, const MatrixX3i&
   return m;
 }
 
-Status ShapeVae::Save(const std::string& path) const {
+Result<std::string> ShapeVae::ToBytes() const {
   Impl& m = *impl_;  // torch modules have no const forward
   ConfigNode config, vae_section;
   WriteConfig(m.options, &vae_section);
@@ -121,8 +122,8 @@ Status ShapeVae::Save(const std::string& path) const {
   config.Write("epochs_trained", m.epochs_trained);
   torch::Tensor faces = torch::empty({m.F.rows(), 3}, torch::kInt32);
   std::memcpy(faces.data_ptr<int>(), m.F.data(), sizeof(int) * m.F.size());
-  // Serialised to memory first: torch's file writer finishes the zip in its destructor and
-  // throws there on a full disk (terminate, not an error), so the bytes reach the disk through
+  // Serialised to memory: torch's file writer finishes the zip in its destructor and throws
+  // there on a full disk (terminate, not an error); Save's bytes reach the disk through
   // WriteFileAtomic, which reports a failed write and removes its temporary.
   std::ostringstream bytes;
   try {
@@ -135,22 +136,41 @@ Status ShapeVae::Save(const std::string& path) const {
     archive.write("model", weights);
     archive.save_to(bytes);
   } catch (const c10::Error& e) {
-    return IoError(path + ": cannot serialise the model: " + e.what_without_backtrace());
+    return IoError(std::string("cannot serialise the model: ") + e.what_without_backtrace());
   } catch (const std::exception& e) {
-    return IoError(path + ": cannot serialise the model: " + e.what());
+    return IoError(std::string("cannot serialise the model: ") + e.what());
   }
-  const Status written = WriteFileAtomic(path, bytes.str());
+  return bytes.str();
+}
+
+Status ShapeVae::Save(const std::string& path) const {
+  Result<std::string> bytes = ToBytes();
+  if (!bytes.ok()) return IoError(path + ": " + bytes.status().message());
+  const Status written = WriteFileAtomic(path, *bytes);
   if (!written.ok()) return IoError(path + ": cannot write model: " + written.message());
   return Status::Ok();
 }
 
 Result<ShapeVae> ShapeVae::Load(const std::string& path, const std::string& device) {
   if (!std::filesystem::is_regular_file(path)) return IoError(path + ": no such model file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) return IoError(path + ": cannot open model file");
+  return LoadStream(in, path, device);
+}
+
+Result<ShapeVae> ShapeVae::FromBytes(const std::string& bytes, const std::string& name,
+                                     const std::string& device) {
+  std::istringstream in(bytes);
+  return LoadStream(in, name, device);
+}
+
+Result<ShapeVae> ShapeVae::LoadStream(std::istream& in, const std::string& path,
+                                      const std::string& device) {
   Result<torch::Device> d = ParseDevice(device);
   if (!d.ok()) return d.status();
   try {
     torch::serialize::InputArchive archive;
-    archive.load_from(path, *d);
+    archive.load_from(in, *d);
     c10::IValue format, config_text, norm_text;
     if (!archive.try_read("format", format) || !format.isString() ||
         format.toStringRef() != kFormat)
@@ -195,7 +215,8 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
                                      const std::function<bool(const EpochReport&)>& on_epoch,
                                      const std::string& checkpoint_path,
                                      const std::atomic<bool>* stop,
-                                     const std::function<bool()>& may_stop_early) {
+                                     const std::function<bool()>& may_stop_early,
+                                     const Comm* comm) {
   Impl& m = *impl_;
   for (size_t s = 0; s < poses.size(); ++s)
     if (poses[s].rows() != m.options.num_vertices)
@@ -210,6 +231,7 @@ Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
   cb.on_epoch = on_epoch;
   cb.stop = stop;
   cb.may_stop_early = may_stop_early;
+  cb.comm = comm;
   if (!checkpoint_path.empty())
     cb.on_checkpoint = [&](int epoch) {
       m.epochs_trained = start_epochs + epoch;

@@ -11,10 +11,12 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <functional>
+#include <iosfwd>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "common/comm.h"
 #include "common/mesh.h"
 #include "common/status.h"
 #include "io/normalization.h"
@@ -57,17 +59,25 @@ class ShapeVae {
   static Result<ShapeVae> Load(const std::string& path, const std::string& device = "cpu");
   // Writes atomically (temporary + rename): the file is complete or unchanged.
   Status Save(const std::string& path) const;
+  // The bytes Save writes, and the model they hold (`name` labels errors): how an MPI job's
+  // rank 0 hands its model to the other ranks.
+  Result<std::string> ToBytes() const;
+  static Result<ShapeVae> FromBytes(const std::string& bytes, const std::string& name,
+                                    const std::string& device = "cpu");
 
   // Trains on `poses` (each #V×3, data units) warm-starting from the current weights.
   // on_epoch gets each epoch's report (return false to stop); if checkpoint_path is not empty the
   // model is saved there every options.checkpoint_every epochs, at the end, and after a NaN with
   // the last good weights. `stop` (optional) is polled every step. may_stop_early (optional):
-  // early stopping only fires once it returns true (TrainCallbacks::may_stop_early).
+  // early stopping only fires once it returns true (TrainCallbacks::may_stop_early). comm
+  // (optional): every rank of it trains this same model data-parallel (TrainCallbacks::comm);
+  // only rank 0 should pass callbacks and a checkpoint path.
   Result<TrainSummary> Train(const std::vector<MatrixX3d>& poses, const TrainOptions& options,
                              const std::function<bool(const EpochReport&)>& on_epoch = {},
                              const std::string& checkpoint_path = "",
                              const std::atomic<bool>* stop = nullptr,
-                             const std::function<bool()>& may_stop_early = {});
+                             const std::function<bool()>& may_stop_early = {},
+                             const Comm* comm = nullptr);
 
   // Code means of `poses` (each #V×3, data units): #poses×K. Runs the encoder in eval mode (and
   // restores train mode when called from a training callback), so BatchNorm statistics stay put.
@@ -112,6 +122,9 @@ class ShapeVae {
   int epochs_trained() const;  // over every Train call, recorded in the model file
 
  private:
+  // Load and FromBytes: the model file's contents from `in`; `path` names it in errors.
+  static Result<ShapeVae> LoadStream(std::istream& in, const std::string& path,
+                                     const std::string& device);
   struct Impl;
   std::shared_ptr<Impl> impl_;
 };

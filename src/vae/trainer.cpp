@@ -42,6 +42,8 @@ Status TrainOptions::Validate() const {
   if (!(min_improvement >= 0 && min_improvement < 1))
     return InvalidArgument("train.min_improvement must be in [0, 1)");
   if (threads < 0) return InvalidArgument("train.threads must be >= 0");
+  if (micro_batches < 0 || micro_batches > 65536)
+    return InvalidArgument("train.micro_batches must be in 0..65536");
   if (checkpoint_every < 1) return InvalidArgument("train.checkpoint_every must be >= 1");
   if (Result<torch::Device> d = ParseDevice(device); !d.ok()) return d.status();
   return Status::Ok();
@@ -92,6 +94,8 @@ struct Snapshot {
 };
 
 }  // namespace
+
+static bool stop_requested_local(const TrainCallbacks& cb) { return cb.stop && cb.stop->load(); }
 
 // Relative damping of ARAPReg's rotation block during training (TorchArapHessian): large enough
 // to keep C_i invertible on the noise an untrained decoder emits, far below the weights' effect.
@@ -171,6 +175,249 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   return l;
 }
 
+namespace {
+
+// Shard m of a batch of B rows in S shards: rows [m·B/S, (m+1)·B/S).
+int64_t ShardBegin(int64_t m, int64_t B, int64_t S) { return m * B / S; }
+
+// Doubles of a tensor (any float dtype, any shape), flattened.
+std::vector<double> ToDoubles(const torch::Tensor& t) {
+  const torch::Tensor d = t.detach().to(torch::kCPU, torch::kDouble).contiguous();
+  return std::vector<double>(d.data_ptr<double>(), d.data_ptr<double>() + d.numel());
+}
+
+// Fixed-point exponent for summing up to `terms` values of magnitude ≤ max: values scaled by
+// 2^shift fit in 62 − ⌈log₂ terms⌉ bits, so the integer sum of `terms` of them cannot overflow.
+int FixedPointShift(double max, int64_t terms) {
+  int e = 0;
+  std::frexp(max, &e);  // max < 2^e
+  int bits = 0;
+  while ((int64_t{1} << bits) < terms) ++bits;
+  return 62 - bits - e;
+}
+
+}  // namespace
+
+Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937* rng,
+                                           const Comm& comm, int shards_in, bool stop) {
+  const int64_t B = x.size(0), N = x.size(1);
+  const int64_t S = std::max<int64_t>(1, std::min<int64_t>(shards_in, B));
+  const int rank = comm.rank(), ranks = comm.size();
+  auto mine = [&](int64_t m) { return m % ranks == rank; };
+  const int64_t K = vae_->options().latent_dim;
+  const auto opts = x.options();
+
+  // Every random draw is the whole batch's, in Step's order, on every rank.
+  const torch::Tensor noise = torch::randn({B, K}, gen_, opts);
+  const bool arapreg = o_.sigma > 0 && step_++ % o_.energy_every == 0;
+  std::vector<int64_t> pick(B);
+  std::iota(pick.begin(), pick.end(), 0);
+  if (arapreg && o_.energy_samples > 0 && o_.energy_samples < B) {
+    std::shuffle(pick.begin(), pick.end(), *rng);
+    pick.resize(o_.energy_samples);
+  }
+  const int64_t M = static_cast<int64_t>(pick.size());
+  const bool trace = arapreg && o_.energy_penalty == EnergyPenalty::kTrace;
+  const int64_t P = o_.energy_probes > 0 ? std::min<int64_t>(o_.energy_probes, K) : K;
+  const torch::Tensor probes = trace ? OrthonormalProbes(M, K, P, opts, gen_) : torch::Tensor();
+  const bool gaussian = B >= 2 && o_.gaussian_weight > 0;
+
+  // Phase 1: encode the own shards; their codes' moment sums Σz (K) and Σzzᵀ (K×K).
+  struct Shard {
+    int64_t m, b0, b1;
+    torch::Tensor z, s1, s2;
+  };
+  std::vector<Shard> own;
+  ByteWriter moments;
+  for (int64_t m = 0; m < S; ++m) {
+    if (!mine(m)) continue;
+    Shard sh{m, ShardBegin(m, B, S), ShardBegin(m + 1, B, S), {}, {}, {}};
+    const VaeEncoding enc = vae_->Encode(x.slice(0, sh.b0, sh.b1));
+    sh.z = enc.mean +
+           torch::exp(enc.log_std.clamp(-20.0, 5.0)) * noise.slice(0, sh.b0, sh.b1);
+    if (gaussian) {
+      sh.s1 = sh.z.sum(0);
+      sh.s2 = sh.z.t().matmul(sh.z);
+      moments.Put(m);
+      for (double v : ToDoubles(sh.s1)) moments.Put(v);
+      for (double v : ToDoubles(sh.s2)) moments.Put(v);
+    }
+    own.push_back(std::move(sh));
+  }
+  // The batch's moment sums, added in shard order on every rank.
+  std::vector<double> S1(K, 0.0), S2(K * K, 0.0);
+  if (gaussian) {
+    std::vector<std::string> all;
+    GLASS_RETURN_IF_ERROR(comm.AllGather(moments.bytes(), &all));
+    std::vector<std::vector<double>> by_shard(S);
+    for (const std::string& bytes : all) {
+      ByteReader in(bytes);
+      int64_t m = 0;
+      while (in.Get(&m)) {
+        std::vector<double>& v = by_shard.at(m);
+        v.resize(K + K * K);
+        for (double& d : v) in.Get(&d);
+      }
+    }
+    for (int64_t m = 0; m < S; ++m)
+      for (int64_t i = 0; i < K + K * K; ++i) (i < K ? S1[i] : S2[i - K]) += by_shard[m].at(i);
+  }
+  const torch::Tensor S1c = torch::tensor(S1, torch::kDouble).to(opts);
+  const torch::Tensor S2c = torch::tensor(S2, torch::kDouble).view({K, K}).to(opts);
+  const torch::Tensor eye = torch::eye(K, opts);
+  // GaussianMomentLoss's terms from the moment sums: μ = S1/B, Σ = (S2 − B μμᵀ)/(B − 1).
+  auto moment_loss = [&](const torch::Tensor& s1, const torch::Tensor& s2) {
+    const torch::Tensor mu = s1 / static_cast<double>(B);
+    const torch::Tensor cov =
+        (s2 - static_cast<double>(B) * torch::outer(mu, mu)) / static_cast<double>(B - 1);
+    return mu.pow(2).mean() + (cov - eye).pow(2).mean();
+  };
+
+  // Phase 2: each own shard's share of every term; the whole batch's value is their sum.
+  const std::vector<torch::Tensor> params = vae_->parameters();
+  std::vector<std::vector<torch::Tensor>> grads;  // own shard × parameter
+  ByteWriter values;
+  std::vector<double> local_max(params.size(), 0.0);
+  for (Shard& sh : own) {
+    const int64_t n = sh.b1 - sh.b0;
+    std::vector<int64_t> local, at;  // ARAPReg rows of this shard: index in it, and in `pick`
+    if (arapreg)
+      for (int64_t j = 0; j < M; ++j)
+        if (pick[j] >= sh.b0 && pick[j] < sh.b1) {
+          local.push_back(pick[j] - sh.b0);
+          at.push_back(j);
+        }
+    const double share = M > 0 ? static_cast<double>(local.size()) / static_cast<double>(M) : 0.0;
+    torch::Tensor decoded, energy = torch::zeros({}, opts);
+    if (trace && !local.empty()) {
+      const torch::Tensor rows = torch::tensor(local, torch::kInt64).to(x.device());
+      const torch::Tensor V =
+          probes.index_select(0, torch::tensor(at, torch::kInt64).to(x.device()));
+      auto [X, JV] = vae_->DecodeWithJvp(sh.z, V, rows);
+      decoded = X;
+      energy = share * ArapRegProbePenalty(hessian_, X.index_select(0, rows).detach(), JV,
+                                           static_cast<double>(K) / static_cast<double>(P));
+    } else {
+      decoded = vae_->Decode(sh.z);
+      if (arapreg && !local.empty())
+        energy = share * ArapRegLoss(*vae_, hessian_,
+                                     sh.z.index_select(
+                                         0, torch::tensor(local, torch::kInt64).to(x.device())),
+                                     o_.energy_penalty, o_.energy_exponent);
+    }
+    const torch::Tensor rec =
+        (decoded - x.slice(0, sh.b0, sh.b1)).pow(2).sum() / static_cast<double>(B * N * 3);
+    torch::Tensor total = rec;
+    if (gaussian)  // the batch's moments, differentiable through this shard's codes only
+      total = total + o_.gaussian_weight * moment_loss(S1c + (sh.s1 - sh.s1.detach()),
+                                                       S2c + (sh.s2 - sh.s2.detach()));
+    if (arapreg) total = total + o_.sigma * energy;
+    (void)n;
+    values.Put(sh.m);
+    values.Put(rec.item<double>());
+    values.Put(energy.item<double>());
+    total.backward();
+    std::vector<torch::Tensor> g;
+    for (size_t i = 0; i < params.size(); ++i) {
+      torch::Tensor gi = params[i].grad().defined() ? params[i].grad().contiguous()
+                                                    : torch::zeros_like(params[i]);
+      params[i].mutable_grad().reset();
+      local_max[i] = std::max(local_max[i], gi.abs().max().item<double>());
+      g.push_back(gi);
+    }
+    grads.push_back(std::move(g));
+  }
+
+  // Exchange: the shards' loss terms (summed in shard order), the stop flags, the gradients'
+  // largest magnitudes (the fixed-point scales).
+  values.Put(int64_t{-1});
+  values.Put(static_cast<double>(stop));
+  for (double v : local_max) values.Put(v);
+  std::vector<std::string> all;
+  GLASS_RETURN_IF_ERROR(comm.AllGather(values.bytes(), &all));
+  std::vector<double> rec_of(S, 0.0), energy_of(S, 0.0), max(params.size(), 0.0);
+  StepLosses l;
+  for (const std::string& bytes : all) {
+    ByteReader in(bytes);
+    for (int64_t m; in.Get(&m) && m >= 0;) {
+      in.Get(&rec_of.at(m));
+      in.Get(&energy_of.at(m));
+    }
+    double flag = 0;
+    in.Get(&flag);
+    l.stop = l.stop || flag != 0;
+    for (double& mx : max) {
+      double v = 0;
+      in.Get(&v);
+      mx = std::isnan(v) || std::isnan(mx) ? NAN : std::max(mx, v);
+    }
+  }
+  for (int64_t m = 0; m < S; ++m) {
+    l.reconstruction += rec_of[m];
+    l.energy += energy_of[m];
+  }
+  if (gaussian) l.gaussian = moment_loss(S1c, S2c).item<double>();
+  l.total = l.reconstruction + o_.gaussian_weight * l.gaussian + (arapreg ? o_.sigma * l.energy : 0);
+  bool grads_finite = true;
+  for (double v : max) grads_finite = grads_finite && std::isfinite(v);
+  const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
+                                                  {l.gaussian, "gaussian"},
+                                                  {l.energy, "energy (ARAPReg)"},
+                                                  {l.total, "total"},
+                                                  {grads_finite ? 0.0 : NAN, "gradient"}};
+  for (const auto& [v, name] : terms)
+    if (!std::isfinite(v)) {
+      l.non_finite = name;
+      adam_.ZeroGrad();
+      return l;
+    }
+
+  // The gradient: each shard's in fixed point (per parameter tensor, scaled by its largest
+  // magnitude over all shards), summed as integers here and over the ranks, so the sum is exact
+  // and independent of how the shards are spread; rounded once back to the weights' dtype.
+  int64_t total_size = 0;
+  for (const torch::Tensor& p : params) total_size += p.numel();
+  std::vector<int64_t> fixed(total_size, 0);
+  std::vector<int> shift(params.size(), 0);
+  int64_t offset = 0;
+  for (size_t i = 0; i < params.size(); ++i) {
+    const int64_t n = params[i].numel();
+    if (max[i] > 0) {
+      shift[i] = FixedPointShift(max[i], S);
+      for (const std::vector<torch::Tensor>& g : grads) {
+        const torch::Tensor gd = g[i].to(torch::kDouble).contiguous();
+        const double* src = gd.data_ptr<double>();
+        int64_t* dst = fixed.data() + offset;
+        const int sh = shift[i];
+        at::parallel_for(0, n, 1 << 14, [&](int64_t b, int64_t e) {
+          for (int64_t k = b; k < e; ++k) dst[k] += std::llrint(std::ldexp(src[k], sh));
+        });
+      }
+    }
+    offset += n;
+  }
+  grads.clear();
+  GLASS_RETURN_IF_ERROR(comm.AllReduceSum(&fixed));
+  {
+    torch::NoGradGuard no_grad;
+    offset = 0;
+    for (size_t i = 0; i < params.size(); ++i) {
+      const int64_t n = params[i].numel();
+      torch::Tensor g = torch::empty({n}, torch::kDouble);
+      double* dst = g.data_ptr<double>();
+      const int64_t* src = fixed.data() + offset;
+      const int sh = shift[i];
+      at::parallel_for(0, n, 1 << 14, [&](int64_t b, int64_t e) {
+        for (int64_t k = b; k < e; ++k) dst[k] = std::ldexp(static_cast<double>(src[k]), -sh);
+      });
+      params[i].mutable_grad() = g.to(params[i].scalar_type()).view(params[i].sizes());
+      offset += n;
+    }
+  }
+  adam_.Step();
+  return l;
+}
+
 Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const MatrixX3i& F,
                               const TrainOptions& o, const TrainCallbacks& cb) {
   GLASS_RETURN_IF_ERROR(o.Validate());
@@ -188,8 +435,26 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   const torch::Tensor shapes = shapes_in.to(*device, dtype);
   if (device->is_cuda()) torch::manual_seed(static_cast<uint64_t>(o.seed));  // CPU: own generator
   std::mt19937 rng(static_cast<uint32_t>(o.seed));
+  const Comm& comm = cb.comm ? *cb.comm : SelfComm();
+  const int shards = o.micro_batches > 0 ? o.micro_batches : comm.size();
+  const bool sharded = shards > 1;
+  if (sharded && o.limp_weight > 0)
+    return InvalidArgument("train.limp_weight pairs codes across the whole batch: train it with "
+                           "micro_batches 1 (on one rank or replicated on every rank)");
+  if (sharded && vae->options().architecture == VaeArchitecture::kPointMlp)
+    return InvalidArgument("the point-mlp encoder's batch norm needs the whole batch: use "
+                           "train.micro_batches 1 (replicated on every rank) or architecture flat");
   VaeStepper stepper(vae, F, o, weights);
   vae->train();
+  // Ranks stop together: a sharded step shares the flags; a replicated one exchanges them.
+  bool stop_pending = false;
+  auto stop_agreed = [&]() -> Result<bool> {
+    if (comm.size() == 1) return stop_requested_local(cb);
+    if (sharded) return stop_pending;
+    std::vector<double> flag = {stop_requested_local(cb) ? 1.0 : 0.0};
+    GLASS_RETURN_IF_ERROR(comm.AllReduceMax(&flag));
+    return flag[0] != 0;
+  };
 
   TrainSummary summary;
   Snapshot good;
@@ -204,7 +469,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   double best = INFINITY;
   int since_best = 0;
   const auto start = Clock::now();
-  auto stop_requested = [&] { return cb.stop && cb.stop->load(); };
+  auto stop_requested = [&] { return stop_requested_local(cb); };
 
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
     const auto epoch_start = Clock::now();
@@ -215,7 +480,9 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     r.epochs = o.epochs;
     int steps = 0;
     for (int64_t b0 = 0; b0 < others; b0 += take) {
-      if (stop_requested()) {
+      Result<bool> stop_now = stop_agreed();
+      if (!stop_now.ok()) return stop_now.status();
+      if (*stop_now) {
         good.Restore(*vae);
         summary.interrupted = true;
         break;
@@ -229,7 +496,15 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       batch.insert(batch.end(), order.begin() + b0, order.begin() + b0 + B);
       const torch::Tensor idx = torch::tensor(batch, torch::kInt64).to(*device);
       const torch::Tensor x = shapes.index_select(0, idx);
-      const StepLosses l = stepper.Step(x, &rng);
+      StepLosses l;
+      if (sharded) {
+        Result<StepLosses> sl = stepper.StepSharded(x, &rng, comm, shards, stop_requested_local(cb));
+        if (!sl.ok()) return sl.status();
+        l = *sl;
+        stop_pending = l.stop;
+      } else {
+        l = stepper.Step(x, &rng);
+      }
       if (l.non_finite) {
         good.Restore(*vae);
         if (cb.on_checkpoint && epoch > 1) GLASS_RETURN_IF_ERROR(cb.on_checkpoint(epoch - 1));
@@ -272,6 +547,13 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
         o.patience > 0 && since_best >= o.patience && (!cb.may_stop_early || cb.may_stop_early());
     const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
     if (!go_on || stop_requested()) summary.interrupted = true;
+    if (comm.size() > 1) {  // rank 0's callbacks decide for every rank
+      std::string decision = {static_cast<char>(summary.early_stopped),
+                              static_cast<char>(summary.interrupted)};
+      GLASS_RETURN_IF_ERROR(comm.Broadcast(&decision));
+      summary.early_stopped = decision.at(0) != 0;
+      summary.interrupted = decision.at(1) != 0;
+    }
     const bool last = epoch == o.epochs || summary.early_stopped || summary.interrupted;
     if (cb.on_checkpoint && (epoch % o.checkpoint_every == 0 || last))
       GLASS_RETURN_IF_ERROR(cb.on_checkpoint(epoch));

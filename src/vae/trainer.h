@@ -10,6 +10,7 @@
 #include <functional>
 #include <random>
 
+#include "common/comm.h"
 #include "common/mesh.h"
 #include "common/status.h"
 #include "vae/adam.h"
@@ -32,12 +33,18 @@ struct TrainCallbacks {
   // after each epoch at which the patience has run out (e.g. an augmentation's final training
   // holding off until its landmarks reconstruct as well as under the round-0 model).
   std::function<bool()> may_stop_early;
+  // The ranks of a data-parallel job (issue 18; null: this process alone). Every rank calls
+  // TrainVae with the same model, shapes and options; each computes the gradients of its shards
+  // (TrainOptions::micro_batches), and all apply the same summed step. Rank 0's callbacks decide
+  // (early stop, interruption) for all: the other ranks pass none.
+  const Comm* comm = nullptr;
 };
 
 // One Adam step's loss values.
 struct StepLosses {
   double reconstruction = 0, gaussian = 0, energy = 0, limp = 0, total = 0;
   const char* non_finite = nullptr;  // the first term that is NaN/Inf (the step was not applied)
+  bool stop = false;                 // some rank's stop flag was raised (sharded steps)
 };
 
 // The optimiser state and loss of training: one Step per mini-batch. Train below drives it.
@@ -50,6 +57,13 @@ class VaeStepper {
   // One Adam step on x (B, N, 3) (on the model's device and dtype); `rng` picks the ARAPReg
   // subset. A non-finite loss leaves the weights unchanged.
   StepLosses Step(const torch::Tensor& x, std::mt19937* rng);
+  // The same step from `shards` fixed shards of x, of which this rank (of comm) computes those
+  // m ≡ rank (mod size), their gradients and loss terms summed exactly over every rank in shard
+  // order: the result depends on x, rng, shards and the weights only — the same on every rank
+  // and for every rank count. The batch moments of GaussianMomentLoss are the whole batch's
+  // (exchanged before the decode). `stop` (this rank's flag) is shared. Errors: a collective's.
+  Result<StepLosses> StepSharded(const torch::Tensor& x, std::mt19937* rng, const Comm& comm,
+                                 int shards, bool stop);
 
  private:
   Vae vae_;
