@@ -12,6 +12,7 @@ add_library(glass_test_vae STATIC vae_test_util.cpp)
 target_link_libraries(glass_test_vae PUBLIC glass_test_util glass_vae)
 
 set(GLASS_TESTS
+  test_comm
   test_mesh_io
   test_dataset
   test_normalization
@@ -48,6 +49,9 @@ function(glass_add_tests)
 endfunction()
 
 glass_add_tests(TESTS ${GLASS_TESTS})
+if(GLASS_HAVE_MPI)
+  target_compile_definitions(test_comm PRIVATE GLASS_TEST_HAVE_MPI=1)
+endif()
 add_dependencies(test_cli glass)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 
@@ -86,6 +90,13 @@ add_dependencies(test_cli_eval glass)
 glass_add_tests(TESTS test_compare test_cli_compare LIBS glass_compare)
 glass_add_tests(TESTS test_args LIBS glass_cli)
 add_dependencies(test_cli_compare glass)
+
+# mpirun glass augment / compare (issue 18): with the MPI path and its launcher only.
+if(GLASS_HAVE_MPI AND MPIEXEC_EXECUTABLE)
+  glass_add_tests(TESTS test_cli_mpi LIBS glass_core)
+  target_compile_definitions(test_cli_mpi PRIVATE GLASS_MPIEXEC="${MPIEXEC_EXECUTABLE}")
+  add_dependencies(test_cli_mpi glass)
+endif()
 
 # The notebooks, executed headless on a tiny run and compare; their figures checked.
 # cmake --install, then tests/consumer built against the installed tree with find_package(glass).

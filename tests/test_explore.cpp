@@ -433,3 +433,56 @@ TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {
 
 }  // namespace
 }  // namespace glass
+
+namespace glass {
+namespace {
+
+// The MPI message of a seed: every field back bit for bit; short or bad messages are refused.
+TEST(SeedResultBytes, RoundTripBitForBitAndRefuseBadMessages) {
+  SeedResult r;
+  r.accepted = true;
+  r.outcome = ProjectionOutcome::kProjected;
+  r.status = Status(StatusCode::kNoConvergence, "slow");
+  r.shape = MatrixX3d::Random(7, 3);
+  r.code = Eigen::VectorXd::Random(4);
+  r.eigenvalues = Eigen::VectorXd::Random(2);
+  r.alpha = 0.1 + 1e-17;
+  r.halvings = 3;
+  r.predicted_energy = 1.0 / 3.0;
+  r.energy_before = 2e-3;
+  r.energy_after = 1e-3;
+  r.winner = 5;
+  r.timings.projection = 0.25;
+  ByteWriter w;
+  WriteSeedResult(r, &w);
+  const std::string bytes = w.Take();
+  ByteReader in(bytes);
+  SeedResult b;
+  ASSERT_TRUE(ReadSeedResult(&in, &b));
+  EXPECT_TRUE(in.done());
+  EXPECT_TRUE(b.accepted);
+  EXPECT_EQ(b.outcome, r.outcome);
+  EXPECT_EQ(b.status.code(), r.status.code());
+  EXPECT_EQ(b.status.message(), "slow");
+  EXPECT_EQ(b.shape, r.shape);
+  EXPECT_EQ(b.code, r.code);
+  EXPECT_EQ(b.eigenvalues, r.eigenvalues);
+  EXPECT_EQ(b.alpha, r.alpha);
+  EXPECT_EQ(b.predicted_energy, r.predicted_energy);
+  EXPECT_EQ(b.halvings, 3);
+  EXPECT_EQ(b.winner, 5);
+  EXPECT_EQ(b.timings.projection, 0.25);
+  for (size_t cut : {size_t{0}, size_t{5}, bytes.size() / 2, bytes.size() - 1}) {
+    const std::string part = bytes.substr(0, cut);
+    ByteReader t(part);
+    SeedResult c;
+    EXPECT_FALSE(ReadSeedResult(&t, &c)) << "cut at " << cut;
+  }
+  std::string bad = bytes;
+  bad[2] = 99;  // outcome out of range
+  ByteReader t(bad);
+  EXPECT_FALSE(ReadSeedResult(&t, &b));
+}
+
+}  // namespace
+}  // namespace glass

@@ -19,6 +19,7 @@
 #include "shapes/tentacle.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
+#include "thread_comm.h"
 #include "vae/shape_vae.h"
 
 namespace glass {
@@ -219,6 +220,55 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
         "/shapes/" + std::string(6 - std::to_string(id).size(), '0') + std::to_string(id) + ".obj";
     EXPECT_EQ(Read(base + "/b" + f), Read(base + "/a" + f)) << f;
   }
+}
+
+// The MPI protocol (rank 0 owns the folder, seeds spread over the ranks, sharded training) on
+// in-process ranks: the folder of 2 and 3 ranks is the single process's, byte for byte (the
+// timing columns of attempts.csv aside), for a fixed number of training shards.
+TEST(AugmentRun, RanksWriteTheSingleProcessFolderForEveryRankCount) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.train.micro_batches = 3;
+  ASSERT_TRUE(CreateAugmentRun(base + "/one", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
+  for (int ranks : {2, 3}) {
+    const std::string dir = base + "/ranks" + std::to_string(ranks);
+    ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
+    test::ThreadGroup group(ranks);
+    std::vector<Status> status(ranks);
+    group.Run([&](int rank) {
+      Result<AugmentSummary> r = RunAugmentation(dir, {}, 1, &group.comm(rank));
+      status[rank] = r.status();
+      if (r.ok() && rank == 0) EXPECT_TRUE(r->done);
+    });
+    for (int rank = 0; rank < ranks; ++rank)
+      ASSERT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();
+    for (const char* f : {"/manifest.csv", "/codes.csv", "/model.vae", "/state.json",
+                          "/config.json", "/checkpoints/round_00.vae"})
+      EXPECT_EQ(Read(dir + f), Read(base + "/one" + f)) << ranks << " ranks: " << f;
+    EXPECT_EQ(AttemptsWithoutTimes(dir + "/attempts.csv"),
+              AttemptsWithoutTimes(base + "/one/attempts.csv"));
+    for (int id = 0; id < c.augment.target; ++id)
+      EXPECT_EQ(Read(RunFolder(dir).shape(id)), Read(RunFolder(base + "/one").shape(id)))
+          << ranks << " ranks: shape " << id;
+  }
+  // Negative control: another shard count trains other weights (the test can see a difference).
+  c.train.micro_batches = 2;
+  ASSERT_TRUE(CreateAugmentRun(base + "/two-shards", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunAugmentation(base + "/two-shards", {}, 1).ok());
+  EXPECT_NE(Read(base + "/two-shards/model.vae"), Read(base + "/one/model.vae"));
+}
+
+// A rank 0 that cannot run (here: no run in the folder) releases the others: no rank waits.
+TEST(AugmentRun, RanksStopTogetherWhenRankZeroFails) {
+  test::ThreadGroup group(2);
+  std::vector<Status> status(2);
+  group.Run([&](int rank) {
+    status[rank] = RunAugmentation(test::TempDir() + "/none", {}, 1, &group.comm(rank)).status();
+  });
+  EXPECT_FALSE(status[0].ok());
+  EXPECT_NE(status[0].message().find("holds no glass augment run"), std::string::npos);
+  EXPECT_TRUE(status[1].ok()) << status[1].message();  // released; rank 0 reports the error
 }
 
 TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {

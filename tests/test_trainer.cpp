@@ -9,6 +9,7 @@
 #include "resolution/decimate.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
+#include "thread_comm.h"
 #include "vae/shape_vae.h"
 #include "vae/trainer.h"
 
@@ -145,6 +146,100 @@ TEST(Trainer, OneSeedGivesIdenticalWeights) {
   t.seed = 43;
   ASSERT_TRUE(c.Train(poses, t).ok());
   EXPECT_NE(c.Decode(Z)[0], da[0]);
+}
+
+// Data-parallel training (TrainOptions::micro_batches): S fixed shards, summed exactly, give
+// the same weights on 1, 2 and 3 ranks (here in-process ranks; mpirun in test_cli_mpi).
+TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses =
+      test::BentTubePoses({0.0, 0.2, 0.4, 0.6, 0.8, 1.0, 1.2}, 12, 10, &F);
+  TrainOptions t;
+  t.epochs = 4;
+  t.batch_size = 5;  // batches of 5 and 2: shards of 1–2 rows and an empty-ish last batch
+  t.sigma = 1e-3;
+  t.seed = 7;
+  t.threads = 1;
+  t.micro_batches = 4;
+  // Models are made before the rank threads start: creation seeds torch's global generator.
+  auto bytes_of = [&](const Comm& comm, ShapeVae m) {
+    Result<TrainSummary> s = m.Train(poses, t, {}, "", nullptr, {}, &comm);
+    EXPECT_TRUE(s.ok()) << s.status().message();
+    Result<std::string> b = m.ToBytes();
+    EXPECT_TRUE(b.ok());
+    return b.ok() ? *b : std::string();
+  };
+  const std::string one = bytes_of(SelfComm(), Make(poses, F, Small(), 11));
+  for (int ranks : {2, 3}) {
+    test::ThreadGroup group(ranks);
+    std::vector<std::string> got(ranks);
+    std::vector<ShapeVae> models;
+    for (int rank = 0; rank < ranks; ++rank) models.push_back(Make(poses, F, Small(), 11));
+    group.Run([&](int rank) { got[rank] = bytes_of(group.comm(rank), models[rank]); });
+    for (int rank = 0; rank < ranks; ++rank)
+      EXPECT_TRUE(got[rank] == one) << ranks << " ranks, rank " << rank << ": other weights";
+  }
+  // Negative control: other shards round differently, so the comparison above can fail.
+  t.micro_batches = 2;
+  EXPECT_FALSE(bytes_of(SelfComm(), Make(poses, F, Small(), 11)) == one);
+}
+
+// The sharded step computes the unsharded step's objective: the same loss terms from the same
+// draws (the moments from sums instead of centred products: rounding only).
+TEST(TrainerSharded, ShardedStepHasTheUnshardedLosses) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.3, 0.6, 0.9, 1.2, 1.5}, 12, 10, &F);
+  VaeOptions o = Small();
+  o.num_vertices = poses[0].rows();
+  TrainOptions t;
+  t.sigma = 1e-3;
+  t.seed = 5;
+  std::vector<StepLosses> l;
+  for (int shards : {1, 3}) {
+    torch::manual_seed(3);
+    Vae vae(o);
+    std::vector<torch::Tensor> xs;
+    for (const MatrixX3d& P : poses)
+      xs.push_back(torch::from_blob(const_cast<double*>(P.data()), {P.rows(), 3}, torch::kDouble)
+                       .to(torch::kFloat));
+    const torch::Tensor x = torch::stack(xs) / 4.0;
+    VaeStepper stepper(vae, F, t, WeightType::kCotangentClamped);
+    std::mt19937 rng(9);
+    if (shards == 1) {
+      l.push_back(stepper.Step(x, &rng));
+    } else {
+      Result<StepLosses> r = stepper.StepSharded(x, &rng, SelfComm(), shards, false);
+      ASSERT_TRUE(r.ok()) << r.status().message();
+      l.push_back(*r);
+    }
+  }
+  EXPECT_NEAR(l[1].reconstruction, l[0].reconstruction, 1e-5 * l[0].reconstruction);
+  EXPECT_NEAR(l[1].gaussian, l[0].gaussian, 1e-4 * l[0].gaussian);
+  EXPECT_GT(l[0].energy, 0);
+  EXPECT_NEAR(l[1].energy, l[0].energy, 1e-4 * l[0].energy);
+  EXPECT_NEAR(l[1].total, l[0].total, 1e-4 * l[0].total);
+}
+
+TEST(TrainerBadInput, ShardsRefuseLimpAndBatchNorm) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.5, 1.0}, 12, 10, &F);
+  TrainOptions t;
+  t.epochs = 1;
+  t.micro_batches = 2;
+  t.limp_weight = 0.1;
+  ShapeVae m = Make(poses, F, Small());
+  Result<TrainSummary> r = m.Train(poses, t);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("limp_weight"), std::string::npos) << r.status().message();
+  VaeOptions point = Small();
+  point.architecture = VaeArchitecture::kPointMlp;
+  ShapeVae p = Make(poses, F, point);
+  t.limp_weight = 0;
+  r = p.Train(poses, t);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.status().message().find("batch norm"), std::string::npos) << r.status().message();
+  t.micro_batches = -1;
+  EXPECT_FALSE(m.Train(poses, t).ok());
 }
 
 // LIMP-ARAP: the segment energy term lowers the ARAP energy of decoded midpoints between the

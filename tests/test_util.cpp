@@ -102,8 +102,10 @@ Mesh UnitSquare() {
   return m;
 }
 
-CliRun RunGlass(const std::string& args) {
-  const std::string cmd = std::string(GLASS_BINARY) + " " + args + " 2>&1";
+CliRun RunGlass(const std::string& args) { return RunShell(std::string(GLASS_BINARY) + " " + args); }
+
+CliRun RunShell(const std::string& command) {
+  const std::string cmd = command + " 2>&1";
   FILE* p = popen(cmd.c_str(), "r");
   std::string out;
   std::array<char, 4096> buf;

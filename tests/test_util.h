@@ -46,5 +46,7 @@ struct CliRun {
   std::string output;
 };
 CliRun RunGlass(const std::string& args);
+// Runs a shell command line; stdout and stderr together.
+CliRun RunShell(const std::string& command);
 
 }  // namespace glass::test
