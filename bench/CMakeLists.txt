@@ -18,3 +18,7 @@ target_link_libraries(sweep_steps PRIVATE glass_augment)
 add_executable(arapreg_estimators arapreg_estimators.cpp)
 target_link_libraries(arapreg_estimators PRIVATE glass_vae)
 target_compile_definitions(arapreg_estimators PRIVATE GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# mpirun -np N build/bench/bench_mpi (issue 18); also runs as one process.
+add_executable(bench_mpi bench_mpi.cpp)
+target_link_libraries(bench_mpi PRIVATE glass_augment benchmark::benchmark)
+target_compile_definitions(bench_mpi PRIVATE GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

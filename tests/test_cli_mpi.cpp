@@ -173,8 +173,8 @@ TEST(MpiCompare, MethodsOverTwoRanksGiveTheOneProcessMetrics) {
   const std::string holdout = s.dir + "/holdout";
   fs::create_directories(holdout);
   for (size_t p = 0; p < set.poses.size(); ++p)
-    ASSERT_TRUE(WriteMesh(holdout + "/" + set.names[p] + ".obj",
-                          {set.poses[p] * 1.01, set.F}).ok());
+    ASSERT_TRUE(
+        WriteMesh(holdout + "/" + set.names[p] + ".obj", {set.poses[p] * 1.01, set.F}).ok());
   const std::string args = "compare --data " + s.data + " --holdout " + holdout + " --config " +
                            s.config + " --methods landmarks,vanilla,interp --samples 20 " +
                            "--target 10 --epochs 30 --out ";
@@ -199,9 +199,9 @@ TEST(MpiCompare, MethodsOverTwoRanksGiveTheOneProcessMetrics) {
 
 TEST(Mpi, OneProcessCommandsRefuseSeveralRanks) {
   const Fixture s = Make();
-  const CliRun r = RunMpi(2, "energy --rest " + s.data + "/" + TentaclePoses(9, 8).names[0] +
-                                 ".obj --deformed " + s.data + "/" + TentaclePoses(9, 8).names[1] +
-                                 ".obj");
+  const CliRun r =
+      RunMpi(2, "energy --rest " + s.data + "/" + TentaclePoses(9, 8).names[0] +
+                    ".obj --deformed " + s.data + "/" + TentaclePoses(9, 8).names[1] + ".obj");
   EXPECT_EQ(r.code, 2) << r.output;
   EXPECT_NE(r.output.find("runs in one process"), std::string::npos) << r.output;
   // One rank is a single process.

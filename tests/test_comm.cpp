@@ -1,11 +1,10 @@
 // The communication layer without MPI: the single-process Comm, the message bytes, the in-process
 // test ranks (tests/thread_comm.h) that the multi-rank library tests use, the launcher check.
-#include "common/comm.h"
-
 #include <gtest/gtest.h>
 
 #include <cstdlib>
 
+#include "common/comm.h"
 #include "thread_comm.h"
 
 namespace glass {

@@ -239,7 +239,9 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderForEveryRankCount) {
     group.Run([&](int rank) {
       Result<AugmentSummary> r = RunAugmentation(dir, {}, 1, &group.comm(rank));
       status[rank] = r.status();
-      if (r.ok() && rank == 0) EXPECT_TRUE(r->done);
+      if (r.ok() && rank == 0) {
+        EXPECT_TRUE(r->done);
+      }
     });
     for (int rank = 0; rank < ranks; ++rank)
       ASSERT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();

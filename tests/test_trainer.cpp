@@ -188,7 +188,8 @@ TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
 // draws (the moments from sums instead of centred products: rounding only).
 TEST(TrainerSharded, ShardedStepHasTheUnshardedLosses) {
   MatrixX3i F;
-  const std::vector<MatrixX3d> poses = test::BentTubePoses({0.0, 0.3, 0.6, 0.9, 1.2, 1.5}, 12, 10, &F);
+  const std::vector<MatrixX3d> poses =
+      test::BentTubePoses({0.0, 0.3, 0.6, 0.9, 1.2, 1.5}, 12, 10, &F);
   VaeOptions o = Small();
   o.num_vertices = poses[0].rows();
   TrainOptions t;
@@ -331,11 +332,11 @@ TEST(Trainer, StepsPerEpochCountsAnchoredBatches) {
   TrainOptions t;
   t.batch_size = 16;
   EXPECT_EQ(StepsPerEpoch(300, t), 19);  // ⌈300/16⌉
-  t.anchors = 5;                          // 5 anchors + 11 others per batch
+  t.anchors = 5;                         // 5 anchors + 11 others per batch
   EXPECT_EQ(StepsPerEpoch(300, t), 27);  // ⌈295/11⌉
-  t.anchors = 12;                         // at most half a batch: 8 + 8
+  t.anchors = 12;                        // at most half a batch: 8 + 8
   EXPECT_EQ(StepsPerEpoch(300, t), 36);  // ⌈288/8⌉
-  t.anchors = 300;                        // not fewer than the set: plain shuffling
+  t.anchors = 300;                       // not fewer than the set: plain shuffling
   EXPECT_EQ(StepsPerEpoch(300, t), 19);
 }
 

@@ -102,7 +102,9 @@ Mesh UnitSquare() {
   return m;
 }
 
-CliRun RunGlass(const std::string& args) { return RunShell(std::string(GLASS_BINARY) + " " + args); }
+CliRun RunGlass(const std::string& args) {
+  return RunShell(std::string(GLASS_BINARY) + " " + args);
+}
 
 CliRun RunShell(const std::string& command) {
   const std::string cmd = command + " 2>&1";

@@ -147,8 +147,7 @@ bool GetMatrix(ByteReader* in, M* m) {
   if (!in->Get(&rows) || !in->Get(&cols) || !in->GetBytes(&bytes) || rows < 0 || cols < 0)
     return false;
   if (M::ColsAtCompileTime != Eigen::Dynamic && cols != M::ColsAtCompileTime) return false;
-  if (bytes.size() != sizeof(typename M::Scalar) * static_cast<uint64_t>(rows * cols))
-    return false;
+  if (bytes.size() != sizeof(typename M::Scalar) * static_cast<uint64_t>(rows * cols)) return false;
   m->resize(rows, cols);
   std::memcpy(m->data(), bytes.data(), bytes.size());
   return true;

@@ -14,10 +14,10 @@
 #include "augment/run_folder.h"
 #include "common/format.h"
 #include "io/atomic_file.h"
-#include "io/text_arrays.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
 #include "io/npz.h"
+#include "io/text_arrays.h"
 #include "resolution/decimate.h"
 #include "resolution/transfer.h"
 #include "vae/shape_vae.h"
@@ -90,8 +90,8 @@ bool GetRows(ByteReader* in, M* m) {
 // Explores the seeds i in [begin, end) with i ≡ rank (mod ranks) on `threads` threads, as
 // (i, ok, result or error message) records in seed order.
 std::string ExploreBlock(const ShapeVae& vae, const std::vector<MatrixX3d>& seeds,
-                         const CosineSet& set, const AugmentOptions& options, int round,
-                         int begin, int end, int rank, int ranks, int threads) {
+                         const CosineSet& set, const AugmentOptions& options, int round, int begin,
+                         int end, int rank, int ranks, int threads) {
   std::vector<int> ids;
   for (int i = begin; i < end; ++i)
     if (i % ranks == rank) ids.push_back(i);
@@ -529,15 +529,15 @@ Status Runner::ExplorePhase() {
           char ok = 0;
           SeedResult res;
           std::string error;
-          if (!in.Get(&ok) || (ok ? !ReadSeedResult(&in, &res) : !in.GetBytes(&error)) ||
-              id < i || id >= end || id % ranks != k)
-            status = Status(StatusCode::kIoError,
-                            "round " + std::to_string(r) + ": a bad message from rank " +
-                                std::to_string(k));
+          if (!in.Get(&ok) || (ok ? !ReadSeedResult(&in, &res) : !in.GetBytes(&error)) || id < i ||
+              id >= end || id % ranks != k)
+            status =
+                Status(StatusCode::kIoError, "round " + std::to_string(r) +
+                                                 ": a bad message from rank " + std::to_string(k));
           else if (!ok)
-            status = Status(StatusCode::kNumericalError,
-                            "round " + std::to_string(r) + ", seed " + std::to_string(id) +
-                                " (rank " + std::to_string(k) + "): " + error);
+            status = Status(StatusCode::kNumericalError, "round " + std::to_string(r) + ", seed " +
+                                                             std::to_string(id) + " (rank " +
+                                                             std::to_string(k) + "): " + error);
           else
             results.emplace(id, std::move(res));
         }
@@ -555,64 +555,64 @@ Status Runner::ExplorePhase() {
     }
     GLASS_RETURN_IF_ERROR(status);
   } else {
-  const int pool_size = std::max(1, std::min(threads, round_start - next));
-  std::mutex mu;
-  std::condition_variable cv;
-  std::map<int, SeedResult> done;
-  std::atomic<int> next_seed{next};
-  std::atomic<bool> quit{false};
-  Status worker_error;  // an exception from a seed (a bug or an allocation failure), under mu
-  auto work = [&] {
-    const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
-    for (int i; !quit && (i = next_seed++) < round_start;) {
-      SeedResult res;
-      try {
-        res = ExploreSeed(*vae, seeds[i], set, config.augment,
-                          MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
-      } catch (const std::exception& e) {
-        std::lock_guard<std::mutex> lock(mu);
-        worker_error =
-            Status(StatusCode::kNumericalError,
-                   "round " + std::to_string(r) + ", seed " + std::to_string(i) + ": " +
-                       (dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
-                                                                : std::string(e.what())));
-        quit = true;
+    const int pool_size = std::max(1, std::min(threads, round_start - next));
+    std::mutex mu;
+    std::condition_variable cv;
+    std::map<int, SeedResult> done;
+    std::atomic<int> next_seed{next};
+    std::atomic<bool> quit{false};
+    Status worker_error;  // an exception from a seed (a bug or an allocation failure), under mu
+    auto work = [&] {
+      const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
+      for (int i; !quit && (i = next_seed++) < round_start;) {
+        SeedResult res;
+        try {
+          res = ExploreSeed(*vae, seeds[i], set, config.augment,
+                            MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
+        } catch (const std::exception& e) {
+          std::lock_guard<std::mutex> lock(mu);
+          worker_error =
+              Status(StatusCode::kNumericalError,
+                     "round " + std::to_string(r) + ", seed " + std::to_string(i) + ": " +
+                         (dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
+                                                                  : std::string(e.what())));
+          quit = true;
+          cv.notify_all();
+          return;
+        }
+        {
+          std::lock_guard<std::mutex> lock(mu);
+          done.emplace(i, std::move(res));
+        }
         cv.notify_all();
-        return;
       }
-      {
-        std::lock_guard<std::mutex> lock(mu);
-        done.emplace(i, std::move(res));
-      }
-      cv.notify_all();
-    }
-  };
-  std::vector<std::thread> pool;
-  for (int w = 0; w < pool_size; ++w) pool.emplace_back(work);
+    };
+    std::vector<std::thread> pool;
+    for (int w = 0; w < pool_size; ++w) pool.emplace_back(work);
 
-  Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
-      " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
-      std::to_string(count()) + "/" + std::to_string(target) + ", " +
-      std::to_string(pool_size) + " workers");
-  for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
-    SeedResult res;
-    {
-      std::unique_lock<std::mutex> lock(mu);
-      while (!done.count(i) && !Stopped() && worker_error.ok())
-        cv.wait_for(lock, std::chrono::milliseconds(100));
-      if (!worker_error.ok()) {
-        status = worker_error;
-        break;
+    Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
+        " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
+        std::to_string(count()) + "/" + std::to_string(target) + ", " + std::to_string(pool_size) +
+        " workers");
+    for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
+      SeedResult res;
+      {
+        std::unique_lock<std::mutex> lock(mu);
+        while (!done.count(i) && !Stopped() && worker_error.ok())
+          cv.wait_for(lock, std::chrono::milliseconds(100));
+        if (!worker_error.ok()) {
+          status = worker_error;
+          break;
+        }
+        if (Stopped()) break;
+        res = std::move(done[i]);
+        done.erase(i);
       }
-      if (Stopped()) break;
-      res = std::move(done[i]);
-      done.erase(i);
+      status = commit(i, std::move(res));
     }
-    status = commit(i, std::move(res));
-  }
-  quit = true;
-  for (std::thread& t : pool) t.join();
-  GLASS_RETURN_IF_ERROR(status);
+    quit = true;
+    for (std::thread& t : pool) t.join();
+    GLASS_RETURN_IF_ERROR(status);
   }
   summary.accepted += accepted;
   summary.rejected += rejected;
@@ -646,7 +646,8 @@ Status Runner::FinalPhase() {
   for (int id = 0; id < count(); ++id) codes.ids.push_back(std::to_string(id));
   GLASS_RETURN_IF_ERROR(WriteFileAtomic(folder.codes(), FormatCodesCsv(codes)));
   if (config.augment.npz) {
-    GLASS_RETURN_IF_ERROR(WriteShapesNpz(folder.npz(), NumberedShapes(shapes, F)));  // shape ids are 0…N−1
+    GLASS_RETURN_IF_ERROR(
+        WriteShapesNpz(folder.npz(), NumberedShapes(shapes, F)));  // shape ids are 0…N−1
   }
 
   if (config.augment.high_res && info.decimated) {
@@ -887,8 +888,8 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
     if (kind == OrderKind::kStop) break;
     std::string config_text, model_bytes;
     int32_t round = 0, round_start = 0, from = 0, added = 0;
-    if (!in.GetBytes(&config_text) || !in.Get(&round) || !in.Get(&round_start) ||
-        !in.Get(&from) || !in.Get(&added) || from != static_cast<int>(shapes.size()) || added < 0)
+    if (!in.GetBytes(&config_text) || !in.Get(&round) || !in.Get(&round_start) || !in.Get(&from) ||
+        !in.Get(&added) || from != static_cast<int>(shapes.size()) || added < 0)
       bad("header");
     if (from == 0) {
       int64_t faces = 0;
@@ -911,8 +912,7 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
     Result<ShapeVae> vae = ShapeVae::FromBytes(model_bytes, "rank 0's model", config.train.device);
     if (!vae.ok()) bad(vae.status().message());
     const int t = threads_flag >= 0 ? threads_flag : config.augment.threads;
-    const int threads =
-        t > 0 ? t : CoresPerRank();
+    const int threads = t > 0 ? t : CoresPerRank();
     if (kind == OrderKind::kTrain) {
       std::string train_text;
       TrainOptions train;
@@ -938,8 +938,8 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
       if (!block.Get(&begin) || !block.Get(&end)) bad("block");
       if (end <= begin) break;
       std::vector<std::string> unused;
-      const Status g = comm.Gather(ExploreBlock(*vae, seeds, set, config.augment, round, begin,
-                                                end, comm.rank(), comm.size(), threads),
+      const Status g = comm.Gather(ExploreBlock(*vae, seeds, set, config.augment, round, begin, end,
+                                                comm.rank(), comm.size(), threads),
                                    &unused);
       if (!g.ok()) comm.Abort("cannot send seeds to rank 0: " + g.message(), 1);
     }

@@ -108,7 +108,9 @@ std::string Wrap(const std::string& text, size_t indent, size_t width) {
 
 namespace {
 
-std::string Synopsis(const OptionSpec& o) { return "--" + o.name + (o.value.empty() ? "" : " " + o.value); }
+std::string Synopsis(const OptionSpec& o) {
+  return "--" + o.name + (o.value.empty() ? "" : " " + o.value);
+}
 
 }  // namespace
 
@@ -122,7 +124,8 @@ std::string UsageText(const CommandSpec& spec) {
   }
   std::string text;
   for (size_t i = 0; i < lines.size(); ++i)
-    text += std::string(i == 0 ? "usage: " : "       ") + "glass " + spec.name + " " + lines[i] + "\n";
+    text +=
+        std::string(i == 0 ? "usage: " : "       ") + "glass " + spec.name + " " + lines[i] + "\n";
   return text;
 }
 
@@ -133,8 +136,10 @@ std::string HelpText(const CommandSpec& spec) {
   width = std::min<size_t>(width, 34);
   auto row = [&](const std::string& left, const std::string& help) {
     std::string line = "  " + left;
-    if (left.size() > width) line += "\n" + std::string(width + 2, ' ');
-    else line += std::string(width - left.size(), ' ');
+    if (left.size() > width)
+      line += "\n" + std::string(width + 2, ' ');
+    else
+      line += std::string(width - left.size(), ' ');
     return line + "  " + Wrap(help, width + 4, 100) + "\n";
   };
   for (const OptionSpec& o : spec.options) {
@@ -178,7 +183,8 @@ Result<Args> Args::Parse(const std::vector<std::string>& argv, const CommandSpec
       name = name.substr(0, name.find('='));
       std::vector<std::string> names;
       for (const OptionSpec& o : spec.options) names.push_back(o.name);
-      return a.Usage("unknown option " + extra.substr(0, extra.find('=')) + DidYouMean(name, names, "--"));
+      return a.Usage("unknown option " + extra.substr(0, extra.find('=')) +
+                     DidYouMean(name, names, "--"));
     }
     return a.Usage("unexpected argument '" + extra + "'" +
                    (spec.positional.empty() ? " (options are --name value)" : ""));

@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include "common/format.h"  // FormatDuration, used by every command
 #include "common/comm.h"
+#include "common/format.h"  // FormatDuration, used by every command
 #include "common/status.h"
 #include "io/dataset.h"
 

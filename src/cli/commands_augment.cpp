@@ -61,8 +61,9 @@ int RunAugment(const std::vector<std::string>& argv) {
         if (o.name != "out" && o.name != "threads" && o.name != "high-res" && o.name != "resume" &&
             o.name != "target" && o.name != "mpi-timeout" && a->Has(o.name))
           return (a->Usage("--resume continues the run with the settings in " + out +
-                               "/config.json; only --out, --threads, --high-res, --target and "
-                               "--mpi-timeout may be given (not --" + o.name + ")"));
+                           "/config.json; only --out, --threads, --high-res, --target and "
+                           "--mpi-timeout may be given (not --" +
+                           o.name + ")"));
       if (!IsAugmentRun(out))
         return (InvalidArgument(out + " holds no glass augment run to resume"));
       if (a->Has("high-res"))
@@ -87,11 +88,10 @@ int RunAugment(const std::vector<std::string>& argv) {
       for (const std::string& w : data->warnings)
         std::cerr << "glass augment: warning: " << w << "\n";
       const std::string source = builtin ? "builtin:tentacle" : a->Get("data");
-      std::cerr << "glass augment: " << data->num_poses() << " landmarks of " << data->num_vertices()
-                << " vertices from " << source << " -> " << out << " (target " << c->augment.target
-                << ")\n";
-      if (Status s = CreateAugmentRun(out, *data, source, *c, a->Has("force")); !s.ok())
-        return (s);
+      std::cerr << "glass augment: " << data->num_poses() << " landmarks of "
+                << data->num_vertices() << " vertices from " << source << " -> " << out
+                << " (target " << c->augment.target << ")\n";
+      if (Status s = CreateAugmentRun(out, *data, source, *c, a->Has("force")); !s.ok()) return (s);
     }
     return Status::Ok();
   };

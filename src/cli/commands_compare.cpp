@@ -30,8 +30,7 @@ Status LoadCompareConfig(const std::string& path, RunConfig* run, CompareOptions
 }
 
 int Tables(const Args& a) {
-  if (a.positional().empty())
-    return Fail(a.Usage("--tables: name at least one compare folder"));
+  if (a.positional().empty()) return Fail(a.Usage("--tables: name at least one compare folder"));
   Result<std::string> md = CompareTables(a.positional());
   if (!md.ok()) return Fail(md.status());
   std::printf("%s", md->c_str());
@@ -87,12 +86,11 @@ int RunCompare(const std::vector<std::string>& argv) {
       for (const OptionSpec& o : spec.options)
         if (o.name != "out" && o.name != "resume" && o.name != "mpi-timeout" && a->Has(o.name))
           return (a->Usage("--resume continues the compare with the settings in " + out +
-                               "/compare.json; only --out may be given (not --" + o.name + ")"));
+                           "/compare.json; only --out may be given (not --" + o.name + ")"));
       if (!IsCompare(out)) return (InvalidArgument(out + " holds no glass compare to resume"));
     } else {
       for (const char* req : {"data", "holdout"})
-        if (!a->Has(req))
-          return (a->Usage(std::string("missing --") + req));
+        if (!a->Has(req)) return (a->Usage(std::string("missing --") + req));
       RunConfig config;
       CompareOptions compare;
       HmcOptions hmc;
@@ -112,10 +110,11 @@ int RunCompare(const std::vector<std::string>& argv) {
       Result<Dataset> holdout = Inputs(a->Get("holdout"));
       if (!holdout.ok()) return (holdout.status());
       for (const Dataset* d : {&*landmarks, &*holdout})
-        for (const std::string& w : d->warnings) std::cerr << "glass compare: warning: " << w << "\n";
-      std::cerr << "glass compare: " << landmarks->num_poses() << " landmarks from " << a->Get("data")
-                << ", " << holdout->num_poses() << " holdout shapes from " << a->Get("holdout")
-                << " -> " << out << "\n";
+        for (const std::string& w : d->warnings)
+          std::cerr << "glass compare: warning: " << w << "\n";
+      std::cerr << "glass compare: " << landmarks->num_poses() << " landmarks from "
+                << a->Get("data") << ", " << holdout->num_poses() << " holdout shapes from "
+                << a->Get("holdout") << " -> " << out << "\n";
       if (Status s = CreateCompare(out, *landmarks, a->Get("data"), *holdout, a->Get("holdout"),
                                    config, hmc, compare, a->Has("force"));
           !s.ok())

@@ -27,7 +27,8 @@ void AddConfigFlags(CommandSpec* spec) {
 void AddTrainFlags(const GlassConfig& c, CommandSpec* spec) {
   spec->Option("epochs", "N", "training epochs at most (train.epochs)",
                std::to_string(c.train.epochs));
-  spec->Option("latent", "K", "latent code size (vae.latent_dim)", std::to_string(c.vae.latent_dim));
+  spec->Option("latent", "K", "latent code size (vae.latent_dim)",
+               std::to_string(c.vae.latent_dim));
   spec->Option("sigma", "S", "ARAPReg weight on the relative energy (train.sigma; 0 = vanilla VAE)",
                FormatNumber(c.train.sigma));
   spec->Option("architecture", "flat|point-mlp", "encoder (vae.architecture)",

@@ -24,13 +24,20 @@ struct Command {
 const std::vector<Command>& Commands() {
   namespace c = glass::cli;
   static const std::vector<Command> commands = {
-      {c::AugmentSpec, c::RunAugment},         {c::EvalSpec, c::RunEval},
-      {c::BaselineSpec, c::RunBaseline},       {c::CompareSpec, c::RunCompare},
-      {c::EnergySpec, c::RunEnergy},           {c::DeformSpec, c::RunDeform},
-      {c::SolversSpec, c::RunSolvers},         {c::ProjectSpec, c::RunProject},
-      {c::DecimateSpec, c::RunDecimate},       {c::TransferSpec, c::RunTransfer},
-      {c::TrainSpec, c::RunTrain},             {c::SampleSpec, c::RunSample},
-      {c::InterpolateSpec, c::RunInterpolate}, {c::EncodeSpec, c::RunEncode},
+      {c::AugmentSpec, c::RunAugment},
+      {c::EvalSpec, c::RunEval},
+      {c::BaselineSpec, c::RunBaseline},
+      {c::CompareSpec, c::RunCompare},
+      {c::EnergySpec, c::RunEnergy},
+      {c::DeformSpec, c::RunDeform},
+      {c::SolversSpec, c::RunSolvers},
+      {c::ProjectSpec, c::RunProject},
+      {c::DecimateSpec, c::RunDecimate},
+      {c::TransferSpec, c::RunTransfer},
+      {c::TrainSpec, c::RunTrain},
+      {c::SampleSpec, c::RunSample},
+      {c::InterpolateSpec, c::RunInterpolate},
+      {c::EncodeSpec, c::RunEncode},
       {c::DemoSpec, c::RunDemo},
   };
   return commands;
@@ -78,8 +85,7 @@ int main(int argc, char** argv) {
   if (glass::LaunchedByMpi()) {
     auto session = glass::MpiSession::Start(&argc, &argv, 600.0);
     if (!session.ok()) {
-      std::cerr << "glass: started by an MPI launcher, but " << session.status().message()
-                << "\n";
+      std::cerr << "glass: started by an MPI launcher, but " << session.status().message() << "\n";
       return 2;
     }
     mpi = std::move(session).value();
@@ -113,8 +119,7 @@ int Dispatch(std::vector<std::string> args) {
     }
     const Command* c = Find(args[1]);
     if (!c) {
-      std::cerr << "glass help: unknown command '" << args[1] << "'" << Suggestion(args[1])
-                << "\n";
+      std::cerr << "glass help: unknown command '" << args[1] << "'" << Suggestion(args[1]) << "\n";
       return 2;
     }
     std::cout << glass::cli::HelpText(c->spec());

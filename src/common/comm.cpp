@@ -1,7 +1,7 @@
 #include "common/comm.h"
 
-#include <cstdio>
 #include <algorithm>
+#include <cstdio>
 #include <cstdlib>
 #include <thread>
 

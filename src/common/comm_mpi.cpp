@@ -55,8 +55,8 @@ class MpiComm : public Comm {
   Status AllReduceMax(std::vector<double>* v) const override {
     GLASS_RETURN_IF_ERROR(CheckCount(v->size(), "max"));
     MPI_Request r;
-    MPI_Iallreduce(MPI_IN_PLACE, v->data(), static_cast<int>(v->size()), MPI_DOUBLE, MPI_MAX,
-                   comm_, &r);
+    MPI_Iallreduce(MPI_IN_PLACE, v->data(), static_cast<int>(v->size()), MPI_DOUBLE, MPI_MAX, comm_,
+                   &r);
     Wait(&r, "max");
     return Status::Ok();
   }
@@ -71,8 +71,7 @@ class MpiComm : public Comm {
  private:
   // Polls r until it completes; no completion within the timeout ends the job: a peer died
   // (Open MPI's launcher usually ends the job itself then) or hangs.
-  void Wait(MPI_Request* r, const char* what,
-            const std::function<double()>& idle = nullptr) const {
+  void Wait(MPI_Request* r, const char* what, const std::function<double()>& idle = nullptr) const {
     using Clock = std::chrono::steady_clock;
     const auto start = Clock::now();
     auto pause = std::chrono::microseconds(0);
@@ -130,8 +129,8 @@ class MpiComm : public Comm {
       MPI_Iallgatherv(mine.data(), n, MPI_BYTE, buffer.data(), counts.data(), offsets.data(),
                       MPI_BYTE, comm_, &r);
     else
-      MPI_Igatherv(mine.data(), n, MPI_BYTE, buffer.data(), counts.data(), offsets.data(),
-                   MPI_BYTE, 0, comm_, &r);
+      MPI_Igatherv(mine.data(), n, MPI_BYTE, buffer.data(), counts.data(), offsets.data(), MPI_BYTE,
+                   0, comm_, &r);
     Wait(&r, "gather", idle);
     if (!receives) return Status::Ok();
     all->assign(size_, std::string());

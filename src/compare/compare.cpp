@@ -399,7 +399,8 @@ class Runner {
         if (!in.Get(&code) || !in.GetBytes(&message) || !in.Get(&interrupted) || !in.Get(&done))
           return IoError("a bad message from rank " + std::to_string(q));
         if (code != 0 && status.ok())
-          status = Status(static_cast<StatusCode>(code), "rank " + std::to_string(q) + ": " + message);
+          status =
+              Status(static_cast<StatusCode>(code), "rank " + std::to_string(q) + ": " + message);
         summary.interrupted = summary.interrupted || interrupted;
         summary.done = std::max<int>(summary.done, done);  // each counts the finished ones it saw
       }
@@ -420,8 +421,8 @@ class Runner {
       std::error_code ec;
       const auto t = fs::last_write_time(LogFile(q), ec);
       if (ec) continue;
-      idle = std::min(idle, std::chrono::duration<double>(fs::file_time_type::clock::now() - t)
-                                .count());
+      idle = std::min(idle,
+                      std::chrono::duration<double>(fs::file_time_type::clock::now() - t).count());
     }
     return idle;
   }

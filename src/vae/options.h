@@ -100,8 +100,8 @@ struct TrainOptions {
   // landmarks are the only real data of an augmented set; without anchoring, its near-copies
   // outvote them (README, "Augmentation"). 0 = plain shuffling; ignored when anchors ≥ #shapes.
   int anchors = 0;
-  int64_t seed = 0;            // torch and shuffling; runs with one seed are identical on CPU
-  int threads = 0;             // torch intra-op threads; 0 = the cores available
+  int64_t seed = 0;  // torch and shuffling; runs with one seed are identical on CPU
+  int threads = 0;   // torch intra-op threads; 0 = the cores available
   // Data-parallel training (issue 18): each batch is split into this many fixed shards (rows
   // m·B/S … (m+1)·B/S), the ranks of an MPI job take shards m ≡ rank (mod ranks), and the shards'
   // gradients are summed exactly (fixed point, integer sums), so the weights depend on this

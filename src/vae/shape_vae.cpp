@@ -8,8 +8,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <random>
 #include <fstream>
+#include <random>
 #include <sstream>
 #include <thread>
 
@@ -210,13 +210,10 @@ Result<ShapeVae> ShapeVae::LoadStream(std::istream& in, const std::string& path,
   }
 }
 
-Result<TrainSummary> ShapeVae::Train(const std::vector<MatrixX3d>& poses,
-                                     const TrainOptions& options,
-                                     const std::function<bool(const EpochReport&)>& on_epoch,
-                                     const std::string& checkpoint_path,
-                                     const std::atomic<bool>* stop,
-                                     const std::function<bool()>& may_stop_early,
-                                     const Comm* comm) {
+Result<TrainSummary> ShapeVae::Train(
+    const std::vector<MatrixX3d>& poses, const TrainOptions& options,
+    const std::function<bool(const EpochReport&)>& on_epoch, const std::string& checkpoint_path,
+    const std::atomic<bool>* stop, const std::function<bool()>& may_stop_early, const Comm* comm) {
   Impl& m = *impl_;
   for (size_t s = 0; s < poses.size(); ++s)
     if (poses[s].rows() != m.options.num_vertices)

@@ -1,6 +1,10 @@
 #include "vae/trainer.h"
 
 #include <ATen/CPUGeneratorImpl.h>
+#include <ATen/Parallel.h>
+#if defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include <algorithm>
 #include <chrono>
@@ -193,7 +197,35 @@ int FixedPointShift(double max, int64_t terms) {
   std::frexp(max, &e);  // max < 2^e
   int bits = 0;
   while ((int64_t{1} << bits) < terms) ++bits;
-  return 62 - bits - e;
+  // Capped so that 2^shift stays a finite double (a gradient below 2^-900 is zero to float).
+  return std::min(62 - bits - e, 1000);
+}
+
+// x rounded to the nearest integer, ties to even (the default rounding mode): one instruction.
+inline int64_t RoundToInt64(double x) {
+#if defined(__x86_64__)
+  return _mm_cvtsd_si64(_mm_set_sd(x));
+#else
+  return std::llrint(x);
+#endif
+}
+
+// fixed[k] += round(g[k] · 2^shift): exact scaling (a power of two), one rounding.
+template <class T>
+void AddFixedPoint(const T* g, int64_t n, int shift, int64_t* fixed) {
+  const double scale = std::ldexp(1.0, shift);
+  at::parallel_for(0, n, 1 << 15, [&](int64_t b, int64_t e) {
+    for (int64_t k = b; k < e; ++k) fixed[k] += RoundToInt64(static_cast<double>(g[k]) * scale);
+  });
+}
+
+// g[k] = fixed[k] · 2^−shift, rounded once to T.
+template <class T>
+void FromFixedPoint(const int64_t* fixed, int64_t n, int shift, T* g) {
+  const double scale = std::ldexp(1.0, -shift);
+  at::parallel_for(0, n, 1 << 15, [&](int64_t b, int64_t e) {
+    for (int64_t k = b; k < e; ++k) g[k] = static_cast<T>(static_cast<double>(fixed[k]) * scale);
+  });
 }
 
 }  // namespace
@@ -233,8 +265,7 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
     if (!mine(m)) continue;
     Shard sh{m, ShardBegin(m, B, S), ShardBegin(m + 1, B, S), {}, {}, {}};
     const VaeEncoding enc = vae_->Encode(x.slice(0, sh.b0, sh.b1));
-    sh.z = enc.mean +
-           torch::exp(enc.log_std.clamp(-20.0, 5.0)) * noise.slice(0, sh.b0, sh.b1);
+    sh.z = enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) * noise.slice(0, sh.b0, sh.b1);
     if (gaussian) {
       sh.s1 = sh.z.sum(0);
       sh.s2 = sh.z.t().matmul(sh.z);
@@ -319,8 +350,8 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
     total.backward();
     std::vector<torch::Tensor> g;
     for (size_t i = 0; i < params.size(); ++i) {
-      torch::Tensor gi = params[i].grad().defined() ? params[i].grad().contiguous()
-                                                    : torch::zeros_like(params[i]);
+      torch::Tensor gi =
+          params[i].grad().defined() ? params[i].grad().contiguous() : torch::zeros_like(params[i]);
       params[i].mutable_grad().reset();
       local_max[i] = std::max(local_max[i], gi.abs().max().item<double>());
       g.push_back(gi);
@@ -357,7 +388,8 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
     l.energy += energy_of[m];
   }
   if (gaussian) l.gaussian = moment_loss(S1c, S2c).item<double>();
-  l.total = l.reconstruction + o_.gaussian_weight * l.gaussian + (arapreg ? o_.sigma * l.energy : 0);
+  l.total =
+      l.reconstruction + o_.gaussian_weight * l.gaussian + (arapreg ? o_.sigma * l.energy : 0);
   bool grads_finite = true;
   for (double v : max) grads_finite = grads_finite && std::isfinite(v);
   const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
@@ -375,6 +407,7 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
   // The gradient: each shard's in fixed point (per parameter tensor, scaled by its largest
   // magnitude over all shards), summed as integers here and over the ranks, so the sum is exact
   // and independent of how the shards are spread; rounded once back to the weights' dtype.
+  auto t_fixed = Clock::now();
   int64_t total_size = 0;
   for (const torch::Tensor& p : params) total_size += p.numel();
   std::vector<int64_t> fixed(total_size, 0);
@@ -385,35 +418,35 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
     if (max[i] > 0) {
       shift[i] = FixedPointShift(max[i], S);
       for (const std::vector<torch::Tensor>& g : grads) {
-        const torch::Tensor gd = g[i].to(torch::kDouble).contiguous();
-        const double* src = gd.data_ptr<double>();
-        int64_t* dst = fixed.data() + offset;
-        const int sh = shift[i];
-        at::parallel_for(0, n, 1 << 14, [&](int64_t b, int64_t e) {
-          for (int64_t k = b; k < e; ++k) dst[k] += std::llrint(std::ldexp(src[k], sh));
-        });
+        if (g[i].scalar_type() == torch::kFloat)
+          AddFixedPoint(g[i].data_ptr<float>(), n, shift[i], fixed.data() + offset);
+        else
+          AddFixedPoint(g[i].data_ptr<double>(), n, shift[i], fixed.data() + offset);
       }
     }
     offset += n;
   }
   grads.clear();
+  l.seconds_fixed_point = Since(t_fixed);
+  const auto t_reduce = Clock::now();
   GLASS_RETURN_IF_ERROR(comm.AllReduceSum(&fixed));
+  l.seconds_allreduce = Since(t_reduce);
+  t_fixed = Clock::now();
   {
     torch::NoGradGuard no_grad;
     offset = 0;
     for (size_t i = 0; i < params.size(); ++i) {
       const int64_t n = params[i].numel();
-      torch::Tensor g = torch::empty({n}, torch::kDouble);
-      double* dst = g.data_ptr<double>();
-      const int64_t* src = fixed.data() + offset;
-      const int sh = shift[i];
-      at::parallel_for(0, n, 1 << 14, [&](int64_t b, int64_t e) {
-        for (int64_t k = b; k < e; ++k) dst[k] = std::ldexp(static_cast<double>(src[k]), -sh);
-      });
-      params[i].mutable_grad() = g.to(params[i].scalar_type()).view(params[i].sizes());
+      torch::Tensor g = torch::empty_like(params[i]);
+      if (g.scalar_type() == torch::kFloat)
+        FromFixedPoint(fixed.data() + offset, n, shift[i], g.data_ptr<float>());
+      else
+        FromFixedPoint(fixed.data() + offset, n, shift[i], g.data_ptr<double>());
+      params[i].mutable_grad() = g;
       offset += n;
     }
   }
+  l.seconds_fixed_point += Since(t_fixed);
   adam_.Step();
   return l;
 }
@@ -439,11 +472,13 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   const int shards = o.micro_batches > 0 ? o.micro_batches : comm.size();
   const bool sharded = shards > 1;
   if (sharded && o.limp_weight > 0)
-    return InvalidArgument("train.limp_weight pairs codes across the whole batch: train it with "
-                           "micro_batches 1 (on one rank or replicated on every rank)");
+    return InvalidArgument(
+        "train.limp_weight pairs codes across the whole batch: train it with "
+        "micro_batches 1 (on one rank or replicated on every rank)");
   if (sharded && vae->options().architecture == VaeArchitecture::kPointMlp)
-    return InvalidArgument("the point-mlp encoder's batch norm needs the whole batch: use "
-                           "train.micro_batches 1 (replicated on every rank) or architecture flat");
+    return InvalidArgument(
+        "the point-mlp encoder's batch norm needs the whole batch: use "
+        "train.micro_batches 1 (replicated on every rank) or architecture flat");
   VaeStepper stepper(vae, F, o, weights);
   vae->train();
   // Ranks stop together: a sharded step shares the flags; a replicated one exchanges them.
@@ -498,7 +533,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       const torch::Tensor x = shapes.index_select(0, idx);
       StepLosses l;
       if (sharded) {
-        Result<StepLosses> sl = stepper.StepSharded(x, &rng, comm, shards, stop_requested_local(cb));
+        Result<StepLosses> sl =
+            stepper.StepSharded(x, &rng, comm, shards, stop_requested_local(cb));
         if (!sl.ok()) return sl.status();
         l = *sl;
         stop_pending = l.stop;

@@ -45,6 +45,9 @@ struct StepLosses {
   double reconstruction = 0, gaussian = 0, energy = 0, limp = 0, total = 0;
   const char* non_finite = nullptr;  // the first term that is NaN/Inf (the step was not applied)
   bool stop = false;                 // some rank's stop flag was raised (sharded steps)
+  // Sharded steps: seconds in the fixed-point conversions of the gradient (to integers and
+  // back) and in its integer all-reduce (bench_mpi's cost split).
+  double seconds_fixed_point = 0, seconds_allreduce = 0;
 };
 
 // The optimiser state and loss of training: one Step per mini-batch. Train below drives it.
