@@ -24,23 +24,8 @@ const char* kTiny = R"({
   "augment": {"target": 14, "first_epochs": 150, "max_round_steps": 40, "threads": 2, "seed": 3}
 })";
 
-struct Fixture {
-  std::string dir, data, config;
-};
-
-// A small tentacle dataset (74 vertices, 5 poses) and the tiny config.
-Fixture Make() {
-  Fixture s;
-  s.dir = test::TempDir();
-  s.data = s.dir + "/poses";
-  fs::create_directories(s.data);
-  const PoseSet set = TentaclePoses(9, 8);
-  for (size_t p = 0; p < set.poses.size(); ++p)
-    EXPECT_TRUE(WriteMesh(s.data + "/" + set.names[p] + ".obj", {set.poses[p], set.F}).ok());
-  s.config = s.dir + "/tiny.json";
-  test::WriteText(s.config, kTiny);
-  return s;
-}
+using Fixture = test::TentacleFixture;
+Fixture Make() { return test::MakeTentacleFixture(kTiny); }
 
 std::string Read(const std::string& path) {
   Result<std::string> s = ReadFileToString(path);
@@ -222,8 +207,7 @@ TEST(CliAugment, BadFlagValuesAreRejected) {
 TEST(CliAugment, ResumeTakesNoSettingsAndNeedsARun) {
   const Fixture s = Make();
   ExpectFails("augment --out " + s.dir + "/out --resume", s.dir + "/out", "no glass augment run");
-  ExpectFails("augment --out " + s.dir + "/out --resume --seed 10", s.dir + "/out",
-              "not --seed");
+  ExpectFails("augment --out " + s.dir + "/out --resume --seed 10", s.dir + "/out", "not --seed");
 }
 
 TEST(CliAugment, ForeignOutputFolderIsNeverTouched) {

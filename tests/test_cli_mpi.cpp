@@ -35,21 +35,8 @@ std::string Mpirun(int ranks) {
 }
 CliRun RunMpi(int ranks, const std::string& args) { return RunShell(Mpirun(ranks) + " " + args); }
 
-struct Fixture {
-  std::string dir, data, config;
-};
-Fixture Make() {
-  Fixture s;
-  s.dir = test::TempDir();
-  s.data = s.dir + "/poses";
-  fs::create_directories(s.data);
-  const PoseSet set = TentaclePoses(9, 8);
-  for (size_t p = 0; p < set.poses.size(); ++p)
-    EXPECT_TRUE(WriteMesh(s.data + "/" + set.names[p] + ".obj", {set.poses[p], set.F}).ok());
-  s.config = s.dir + "/tiny.json";
-  test::WriteText(s.config, kTiny);
-  return s;
-}
+using Fixture = test::TentacleFixture;
+Fixture Make() { return test::MakeTentacleFixture(kTiny); }
 
 std::string Read(const std::string& path) {
   Result<std::string> s = ReadFileToString(path);

@@ -15,7 +15,9 @@
 #include <random>
 
 #include "common/process.h"
+#include "io/mesh_io.h"
 #include "shapes/primitives.h"
+#include "shapes/tentacle.h"
 
 namespace glass::test {
 
@@ -104,6 +106,19 @@ Mesh UnitSquare() {
 
 CliRun RunGlass(const std::string& args) {
   return RunShell(std::string(GLASS_BINARY) + " " + args);
+}
+
+TentacleFixture MakeTentacleFixture(const std::string& config_json) {
+  TentacleFixture s;
+  s.dir = TempDir();
+  s.data = s.dir + "/poses";
+  std::filesystem::create_directories(s.data);
+  const PoseSet set = TentaclePoses(9, 8);
+  for (size_t p = 0; p < set.poses.size(); ++p)
+    EXPECT_TRUE(WriteMesh(s.data + "/" + set.names[p] + ".obj", {set.poses[p], set.F}).ok());
+  s.config = s.dir + "/tiny.json";
+  WriteText(s.config, config_json);
+  return s;
 }
 
 CliRun RunShell(const std::string& command) {

@@ -46,6 +46,13 @@ struct CliRun {
   std::string output;
 };
 CliRun RunGlass(const std::string& args);
+// The CLI tests' data: a folder (test::TempDir()) with the 5 generated tentacle poses (9 rings × 8,
+// 74 vertices) in poses/ and `config_json` in tiny.json.
+struct TentacleFixture {
+  std::string dir, data, config;
+};
+TentacleFixture MakeTentacleFixture(const std::string& config_json);
+
 // Runs a shell command line; stdout and stderr together.
 CliRun RunShell(const std::string& command);
 
