@@ -17,6 +17,7 @@
 #include <random>
 
 #include "bench_data.h"
+#include "bench_torch.h"
 #include "io/normalization.h"
 #include "vae/losses.h"
 #include "vae/model.h"
@@ -44,12 +45,7 @@ int Main(int argc, char** argv) {
   const std::vector<MatrixX3d> poses = Blends(h->poses, 1000, 3);
   const Normalization norm = *FitBoundingBox(poses);
   const int64_t n = poses[0].rows();
-  torch::Tensor shapes = torch::empty({1000, n, 3}, torch::kDouble);
-  for (int i = 0; i < 1000; ++i) {
-    const MatrixX3d P = norm.Apply(poses[i]);
-    std::memcpy(shapes[i].data_ptr<double>(), P.data(), sizeof(double) * n * 3);
-  }
-  shapes = shapes.to(torch::kFloat);
+  const torch::Tensor shapes = NormalizedShapes(poses, norm);
   SetTorchThreads(1, 1);
   torch::manual_seed(1);
   VaeOptions vo;

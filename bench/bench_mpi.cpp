@@ -24,6 +24,7 @@
 
 #include "augment/explore.h"
 #include "bench_data.h"
+#include "bench_torch.h"
 #include "common/comm.h"
 #include "common/process.h"
 #include "io/mesh_io.h"
@@ -53,14 +54,7 @@ const RealSet* GetRealSet(int vertices) {
   r.F = h->F;
   r.landmarks = h->poses;
   const std::vector<MatrixX3d> blends = Blends(h->poses, 1000, 3);
-  const Normalization norm = *FitBoundingBox(blends);
-  const int64_t n = blends[0].rows();
-  torch::Tensor t = torch::empty({1000, n, 3}, torch::kDouble);
-  for (int i = 0; i < 1000; ++i) {
-    const MatrixX3d P = norm.Apply(blends[i]);
-    std::memcpy(t[i].data_ptr<double>(), P.data(), sizeof(double) * n * 3);
-  }
-  r.shapes = t.to(torch::kFloat);
+  r.shapes = NormalizedShapes(blends, *FitBoundingBox(blends));
   cache[vertices] = std::move(r);
   return &*cache[vertices];
 }

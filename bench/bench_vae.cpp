@@ -15,6 +15,7 @@
 #include <random>
 
 #include "bench_data.h"
+#include "bench_torch.h"
 #include "io/normalization.h"
 #include "shapes/primitives.h"
 #include "vae/losses.h"
@@ -64,13 +65,7 @@ const RealSet* GetRealSet() {
   r.F = h->F;
   r.poses = Blends(h->poses, 1000, 3);
   r.normalization = *FitBoundingBox(r.poses);
-  const int64_t n = r.poses[0].rows();
-  torch::Tensor t = torch::empty({1000, n, 3}, torch::kDouble);
-  for (int i = 0; i < 1000; ++i) {
-    const MatrixX3d P = r.normalization.Apply(r.poses[i]);
-    std::memcpy(t[i].data_ptr<double>(), P.data(), sizeof(double) * n * 3);
-  }
-  r.shapes = t.to(torch::kFloat);
+  r.shapes = NormalizedShapes(r.poses, r.normalization);
   cache = std::move(r);
   return &*cache;
 }
@@ -105,10 +100,14 @@ TrainOptions ModeOptions(int mode, int probes) {
 
 std::string ModeLabel(int mode, int probes) {
   switch (mode) {
-    case kPlain: return "no ARAPReg";
-    case kExact4: return "ARAPReg exact, 4 of 16 shapes";
-    case kExact16: return "ARAPReg exact, 16 shapes";
-    default: return "ARAPReg " + std::to_string(probes) + " probe(s), 16 shapes";
+    case kPlain:
+      return "no ARAPReg";
+    case kExact4:
+      return "ARAPReg exact, 4 of 16 shapes";
+    case kExact16:
+      return "ARAPReg exact, 16 shapes";
+    default:
+      return "ARAPReg " + std::to_string(probes) + " probe(s), 16 shapes";
   }
 }
 
