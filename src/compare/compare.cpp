@@ -328,6 +328,12 @@ class Runner {
     CompareSummary summary;
     summary.methods = static_cast<int>(methods->size());
     const int rank = comm().rank(), ranks = comm().size();
+    // Which methods are unfinished is rank 0's view, taken before any rank starts one (a fast
+    // method finished by one rank must not shift another rank's share).
+    std::string finished;
+    for (CompareMethod m : *methods) finished += fs::exists(Dir(m) + "/metrics.json") ? '1' : '0';
+    GLASS_RETURN_IF_ERROR(comm().Broadcast(&finished));
+    if (finished.size() != methods->size()) return IoError("a bad message from rank 0");
     int k = 0, unfinished = 0;
     Status status;
     for (CompareMethod m : *methods) {
@@ -336,7 +342,7 @@ class Runner {
       const std::string tag = (ranks > 1 ? "rank " + std::to_string(rank) + ": " : "") + "[" +
                               std::to_string(k) + "/" + std::to_string(summary.methods) + "] " +
                               MethodName(m);
-      if (fs::exists(metrics)) {
+      if (finished[k - 1] == '1') {
         ++summary.done;
         continue;
       }
