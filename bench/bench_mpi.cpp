@@ -70,10 +70,7 @@ void BM_ShardedStep(benchmark::State& state) {
   SetTorchThreads(1);
   TrainOptions t;
   if (state.range(1) == 0) t.sigma = 0;
-  torch::manual_seed(1);
-  VaeOptions vo;
-  vo.num_vertices = r->shapes.size(1);
-  Vae vae(vo);
+  Vae vae = SeededVae(r->shapes.size(1));
   vae->train();
   VaeStepper stepper(vae, r->F, t, WeightType::kCotangentClamped);
   std::mt19937 rng(1);
@@ -106,7 +103,7 @@ void BM_ShardedStep(benchmark::State& state) {
   state.counters["weights"] = static_cast<double>(weights);
   state.counters["fixed_point_ms"] = 1e3 * fixed / steps;
   state.counters["allreduce_ms"] = 1e3 * reduce / steps;
-  state.SetLabel("horse N=" + std::to_string(vo.num_vertices) + ", " +
+  state.SetLabel("horse N=" + std::to_string(vae->options().num_vertices) + ", " +
                  (state.range(1) ? "ARAPReg 4 probes" : "no ARAPReg") + ", " +
                  std::to_string(world->size()) + " rank(s) x 1 thread, " + std::to_string(weights) +
                  " weights");

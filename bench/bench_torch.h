@@ -8,6 +8,7 @@
 
 #include "common/mesh.h"
 #include "io/normalization.h"
+#include "vae/model.h"
 
 namespace glass {
 
@@ -22,6 +23,15 @@ inline torch::Tensor NormalizedShapes(const std::vector<MatrixX3d>& poses,
     std::memcpy(t[i].data_ptr<double>(), P.data(), sizeof(double) * n * 3);
   }
   return t.to(torch::kFloat);
+}
+
+// The default architecture for `vertices` vertices, its weights from torch's global generator
+// seeded with 1: the model every training-step benchmark starts from.
+inline Vae SeededVae(int64_t vertices) {
+  torch::manual_seed(1);
+  VaeOptions vo;
+  vo.num_vertices = vertices;
+  return Vae(vo);
 }
 
 }  // namespace glass

@@ -118,10 +118,7 @@ void BM_TrainStepReal(benchmark::State& state) {
   const int mode = static_cast<int>(state.range(0)), probes = static_cast<int>(state.range(1));
   SetTorchThreads(static_cast<int>(state.range(2)));
   const TrainOptions t = ModeOptions(mode, probes);
-  torch::manual_seed(1);
-  VaeOptions vo;
-  vo.num_vertices = r->shapes.size(1);
-  Vae vae(vo);
+  Vae vae = SeededVae(r->shapes.size(1));
   vae->train();
   VaeStepper stepper(vae, r->F, t, WeightType::kCotangentClamped);
   std::mt19937 rng(1);
@@ -143,8 +140,8 @@ void BM_TrainStepReal(benchmark::State& state) {
     state.ResumeTiming();
     benchmark::DoNotOptimize(stepper.Step(x, &rng).total);
   }
-  state.SetLabel("horse N=" + std::to_string(vo.num_vertices) + ", " + ModeLabel(mode, probes) +
-                 ", " + std::to_string(state.range(2)) + " thread(s)");
+  state.SetLabel("horse N=" + std::to_string(vae->options().num_vertices) + ", " +
+                 ModeLabel(mode, probes) + ", " + std::to_string(state.range(2)) + " thread(s)");
 }
 BENCHMARK(BM_TrainStepReal)
     ->ArgsProduct({{kPlain, kExact4, kExact16}, {0}, {1, 2}})
@@ -158,12 +155,9 @@ void BM_ArapRegPartsReal(benchmark::State& state) {
   SetTorchThreads(1, 1);
   const int part = static_cast<int>(state.range(0));
   const int64_t P = state.range(1);
-  torch::manual_seed(1);
-  VaeOptions vo;
-  vo.num_vertices = r->shapes.size(1);
-  Vae vae(vo);
-  const TorchArapHessian h(r->F, static_cast<int>(vo.num_vertices), WeightType::kCotangentClamped,
-                           1e-6);
+  Vae vae = SeededVae(r->shapes.size(1));
+  const TorchArapHessian h(r->F, static_cast<int>(vae->options().num_vertices),
+                           WeightType::kCotangentClamped, 1e-6);
   const torch::Tensor x = r->shapes.narrow(0, 0, 16);
   const torch::Tensor z = vae->Encode(x).mean.detach();
   const torch::Tensor X = vae->Decode(z).detach();

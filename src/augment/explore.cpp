@@ -132,38 +132,14 @@ uint64_t MixSeed(uint64_t seed, uint64_t a, uint64_t b) {
   return mix(mix(mix(seed) ^ a) ^ b);
 }
 
-namespace {
-
-template <class M>
-void PutMatrix(const M& m, ByteWriter* out) {
-  out->Put<int64_t>(m.rows());
-  out->Put<int64_t>(m.cols());
-  out->PutBytes(m.data(), sizeof(typename M::Scalar) * m.size());
-}
-template <class M>
-bool GetMatrix(ByteReader* in, M* m) {
-  int64_t rows = 0, cols = 0;
-  std::string bytes;
-  if (!in->Get(&rows) || !in->Get(&cols) || !in->GetBytes(&bytes) || rows < 0 || cols < 0)
-    return false;
-  if (M::ColsAtCompileTime != Eigen::Dynamic && cols != M::ColsAtCompileTime) return false;
-  if (bytes.size() != sizeof(typename M::Scalar) * static_cast<uint64_t>(rows * cols)) return false;
-  m->resize(rows, cols);
-  std::memcpy(m->data(), bytes.data(), bytes.size());
-  return true;
-}
-
-}  // namespace
-
 void WriteSeedResult(const SeedResult& r, ByteWriter* out) {
   out->Put<char>(r.accepted);
   out->Put<char>(r.projected);
   out->Put<int32_t>(static_cast<int32_t>(r.outcome));
-  out->Put<int32_t>(static_cast<int32_t>(r.status.code()));
-  out->PutString(r.status.message());
-  PutMatrix(r.shape, out);
-  PutMatrix(r.code, out);
-  PutMatrix(r.eigenvalues, out);
+  out->PutStatus(r.status);
+  out->PutMatrix(r.shape);
+  out->PutMatrix(r.code);
+  out->PutMatrix(r.eigenvalues);
   for (double v : {r.alpha, r.predicted_energy, r.energy_before, r.energy_after}) out->Put(v);
   out->Put<int32_t>(r.halvings);
   out->Put<int32_t>(r.winner);
@@ -173,11 +149,10 @@ void WriteSeedResult(const SeedResult& r, ByteWriter* out) {
 
 bool ReadSeedResult(ByteReader* in, SeedResult* r) {
   char accepted = 0, projected = 0;
-  int32_t outcome = 0, code = 0, halvings = 0, winner = 0;
-  std::string message;
-  if (!in->Get(&accepted) || !in->Get(&projected) || !in->Get(&outcome) || !in->Get(&code) ||
-      !in->GetBytes(&message) || !GetMatrix(in, &r->shape) || !GetMatrix(in, &r->code) ||
-      !GetMatrix(in, &r->eigenvalues))
+  int32_t outcome = 0, halvings = 0, winner = 0;
+  if (!in->Get(&accepted) || !in->Get(&projected) || !in->Get(&outcome) ||
+      !in->GetStatus(&r->status) || !in->GetMatrix(&r->shape) || !in->GetMatrix(&r->code) ||
+      !in->GetMatrix(&r->eigenvalues))
     return false;
   for (double* v : {&r->alpha, &r->predicted_energy, &r->energy_before, &r->energy_after})
     if (!in->Get(v)) return false;
@@ -185,13 +160,10 @@ bool ReadSeedResult(ByteReader* in, SeedResult* r) {
   SeedTimings& t = r->timings;
   for (double* v : {&t.encode, &t.hessian, &t.eigen, &t.decode, &t.mmr, &t.projection})
     if (!in->Get(v)) return false;
-  if (outcome < 0 || outcome > static_cast<int32_t>(ProjectionOutcome::kFailed) || code < 0 ||
-      code > static_cast<int32_t>(StatusCode::kHelp))
-    return false;
+  if (outcome < 0 || outcome > static_cast<int32_t>(ProjectionOutcome::kFailed)) return false;
   r->accepted = accepted != 0;
   r->projected = projected != 0;
   r->outcome = static_cast<ProjectionOutcome>(outcome);
-  r->status = code == 0 ? Status::Ok() : Status(static_cast<StatusCode>(code), message);
   r->halvings = halvings;
   r->winner = winner;
   return true;

@@ -3,7 +3,6 @@
 #include <chrono>
 #include <condition_variable>
 #include <cstdio>
-#include <cstring>
 #include <filesystem>
 #include <map>
 #include <mutex>
@@ -70,28 +69,45 @@ Result<ConfigNode> ReadRunFolder(const RunFolder& folder, RunConfig* config, Run
 // set and the model from the orders and never touch the folder.
 enum class OrderKind : int32_t { kStop = 0, kTrain = 1, kExplore = 2 };
 
-template <class M>
-void PutRows(const M& m, ByteWriter* out) {
-  out->Put<int64_t>(m.rows());
-  out->PutBytes(m.data(), sizeof(typename M::Scalar) * m.size());
+// The round's seeds (the set's first `round_start` shapes) and their MMR set in the model's space.
+struct RoundSeeds {
+  std::vector<MatrixX3d> seeds;
+  CosineSet set;
+};
+RoundSeeds MakeRoundSeeds(const ShapeVae& vae, const std::vector<MatrixX3d>& shapes,
+                          int round_start) {
+  RoundSeeds r{{shapes.begin(), shapes.begin() + round_start},
+               CosineSet(static_cast<int>(shapes[0].rows()))};
+  for (const MatrixX3d& W : r.seeds) r.set.Add(vae.normalization().Apply(W));
+  return r;
 }
-template <class M>
-bool GetRows(ByteReader* in, M* m) {
-  int64_t rows = 0;
-  std::string bytes;
-  if (!in->Get(&rows) || rows < 0 || !in->GetBytes(&bytes) ||
-      bytes.size() != sizeof(typename M::Scalar) * 3 * static_cast<uint64_t>(rows))
-    return false;
-  m->resize(rows, 3);
-  std::memcpy(m->data(), bytes.data(), bytes.size());
-  return true;
+
+// Seed i of `round` (its generator seeded by the run seed, the round and i). An exception (a bug
+// or an allocation failure) becomes *error instead.
+SeedResult ExploreSeedOf(const ShapeVae& vae, const RoundSeeds& round_seeds,
+                         const AugmentOptions& options, int round, int i, std::string* error) {
+  try {
+    return ExploreSeed(vae, round_seeds.seeds[i], round_seeds.set, options,
+                       MixSeed(static_cast<uint64_t>(options.seed), round, i));
+  } catch (const std::exception& e) {
+    *error = dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
+                                                     : std::string(e.what());
+    return SeedResult();
+  }
+}
+
+// The threads of an invocation: the flag (≥ 0) or the config's augment.threads, 0 meaning the
+// cores this rank may use.
+int ResolveThreads(int flag, int config) {
+  const int t = flag >= 0 ? flag : config;
+  return t > 0 ? t : CoresPerRank();
 }
 
 // Explores the seeds i in [begin, end) with i ≡ rank (mod ranks) on `threads` threads, as
 // (i, ok, result or error message) records in seed order.
-std::string ExploreBlock(const ShapeVae& vae, const std::vector<MatrixX3d>& seeds,
-                         const CosineSet& set, const AugmentOptions& options, int round, int begin,
-                         int end, int rank, int ranks, int threads) {
+std::string ExploreBlock(const ShapeVae& vae, const RoundSeeds& round_seeds,
+                         const AugmentOptions& options, int round, int begin, int end, int rank,
+                         int ranks, int threads) {
   std::vector<int> ids;
   for (int i = begin; i < end; ++i)
     if (i % ranks == rank) ids.push_back(i);
@@ -100,15 +116,8 @@ std::string ExploreBlock(const ShapeVae& vae, const std::vector<MatrixX3d>& seed
   std::atomic<size_t> next{0};
   auto work = [&] {
     const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
-    for (size_t k; (k = next++) < ids.size();) {
-      try {
-        results[k] = ExploreSeed(vae, seeds[ids[k]], set, options,
-                                 MixSeed(static_cast<uint64_t>(options.seed), round, ids[k]));
-      } catch (const std::exception& e) {
-        errors[k] = dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
-                                                            : std::string(e.what());
-      }
-    }
+    for (size_t k; (k = next++) < ids.size();)
+      results[k] = ExploreSeedOf(vae, round_seeds, options, round, ids[k], &errors[k]);
   };
   std::vector<std::thread> pool;
   for (int w = 1; w < std::min<int>(threads, static_cast<int>(ids.size())); ++w)
@@ -239,11 +248,8 @@ struct Runner {
     w.Put<int32_t>(state.round_start);
     w.Put<int32_t>(synced);
     w.Put<int32_t>(count() - synced);
-    if (synced == 0) {
-      w.Put<int64_t>(F.rows());
-      w.PutBytes(F.data(), sizeof(int) * F.size());
-    }
-    for (int id = synced; id < count(); ++id) PutRows(shapes[id], &w);
+    if (synced == 0) w.PutMatrix(F);
+    for (int id = synced; id < count(); ++id) w.PutMatrix(shapes[id]);
     Result<std::string> model = vae.ToBytes();
     if (!model.ok()) return model.status();
     w.PutString(*model);
@@ -434,10 +440,7 @@ Status Runner::ExplorePhase() {
   GLASS_RETURN_IF_ERROR(attempts_out.Open(folder.attempts()));
   GLASS_RETURN_IF_ERROR(manifest_out.Open(folder.manifest()));
 
-  const Normalization& norm = vae->normalization();
-  CosineSet set(static_cast<int>(shapes[0].rows()));
-  for (int i = 0; i < round_start; ++i) set.Add(norm.Apply(shapes[i]));
-  const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
+  const RoundSeeds round_seeds = MakeRoundSeeds(*vae, shapes, round_start);
 
   const auto t0 = Clock::now();
   auto last_line = Clock::now();
@@ -469,6 +472,12 @@ Status Runner::ExplorePhase() {
         (final ? "in " + FormatDuration(Since(t0))
                : "ETA round " + FormatDuration(remaining / rate)) +
         "  run " + FormatDuration(Since(start)) + (final ? "" : EtaRun(ExploreEta(remaining))));
+  };
+  // The round's first line; `how`: its workers.
+  auto announce = [&](const std::string& how) {
+    Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
+        " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
+        std::to_string(count()) + "/" + std::to_string(target) + ", " + how);
   };
   // Commits seed i's result: its attempt line, and when accepted its shape file, then its
   // manifest line (a manifest line always names a complete shape).
@@ -504,10 +513,7 @@ Status Runner::ExplorePhase() {
     // seed order: the same files as one process for every N, up to the timing columns.
     const int ranks = workers->comm->size();
     const int block = ranks * std::max(1, threads) * 2;
-    Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
-        " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
-        std::to_string(count()) + "/" + std::to_string(target) + ", " + std::to_string(ranks) +
-        " ranks x " + std::to_string(threads) + " threads");
+    announce(std::to_string(ranks) + " ranks x " + std::to_string(threads) + " threads");
     GLASS_RETURN_IF_ERROR(SendOrder(OrderKind::kExplore, *vae, nullptr));
     const AugmentOptions& a = config.augment;
     for (int i = next;;) {
@@ -519,7 +525,7 @@ Status Runner::ExplorePhase() {
       workers->Send(control.Take());
       if (!go) break;
       std::vector<std::string> all;
-      const std::string mine = ExploreBlock(*vae, seeds, set, a, r, i, end, 0, ranks, threads);
+      const std::string mine = ExploreBlock(*vae, round_seeds, a, r, i, end, 0, ranks, threads);
       const Status gathered = workers->comm->Gather(mine, &all);
       if (!gathered.ok()) workers->comm->Abort("exploration: " + gathered.message(), 1);
       std::map<int, SeedResult> results;
@@ -565,17 +571,13 @@ Status Runner::ExplorePhase() {
     auto work = [&] {
       const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
       for (int i; !quit && (i = next_seed++) < round_start;) {
-        SeedResult res;
-        try {
-          res = ExploreSeed(*vae, seeds[i], set, config.augment,
-                            MixSeed(static_cast<uint64_t>(config.augment.seed), r, i));
-        } catch (const std::exception& e) {
+        std::string error;
+        SeedResult res = ExploreSeedOf(*vae, round_seeds, config.augment, r, i, &error);
+        if (!error.empty()) {
           std::lock_guard<std::mutex> lock(mu);
           worker_error =
               Status(StatusCode::kNumericalError,
-                     "round " + std::to_string(r) + ", seed " + std::to_string(i) + ": " +
-                         (dynamic_cast<const std::bad_alloc*>(&e) ? std::string("out of memory")
-                                                                  : std::string(e.what())));
+                     "round " + std::to_string(r) + ", seed " + std::to_string(i) + ": " + error);
           quit = true;
           cv.notify_all();
           return;
@@ -590,10 +592,7 @@ Status Runner::ExplorePhase() {
     std::vector<std::thread> pool;
     for (int w = 0; w < pool_size; ++w) pool.emplace_back(work);
 
-    Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
-        " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
-        std::to_string(count()) + "/" + std::to_string(target) + ", " + std::to_string(pool_size) +
-        " workers");
+    announce(std::to_string(pool_size) + " workers");
     for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
       SeedResult res;
       {
@@ -891,18 +890,10 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
     if (!in.GetBytes(&config_text) || !in.Get(&round) || !in.Get(&round_start) || !in.Get(&from) ||
         !in.Get(&added) || from != static_cast<int>(shapes.size()) || added < 0)
       bad("header");
-    if (from == 0) {
-      int64_t faces = 0;
-      std::string bytes;
-      if (!in.Get(&faces) || faces < 0 || !in.GetBytes(&bytes) ||
-          bytes.size() != sizeof(int) * 3 * static_cast<uint64_t>(faces))
-        bad("faces");
-      F.resize(faces, 3);
-      std::memcpy(F.data(), bytes.data(), bytes.size());
-    }
+    if (from == 0 && !in.GetMatrix(&F)) bad("faces");
     for (int k = 0; k < added; ++k) {
       MatrixX3d X;
-      if (!GetRows(&in, &X)) bad("shape");
+      if (!in.GetMatrix(&X)) bad("shape");
       shapes.push_back(std::move(X));
     }
     if (!in.GetBytes(&model_bytes)) bad("model");
@@ -911,8 +902,7 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
     if (!root.ok() || !ReadRunConfig(*root, &config).ok()) bad("config");
     Result<ShapeVae> vae = ShapeVae::FromBytes(model_bytes, "rank 0's model", config.train.device);
     if (!vae.ok()) bad(vae.status().message());
-    const int t = threads_flag >= 0 ? threads_flag : config.augment.threads;
-    const int threads = t > 0 ? t : CoresPerRank();
+    const int threads = ResolveThreads(threads_flag, config.augment.threads);
     if (kind == OrderKind::kTrain) {
       std::string train_text;
       TrainOptions train;
@@ -925,10 +915,7 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
       continue;
     }
     if (kind != OrderKind::kExplore || round_start > static_cast<int>(shapes.size())) bad("kind");
-    const Normalization& norm = vae->normalization();
-    CosineSet set(static_cast<int>(shapes[0].rows()));
-    for (int i = 0; i < round_start; ++i) set.Add(norm.Apply(shapes[i]));
-    const std::vector<MatrixX3d> seeds(shapes.begin(), shapes.begin() + round_start);
+    const RoundSeeds round_seeds = MakeRoundSeeds(*vae, shapes, round_start);
     for (;;) {
       std::string control;
       const Status c = comm.Broadcast(&control);
@@ -938,8 +925,8 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
       if (!block.Get(&begin) || !block.Get(&end)) bad("block");
       if (end <= begin) break;
       std::vector<std::string> unused;
-      const Status g = comm.Gather(ExploreBlock(*vae, seeds, set, config.augment, round, begin, end,
-                                                comm.rank(), comm.size(), threads),
+      const Status g = comm.Gather(ExploreBlock(*vae, round_seeds, config.augment, round, begin,
+                                                end, comm.rank(), comm.size(), threads),
                                    &unused);
       if (!g.ok()) comm.Abort("cannot send seeds to rank 0: " + g.message(), 1);
     }
@@ -959,8 +946,7 @@ Result<AugmentSummary> RunAsRoot(const std::string& out, const AugmentCallbacks&
   Result<FolderLock> lock = run.folder.Lock();
   if (!lock.ok()) return lock.status();
   GLASS_RETURN_IF_ERROR(run.Load());
-  const int t = threads >= 0 ? threads : run.config.augment.threads;
-  run.threads = t > 0 ? t : CoresPerRank();
+  run.threads = ResolveThreads(threads, run.config.augment.threads);
   if (run.state.phase != RunPhase::kDone)
     run.Say("run " + run.out + ": " + std::to_string(run.count()) + " shapes, phase " +
             run.Phase() + " of round " + std::to_string(run.state.round) + ", target " +

@@ -35,15 +35,13 @@ Status AgreeOnSetup(const Status& rank0) {
   const Comm& world = World();
   if (world.size() == 1) return rank0;
   ByteWriter w;
-  w.Put<int32_t>(static_cast<int32_t>(rank0.code()));
-  w.PutString(rank0.message());
+  w.PutStatus(rank0);
   std::string bytes = w.Take();
   GLASS_RETURN_IF_ERROR(world.Broadcast(&bytes));
   ByteReader in(bytes);
-  int32_t code = 0;
-  std::string message;
-  if (!in.Get(&code) || !in.GetBytes(&message)) return IoError("a bad message from rank 0");
-  return code == 0 ? Status::Ok() : Status(static_cast<StatusCode>(code), message);
+  Status agreed;
+  if (!in.GetStatus(&agreed)) return IoError("a bad message from rank 0");
+  return agreed;
 }
 
 int Fail(const Status& s) {

@@ -92,6 +92,18 @@ class ByteWriter {
     bytes_.append(static_cast<const char*>(data), n);
   }
   void PutString(const std::string& s) { PutBytes(s.data(), s.size()); }
+  // An Eigen matrix: its size and its coefficients in storage order, bit for bit.
+  template <class M>
+  void PutMatrix(const M& m) {
+    Put<int64_t>(m.rows());
+    Put<int64_t>(m.cols());
+    PutBytes(m.data(), sizeof(typename M::Scalar) * static_cast<size_t>(m.size()));
+  }
+  // A Status: its code and message.
+  void PutStatus(const Status& s) {
+    Put<int32_t>(static_cast<int32_t>(s.code()));
+    PutString(s.message());
+  }
   const std::string& bytes() const { return bytes_; }
   std::string Take() { return std::move(bytes_); }
 
@@ -116,6 +128,32 @@ class ByteReader {
     if (!Get(&n) || bytes_.size() - pos_ < n) return false;
     out->assign(bytes_.data() + pos_, n);
     pos_ += n;
+    return true;
+  }
+  // A matrix written by PutMatrix into *m (resized); false when short, or when its size does
+  // not match the bytes or M's fixed dimensions.
+  template <class M>
+  bool GetMatrix(M* m) {
+    int64_t rows = 0, cols = 0;
+    std::string data;
+    if (!Get(&rows) || !Get(&cols) || !GetBytes(&data) || rows < 0 || cols < 0) return false;
+    if ((M::RowsAtCompileTime >= 0 && rows != M::RowsAtCompileTime) ||
+        (M::ColsAtCompileTime >= 0 && cols != M::ColsAtCompileTime))
+      return false;
+    if (data.size() != sizeof(typename M::Scalar) * static_cast<uint64_t>(rows * cols))
+      return false;
+    m->resize(rows, cols);
+    std::memcpy(m->data(), data.data(), data.size());
+    return true;
+  }
+  // A Status written by PutStatus; false when short or its code is not a StatusCode.
+  bool GetStatus(Status* s) {
+    int32_t code = 0;
+    std::string message;
+    if (!Get(&code) || !GetBytes(&message) || code < 0 ||
+        code > static_cast<int32_t>(StatusCode::kHelp))
+      return false;
+    *s = code == 0 ? Status::Ok() : Status(static_cast<StatusCode>(code), message);
     return true;
   }
   bool done() const { return pos_ == bytes_.size(); }

@@ -386,29 +386,23 @@ class Runner {
       // Every rank's outcome at rank 0; the wait may be as long as the longest method, so it
       // counts as progress while any rank's log keeps growing.
       ByteWriter w;
-      w.Put<int32_t>(static_cast<int32_t>(status.code()));
-      w.PutString(status.message());
+      w.PutStatus(status);
       w.Put<char>(summary.interrupted);
-      w.Put<int32_t>(summary.done);
       std::vector<std::string> all;
       GLASS_RETURN_IF_ERROR(comm().Gather(w.Take(), &all, [&] { return IdleSeconds(); }));
       if (rank != 0) {
         GLASS_RETURN_IF_ERROR(status);
         return summary;
       }
-      summary.done = 0;
       for (int q = 0; q < ranks; ++q) {
         ByteReader in(all[q]);
-        int32_t code = 0, done = 0;
-        std::string message;
+        Status theirs;
         char interrupted = 0;
-        if (!in.Get(&code) || !in.GetBytes(&message) || !in.Get(&interrupted) || !in.Get(&done))
+        if (!in.GetStatus(&theirs) || !in.Get(&interrupted))
           return IoError("a bad message from rank " + std::to_string(q));
-        if (code != 0 && status.ok())
-          status =
-              Status(static_cast<StatusCode>(code), "rank " + std::to_string(q) + ": " + message);
+        if (!theirs.ok() && status.ok())
+          status = Status(theirs.code(), "rank " + std::to_string(q) + ": " + theirs.message());
         summary.interrupted = summary.interrupted || interrupted;
-        summary.done = std::max<int>(summary.done, done);  // each counts the finished ones it saw
       }
       // Finished methods, recounted from the folder (each rank saw only its own finish).
       summary.done = 0;

@@ -97,9 +97,19 @@ struct Snapshot {
   }
 };
 
-}  // namespace
+// The first loss term of l that is NaN/Inf (the step must not be applied), or null.
+const char* NonFiniteTerm(const StepLosses& l) {
+  const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
+                                                  {l.gaussian, "gaussian"},
+                                                  {l.energy, "energy (ARAPReg)"},
+                                                  {l.limp, "LIMP-ARAP"},
+                                                  {l.total, "total"}};
+  for (const auto& [v, name] : terms)
+    if (!std::isfinite(v)) return name;
+  return nullptr;
+}
 
-static bool stop_requested_local(const TrainCallbacks& cb) { return cb.stop && cb.stop->load(); }
+}  // namespace
 
 // Relative damping of ARAPReg's rotation block during training (TorchArapHessian): large enough
 // to keep C_i invertible on the noise an untrained decoder emits, far below the weights' effect.
@@ -163,17 +173,10 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
   }
   StepLosses l{rec.item<double>(), gauss.item<double>(), energy.item<double>(), limp.item<double>(),
                total.item<double>()};
-  const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
-                                                  {l.gaussian, "gaussian"},
-                                                  {l.energy, "energy (ARAPReg)"},
-                                                  {l.limp, "LIMP-ARAP"},
-                                                  {l.total, "total"}};
-  for (const auto& [v, name] : terms)
-    if (!std::isfinite(v)) {
-      l.non_finite = name;
-      adam_.ZeroGrad();
-      return l;
-    }
+  if ((l.non_finite = NonFiniteTerm(l))) {
+    adam_.ZeroGrad();
+    return l;
+  }
   total.backward();
   adam_.Step();
   return l;
@@ -310,20 +313,19 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
   ByteWriter values;
   std::vector<double> local_max(params.size(), 0.0);
   for (Shard& sh : own) {
-    const int64_t n = sh.b1 - sh.b0;
-    std::vector<int64_t> local, at;  // ARAPReg rows of this shard: index in it, and in `pick`
+    std::vector<int64_t> local, in_pick;  // ARAPReg rows of this shard: index in it, in `pick`
     if (arapreg)
       for (int64_t j = 0; j < M; ++j)
         if (pick[j] >= sh.b0 && pick[j] < sh.b1) {
           local.push_back(pick[j] - sh.b0);
-          at.push_back(j);
+          in_pick.push_back(j);
         }
     const double share = M > 0 ? static_cast<double>(local.size()) / static_cast<double>(M) : 0.0;
     torch::Tensor decoded, energy = torch::zeros({}, opts);
     if (trace && !local.empty()) {
       const torch::Tensor rows = torch::tensor(local, torch::kInt64).to(x.device());
       const torch::Tensor V =
-          probes.index_select(0, torch::tensor(at, torch::kInt64).to(x.device()));
+          probes.index_select(0, torch::tensor(in_pick, torch::kInt64).to(x.device()));
       auto [X, JV] = vae_->DecodeWithJvp(sh.z, V, rows);
       decoded = X;
       energy = share * ArapRegProbePenalty(hessian_, X.index_select(0, rows).detach(), JV,
@@ -343,7 +345,6 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
       total = total + o_.gaussian_weight * moment_loss(S1c + (sh.s1 - sh.s1.detach()),
                                                        S2c + (sh.s2 - sh.s2.detach()));
     if (arapreg) total = total + o_.sigma * energy;
-    (void)n;
     values.Put(sh.m);
     values.Put(rec.item<double>());
     values.Put(energy.item<double>());
@@ -390,19 +391,13 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
   if (gaussian) l.gaussian = moment_loss(S1c, S2c).item<double>();
   l.total =
       l.reconstruction + o_.gaussian_weight * l.gaussian + (arapreg ? o_.sigma * l.energy : 0);
-  bool grads_finite = true;
-  for (double v : max) grads_finite = grads_finite && std::isfinite(v);
-  const std::pair<double, const char*> terms[] = {{l.reconstruction, "reconstruction"},
-                                                  {l.gaussian, "gaussian"},
-                                                  {l.energy, "energy (ARAPReg)"},
-                                                  {l.total, "total"},
-                                                  {grads_finite ? 0.0 : NAN, "gradient"}};
-  for (const auto& [v, name] : terms)
-    if (!std::isfinite(v)) {
-      l.non_finite = name;
-      adam_.ZeroGrad();
-      return l;
-    }
+  l.non_finite = NonFiniteTerm(l);
+  for (double v : max)
+    if (!l.non_finite && !std::isfinite(v)) l.non_finite = "gradient";
+  if (l.non_finite) {
+    adam_.ZeroGrad();
+    return l;
+  }
 
   // The gradient: each shard's in fixed point (per parameter tensor, scaled by its largest
   // magnitude over all shards), summed as integers here and over the ranks, so the sum is exact
@@ -481,12 +476,13 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
         "train.micro_batches 1 (replicated on every rank) or architecture flat");
   VaeStepper stepper(vae, F, o, weights);
   vae->train();
+  auto stop_requested = [&] { return cb.stop && cb.stop->load(); };
   // Ranks stop together: a sharded step shares the flags; a replicated one exchanges them.
   bool stop_pending = false;
   auto stop_agreed = [&]() -> Result<bool> {
-    if (comm.size() == 1) return stop_requested_local(cb);
+    if (comm.size() == 1) return stop_requested();
     if (sharded) return stop_pending;
-    std::vector<double> flag = {stop_requested_local(cb) ? 1.0 : 0.0};
+    std::vector<double> flag = {stop_requested() ? 1.0 : 0.0};
     GLASS_RETURN_IF_ERROR(comm.AllReduceMax(&flag));
     return flag[0] != 0;
   };
@@ -504,7 +500,6 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   double best = INFINITY;
   int since_best = 0;
   const auto start = Clock::now();
-  auto stop_requested = [&] { return stop_requested_local(cb); };
 
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
     const auto epoch_start = Clock::now();
@@ -533,8 +528,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       const torch::Tensor x = shapes.index_select(0, idx);
       StepLosses l;
       if (sharded) {
-        Result<StepLosses> sl =
-            stepper.StepSharded(x, &rng, comm, shards, stop_requested_local(cb));
+        Result<StepLosses> sl = stepper.StepSharded(x, &rng, comm, shards, stop_requested());
         if (!sl.ok()) return sl.status();
         l = *sl;
         stop_pending = l.stop;
