@@ -3,9 +3,13 @@
 //
 //   OMP_NUM_THREADS=1 taskset -c 0 build/bench/bench_solvers     # and OMP_NUM_THREADS=2
 //
-// Setup (mesh generation, factorisation where not measured) is outside the timed loops.
+// Setup (mesh generation, factorisation where not measured) is outside the timed loops. The
+// short tube rows are repeated and also report their minimum ("_min"): on the shared 2-core VM
+// the same binary's timings vary by ±20% between runs (CholeskySolve3: 0.40–0.56 ms), and the
+// minimum is the time the code takes when nothing else runs.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <map>
 #include <memory>
@@ -43,8 +47,9 @@ void BM_LocalGlobalPrecompute(benchmark::State& state) {
   Label(state, p);
 }
 
-// One local-global iteration (local step + energy, right-hand side, 3-column solve), averaged
-// over 50 iterations from the problem's initial guess.
+// One plain local-global iteration (rotation fit, right-hand side and gradient test, 3-column
+// solve; plain local-global with the gradient rule evaluates E only at the end), averaged over 50
+// iterations from the problem's initial guess.
 void BM_LocalGlobalIteration(benchmark::State& state) {
   const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
   Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
@@ -135,7 +140,8 @@ void BM_Solve(benchmark::State& state) {
   state.counters["rel_gradient"] = r.relative_gradient();
 }
 
-// Anderson's depth m on the bent tube, to a relative gradient of 1e-8 (the default is 5).
+// Anderson's depth m on the bent tube, to a relative gradient of 1e-8, by least-squares method
+// (second argument: 0 pivoted QR, 1 normal equations).
 void BM_AndersonDepth(benchmark::State& state) {
   const DeformationProblem& p = Problem(0);
   Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
@@ -147,10 +153,13 @@ void BM_AndersonDepth(benchmark::State& state) {
     LocalGlobalOptions o;
     o.tolerance = 1e-8;
     o.anderson_depth = static_cast<int>(state.range(0));
+    o.anderson_least_squares = state.range(1) == 0 ? AndersonLeastSquares::kPivotedQr
+                                                   : AndersonLeastSquares::kNormalEquations;
     o.max_iterations = 100000;
     r = lg->Solve(p.targets, &X, o);
   }
-  state.SetLabel("bent-tube Anderson depth " + std::to_string(state.range(0)));
+  state.SetLabel("bent-tube Anderson depth " + std::to_string(state.range(0)) +
+                 (state.range(1) == 0 ? " pivoted QR" : " normal equations"));
   state.counters["iterations"] = r.iterations;
   state.counters["rel_gradient"] = r.relative_gradient();
 }
@@ -192,12 +201,16 @@ void BM_CholeskyFactorizeHessian(benchmark::State& state) {
   state.counters["nnzL"] = static_cast<double>(chol.factor_nonzeros());
 }
 
+double Minimum(const std::vector<double>& v) { return *std::min_element(v.begin(), v.end()); }
+
 BENCHMARK(BM_LocalGlobalPrecompute)->DenseRange(0, 4)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_LocalGlobalIteration)
     ->DenseRange(0, 4)
     ->UseManualTime()
     ->Unit(benchmark::kMillisecond)
-    ->Iterations(10);
+    ->Iterations(10)
+    ->Repetitions(10)
+    ->ComputeStatistics("min", Minimum);
 BENCHMARK(BM_HessianAssembly)
     ->ArgsProduct({{0, 1, 2, 3, 4}, {0, 1}})
     ->Unit(benchmark::kMillisecond);
@@ -207,17 +220,24 @@ BENCHMARK(BM_CholeskyFactorizeHessian)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(3);
 BENCHMARK(BM_AndersonDepth)
-    ->Arg(2)
-    ->Arg(3)
-    ->Arg(5)
-    ->Arg(8)
-    ->Arg(12)
-    ->Arg(20)
+    ->ArgsProduct({{2, 3, 5, 8, 12, 20}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-BENCHMARK(BM_CholeskySolve3)->ArgsProduct({{0}, {0, 1}})->Unit(benchmark::kMillisecond);
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ComputeStatistics("min", Minimum);
+BENCHMARK(BM_CholeskySolve3)
+    ->ArgsProduct({{0}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Repetitions(10)
+    ->ComputeStatistics("min", Minimum);
 BENCHMARK(BM_Solve)
-    ->ArgsProduct({{0, 1, 2}, {0, 1, 2}, {0, 1}})
+    ->ArgsProduct({{0}, {0, 1, 2}, {0, 1}})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1)
+    ->Repetitions(5)
+    ->ComputeStatistics("min", Minimum);
+BENCHMARK(BM_Solve)
+    ->ArgsProduct({{1, 2}, {0, 1, 2}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 // The large spheres: Anderson by both rules (the 100k sphere to a gradient of 1e-8 takes 8 min

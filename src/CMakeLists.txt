@@ -38,6 +38,11 @@ target_link_libraries(glass_core
          Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools
           Spectra::Spectra)
+# The SIMD rotation fit promises the scalar one's bits: no contraction into fused multiply-adds
+# (AVX-512 has them), whatever the build's flags.
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  set_source_files_properties(solvers/rotation.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
+endif()
 if(GLASS_HAVE_MPI)
   target_sources(glass_core PRIVATE common/comm_mpi.cpp)
   target_compile_definitions(glass_core PRIVATE GLASS_HAVE_MPI=1)

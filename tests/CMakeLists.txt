@@ -24,6 +24,7 @@ set(GLASS_TESTS
   test_rotation
   test_arap_energy
   test_sparse_cholesky
+  test_anderson
   test_local_global
   test_newton
   test_ceres_arap

@@ -206,5 +206,59 @@ TEST(LocalGlobal, AndersonSafeguardKeepsTheDecreaseThatUnsafeguardedAndersonLose
   EXPECT_LE(safe.energy, plain.energy);
 }
 
+// Either least-squares method of Anderson (the incremental normal equations, the default, and
+// the pivoted QR of the projection) and plain local-global reach the same minimum to the
+// requested gradient: a relative gradient of 1e-8 bounds the energy gap by ~‖g‖²/(2λ_min E), far
+// below 1e-7 (as in solver_comparison's test).
+TEST(LocalGlobal, AndersonReachesTheMinimumWithEitherLeastSquaresMethod) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  auto run = [&](int depth, AndersonLeastSquares method) {
+    MatrixX3d X = p.initial;
+    LocalGlobalOptions o;
+    o.anderson_depth = depth;
+    o.anderson_least_squares = method;
+    o.tolerance = 1e-8;
+    o.max_iterations = 100000;
+    return s->Solve(p.targets, &X, o);
+  };
+  const SolveReport plain = run(0, AndersonLeastSquares::kPivotedQr);
+  ASSERT_TRUE(plain.status.ok()) << plain.status.message();
+  for (AndersonLeastSquares method :
+       {AndersonLeastSquares::kNormalEquations, AndersonLeastSquares::kPivotedQr}) {
+    for (int depth : {3, 5, 8}) {
+      const SolveReport r = run(depth, method);
+      SCOPED_TRACE(std::to_string(depth));
+      ASSERT_TRUE(r.status.ok()) << r.status.message();
+      EXPECT_LE(r.relative_gradient(), 1e-8);
+      EXPECT_LT(std::abs(r.energy - plain.energy), 1e-7 * plain.energy);
+      EXPECT_LT(r.iterations, plain.iterations / 3);
+    }
+  }
+}
+
+// Plain local-global with the gradient rule skips the energy in its loop and evaluates it once at
+// the result: the reported energy is E at the returned X (as Value computes it there), whether or
+// not the energies are recorded (which evaluates them every iteration).
+TEST(LocalGlobal, ReportedEnergyIsTheEnergyOfTheResult) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  for (bool record : {false, true}) {
+    MatrixX3d X = p.initial;
+    LocalGlobalOptions o;
+    o.max_iterations = 40;
+    o.tolerance = 1e-300;
+    o.record_energies = record;
+    const SolveReport r = s->Solve(p.targets, &X, o);
+    EXPECT_EQ(r.iterations, 40);
+    // Value refits the rotations from the identity: they agree to ~1e-15, E to round-off.
+    EXPECT_NEAR(r.energy, s->energy().Value(X), 1e-13 * r.energy);
+    if (record) EXPECT_EQ(r.energy, r.energies.back());
+    EXPECT_LT(r.energy, s->energy().Value(p.initial));
+  }
+}
+
 }  // namespace
 }  // namespace glass

@@ -2,7 +2,10 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
+#include <cstring>
+#include <limits>
 #include <random>
+#include <vector>
 
 #include "solvers/rotation.h"
 
@@ -82,6 +85,38 @@ TEST(Rotation, WarmStartGivesTheSameRotationFromAnyGuess) {
     EXPECT_LT((OptimalRotation(S, near) - ref).norm(), 1e-13) << "trial " << trial;
     EXPECT_LT((OptimalRotation(S, RandomRotation(rng)) - ref).norm(), 1e-13) << "trial " << trial;
     EXPECT_LT((OptimalRotation(S, Eigen::Matrix3d::Identity()) - ref).norm(), 1e-13);
+  }
+}
+
+// The batch (SIMD lanes where the CPU has them) promises the scalar function's bits, on every
+// path: Newton from near and far guesses, the SVD fallback (far guesses, reflections, S = 0,
+// non-finite S), identity seeds, and counts that leave a tail of the lane width.
+TEST(Rotation, BatchGivesTheScalarRotationsBitForBit) {
+  std::mt19937 rng(17);
+  for (int count : {1, 3, 4, 7, 8, 9, 17, 64, 1000}) {
+    std::vector<Eigen::Matrix3d> S(count), guess(count), R(count), R0(count);
+    for (int k = 0; k < count; ++k) {
+      S[k] = RandomMatrix(rng);
+      if (k % 3 == 0) S[k].col(2) *= 1e-4;  // near rank 2
+      if (k % 11 == 5) S[k].setZero();
+      if (k % 13 == 7) S[k](1, 2) = std::numeric_limits<double>::quiet_NaN();
+      const Eigen::Matrix3d ref = OptimalRotation(S[k]);
+      guess[k] = k % 4 == 1 ? RandomRotation(rng)
+                            : Eigen::Matrix3d(ref * Eigen::AngleAxisd(1e-3 * (k % 5), Eigen::Vector3d(1, 2, 3).normalized()));
+    }
+    OptimalRotations(count, S.data(), guess.data(), R.data());
+    OptimalRotations(count, S.data(), nullptr, R0.data());
+    for (int k = 0; k < count; ++k) {
+      const Eigen::Matrix3d one = OptimalRotation(S[k], guess[k]);
+      const Eigen::Matrix3d id = OptimalRotation(S[k], Eigen::Matrix3d::Identity());
+      EXPECT_EQ(std::memcmp(one.data(), R[k].data(), sizeof(one)), 0) << count << " " << k;
+      EXPECT_EQ(std::memcmp(id.data(), R0[k].data(), sizeof(id)), 0) << count << " " << k;
+    }
+    if (count >= 8) EXPECT_TRUE(R[7].hasNaN());  // S_7 is non-finite: so is its rotation
+    // In place (the warm start of local-global): guess and result share storage.
+    OptimalRotations(count, S.data(), guess.data(), guess.data());
+    for (int k = 0; k < count; ++k)
+      EXPECT_EQ(std::memcmp(guess[k].data(), R[k].data(), sizeof(R[k])), 0) << count << " " << k;
   }
 }
 

@@ -4,8 +4,15 @@
 
 namespace glass {
 
-Eigen::VectorXd AndersonAccelerator::Step(const Eigen::VectorXd& u, const Eigen::VectorXd& g) {
+Eigen::VectorXd AndersonAccelerator::Step(const Eigen::Ref<const Eigen::VectorXd>& u,
+                                          const Eigen::Ref<const Eigen::VectorXd>& g) {
   const Eigen::VectorXd f = g - u;
+  if (depth_ <= 0) return g;
+  return method_ == AndersonLeastSquares::kPivotedQr ? StepQr(f, g) : StepNormalEquations(f, g);
+}
+
+Eigen::VectorXd AndersonAccelerator::StepQr(const Eigen::VectorXd& f,
+                                            const Eigen::Ref<const Eigen::VectorXd>& g) {
   if (g_prev_.size() == g.size()) {
     dG_.push_back(g - g_prev_);
     dF_.push_back(f - f_prev_);
@@ -16,7 +23,7 @@ Eigen::VectorXd AndersonAccelerator::Step(const Eigen::VectorXd& u, const Eigen:
   }
   g_prev_ = g;
   f_prev_ = f;
-  if (dF_.empty() || depth_ <= 0) return g;
+  if (dF_.empty()) return g;
   Eigen::MatrixXd DF(f.size(), dF_.size()), DG(f.size(), dG_.size());
   for (size_t c = 0; c < dF_.size(); ++c) {
     DF.col(c) = dF_[c];
@@ -24,12 +31,46 @@ Eigen::VectorXd AndersonAccelerator::Step(const Eigen::VectorXd& u, const Eigen:
   }
   const Eigen::VectorXd gamma = DF.colPivHouseholderQr().solve(f);
   Eigen::VectorXd next = g - DG * gamma;
-  return next.allFinite() ? next : g;
+  if (!next.allFinite()) return g;
+  return next;
+}
+
+Eigen::VectorXd AndersonAccelerator::StepNormalEquations(
+    const Eigen::VectorXd& f, const Eigen::Ref<const Eigen::VectorXd>& g) {
+  const Eigen::Index n = f.size();
+  if (g_prev_.size() == n) {
+    if (ring_dF_.rows() != n || ring_dF_.cols() != depth_) {
+      ring_dF_.resize(n, depth_);
+      ring_dG_.resize(n, depth_);
+      gram_.resize(depth_, depth_);
+    }
+    const int slot = static_cast<int>(pushed_ % depth_);
+    ++pushed_;
+    columns_ = std::min(columns_ + 1, depth_);
+    ring_dF_.col(slot) = f - f_prev_;
+    ring_dG_.col(slot) = g - g_prev_;
+    // The new column's row of the Gram matrix; the others' entries are unchanged.
+    for (int c = 0; c < columns_; ++c)
+      gram_(slot, c) = gram_(c, slot) = ring_dF_.col(slot).dot(ring_dF_.col(c));
+  }
+  g_prev_ = g;
+  f_prev_ = f;
+  if (columns_ == 0) return g;
+  const auto DF = ring_dF_.leftCols(columns_);
+  const Eigen::VectorXd rhs = DF.transpose() * f;
+  // Pivoted QR of the small Gram matrix: rank-revealing where differences became collinear.
+  const Eigen::VectorXd gamma =
+      gram_.topLeftCorner(columns_, columns_).colPivHouseholderQr().solve(rhs);
+  Eigen::VectorXd next = g - ring_dG_.leftCols(columns_) * gamma;
+  if (!next.allFinite()) return g;
+  return next;
 }
 
 void AndersonAccelerator::Reset() {
   dG_.clear();
   dF_.clear();
+  columns_ = 0;
+  pushed_ = 0;
   g_prev_.resize(0);
   f_prev_.resize(0);
 }

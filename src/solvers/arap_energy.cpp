@@ -31,18 +31,36 @@ ArapEnergy::ArapEnergy(const MatrixX3d& V, const MatrixX3i& F, WeightType weight
   gradient_scale_ = spread > 0 ? rest_norm_ / spread : 0.0;
 }
 
+namespace {
+
+// Vertices per block of the rotation fit: S of a block is accumulated, its rotations fitted
+// together (OptimalRotations: SIMD lanes), then used.
+constexpr int kRotationBlock = 8;
+
+}  // namespace
+
+void ArapEnergy::BlockCovariances(const MatrixX3d& X, int first, int count,
+                                  Eigen::Matrix3d* S) const {
+  for (int q = 0; q < count; ++q) {
+    const int i = first + q;
+    S[q].setZero();
+    for (int k = topo_.ring_offsets[i]; k < topo_.ring_offsets[i + 1]; ++k) {
+      const Eigen::Vector3d x = (X.row(i) - X.row(topo_.ring[k])).transpose();
+      S[q].noalias() += (slot_w_[k] * x) * slot_v_.row(k);
+    }
+  }
+}
+
 void ArapEnergy::FitRotations(const MatrixX3d& X, Rotations* R, bool warm_start) const {
   const int n = topo_.num_vertices;
   const bool warm = warm_start && static_cast<int>(R->size()) == n;
   R->resize(n);
 #pragma omp parallel for schedule(static)
-  for (int i = 0; i < n; ++i) {
-    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-    for (int k = topo_.ring_offsets[i]; k < topo_.ring_offsets[i + 1]; ++k) {
-      const Eigen::Vector3d x = (X.row(i) - X.row(topo_.ring[k])).transpose();
-      S.noalias() += (slot_w_[k] * x) * slot_v_.row(k);
-    }
-    (*R)[i] = OptimalRotation(S, warm ? (*R)[i] : Eigen::Matrix3d::Identity());
+  for (int first = 0; first < n; first += kRotationBlock) {
+    const int count = std::min(kRotationBlock, n - first);
+    Eigen::Matrix3d S[kRotationBlock];
+    BlockCovariances(X, first, count, S);
+    OptimalRotations(count, S, warm ? &(*R)[first] : nullptr, &(*R)[first]);
   }
 }
 
@@ -66,22 +84,19 @@ double ArapEnergy::Value(const MatrixX3d& X, Rotations* R, bool warm_start) cons
   const bool warm = warm_start && static_cast<int>(rot.size()) == n;
   rot.resize(n);
   double e = 0.0;
-  // One pass: S_i, R_i and vertex i's energy term need only vertex i's ring.
+  // One pass over blocks: S_i, R_i and vertex i's energy term need only vertex i's ring. The
+  // terms are summed in vertex order, as a loop over vertices would.
 #pragma omp parallel for schedule(static) reduction(+ : e)
-  for (int i = 0; i < n; ++i) {
-    const int b = topo_.ring_offsets[i], d = topo_.ring_offsets[i + 1] - b;
-    constexpr int kStack = 32;
-    Eigen::Vector3d stack[kStack];
-    std::vector<Eigen::Vector3d> heap(d > kStack ? d : 0);
-    Eigen::Vector3d* x = d > kStack ? heap.data() : stack;
-    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
-    for (int p = 0; p < d; ++p) {
-      x[p] = (X.row(i) - X.row(topo_.ring[b + p])).transpose();
-      S.noalias() += (slot_w_[b + p] * x[p]) * slot_v_.row(b + p);
-    }
-    rot[i] = OptimalRotation(S, warm ? rot[i] : Eigen::Matrix3d::Identity());
-    for (int p = 0; p < d; ++p)
-      e += slot_w_[b + p] * (x[p] - rot[i] * slot_v_.row(b + p).transpose()).squaredNorm();
+  for (int first = 0; first < n; first += kRotationBlock) {
+    const int count = std::min(kRotationBlock, n - first);
+    Eigen::Matrix3d S[kRotationBlock];
+    BlockCovariances(X, first, count, S);
+    OptimalRotations(count, S, warm ? &rot[first] : nullptr, &rot[first]);
+    for (int i = first; i < first + count; ++i)
+      for (int k = topo_.ring_offsets[i]; k < topo_.ring_offsets[i + 1]; ++k) {
+        const Eigen::Vector3d x = (X.row(i) - X.row(topo_.ring[k])).transpose();
+        e += slot_w_[k] * (x - rot[i] * slot_v_.row(k).transpose()).squaredNorm();
+      }
   }
   return e;
 }

@@ -107,6 +107,9 @@ class ArapEnergy {
   }
 
  private:
+  // S_q = Σ_j w_ij (x_i − x_j)(v_i − v_j)ᵀ for the count vertices i = first + q.
+  void BlockCovariances(const MatrixX3d& X, int first, int count, Eigen::Matrix3d* S) const;
+
   MatrixX3d V_;
   MeshTopology topo_;
   EdgeWeightMatrix W_;

@@ -39,9 +39,9 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
         tfc.emplace_back(free_slot[r], constrained_slot[c], it.value());
     }
   const int nf = static_cast<int>(s.cons_.free.size());
-  Eigen::SparseMatrix<double>& A_ff = s.A_ff_;
-  A_ff.resize(nf, nf);
+  Eigen::SparseMatrix<double> A_ff(nf, nf);
   A_ff.setFromTriplets(tff.begin(), tff.end());
+  s.A_ff_rows_ = A_ff;
   s.A_fc_.resize(nf, static_cast<int>(s.cons_.constrained.size()));
   s.A_fc_.setFromTriplets(tfc.begin(), tfc.end());
   // Simplicial: factorised once, then solved with 3 right-hand sides every iteration, where the
@@ -68,6 +68,33 @@ void LocalGlobalSolver::GlobalRhs(const ArapEnergy::Rotations& R, Eigen::MatrixX
   }
 }
 
+double LocalGlobalSolver::RhsAndGradientNorm(const ArapEnergy::Rotations& R,
+                                             const Eigen::MatrixXd& u, Eigen::MatrixXd* rhs) {
+  const ArapEnergy& E = *energy_;
+  const int nf = static_cast<int>(cons_.free.size());
+  rhs->resize(nf, 3);
+  residual_.resize(nf, 3);
+  // Row r of A_ff u is summed over the columns in increasing order, as the column-major product
+  // A_ff_ * u would sum it: the same bits, in one pass instead of one per column.
+#pragma omp parallel for schedule(static)
+  for (int r = 0; r < nf; ++r) {
+    const Eigen::Vector3d b =
+        rhs_constant_.row(r).transpose() + E.GlobalStepRhs(R, cons_.free[r]);
+    double a0 = 0.0, a1 = 0.0, a2 = 0.0;
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(A_ff_rows_, r); it; ++it) {
+      const int c = static_cast<int>(it.col());
+      a0 += it.value() * u(c, 0);
+      a1 += it.value() * u(c, 1);
+      a2 += it.value() * u(c, 2);
+    }
+    rhs->row(r) = b.transpose();
+    residual_(r, 0) = a0 - b(0);
+    residual_(r, 1) = a1 - b(1);
+    residual_(r, 2) = a2 - b(2);
+  }
+  return 2.0 * residual_.norm();
+}
+
 Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::MatrixXd* free,
                                      const Eigen::MatrixXd* rhs) {
   if (rhs) return cholesky_->Solve(*rhs, free);
@@ -76,14 +103,20 @@ Status LocalGlobalSolver::GlobalStep(const ArapEnergy::Rotations& R, Eigen::Matr
   return cholesky_->Solve(b, free);
 }
 
-bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& objective,
+bool LocalGlobalNeedsValues(const LocalGlobalOptions& options) {
+  return options.anderson_depth > 0 || options.stop != StopRule::kGradient ||
+         options.record_energies;
+}
+
+bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&, bool)>& objective,
                         const std::function<Status(Eigen::MatrixXd*)>& global_step,
                         const std::function<double(const Eigen::MatrixXd&)>& gradient_norm,
                         double gradient_scale, const LocalGlobalOptions& options,
                         Eigen::MatrixXd* u, double* energy, SolveReport* rep) {
-  AndersonAccelerator anderson(options.anderson_depth);
+  AndersonAccelerator anderson(options.anderson_depth, options.anderson_least_squares);
   const bool accelerate = options.anderson_depth > 0;
   const bool by_gradient = options.stop == StopRule::kGradient;
+  const bool values = LocalGlobalNeedsValues(options);
   rep->gradient_scale = gradient_scale;
   if (gradient_norm) rep->initial_gradient_norm = rep->gradient_norm = gradient_norm(*u);
   if (u->size() == 0) return true;
@@ -96,7 +129,7 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
         GradientThreshold(options.tolerance, rep->initial_gradient_norm, gradient_scale))
       return true;
   }
-  Eigen::MatrixXd g(u->rows(), u->cols());
+  Eigen::MatrixXd g(u->rows(), u->cols()), accelerated;
   bool converged = false;  // by the change rule (the gradient rule returns where it holds)
   while (rep->iterations < options.max_iterations) {
     Status st = global_step(&g);
@@ -105,30 +138,38 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& obj
       return false;
     }
     ++rep->iterations;
-    Eigen::MatrixXd next = g;
+    // The new iterate: the plain step g, or Anderson's point; it is swapped into *u (the old
+    // iterate's storage becomes the next step's output).
+    Eigen::MatrixXd* next = &g;
     if (accelerate) {
       const Eigen::Map<const Eigen::VectorXd> gv(g.data(), g.size()), uv(u->data(), u->size());
       const Eigen::VectorXd a = anderson.Step(uv, gv);
-      next = Eigen::Map<const Eigen::MatrixXd>(a.data(), g.rows(), g.cols());
+      accelerated = Eigen::Map<const Eigen::MatrixXd>(a.data(), g.rows(), g.cols());
+      next = &accelerated;
     }
-    double e_next = objective(next);
+    double e_next = objective(*next, values);
     if (accelerate && options.anderson_safeguard && !(e_next <= *energy)) {
       // The accelerated point did not lower the objective: take the plain step (a descent step
       // of the local-global iteration) and restart the history.
-      next = g;
-      e_next = objective(next);
+      next = &g;
+      e_next = objective(g, true);
       anderson.Reset();
     }
     const double change = *energy > 0 ? (*energy - e_next) / *energy : 0.0;
-    *u = next;
-    *energy = e_next;
+    u->swap(*next);
+    if (values) *energy = e_next;
     if (options.record_energies) rep->energies.push_back(e_next);
-    if (!std::isfinite(e_next)) {
+    if (values && !std::isfinite(e_next)) {
       rep->status = Status(StatusCode::kNumericalError, "local-global: energy became non-finite");
       return false;
     }
     if (by_gradient) {
       rep->gradient_norm = gradient_norm(*u);
+      if (!std::isfinite(rep->gradient_norm)) {
+        rep->status =
+            Status(StatusCode::kNumericalError, "local-global: gradient became non-finite");
+        return false;
+      }
       if (rep->gradient_norm <=
           GradientThreshold(options.tolerance, rep->initial_gradient_norm, gradient_scale))
         return true;
@@ -175,22 +216,27 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   // the gradient test computes it and the next global step reuses it.
   Eigen::MatrixXd rhs;
   bool rhs_valid = false;
-  auto objective = [&](const Eigen::MatrixXd& v) {
+  auto objective = [&](const Eigen::MatrixXd& v, bool value) {
     scatter(v);
     rhs_valid = false;
-    return E.Value(*X, &R, true);
+    if (value) return E.Value(*X, &R, true);
+    E.FitRotations(*X, &R, true);
+    return 0.0;
   };
   auto global = [&](Eigen::MatrixXd* g) { return GlobalStep(R, g, rhs_valid ? &rhs : nullptr); };
   // The exact gradient at the pose of the latest objective call (its rotations are R): on the
   // free rows ∇E = 2(A_ff u − rhs(R)) (the global step's residual; geometry.h's L, A = 2L).
   auto gradient_norm = [&](const Eigen::MatrixXd& v) {
-    GlobalRhs(R, &rhs);
     rhs_valid = true;
-    return 2.0 * (A_ff_ * v - rhs).norm();
+    return RhsAndGradientNorm(R, v, &rhs);
   };
   const bool converged = RunLocalGlobalLoop(objective, global, gradient_norm, E.gradient_scale(),
                                             options, &u, &energy, &rep);
   scatter(u);
+  // Without values in the loop, E at the result from the rotations fitted there (the bits
+  // Value would give).
+  if (!LocalGlobalNeedsValues(options) && rep.iterations > 0)
+    energy = E.EnergyWithRotations(*X, R);
   if (rep.status.ok() && !converged)
     rep.status =
         Status(StatusCode::kNoConvergence,

@@ -9,6 +9,7 @@
 
 #include "common/mesh.h"
 #include "common/status.h"
+#include "solvers/anderson.h"
 #include "solvers/arap_energy.h"
 #include "solvers/constraints.h"
 #include "solvers/convergence.h"
@@ -26,6 +27,9 @@ struct LocalGlobalOptions {
   // 0: plain local-global (energy decreases monotonically). m > 0: Anderson acceleration over the
   // last m iterates (Peng et al. 2018).
   int anderson_depth = 0;
+  // How each Anderson step solves its least-squares problem (anderson.h): the normal equations
+  // with an incrementally updated Gram matrix, O(n m) per step, or the pivoted QR, O(n m²).
+  AndersonLeastSquares anderson_least_squares = AndersonLeastSquares::kNormalEquations;
   // Anderson's safeguard: an accelerated point that does not lower the objective is replaced by
   // the plain step and the history restarts, so E decreases monotonically. Off only to show what
   // it prevents (tests).
@@ -85,6 +89,10 @@ class LocalGlobalSolver {
   // (#free×3). The exact gradient on the free rows at free positions u whose fitted rotations
   // are R is then 2(A_ff u − rhs): the gradient test costs one sparse product.
   void GlobalRhs(const ArapEnergy::Rotations& R, Eigen::MatrixXd* rhs) const;
+  // GlobalRhs(R) into rhs, and the exact gradient norm 2‖A_ff u − rhs‖ at free positions u
+  // (#free×3) whose fitted rotations are R, in one pass.
+  double RhsAndGradientNorm(const ArapEnergy::Rotations& R, const Eigen::MatrixXd& u,
+                            Eigen::MatrixXd* rhs);
   // One global step: the free positions minimising E for rotations R (constrained positions enter
   // through rhs_constant_). Returns the free positions (#free×3, column-major for CHOLMOD). `rhs`,
   // if given, is GlobalRhs(R), already computed.
@@ -93,10 +101,12 @@ class LocalGlobalSolver {
 
   std::unique_ptr<ArapEnergy> energy_;
   ConstraintSet cons_;
-  Eigen::SparseMatrix<double> A_ff_;  // the global-step matrix on the free vertices
+  // The global-step matrix on the free vertices, by rows (the gradient test's product).
+  Eigen::SparseMatrix<double, Eigen::RowMajor> A_ff_rows_;
   Eigen::SparseMatrix<double> A_fc_;  // coupling of free rows to constrained columns
   std::unique_ptr<SparseCholesky> cholesky_;
   Eigen::MatrixXd rhs_constant_;  // −A_fc x_c for the current solve
+  Eigen::MatrixXd residual_;      // A_ff u − rhs of the latest gradient test (#free×3)
 };
 
 // One-shot: deform (V, F) with vertices `fixed` moved to `targets` (#fixed×3); X (#V×3) holds the
@@ -107,17 +117,25 @@ SolveReport ArapDeform(const MatrixX3d& V, const MatrixX3i& F, const std::vector
 
 // The iteration shared by every local-global method (plain ARAP here, proximal ARAP in
 // projection.h): u ← global_step(rotations of u), Anderson-accelerated when options ask, with
-// the objective's monotone decrease as safeguard. objective(v) evaluates the objective at the
-// free positions v (and refits the rotations the next global step uses); *energy holds its value
-// at *u on entry. gradient_norm(v), called right after objective(v), returns the exact gradient
-// norm of the objective at v over the free dofs; StopRule::kGradient needs it (with scale G), the
+// the objective's monotone decrease as safeguard. objective(v, with_value) refits the rotations
+// at the free positions v (those the next global step uses) and, when with_value, returns the
+// objective there (else it may return 0: the loop asks for values only where it uses them, see
+// LocalGlobalNeedsValues). *energy holds the objective at *u on entry, and on return when values
+// were needed (otherwise the caller evaluates it at *u, whose rotations are the latest objective
+// call's). gradient_norm(v), called right after objective(v, ·), returns the exact gradient norm
+// of the objective at v over the free dofs; StopRule::kGradient needs it (with scale G), the
 // relative-change rule takes an empty function. Returns true when the stop rule held; counts
-// iterations (and energies, if recorded) into rep, the gradient norms too, failures into
-// rep->status.
-bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&)>& objective,
+// iterations (and energies, if recorded) into rep, the gradient norms too, failures (a
+// non-finite objective or gradient) into rep->status.
+bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&, bool)>& objective,
                         const std::function<Status(Eigen::MatrixXd*)>& global_step,
                         const std::function<double(const Eigen::MatrixXd&)>& gradient_norm,
                         double gradient_scale, const LocalGlobalOptions& options,
                         Eigen::MatrixXd* u, double* energy, SolveReport* rep);
+
+// Whether RunLocalGlobalLoop needs the objective's value every iteration: for Anderson's
+// safeguard, the relative-change rule or recorded energies. Plain local-global with the gradient
+// rule needs only the rotations (the gradient test) and the value at the end.
+bool LocalGlobalNeedsValues(const LocalGlobalOptions& options);
 
 }  // namespace glass

@@ -70,7 +70,7 @@ struct ArapProjector::Impl {
     double e = 0;
     Eigen::MatrixXd u = *X;
     double f = Objective(*X, C, mu, &R, false, &e);
-    auto objective = [&](const Eigen::MatrixXd& next) {
+    auto objective = [&](const Eigen::MatrixXd& next, bool) {
       *X = next;
       return Objective(*X, C, mu, &R, true, &e);
     };
@@ -84,6 +84,9 @@ struct ArapProjector::Impl {
     };
     LocalGlobalOptions o;
     o.anderson_depth = 5;
+    // The QR: every augmentation result was measured with its iterates (they reproduce bit for
+    // bit); the normal equations are faster but round differently.
+    o.anderson_least_squares = AndersonLeastSquares::kPivotedQr;
     // The projection's outer loop decides (E ≤ τ); each inner solve only needs to be done.
     o.stop = StopRule::kRelativeChange;
     o.tolerance = 1e-12;

@@ -19,6 +19,7 @@ SignedSvd3 SignedSvd(const Eigen::Matrix3d& S);
 // S = Σ_j w_j x_j v_jᵀ (reflection-safe polar decomposition): R = U Vᵀ of the signed SVD. Two-sided
 // Jacobi SVD: accurate to rounding also for the near-rank-2 S of surface one-rings, where the
 // polar Newton iteration needs many steps (measured slower: 260 vs 130 ns per matrix).
+// A non-finite S gives a matrix of NaN.
 Eigen::Matrix3d OptimalRotation(const Eigen::Matrix3d& S);
 
 // The same rotation, found by Newton's method on R ↦ tr(Rᵀ S) started from `guess` (a rotation):
@@ -29,5 +30,11 @@ Eigen::Matrix3d OptimalRotation(const Eigen::Matrix3d& S);
 // identifies the global maximiser (at most one negative signed singular value, the smallest).
 // Falls back to the SVD otherwise, so the result is always the optimal rotation.
 Eigen::Matrix3d OptimalRotation(const Eigen::Matrix3d& S, const Eigen::Matrix3d& guess);
+
+// R[k] = OptimalRotation(S[k], guess[k]) for k < count, bit for bit, four at a time with AVX2
+// where the CPU has it (the same IEEE operations in the same order, lane by lane). guess may be
+// nullptr (identity seeds) or equal R (warm start in place); S and R must not overlap.
+void OptimalRotations(int count, const Eigen::Matrix3d* S, const Eigen::Matrix3d* guess,
+                      Eigen::Matrix3d* R);
 
 }  // namespace glass
