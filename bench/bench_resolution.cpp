@@ -8,6 +8,7 @@
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <map>
+#include <omp.h>
 #include <memory>
 
 #include "io/dataset.h"
@@ -16,6 +17,7 @@
 #include "shapes/primitives.h"
 #include "solvers/arap_energy.h"
 #include "solvers/ceres_arap.h"
+#include "solvers/newton.h"
 #include "solvers/projection.h"
 
 namespace glass {
@@ -68,6 +70,38 @@ void BM_CeresTubeShortWarmup(benchmark::State& state) {
   }
   state.counters["lm_iterations"] = r.iterations;
   state.counters["energy"] = r.energy;
+}
+
+// LM from the plain start (no local-global warm-up) on the bent tube to a relative gradient of
+// 1e-8, beside Newton's solve of the same problem: range 0 = 0 the joint formulation (positions
+// and quaternions, analytic, iterative Schur; Ceres' own stop), 1 the reduced one (rotations
+// eliminated, sparse normal Cholesky, gradient stop), 2 Newton (NewtonSolver, default options).
+void BM_TubeFromPlainStart(benchmark::State& state) {
+  const DeformationProblem p = BentTubeProblem();
+  const int which = static_cast<int>(state.range(0));
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  CeresArapOptions o;
+  o.local_global_warmup = 0;
+  o.max_iterations = 200;
+  o.gradient_tolerance = 1e-8;
+  o.threads = omp_get_max_threads();  // as many as OMP_NUM_THREADS gives Newton
+  o.formulation = which == 1 ? CeresArapOptions::Formulation::kReduced
+                             : CeresArapOptions::Formulation::kJoint;
+  NewtonOptions no;
+  no.tolerance = 1e-8;
+  SolveReport r;
+  for (auto _ : state) {
+    MatrixX3d X = p.initial;
+    r = which == 2 ? nt->Solve(p.targets, &X, no) : cs->Solve(p.targets, &X, o);
+  }
+  static const char* kNames[] = {"Ceres joint LM", "Ceres reduced LM", "Newton"};
+  state.SetLabel(std::string(kNames[which]) +
+                 (r.status.ok() ? "" : " [" + r.status.message() + "]"));
+  state.counters["iterations"] = r.iterations;
+  state.counters["inner"] = r.inner_iterations;
+  state.counters["rel_energy"] = r.relative_energy;
+  state.counters["rel_gradient"] = r.relative_gradient();
 }
 
 struct ProjectionCase {
@@ -199,6 +233,7 @@ BENCHMARK(BM_CeresTube)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Projection)
     ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMillisecond)

@@ -164,7 +164,8 @@ void BM_AndersonDepth(benchmark::State& state) {
   state.counters["rel_gradient"] = r.relative_gradient();
 }
 
-// 3-column solves with the factor of the tube's global-step matrix, by factor type.
+// 3-column solves with the factor of the tube's global-step matrix, by factor type (range 1: 0
+// simplicial, 1 supernodal) and ordering (range 2: 0 AMD, 1 nested dissection).
 void BM_CholeskySolve3(benchmark::State& state) {
   const DeformationProblem& p = Problem(static_cast<int>(state.range(0)));
   const bool super = state.range(1) != 0;
@@ -178,12 +179,16 @@ void BM_CholeskySolve3(benchmark::State& state) {
         t.emplace_back(cs.free_slot[it.row()], cs.free_slot[c], it.value());
   Eigen::SparseMatrix<double> A(cs.free.size(), cs.free.size());
   A.setFromTriplets(t.begin(), t.end());
-  SparseCholesky chol(super ? CholeskyMethod::kSupernodal : CholeskyMethod::kSimplicial);
+  SparseCholesky chol(super ? CholeskyMethod::kSupernodal : CholeskyMethod::kSimplicial,
+                      state.range(2) ? CholeskyOrdering::kNestedDissection
+                                     : CholeskyOrdering::kAmd);
   if (!chol.Factorize(A).ok()) state.SkipWithError("factorisation failed");
   const Eigen::MatrixXd B = Eigen::MatrixXd::Ones(A.rows(), 3);
   Eigen::MatrixXd X;
   for (auto _ : state) benchmark::DoNotOptimize(chol.Solve(B, &X));
-  state.SetLabel(p.name + (super ? " supernodal" : " simplicial"));
+  state.SetLabel(p.name + (super ? " supernodal" : " simplicial") +
+                 (state.range(2) ? " nested dissection" : " AMD"));
+  state.counters["nnzL"] = static_cast<double>(chol.factor_nonzeros());
 }
 
 void BM_CholeskyFactorizeHessian(benchmark::State& state) {
@@ -226,7 +231,7 @@ BENCHMARK(BM_AndersonDepth)
     ->Repetitions(5)
     ->ComputeStatistics("min", Minimum);
 BENCHMARK(BM_CholeskySolve3)
-    ->ArgsProduct({{0}, {0, 1}})
+    ->ArgsProduct({{0}, {0, 1}, {0, 1}})
     ->Unit(benchmark::kMillisecond)
     ->Repetitions(10)
     ->ComputeStatistics("min", Minimum);

@@ -204,17 +204,27 @@ PYBIND11_MODULE(glass, m) {
   m.def(
       "ceres",
       [](const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& fixed,
-         const MatrixX3d& targets, const MatrixX3d& X0, int max_iters, const std::string& weights) {
+         const MatrixX3d& targets, const MatrixX3d& X0, int max_iters, const std::string& weights,
+         const std::string& formulation, int warmup, double tol) {
         CeresArapSolver s = Take(CeresArapSolver::Create(V, F, fixed, Weights(weights)));
         CeresArapOptions o;
+        if (formulation == "reduced")
+          o.formulation = CeresArapOptions::Formulation::kReduced;
+        else if (formulation != "joint")
+          throw py::value_error("formulation must be 'joint' or 'reduced', not '" + formulation +
+                                "'");
         o.max_iterations = max_iters;
+        o.local_global_warmup = warmup;
+        o.gradient_tolerance = tol;
         o.threads = 1;
         return Solve(s, targets, X0, o);
       },
       py::arg("V"), py::arg("F"), py::arg("fixed"), py::arg("targets"), py::arg("X0"),
-      py::arg("max_iters") = 50, py::arg("weights") = "cotan",
-      "ARAP as a Ceres Levenberg-Marquardt problem (after its local-global warm-up), one thread; "
-      "returns (X, report)");
+      py::arg("max_iters") = 50, py::arg("weights") = "cotan", py::arg("formulation") = "joint",
+      py::arg("warmup") = 1000, py::arg("tol") = 1e-8,
+      "ARAP as a Ceres Levenberg-Marquardt problem, one thread: formulation 'joint' (positions and "
+      "quaternions) or 'reduced' (rotations eliminated, stopped at relative gradient tol), after "
+      "up to `warmup` local-global steps (0: from X0 itself); returns (X, report)");
   m.def(
       "project",
       [](const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& candidate, double tol,

@@ -48,6 +48,58 @@ TEST(CeresArap, AnalyticJacobiansPassGradientCheckerAndMatchAutodiff) {
   }
 }
 
+// The rotations-eliminated blocks: Σ_i ‖r_i‖² is E(X), and their Jacobians (dR/dX included)
+// match central differences; without dR/dX (the negative control) the checker rejects them.
+TEST(CeresArap, ReducedRingJacobiansMatchCentralDifferencesAndFailWithoutTheRotationDerivative) {
+  const DeformationProblem p = test::SmallBendProblem();
+  const MatrixX3d X = test::Perturb(p.initial, 0.01, 4);
+  const ArapEnergy E(p.mesh.V, p.mesh.F);
+  double sum = 0.0;
+  for (int i = 0; i < p.mesh.V.rows(); ++i) {
+    const RingResidualCheck c = EvaluateRingResidual(p.mesh.V, p.mesh.F, X, i);
+    sum += c.squared_norm;
+    if (i % 37 != 0) continue;
+    EXPECT_TRUE(c.gradient_checker_ok) << "vertex " << i << ": " << c.gradient_checker_error;
+    const RingResidualCheck bad = EvaluateRingResidual(p.mesh.V, p.mesh.F, X, i, true);
+    EXPECT_FALSE(bad.gradient_checker_ok) << "vertex " << i;
+    EXPECT_GT(bad.gradient_checker_error, 1e3 * c.gradient_checker_error);
+  }
+  EXPECT_NEAR(sum, E.Value(X), 1e-12 * sum);
+}
+
+// LM on the reduced formulation from the plain start (no local-global warm-up) stops on the exact
+// gradient and lands on Newton's minimum; the joint formulation from the same start is reported,
+// not assumed, to be slower (it relies on the warm-up).
+TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStart) {
+  const DeformationProblem p = test::SmallBendProblem();
+  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(nt.ok() && cs.ok());
+  NewtonOptions no;
+  no.tolerance = 1e-10;
+  MatrixX3d Xn = p.initial, X = p.initial;
+  const SolveReport rn = nt->Solve(p.targets, &Xn, no);
+  ASSERT_TRUE(rn.status.ok()) << rn.status.message();
+  CeresArapOptions o;
+  o.formulation = CeresArapOptions::Formulation::kReduced;
+  o.local_global_warmup = 0;
+  o.max_iterations = 1000;
+  o.gradient_tolerance = 1e-8;
+  const SolveReport r = cs->Solve(p.targets, &X, o);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_EQ(r.inner_iterations, 0);
+  EXPECT_LE(r.relative_gradient(), 1e-8);
+  // A relative gradient of 1e-8 bounds the energy gap far below 1e-7 (solver_comparison's test).
+  EXPECT_LT(std::abs(r.energy - rn.energy), 1e-7 * rn.energy);
+  for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
+  // An iteration cap it cannot meet is kNoConvergence with the gradient reached.
+  o.max_iterations = 2;
+  MatrixX3d Y = p.initial;
+  const SolveReport capped = cs->Solve(p.targets, &Y, o);
+  EXPECT_EQ(capped.status.code(), StatusCode::kNoConvergence);
+  EXPECT_GT(capped.relative_gradient(), 1e-8);
+}
+
 void ExpectAllSolversAgree(const DeformationProblem& p, double rel) {
   Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
   Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);

@@ -27,15 +27,17 @@ TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
                                           "ceres-analytic-sparse-normal",
                                           "ceres-autodiff-iterative-schur",
                                           "ceres-autodiff-sparse-schur",
-                                          "ceres-autodiff-sparse-normal"};
+                                          "ceres-autodiff-sparse-normal",
+                                          "ceres-reduced-plain-start"};
   ASSERT_EQ(rows->size(), names.size());
   double min_gap = 1.0;
   for (size_t k = 0; k < names.size(); ++k) {
     const SolverRow& r = (*rows)[k];
     SCOPED_TRACE(r.name);
     EXPECT_EQ(r.name, names[k]);
-    // Ceres stops on its own tests and may end at its iteration cap; the others must converge.
-    if (k < 3) {
+    // Ceres' joint rows stop on its own tests and may end at their iteration cap; the others
+    // stop on the exact gradient and must converge.
+    if (k < 3 || k == names.size() - 1) {
       EXPECT_TRUE(r.report.status.ok()) << r.report.status.message();
       EXPECT_LE(r.report.relative_gradient(), o.tolerance);
     }

@@ -77,6 +77,12 @@ def test_hessian_is_sparse_symmetric_and_the_gradients_derivative():
     assert np.abs(Hd - fd).max() < 1e-5 * np.abs(fd).max()
 
 
+def test_ceres_rejects_an_unknown_formulation():
+    V, F = tube()
+    with pytest.raises(ValueError, match="formulation"):
+        glass.ceres(V, F, [0], V[[0]], V, formulation="mixed")
+
+
 def test_solvers_reach_the_same_minimum():
     V, F = tube()
     per_ring = 6
@@ -88,7 +94,11 @@ def test_solvers_reach_the_same_minimum():
     X_lg, r_lg = glass.local_global(V, F, fixed, targets, X0, tol=1e-10, anderson_depth=5)
     X_n, r_n = glass.newton(V, F, fixed, targets, X0, tol=1e-10)
     X_c, r_c = glass.ceres(V, F, fixed, targets, X0)
-    assert r_lg["ok"] and r_n["ok"], (r_lg, r_n)
+    X_r, r_r = glass.ceres(V, F, fixed, targets, X0, formulation="reduced", warmup=0,
+                           max_iters=1000, tol=1e-9)
+    assert r_lg["ok"] and r_n["ok"] and r_r["ok"], (r_lg, r_n, r_r)
+    assert r_r["relative_gradient"] < 1e-9
+    assert r_r["energy"] == pytest.approx(r_n["energy"], rel=1e-8)
     assert r_n["relative_gradient"] < 1e-10
     # Equal energies to the precision a relative gradient of 1e-10 leaves (quadratic in it).
     assert r_lg["energy"] == pytest.approx(r_n["energy"], rel=1e-8)

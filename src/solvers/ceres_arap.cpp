@@ -8,7 +8,10 @@
 #include <chrono>
 #include <thread>
 
+#include "common/format.h"
 #include "solvers/constraints.h"
+#include "solvers/convergence.h"
+#include "solvers/rotation.h"
 
 namespace glass {
 
@@ -99,6 +102,114 @@ class ProximityCost : public ceres::SizedCostFunction<3, 3> {
   const double* a_;  // points into the solver's anchor buffer
 };
 
+// Rotations eliminated: one block per vertex i with the residuals of its d out-edges,
+//   r_p = s·√w_p ((x_i − x_jp) − R_i(X) v_p),     p = 1..d    (3d residuals; blocks x_i, x_jp),
+// R_i(X) the optimal rotation of the one-ring (rotation.h), so ½Σ‖r‖² = ½E(X) and Ceres'
+// gradient is the exact ∇E/2 (envelope theorem). The Jacobian includes dR_i/dX: with
+// K = tr(M)I − M, M = R_iᵀS_i (= V diag(σ) Vᵀ, eigenvalues σ_a + σ_b), dR_i = R_i[ω]× and
+//   ω = K⁻¹ Σ_p w_p [v_p]× R_iᵀ (dx_i − dx_jp),
+// so ∂r_q/∂x_i = s√w_q (I + R_i[v_q]× Ω_i), ∂r_q/∂x_jp = s√w_q (−δ_pq I + R_i[v_q]× Ω_jp) with
+// Ω_i = K⁻¹ Σ_p w_p [v_p]× R_iᵀ, Ω_jp = −K⁻¹ w_p [v_p]× R_iᵀ. Its Gauss–Newton matrix JᵀJ is
+// that of the reduced energy (positive semidefinite, with the 2-ring pattern of the Hessian),
+// where the joint formulation's is that of (X, R).
+class ArapRingCost : public ceres::CostFunction {
+ public:
+  // slots: the one-ring slots of vertex i with w > 0 (CSR slots of the energy's topology).
+  // drop_rotation_derivative (tests only): leave dR/dX out of the Jacobian, i.e. the
+  // local-global Jacobian, which is not the residual's derivative.
+  ArapRingCost(const ArapEnergy& energy, std::vector<int> slots, const double* scale,
+               bool drop_rotation_derivative = false)
+      : energy_(energy),
+        slots_(std::move(slots)),
+        scale_(scale),
+        drop_(drop_rotation_derivative) {
+    set_num_residuals(3 * static_cast<int>(slots_.size()));
+    mutable_parameter_block_sizes()->assign(slots_.size() + 1, 3);
+  }
+
+  bool Evaluate(double const* const* p, double* r, double** J) const override {
+    const int d = static_cast<int>(slots_.size());
+    const auto& w = energy_.slot_weight();
+    const MatrixX3d& v = energy_.slot_rest();
+    const Eigen::Map<const Eigen::Vector3d> xi(p[0]);
+    Eigen::Matrix3d S = Eigen::Matrix3d::Zero();
+    for (int q = 0; q < d; ++q) {
+      const Eigen::Vector3d e = xi - Eigen::Map<const Eigen::Vector3d>(p[q + 1]);
+      S.noalias() += (w[slots_[q]] * e) * v.row(slots_[q]);
+    }
+    if (!S.allFinite()) return false;
+    const SignedSvd3 svd = SignedSvd(S);
+    const Eigen::Matrix3d R = svd.U * svd.V.transpose();
+    const double s = *scale_;
+    for (int q = 0; q < d; ++q) {
+      const int k = slots_[q];
+      const Eigen::Vector3d e = xi - Eigen::Map<const Eigen::Vector3d>(p[q + 1]);
+      Eigen::Map<Eigen::Vector3d>(r + 3 * q) =
+          s * std::sqrt(w[k]) * (e - R * v.row(k).transpose());
+    }
+    if (!J) return true;
+    // K⁻¹ = V diag(1/(σ_b + σ_c)) Vᵀ, the sums floored as in ArapEnergy::Hessian (a rank-deficient
+    // or reflected ring is not twice differentiable there).
+    const Eigen::Vector3d& sg = svd.sigma;
+    const double floor = 1e-12 * std::max(std::abs(sg(0)), 1e-300);
+    const Eigen::Vector3d inv(1.0 / std::max(sg(1) + sg(2), floor),
+                              1.0 / std::max(sg(0) + sg(2), floor),
+                              1.0 / std::max(sg(0) + sg(1), floor));
+    const Eigen::Matrix3d Kinv = svd.V * inv.asDiagonal() * svd.V.transpose();
+    auto cross = [](const Eigen::Vector3d& a) {
+      Eigen::Matrix3d m;
+      m << 0, -a(2), a(1), a(2), 0, -a(0), -a(1), a(0), 0;
+      return m;
+    };
+    std::vector<Eigen::Matrix3d> A(d), B(d);  // A_p = K⁻¹ w_p [v_p]× Rᵀ, B_q = s√w_q R [v_q]×
+    Eigen::Matrix3d Omega_i = Eigen::Matrix3d::Zero();
+    for (int q = 0; q < d; ++q) {
+      const int k = slots_[q];
+      const Eigen::Matrix3d vx = cross(v.row(k).transpose());
+      A[q] = Kinv * (w[k] * vx) * R.transpose();
+      Omega_i += A[q];
+      B[q] = drop_ ? Eigen::Matrix3d::Zero() : Eigen::Matrix3d(s * std::sqrt(w[k]) * R * vx);
+    }
+    using RowMajorJ = Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>;
+    if (J[0]) {
+      RowMajorJ Ji(J[0], 3 * d, 3);
+      for (int q = 0; q < d; ++q)
+        Ji.middleRows<3>(3 * q) =
+            s * std::sqrt(w[slots_[q]]) * Eigen::Matrix3d::Identity() + B[q] * Omega_i;
+    }
+    for (int b = 0; b < d; ++b) {  // neighbour j_b
+      if (!J[b + 1]) continue;
+      RowMajorJ Jj(J[b + 1], 3 * d, 3);
+      for (int q = 0; q < d; ++q) {
+        Jj.middleRows<3>(3 * q) = -(B[q] * A[b]);
+        if (q == b)
+          Jj.middleRows<3>(3 * q) -= s * std::sqrt(w[slots_[q]]) * Eigen::Matrix3d::Identity();
+      }
+    }
+    return true;
+  }
+
+ private:
+  const ArapEnergy& energy_;
+  std::vector<int> slots_;
+  const double* scale_;
+  bool drop_;
+};
+
+// Ends LM once the exact gradient is below the tolerance (convergence.h): with the rotations
+// eliminated Ceres' gradient of ½Σ‖r‖² is ½∇F over the free dofs, F the objective.
+class GradientStop : public ceres::IterationCallback {
+ public:
+  explicit GradientStop(double threshold) : threshold_(threshold) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
+    return 2.0 * it.gradient_norm <= threshold_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
+                                                : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  double threshold_;
+};
+
 ceres::LinearSolverType LinearType(CeresArapOptions::Linear l) {
   switch (l) {
     case CeresArapOptions::Linear::kSparseSchur:
@@ -121,8 +232,10 @@ struct CeresArapSolver::Impl {
   Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> q;  // (w, x, y, z) per vertex
   MatrixX3d anchor;
   double scale = 1.0;  // √μ on the edge residuals
-  // Problems by (proximal, jacobian kind); built on first use.
+  // Problems by (proximal, jacobian kind) for the joint formulation, by proximal for the reduced
+  // one; built on first use.
   std::unique_ptr<ceres::Problem> problems[2][2];
+  std::unique_ptr<ceres::Problem> reduced[2];
   std::vector<char> has_rotation;  // vertex has at least one edge residual
 
   ceres::Problem& GetProblem(bool proximal, CeresArapOptions::Jacobian jac) {
@@ -153,6 +266,33 @@ struct CeresArapSolver::Impl {
         used = true;
       }
     if (!used) delete manifold;
+    if (proximal) {
+      for (int i = 0; i < n; ++i)
+        p->AddResidualBlock(new ProximityCost(anchor.data() + 3 * i), nullptr, x.data() + 3 * i);
+    } else {
+      for (int v : fixed)
+        if (p->HasParameterBlock(x.data() + 3 * v)) p->SetParameterBlockConstant(x.data() + 3 * v);
+    }
+    return *p;
+  }
+
+  ceres::Problem& GetReducedProblem(bool proximal) {
+    auto& p = reduced[proximal];
+    if (p) return *p;
+    p = std::make_unique<ceres::Problem>();
+    const MeshTopology& t = energy->topology();
+    const int n = t.num_vertices;
+    for (int i = 0; i < n; ++i) {
+      std::vector<int> slots;
+      std::vector<double*> blocks = {x.data() + 3 * i};
+      for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k)
+        if (energy->slot_weight()[k] != 0.0) {
+          slots.push_back(k);
+          blocks.push_back(x.data() + 3 * t.ring[k]);
+        }
+      if (slots.empty()) continue;
+      p->AddResidualBlock(new ArapRingCost(*energy, std::move(slots), &scale), nullptr, blocks);
+    }
     if (proximal) {
       for (int i = 0; i < n; ++i)
         p->AddResidualBlock(new ProximityCost(anchor.data() + 3 * i), nullptr, x.data() + 3 * i);
@@ -200,11 +340,15 @@ struct CeresArapSolver::Impl {
       rep.status = InvalidArgument("Ceres: initial positions or rotations are not finite");
       return rep;
     }
-    ceres::Problem& problem = GetProblem(proximal, options.jacobian);
+    const bool reduced_form = options.formulation == CeresArapOptions::Formulation::kReduced;
+    ceres::Problem& problem =
+        reduced_form ? GetReducedProblem(proximal) : GetProblem(proximal, options.jacobian);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    so.linear_solver_type = LinearType(options.linear);
+    // Without rotation blocks there is nothing to eliminate: the normal equations, factorised.
+    so.linear_solver_type =
+        reduced_form ? ceres::SPARSE_NORMAL_CHOLESKY : LinearType(options.linear);
     so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
     so.preconditioner_type = ceres::SCHUR_JACOBI;
     so.max_num_iterations = options.max_iterations;
@@ -213,9 +357,19 @@ struct CeresArapSolver::Impl {
     so.parameter_tolerance = 1e-12;
     so.num_threads =
         options.threads > 0 ? options.threads : std::max(1u, std::thread::hardware_concurrency());
-    if (options.linear == CeresArapOptions::Linear::kIterativeSchur) so.num_threads = 1;
+    if (!reduced_form && options.linear == CeresArapOptions::Linear::kIterativeSchur)
+      so.num_threads = 1;
     so.logging_type = ceres::SILENT;
-    if (options.linear != CeresArapOptions::Linear::kSparseNormalCholesky) {
+    GradientStop gradient_stop(GradientThreshold(options.gradient_tolerance,
+                                                 rep.initial_gradient_norm, rep.gradient_scale));
+    if (reduced_form) {
+      // The exact gradient decides (Ceres' relative cost change would stop in a slow linear
+      // phase, as StopRule::kRelativeChange does).
+      so.callbacks.push_back(&gradient_stop);
+      so.function_tolerance = 0.0;
+      so.parameter_tolerance = 0.0;
+    }
+    if (!reduced_form && options.linear != CeresArapOptions::Linear::kSparseNormalCholesky) {
       // Rotations first: they form an independent set (each residual has one), so Schur
       // elimination leaves a system on the positions alone.
       auto ordering = std::make_shared<ceres::ParameterBlockOrdering>();
@@ -243,6 +397,13 @@ struct CeresArapSolver::Impl {
     rep.energy = energy->Value(*X);
     rep.relative_energy = rep.energy / energy->rest_norm();
     rep.gradient_norm = ObjectiveGradientNorm(proximal, *X);
+    if (reduced_form && rep.status.ok() &&
+        rep.gradient_norm > GradientThreshold(options.gradient_tolerance,
+                                              rep.initial_gradient_norm, rep.gradient_scale))
+      rep.status = Status(StatusCode::kNoConvergence,
+                          "Ceres: relative gradient " + FormatShort(rep.relative_gradient()) +
+                              " still above " + FormatShort(options.gradient_tolerance) + " (" +
+                              summary.message + ")");
     rep.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   }
@@ -318,6 +479,56 @@ SolveReport CeresArapSolver::SolveProximal(const MatrixX3d& anchor, double mu, M
   s.anchor = anchor;
   s.scale = std::sqrt(mu);
   return s.Run(true, options, X, t0, rep);
+}
+
+RingResidualCheck EvaluateRingResidual(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
+                                       int vertex, bool drop_rotation_derivative) {
+  RingResidualCheck out;
+  const ArapEnergy energy(V, F);
+  const MeshTopology& t = energy.topology();
+  std::vector<int> slots;
+  MatrixX3d Y = X;  // row-major: vertex i at Y.data() + 3i
+  std::vector<const double*> params = {Y.data() + 3 * vertex};
+  for (int k = t.ring_offsets[vertex]; k < t.ring_offsets[vertex + 1]; ++k)
+    if (energy.slot_weight()[k] != 0.0) {
+      slots.push_back(k);
+      params.push_back(Y.data() + 3 * t.ring[k]);
+    }
+  if (slots.empty()) return out;
+  static const double one = 1.0;
+  ArapRingCost cost(energy, slots, &one, drop_rotation_derivative);
+  std::vector<double> r(cost.num_residuals());
+  if (!cost.Evaluate(params.data(), r.data(), nullptr)) return out;
+  for (double x : r) out.squared_norm += x * x;
+  // Central differences, step h = 1e-6 (error O(h²) + O(ε/h), ~1e-10 at unit scale), block by
+  // block and coordinate by coordinate, against the analytic Jacobians.
+  const int nr = cost.num_residuals();
+  std::vector<std::vector<double>> jac(params.size(), std::vector<double>(3 * nr));
+  std::vector<double*> jp(params.size());
+  for (size_t b = 0; b < params.size(); ++b) jp[b] = jac[b].data();
+  if (!cost.Evaluate(params.data(), r.data(), jp.data())) return out;
+  std::vector<double> rp(nr), rm(nr);
+  double worst = 0, scale = 0;
+  const double h = 1e-6;
+  for (size_t b = 0; b < params.size(); ++b)
+    for (int c = 0; c < 3; ++c) {
+      double* x = const_cast<double*>(params[b]) + c;
+      const double keep = *x;
+      *x = keep + h;
+      const bool okp = cost.Evaluate(params.data(), rp.data(), nullptr);
+      *x = keep - h;
+      const bool okm = cost.Evaluate(params.data(), rm.data(), nullptr);
+      *x = keep;
+      if (!okp || !okm) return out;
+      for (int k = 0; k < nr; ++k) {
+        const double analytic = jac[b][3 * k + c];  // row-major nr×3
+        worst = std::max(worst, std::abs(analytic - (rp[k] - rm[k]) / (2 * h)));
+        scale = std::max(scale, std::abs(analytic));
+      }
+    }
+  out.gradient_checker_error = worst / std::max(scale, 1e-300);
+  out.gradient_checker_ok = out.gradient_checker_error < 1e-6;
+  return out;
 }
 
 EdgeResidualCheck EvaluateEdgeResidual(bool autodiff, double weight, const double v[3],

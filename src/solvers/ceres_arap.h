@@ -20,6 +20,15 @@
 namespace glass {
 
 struct CeresArapOptions {
+  // What Ceres optimises. kJoint: positions and per-vertex rotations (quaternions), one residual
+  // block per directed edge (the classic least-squares form; Schur elimination of the rotation
+  // blocks). kReduced: positions only, one block per vertex with its one-ring's residuals and the
+  // optimal rotation inside (Jacobians include dR/dX), so Gauss–Newton's matrix is that of the
+  // reduced energy; always sparse normal Cholesky (no rotation blocks to eliminate), stopped by
+  // the exact gradient at gradient_tolerance (convergence.h) as well as by Ceres' own tests.
+  enum class Formulation { kJoint, kReduced } formulation = Formulation::kJoint;
+  // kReduced: stop once ‖∇F‖ ≤ gradient_tolerance · max(‖∇F(X₀)‖, G) (StopRule::kGradient).
+  double gradient_tolerance = 1e-8;
   // Jacobians of the edge residuals: hand-written (default, measured faster) or automatic
   // differentiation of the templated functor; both are checked against each other in the tests.
   enum class Jacobian { kAnalytic, kAutodiff } jacobian = Jacobian::kAnalytic;
@@ -87,5 +96,17 @@ struct EdgeResidualCheck {
 };
 EdgeResidualCheck EvaluateEdgeResidual(bool autodiff, double weight, const double v[3],
                                        const double xi[3], const double xj[3], const double q[4]);
+
+// For tests: the rotations-eliminated block of vertex `vertex` (kReduced) at pose X (#V×3) of
+// rest (V, F), its Jacobians checked against central differences (step 1e-6) on every
+// position of the block. drop_rotation_derivative leaves dR/dX out of the Jacobian (the
+// local-global Jacobian: a negative control the checker must reject).
+struct RingResidualCheck {
+  double squared_norm = 0;            // Σ‖r_p‖² = vertex i's term of E(X | V)
+  double gradient_checker_error = 0;  // max |J − J_numeric| / max |J|
+  bool gradient_checker_ok = false;   // evaluation succeeded and the error is below 1e-6
+};
+RingResidualCheck EvaluateRingResidual(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
+                                       int vertex, bool drop_rotation_derivative = false);
 
 }  // namespace glass

@@ -45,8 +45,10 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
   s.A_fc_.resize(nf, static_cast<int>(s.cons_.constrained.size()));
   s.A_fc_.setFromTriplets(tfc.begin(), tfc.end());
   // Simplicial: factorised once, then solved with 3 right-hand sides every iteration, where the
-  // simplicial solve is ~2.5× faster than the supernodal one (bench/bench_solvers.cpp).
-  s.cholesky_ = std::make_unique<SparseCholesky>(CholeskyMethod::kSimplicial);
+  // simplicial solve is ~2.5× faster than the supernodal one; nested dissection, whose slower
+  // analysis is paid once, for the smaller factor every iteration reads (bench_solvers).
+  s.cholesky_ = std::make_unique<SparseCholesky>(CholeskyMethod::kSimplicial,
+                                                 CholeskyOrdering::kNestedDissection);
   if (nf > 0) {
     Status st = s.cholesky_->Factorize(A_ff);
     if (!st.ok())

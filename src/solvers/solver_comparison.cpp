@@ -94,6 +94,17 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
         add(std::string("ceres-") + jname + "-" + lname, threads,
             [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
       }
+    if (all) {
+      // Rotations eliminated, LM from the start itself (no warm-up), the exact-gradient stop.
+      CeresArapOptions o;
+      o.formulation = CeresArapOptions::Formulation::kReduced;
+      o.local_global_warmup = 0;
+      o.max_iterations = 1000;
+      o.gradient_tolerance = options.tolerance;
+      o.threads = options.ceres_threads;
+      add("ceres-reduced-plain-start", std::max(1, options.ceres_threads),
+          [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
+    }
   }
   FinishRows(
       lg->energy(), lg->constraints().free, options.hessian_check,

@@ -20,7 +20,7 @@ struct SparseCholesky::Impl {
   bool factorized = false;
   int analyses = 0;
 
-  explicit Impl(CholeskyMethod method) {
+  Impl(CholeskyMethod method, CholeskyOrdering ordering) {
     cholmod_start(&common);
     common.print = 0;
     // LLᵀ also for simplicial factors: an LDLᵀ factorisation would silently succeed on
@@ -37,6 +37,10 @@ struct SparseCholesky::Impl {
       case CholeskyMethod::kSupernodal:
         common.supernodal = CHOLMOD_SUPERNODAL;
         break;
+    }
+    if (ordering == CholeskyOrdering::kNestedDissection) {
+      common.nmethods = 1;
+      common.method[0].ordering = CHOLMOD_METIS;
     }
   }
   ~Impl() {
@@ -83,7 +87,8 @@ int TinyPivot(const cholmod_factor* L, const Eigen::SparseMatrix<double>& A) {
 
 }  // namespace
 
-SparseCholesky::SparseCholesky(CholeskyMethod method) : impl_(std::make_unique<Impl>(method)) {}
+SparseCholesky::SparseCholesky(CholeskyMethod method, CholeskyOrdering ordering)
+    : impl_(std::make_unique<Impl>(method, ordering)) {}
 SparseCholesky::~SparseCholesky() = default;
 SparseCholesky::SparseCholesky(SparseCholesky&&) noexcept = default;
 SparseCholesky& SparseCholesky::operator=(SparseCholesky&&) noexcept = default;

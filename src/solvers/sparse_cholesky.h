@@ -16,9 +16,18 @@ enum class CholeskyMethod {
   kSupernodal,  // BLAS-3 supernodes: best for large factors with big dense blocks
 };
 
+// The fill-reducing ordering of the symbolic analysis.
+enum class CholeskyOrdering {
+  kAmd,                // approximate minimum degree (CHOLMOD's default choice here)
+  kNestedDissection,   // METIS nested dissection: a slower analysis, less fill on long meshes
+                       // (bent tube: 211k factor entries against AMD's 252k, 3-column solves
+                       // 15% faster; bench_solvers CholeskySolve3)
+};
+
 class SparseCholesky {
  public:
-  explicit SparseCholesky(CholeskyMethod method = CholeskyMethod::kAuto);
+  explicit SparseCholesky(CholeskyMethod method = CholeskyMethod::kAuto,
+                          CholeskyOrdering ordering = CholeskyOrdering::kAmd);
   ~SparseCholesky();
   SparseCholesky(SparseCholesky&&) noexcept;
   SparseCholesky& operator=(SparseCholesky&&) noexcept;
