@@ -230,7 +230,7 @@ int RunDeform(const std::vector<std::string>& argv) {
     LocalGlobalOptions o;
     o.stop = stop;
     o.tolerance = *tol;
-    o.anderson_depth = 5;
+    o.anderson_depth = 8;  // the fastest depth (bench_solvers AndersonDepth)
     if (*iters > 0) o.max_iterations = *iters;
     rep = s->Solve(targets, &X, o);
   }

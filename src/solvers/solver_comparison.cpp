@@ -61,7 +61,7 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
     row.report = solve(&row.X);
     rows.push_back(std::move(row));
   };
-  for (int depth : {0, 5}) {
+  for (int depth : {0, 8}) {  // 8: the fastest depth with the normal equations (bench_solvers)
     LocalGlobalOptions o;
     o.tolerance = options.tolerance;
     o.max_iterations = options.max_iterations;
