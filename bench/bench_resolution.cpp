@@ -4,11 +4,11 @@
 //
 // Setup (mesh loading, decimation, factorisation where not measured) is outside the timed loops.
 #include <benchmark/benchmark.h>
+#include <omp.h>
 
 #include <Eigen/Geometry>
 #include <filesystem>
 #include <map>
-#include <omp.h>
 #include <memory>
 
 #include "io/dataset.h"
@@ -86,8 +86,8 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   o.max_iterations = 200;
   o.gradient_tolerance = 1e-8;
   o.threads = omp_get_max_threads();  // as many as OMP_NUM_THREADS gives Newton
-  o.formulation = which == 1 ? CeresArapOptions::Formulation::kReduced
-                             : CeresArapOptions::Formulation::kJoint;
+  o.formulation =
+      which == 1 ? CeresArapOptions::Formulation::kReduced : CeresArapOptions::Formulation::kJoint;
   NewtonOptions no;
   no.tolerance = 1e-8;
   SolveReport r;

@@ -179,9 +179,9 @@ void BM_CholeskySolve3(benchmark::State& state) {
         t.emplace_back(cs.free_slot[it.row()], cs.free_slot[c], it.value());
   Eigen::SparseMatrix<double> A(cs.free.size(), cs.free.size());
   A.setFromTriplets(t.begin(), t.end());
-  SparseCholesky chol(super ? CholeskyMethod::kSupernodal : CholeskyMethod::kSimplicial,
-                      state.range(2) ? CholeskyOrdering::kNestedDissection
-                                     : CholeskyOrdering::kAmd);
+  SparseCholesky chol(
+      super ? CholeskyMethod::kSupernodal : CholeskyMethod::kSimplicial,
+      state.range(2) ? CholeskyOrdering::kNestedDissection : CholeskyOrdering::kAmd);
   if (!chol.Factorize(A).ok()) state.SkipWithError("factorisation failed");
   const Eigen::MatrixXd B = Eigen::MatrixXd::Ones(A.rows(), 3);
   Eigen::MatrixXd X;

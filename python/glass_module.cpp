@@ -63,7 +63,8 @@ py::array_t<double> Stack(const std::vector<MatrixX3d>& poses) {
   return out;
 }
 
-std::vector<MatrixX3d> Unstack(const py::array_t<double, py::array::c_style | py::array::forcecast>& x) {
+std::vector<MatrixX3d> Unstack(
+    const py::array_t<double, py::array::c_style | py::array::forcecast>& x) {
   if (x.ndim() != 3 || x.shape(2) != 3)
     throw py::value_error("expected an N×V×3 array of positions");
   auto a = x.unchecked<3>();
@@ -149,11 +150,12 @@ PYBIND11_MODULE(glass, m) {
            py::arg("V"), py::arg("F"), py::arg("weights") = "cotan",
            "V #V×3 rest positions, F #F×3; weights cotan | cotan-raw | uniform | mean-value")
       .def(
-          "value", [](const ArapEnergy& e, const MatrixX3d& X) { return e.Value(X); },
-          py::arg("X"), "E(X | V)")
+          "value", [](const ArapEnergy& e, const MatrixX3d& X) { return e.Value(X); }, py::arg("X"),
+          "E(X | V)")
       .def(
-          "relative_value", [](const ArapEnergy& e, const MatrixX3d& X) { return e.RelativeValue(X); },
-          py::arg("X"), "E(X | V) / Σ w ‖v_i − v_j‖²")
+          "relative_value",
+          [](const ArapEnergy& e, const MatrixX3d& X) { return e.RelativeValue(X); }, py::arg("X"),
+          "E(X | V) / Σ w ‖v_i − v_j‖²")
       .def(
           "gradient",
           [](const ArapEnergy& e, const MatrixX3d& X) {
@@ -309,8 +311,8 @@ PYBIND11_MODULE(glass, m) {
           "latent_hessian",
           [](const ShapeVae& v, const Eigen::VectorXd& z) {
             if (z.size() != v.latent_dim())
-              throw py::value_error("z has " + std::to_string(z.size()) + " entries, K = " +
-                                    std::to_string(v.latent_dim()));
+              throw py::value_error("z has " + std::to_string(z.size()) +
+                                    " entries, K = " + std::to_string(v.latent_dim()));
             return v.LatentHessian(z);
           },
           py::arg("z"),

@@ -1,9 +1,9 @@
-#include "solvers/anderson.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
 #include <random>
+
+#include "solvers/anderson.h"
 
 namespace glass {
 namespace {

@@ -9,8 +9,8 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <regex>
 #include <set>
 #include <sstream>
@@ -508,8 +508,9 @@ TEST(CliHelp, ReadmeCommandSectionMatchesEveryCommandsHelp) {
     EXPECT_EQ(Glass("help " + cmd).output, help.output);
     for (const std::string& f : names) {
       const std::regex listed("\n  " + f + "( |\n)");
-      EXPECT_TRUE(std::regex_search(help.output, listed)) << f << " missing from glass " << cmd
-                                                          << " --help:\n" << help.output;
+      EXPECT_TRUE(std::regex_search(help.output, listed))
+          << f << " missing from glass " << cmd << " --help:\n"
+          << help.output;
     }
   }
   // The reverse: every command glass lists is in the README.

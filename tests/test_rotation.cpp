@@ -101,8 +101,11 @@ TEST(Rotation, BatchGivesTheScalarRotationsBitForBit) {
       if (k % 11 == 5) S[k].setZero();
       if (k % 13 == 7) S[k](1, 2) = std::numeric_limits<double>::quiet_NaN();
       const Eigen::Matrix3d ref = OptimalRotation(S[k]);
-      guess[k] = k % 4 == 1 ? RandomRotation(rng)
-                            : Eigen::Matrix3d(ref * Eigen::AngleAxisd(1e-3 * (k % 5), Eigen::Vector3d(1, 2, 3).normalized()));
+      guess[k] =
+          k % 4 == 1
+              ? RandomRotation(rng)
+              : Eigen::Matrix3d(
+                    ref * Eigen::AngleAxisd(1e-3 * (k % 5), Eigen::Vector3d(1, 2, 3).normalized()));
     }
     OptimalRotations(count, S.data(), guess.data(), R.data());
     OptimalRotations(count, S.data(), nullptr, R0.data());

@@ -320,9 +320,10 @@ CommandSpec SolversSpec() {
       "every solver on a deformation (as deform) or every projection solver on a pair (as "
       "project), certified with the exact derivatives: energy, gap to the best, exact gradient, "
       "Hessian eigenvalues, iterations, time, threads";
-  spec.usages = {"--mesh M [--fixed IDX] --moved IDX --to POS [--init MESH] [--tol 1e-8] "
-                 "[--max-iters N] [--no-ceres] [options]",
-                 "--rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3] [options]"};
+  spec.usages = {
+      "--mesh M [--fixed IDX] --moved IDX --to POS [--init MESH] [--tol 1e-8] "
+      "[--max-iters N] [--no-ceres] [options]",
+      "--rest W --candidate WSTAR [--tol 1e-5] [--reject 1e-3] [options]"};
   AddHandleFlags(&spec, /*required=*/false);
   spec.Option("rest", "W", "rest mesh of a pair (projection solvers)");
   spec.Option("candidate", "WSTAR", "candidate of a pair");

@@ -119,10 +119,7 @@ class ArapRingCost : public ceres::CostFunction {
   // local-global Jacobian, which is not the residual's derivative.
   ArapRingCost(const ArapEnergy& energy, std::vector<int> slots, const double* scale,
                bool drop_rotation_derivative = false)
-      : energy_(energy),
-        slots_(std::move(slots)),
-        scale_(scale),
-        drop_(drop_rotation_derivative) {
+      : energy_(energy), slots_(std::move(slots)), scale_(scale), drop_(drop_rotation_derivative) {
     set_num_residuals(3 * static_cast<int>(slots_.size()));
     mutable_parameter_block_sizes()->assign(slots_.size() + 1, 3);
   }
@@ -144,8 +141,7 @@ class ArapRingCost : public ceres::CostFunction {
     for (int q = 0; q < d; ++q) {
       const int k = slots_[q];
       const Eigen::Vector3d e = xi - Eigen::Map<const Eigen::Vector3d>(p[q + 1]);
-      Eigen::Map<Eigen::Vector3d>(r + 3 * q) =
-          s * std::sqrt(w[k]) * (e - R * v.row(k).transpose());
+      Eigen::Map<Eigen::Vector3d>(r + 3 * q) = s * std::sqrt(w[k]) * (e - R * v.row(k).transpose());
     }
     if (!J) return true;
     // K⁻¹ = V diag(1/(σ_b + σ_c)) Vᵀ, the sums floored as in ArapEnergy::Hessian (a rank-deficient
@@ -398,8 +394,8 @@ struct CeresArapSolver::Impl {
     rep.relative_energy = rep.energy / energy->rest_norm();
     rep.gradient_norm = ObjectiveGradientNorm(proximal, *X);
     if (reduced_form && rep.status.ok() &&
-        rep.gradient_norm > GradientThreshold(options.gradient_tolerance,
-                                              rep.initial_gradient_norm, rep.gradient_scale))
+        rep.gradient_norm > GradientThreshold(options.gradient_tolerance, rep.initial_gradient_norm,
+                                              rep.gradient_scale))
       rep.status = Status(StatusCode::kNoConvergence,
                           "Ceres: relative gradient " + FormatShort(rep.relative_gradient()) +
                               " still above " + FormatShort(options.gradient_tolerance) + " (" +

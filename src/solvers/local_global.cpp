@@ -80,8 +80,7 @@ double LocalGlobalSolver::RhsAndGradientNorm(const ArapEnergy::Rotations& R,
   // A_ff_ * u would sum it: the same bits, in one pass instead of one per column.
 #pragma omp parallel for schedule(static)
   for (int r = 0; r < nf; ++r) {
-    const Eigen::Vector3d b =
-        rhs_constant_.row(r).transpose() + E.GlobalStepRhs(R, cons_.free[r]);
+    const Eigen::Vector3d b = rhs_constant_.row(r).transpose() + E.GlobalStepRhs(R, cons_.free[r]);
     double a0 = 0.0, a1 = 0.0, a2 = 0.0;
     for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(A_ff_rows_, r); it; ++it) {
       const int c = static_cast<int>(it.col());
@@ -237,8 +236,7 @@ SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
   scatter(u);
   // Without values in the loop, E at the result from the rotations fitted there (the bits
   // Value would give).
-  if (!LocalGlobalNeedsValues(options) && rep.iterations > 0)
-    energy = E.EnergyWithRotations(*X, R);
+  if (!LocalGlobalNeedsValues(options) && rep.iterations > 0) energy = E.EnergyWithRotations(*X, R);
   if (rep.status.ok() && !converged)
     rep.status =
         Status(StatusCode::kNoConvergence,

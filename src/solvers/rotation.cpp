@@ -42,7 +42,8 @@ inline void NewtonQuantities(const T* R, const T* S, T* w, T* h00, T* m2, T* det
   T M[9];  // Rᵀ S
   for (int c = 0; c < 3; ++c)
     for (int r = 0; r < 3; ++r)
-      M[r + 3 * c] = (R[3 * r] * S[3 * c] + R[1 + 3 * r] * S[1 + 3 * c]) + R[2 + 3 * r] * S[2 + 3 * c];
+      M[r + 3 * c] =
+          (R[3 * r] * S[3 * c] + R[1 + 3 * r] * S[1 + 3 * c]) + R[2 + 3 * r] * S[2 + 3 * c];
   const T a0 = M[2 + 3 * 1] - M[1 + 3 * 2], a1 = M[0 + 3 * 2] - M[2 + 3 * 0],
           a2 = M[1 + 3 * 0] - M[0 + 3 * 1];
   const T tr = M[0] + (M[4] + M[8]);
@@ -118,8 +119,8 @@ typedef long long Mask8 __attribute__((vector_size(64)));
 // scalar build's too, NaN handling included).
 template <class Lanes, class Mask, int L>
 inline __attribute__((always_inline)) int OptimalRotationsLanes(const Eigen::Matrix3d* S,
-                                                                 const Eigen::Matrix3d* guess,
-                                                                 Eigen::Matrix3d* out) {
+                                                                const Eigen::Matrix3d* guess,
+                                                                Eigen::Matrix3d* out) {
   Lanes s[9], R[9], abs[9];
   for (int k = 0; k < 9; ++k)
     for (int l = 0; l < L; ++l) {
@@ -175,8 +176,9 @@ __attribute__((target("avx512f"))) int OptimalRotations8(const Eigen::Matrix3d* 
 
 // 8 (AVX-512), 4 (AVX2) or 1: the widest lane group this CPU runs.
 int SimdLanes() {
-  static const int lanes =
-      __builtin_cpu_supports("avx512f") ? 8 : __builtin_cpu_supports("avx2") ? 4 : 1;
+  static const int lanes = __builtin_cpu_supports("avx512f") ? 8
+                           : __builtin_cpu_supports("avx2")  ? 4
+                                                             : 1;
   return lanes;
 }
 #endif
@@ -214,9 +216,11 @@ void OptimalRotations(int count, const Eigen::Matrix3d* S, const Eigen::Matrix3d
       if (fallback & 1) R[first + l] = OptimalRotation(S[first + l]);
   };
   if (lanes == 8)
-    for (; k + 8 <= count; k += 8) svd(k, OptimalRotations8(S + k, guess ? guess + k : nullptr, R + k));
+    for (; k + 8 <= count; k += 8)
+      svd(k, OptimalRotations8(S + k, guess ? guess + k : nullptr, R + k));
   if (lanes >= 4)
-    for (; k + 4 <= count; k += 4) svd(k, OptimalRotations4(S + k, guess ? guess + k : nullptr, R + k));
+    for (; k + 4 <= count; k += 4)
+      svd(k, OptimalRotations4(S + k, guess ? guess + k : nullptr, R + k));
 #endif
   for (; k < count; ++k)
     R[k] = OptimalRotation(S[k], guess ? guess[k] : Eigen::Matrix3d::Identity());

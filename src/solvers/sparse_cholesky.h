@@ -18,10 +18,10 @@ enum class CholeskyMethod {
 
 // The fill-reducing ordering of the symbolic analysis.
 enum class CholeskyOrdering {
-  kAmd,                // approximate minimum degree (CHOLMOD's default choice here)
-  kNestedDissection,   // METIS nested dissection: a slower analysis, less fill on long meshes
-                       // (bent tube: 211k factor entries against AMD's 252k, 3-column solves
-                       // 15% faster; bench_solvers CholeskySolve3)
+  kAmd,               // approximate minimum degree (CHOLMOD's default choice here)
+  kNestedDissection,  // METIS nested dissection: a slower analysis, less fill on long meshes
+                      // (bent tube: 211k factor entries against AMD's 252k, 3-column solves
+                      // 15% faster; bench_solvers CholeskySolve3)
 };
 
 class SparseCholesky {
