@@ -19,13 +19,16 @@ Eigen::SparseMatrix<double> SpdMatrix(int n_sphere = 6) {
   return A;
 }
 
-TEST(SparseCholesky, SolvesMatchDenseForEveryMethod) {
+TEST(SparseCholesky, SolvesMatchDenseForEveryMethodAndOrdering) {
   const Eigen::SparseMatrix<double> A = SpdMatrix();
   const Eigen::MatrixXd B = Eigen::MatrixXd::Random(A.rows(), 3);
   const Eigen::MatrixXd ref = Eigen::MatrixXd(A).llt().solve(B);
-  for (CholeskyMethod m :
-       {CholeskyMethod::kAuto, CholeskyMethod::kSimplicial, CholeskyMethod::kSupernodal}) {
-    SparseCholesky chol(m);
+  for (auto [m, o] : {std::pair{CholeskyMethod::kAuto, CholeskyOrdering::kAmd},
+                      {CholeskyMethod::kSimplicial, CholeskyOrdering::kAmd},
+                      {CholeskyMethod::kSupernodal, CholeskyOrdering::kAmd},
+                      {CholeskyMethod::kSimplicial, CholeskyOrdering::kNestedDissection},
+                      {CholeskyMethod::kSupernodal, CholeskyOrdering::kNestedDissection}}) {
+    SparseCholesky chol(m, o);
     ASSERT_TRUE(chol.Factorize(A).ok());
     Eigen::MatrixXd X;
     ASSERT_TRUE(chol.Solve(B, &X).ok());
@@ -38,6 +41,24 @@ TEST(SparseCholesky, SolvesMatchDenseForEveryMethod) {
       EXPECT_TRUE(chol.is_supernodal());
     }
   }
+}
+
+// The reason local-global factorises with nested dissection: on the long bent tube (110 rings of
+// 64) its factor is smaller than AMD's (measured 211k against 252k entries), for the same
+// solution.
+TEST(SparseCholesky, NestedDissectionFillsLessOnTheLongTube) {
+  const Mesh m = BentTubeProblem().mesh;
+  Eigen::SparseMatrix<double> A = CotangentLaplacian(m.V, m.F);
+  for (int k = 0; k < A.rows(); ++k) A.coeffRef(k, k) += 1e-3;
+  A.makeCompressed();
+  SparseCholesky amd(CholeskyMethod::kSimplicial, CholeskyOrdering::kAmd),
+      nd(CholeskyMethod::kSimplicial, CholeskyOrdering::kNestedDissection);
+  ASSERT_TRUE(amd.Factorize(A).ok() && nd.Factorize(A).ok());
+  EXPECT_LT(nd.factor_nonzeros(), 0.9 * amd.factor_nonzeros());
+  const Eigen::MatrixXd B = Eigen::MatrixXd::Ones(A.rows(), 3);
+  Eigen::MatrixXd Xa, Xn;
+  ASSERT_TRUE(amd.Solve(B, &Xa).ok() && nd.Solve(B, &Xn).ok());
+  EXPECT_LT((Xa - Xn).cwiseAbs().maxCoeff(), 1e-9 * Xa.cwiseAbs().maxCoeff());
 }
 
 TEST(SparseCholesky, UpperTriangleAloneIsEnough) {
