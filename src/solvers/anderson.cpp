@@ -6,9 +6,9 @@ namespace glass {
 
 Eigen::VectorXd AndersonAccelerator::Step(const Eigen::Ref<const Eigen::VectorXd>& u,
                                           const Eigen::Ref<const Eigen::VectorXd>& g) {
-  const Eigen::VectorXd f = g - u;
   if (depth_ <= 0) return g;
-  return method_ == AndersonLeastSquares::kPivotedQr ? StepQr(f, g) : StepNormalEquations(f, g);
+  f_ = g - u;
+  return method_ == AndersonLeastSquares::kPivotedQr ? StepQr(f_, g) : StepNormalEquations(g);
 }
 
 Eigen::VectorXd AndersonAccelerator::StepQr(const Eigen::VectorXd& f,
@@ -36,31 +36,39 @@ Eigen::VectorXd AndersonAccelerator::StepQr(const Eigen::VectorXd& f,
 }
 
 Eigen::VectorXd AndersonAccelerator::StepNormalEquations(
-    const Eigen::VectorXd& f, const Eigen::Ref<const Eigen::VectorXd>& g) {
-  const Eigen::Index n = f.size();
+    const Eigen::Ref<const Eigen::VectorXd>& g) {
+  const Eigen::Index n = f_.size();
+  if (g_prev_.size() != n) columns_ = 0;  // a first step (or another size): no history
+  int slot = -1;
   if (g_prev_.size() == n) {
     if (ring_dF_.rows() != n || ring_dF_.cols() != depth_) {
       ring_dF_.resize(n, depth_);
       ring_dG_.resize(n, depth_);
       gram_.resize(depth_, depth_);
+      pair_.resize(n, 2);
     }
-    const int slot = static_cast<int>(pushed_ % depth_);
+    slot = static_cast<int>(pushed_ % depth_);
     ++pushed_;
     columns_ = std::min(columns_ + 1, depth_);
-    ring_dF_.col(slot) = f - f_prev_;
+    ring_dF_.col(slot) = f_ - f_prev_;
     ring_dG_.col(slot) = g - g_prev_;
-    // The new column's row of the Gram matrix; the others' entries are unchanged.
-    for (int c = 0; c < columns_; ++c)
-      gram_(slot, c) = gram_(c, slot) = ring_dF_.col(slot).dot(ring_dF_.col(c));
   }
   g_prev_ = g;
-  f_prev_ = f;
-  if (columns_ == 0) return g;
+  if (columns_ == 0) {
+    f_prev_.swap(f_);
+    return g;
+  }
   const auto DF = ring_dF_.leftCols(columns_);
-  const Eigen::VectorXd rhs = DF.transpose() * f;
+  // One pass over the differences for both products: the new column's row of the Gram matrix
+  // (the other entries are unchanged) and the right-hand side ΔFᵀ f.
+  pair_.col(0) = ring_dF_.col(slot);
+  pair_.col(1) = f_;
+  const Eigen::MatrixXd products = DF.transpose() * pair_;
+  for (int c = 0; c < columns_; ++c) gram_(slot, c) = gram_(c, slot) = products(c, 0);
+  f_prev_.swap(f_);
   // Pivoted QR of the small Gram matrix: rank-revealing where differences became collinear.
   const Eigen::VectorXd gamma =
-      gram_.topLeftCorner(columns_, columns_).colPivHouseholderQr().solve(rhs);
+      gram_.topLeftCorner(columns_, columns_).colPivHouseholderQr().solve(products.col(1));
   Eigen::VectorXd next = g - ring_dG_.leftCols(columns_) * gamma;
   if (!next.allFinite()) return g;
   return next;

@@ -34,8 +34,8 @@ class AndersonAccelerator {
 
  private:
   Eigen::VectorXd StepQr(const Eigen::VectorXd& f, const Eigen::Ref<const Eigen::VectorXd>& g);
-  Eigen::VectorXd StepNormalEquations(const Eigen::VectorXd& f,
-                                      const Eigen::Ref<const Eigen::VectorXd>& g);
+  // Uses f_ (the residual g − u of this step).
+  Eigen::VectorXd StepNormalEquations(const Eigen::Ref<const Eigen::VectorXd>& g);
 
   int depth_;
   AndersonLeastSquares method_;
@@ -43,8 +43,10 @@ class AndersonAccelerator {
   // kNormalEquations: the same differences as columns of a ring (slot k % depth for the k-th),
   // and their Gram matrix ΔFᵀΔF over the first `columns_` slots.
   Eigen::MatrixXd ring_dG_, ring_dF_, gram_;
+  Eigen::MatrixXd pair_;  // n×2: the new difference and f, for one product with ΔFᵀ
   int columns_ = 0;
   long long pushed_ = 0;
+  Eigen::VectorXd f_;  // this step's residual g − u
   Eigen::VectorXd g_prev_, f_prev_;
 };
 
