@@ -51,7 +51,6 @@ SolveReport HighResTransfer::Transfer(const MatrixX3d& low, MatrixX3d* high,
   *high = rest_;
   LocalGlobalOptions o;
   o.anderson_depth = 5;
-  o.anderson_least_squares = AndersonLeastSquares::kPivotedQr;  // as the projection's, see there
   o.stop = StopRule::kRelativeChange;
   o.tolerance = options.tolerance;
   o.max_iterations = options.max_iterations;

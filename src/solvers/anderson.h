@@ -12,7 +12,7 @@ namespace glass {
 // How the m-column least-squares problem min_γ ‖f − ΔF γ‖ of every step is solved.
 enum class AndersonLeastSquares {
   // Column-pivoted Householder QR of the n×m differences, rebuilt every step: O(n m²). The
-  // projection's method (its results were measured with it and reproduce bit for bit).
+  // projection's method (every augmentation result was measured with its iterates).
   kPivotedQr,
   // The m×m normal equations ΔFᵀΔF γ = ΔFᵀ f, the Gram matrix updated by one row per step (the
   // differences kept in a ring of columns): O(n m) per step. Squares the condition number, which
