@@ -38,9 +38,10 @@ Eigen::VectorXd AndersonAccelerator::StepQr(const Eigen::VectorXd& f,
 Eigen::VectorXd AndersonAccelerator::StepNormalEquations(
     const Eigen::Ref<const Eigen::VectorXd>& g) {
   const Eigen::Index n = f_.size();
-  if (g_prev_.size() != n) columns_ = 0;  // a first step (or another size): no history
   int slot = -1;
-  if (g_prev_.size() == n) {
+  if (g_prev_.size() != n) {
+    columns_ = 0;  // a first step (or another size): no history
+  } else {
     if (ring_dF_.rows() != n || ring_dF_.cols() != depth_) {
       ring_dF_.resize(n, depth_);
       ring_dG_.resize(n, depth_);

@@ -234,6 +234,18 @@ struct CeresArapSolver::Impl {
   std::unique_ptr<ceres::Problem> reduced[2];
   std::vector<char> has_rotation;  // vertex has at least one edge residual
 
+  // What both formulations add after their edge residuals: the proximity residuals x_i − a_i
+  // (proximal form) or the fixed vertices held constant (constrained form).
+  void HoldOrAnchor(bool proximal, ceres::Problem* p) {
+    if (proximal) {
+      for (int i = 0; i < energy->num_vertices(); ++i)
+        p->AddResidualBlock(new ProximityCost(anchor.data() + 3 * i), nullptr, x.data() + 3 * i);
+    } else {
+      for (int v : fixed)
+        if (p->HasParameterBlock(x.data() + 3 * v)) p->SetParameterBlockConstant(x.data() + 3 * v);
+    }
+  }
+
   ceres::Problem& GetProblem(bool proximal, CeresArapOptions::Jacobian jac) {
     auto& p = problems[proximal][jac == CeresArapOptions::Jacobian::kAutodiff];
     if (p) return *p;
@@ -262,13 +274,7 @@ struct CeresArapSolver::Impl {
         used = true;
       }
     if (!used) delete manifold;
-    if (proximal) {
-      for (int i = 0; i < n; ++i)
-        p->AddResidualBlock(new ProximityCost(anchor.data() + 3 * i), nullptr, x.data() + 3 * i);
-    } else {
-      for (int v : fixed)
-        if (p->HasParameterBlock(x.data() + 3 * v)) p->SetParameterBlockConstant(x.data() + 3 * v);
-    }
+    HoldOrAnchor(proximal, p.get());
     return *p;
   }
 
@@ -289,13 +295,7 @@ struct CeresArapSolver::Impl {
       if (slots.empty()) continue;
       p->AddResidualBlock(new ArapRingCost(*energy, std::move(slots), &scale), nullptr, blocks);
     }
-    if (proximal) {
-      for (int i = 0; i < n; ++i)
-        p->AddResidualBlock(new ProximityCost(anchor.data() + 3 * i), nullptr, x.data() + 3 * i);
-    } else {
-      for (int v : fixed)
-        if (p->HasParameterBlock(x.data() + 3 * v)) p->SetParameterBlockConstant(x.data() + 3 * v);
-    }
+    HoldOrAnchor(proximal, p.get());
     return *p;
   }
 
