@@ -90,12 +90,20 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
       which == 1 ? CeresArapOptions::Formulation::kReduced : CeresArapOptions::Formulation::kJoint;
   NewtonOptions no;
   no.tolerance = 1e-8;
+  // 3, 4: second-order steps alone from the plain start (no local-global bursts), what any LM
+  // with an exact or PSD-projected Gauss–Newton matrix could at best do per iteration.
+  if (which >= 3) {
+    no.local_global_burst = 0;
+    no.max_iterations = 500;
+    no.hessian = which == 3 ? NewtonOptions::Hessian::kProjected : NewtonOptions::Hessian::kExact;
+  }
   SolveReport r;
   for (auto _ : state) {
     MatrixX3d X = p.initial;
-    r = which == 2 ? nt->Solve(p.targets, &X, no) : cs->Solve(p.targets, &X, o);
+    r = which >= 2 ? nt->Solve(p.targets, &X, no) : cs->Solve(p.targets, &X, o);
   }
-  static const char* kNames[] = {"Ceres joint LM", "Ceres reduced LM", "Newton"};
+  static const char* kNames[] = {"Ceres joint LM", "Ceres reduced LM", "Newton",
+                                 "Newton projected, no bursts", "Newton exact+shift, no bursts"};
   state.SetLabel(std::string(kNames[which]) +
                  (r.status.ok() ? "" : " [" + r.status.message() + "]"));
   state.counters["iterations"] = r.iterations;
@@ -233,7 +241,7 @@ BENCHMARK(BM_CeresTube)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 2)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Projection)
     ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMillisecond)

@@ -556,6 +556,16 @@ TEST(AugmentRun, UndecimatableInputIsAnError) {
   ExpectRejected(CreateAugmentRun(out, d, "tentacle", c, false), out, "cannot decimate");
 }
 
+TEST(AugmentRun, FinalPlateauDecayOutsideZeroToOneIsAnError) {
+  for (const double decay : {0.0, 2.0}) {
+    const std::string out = test::TempDir() + "/run";
+    RunConfig c = Tiny();
+    c.augment.final_plateau_decay = decay;
+    ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                   "final_plateau_decay must be in (0, 1]");
+  }
+}
+
 TEST(AugmentRun, EigenDirectionsBeyondTheLatentSizeIsAnError) {
   const std::string out = test::TempDir() + "/run";
   RunConfig c = Tiny();

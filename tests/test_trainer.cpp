@@ -3,6 +3,7 @@
 #include <dlfcn.h>
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 
 #include "io/dataset.h"
@@ -328,6 +329,38 @@ TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
   EXPECT_EQ(r->epochs_run, 6);  // epoch 1 sets the best, 2..6 do not improve it
 }
 
+// A plateau that may_stop_early holds off lowers Adam's rate by plateau_decay and restarts the
+// patience (epochs 6, 11, 16 with patience 5); control: plateau_decay 1 keeps the rate.
+TEST(Trainer, HeldOffPlateauLowersTheLearningRate) {
+  for (const double decay : {0.5, 1.0}) {
+    Tube tube = MakeTube({0.0, 0.4, 0.8});
+    TrainOptions t;
+    t.epochs = 18;
+    t.learning_rate = 1e-12;  // nothing improves: every patience window is a plateau
+    t.patience = 5;
+    t.min_improvement = 0.9;
+    t.plateau_decay = decay;
+    std::vector<double> rates;
+    Result<TrainSummary> r = tube.model.Train(
+        tube.poses, t,
+        [&](const EpochReport& e) {
+          rates.push_back(e.learning_rate);
+          return true;
+        },
+        "", nullptr, [] { return false; });
+    ASSERT_TRUE(r.ok()) << r.status().message();
+    EXPECT_FALSE(r->early_stopped);
+    EXPECT_EQ(r->epochs_run, 18);
+    ASSERT_EQ(rates.size(), 18u);
+    const int decays = decay < 1 ? 3 : 0;
+    EXPECT_EQ(r->rate_decays, decays);
+    for (int e = 1; e <= 18; ++e) {
+      const int before = decay < 1 ? (e > 6) + (e > 11) + (e > 16) : 0;
+      EXPECT_EQ(rates[e - 1], 1e-12 * std::pow(0.5, before)) << "epoch " << e << " decay " << decay;
+    }
+  }
+}
+
 TEST(Trainer, StepsPerEpochCountsAnchoredBatches) {
   TrainOptions t;
   t.batch_size = 16;
@@ -456,6 +489,8 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->energy_probes = -1; }, "train.energy_probes"},
       {[](TrainOptions* t) { t->energy_penalty = EnergyPenalty::kPower; }, "train.energy_probes"},
       {[](TrainOptions* t) { t->min_improvement = 1; }, "train.min_improvement"},
+      {[](TrainOptions* t) { t->plateau_decay = 0; }, "train.plateau_decay"},
+      {[](TrainOptions* t) { t->plateau_decay = 1.5; }, "train.plateau_decay"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
       {[](TrainOptions* t) { t->device = "tpu"; }, "tpu"},
   };

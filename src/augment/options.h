@@ -127,6 +127,10 @@ struct AugmentOptions {
   // final_patience epochs (a final epoch is the whole set: 125 steps at 2000 shapes).
   int final_epochs = 0;
   int final_patience = 10;
+  // While final_until_landmarks holds the final training off, each plateau multiplies its
+  // learning rate by this (train.plateau_decay): at a fixed rate Adam's noise floor kept the
+  // landmarks behind round 0's until the epoch cap (README, "Augmentation"). 1 = a fixed rate.
+  double final_plateau_decay = 0.5;
   // The final training's early stop waits until every landmark reconstructs at least as well as
   // under the round-0 model (checked once the patience has run out; final_epochs still bounds it).
   bool final_until_landmarks = true;
@@ -174,6 +178,8 @@ struct AugmentOptions {
     v.Field("final_epochs", final_epochs,
             "epochs of the final training at most (0 = train.epochs)");
     v.Field("final_patience", final_patience, "final training: early-stopping patience in epochs");
+    v.Field("final_plateau_decay", final_plateau_decay,
+            "final training: learning-rate factor per plateau while the landmarks hold it off");
     v.Field("final_until_landmarks", final_until_landmarks,
             "final training: no early stop before the landmarks beat round 0's reconstruction");
     v.Field("keep_checkpoints", keep_checkpoints,

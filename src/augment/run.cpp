@@ -317,7 +317,10 @@ Status Runner::TrainPhase(bool final_round) {
   t.threads = threads;
   const int steps_per_epoch = static_cast<int>(StepsPerEpoch(count(), t));
   t.epochs = RoundEpochs(r, steps_per_epoch, final_round);
-  if (final_round) t.patience = config.augment.final_patience;
+  if (final_round) {
+    t.patience = config.augment.final_patience;
+    if (config.augment.final_until_landmarks) t.plateau_decay = config.augment.final_plateau_decay;
+  }
   Say("round " + std::to_string(r) + (final_round ? " (final)" : "") + ": training on " +
       std::to_string(count()) + " shapes, " + std::to_string(t.epochs) + " epochs of " +
       std::to_string(steps_per_epoch) + " steps");
@@ -328,7 +331,8 @@ Status Runner::TrainPhase(bool final_round) {
       last_line = Clock::now();
       Say("round " + std::to_string(r) + " train  epoch " + std::to_string(e.epoch) + "/" +
           std::to_string(e.epochs) + "  rec " + FormatShort(e.reconstruction) + "  gauss " +
-          FormatShort(e.gaussian) + "  energy " + FormatShort(e.energy) + "  ETA " +
+          FormatShort(e.gaussian) + "  energy " + FormatShort(e.energy) +
+          (final_round ? "  lr " + FormatShort(e.learning_rate) : "") + "  ETA " +
           FormatDuration(e.eta_seconds) +
           (final_round                     ? EtaRun(e.eta_seconds)
            : AfterTraining(r, count()) < 0 ? ""
@@ -381,8 +385,11 @@ Status Runner::TrainPhase(bool final_round) {
       if (!fs::remove(folder.checkpoint(old), ec)) break;  // already gone: so are the older ones
     }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
-      FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + ": reconstruction " +
-      FormatShort(s->last.reconstruction));
+      FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") +
+      (s->rate_decays > 0 ? " (learning rate lowered " + std::to_string(s->rate_decays) +
+                                " times, to " + FormatShort(s->last.learning_rate) + ")"
+                          : "") +
+      ": reconstruction " + FormatShort(s->last.reconstruction));
   if (!round0.empty()) {
     Result<std::vector<double>> now = vae->ReconstructionErrors(landmarks);
     if (!now.ok()) return now.status();

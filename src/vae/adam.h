@@ -33,6 +33,8 @@ class FusedAdam {
   void ZeroGrad();
 
   int64_t steps() const { return step_; }
+  double learning_rate() const { return o_.learning_rate; }
+  void set_learning_rate(double lr) { o_.learning_rate = lr; }
 
  private:
   std::vector<torch::Tensor> params_, m_, v_;

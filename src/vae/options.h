@@ -94,6 +94,10 @@ struct TrainOptions {
   // (1 − min_improvement) for `patience` epochs; 0 disables.
   int patience = 100;
   double min_improvement = 1e-3;
+  // A plateau that may not end the training (TrainCallbacks::may_stop_early says no: the final
+  // training waiting for the landmarks) multiplies the learning rate by this and restarts the
+  // patience, as torch's ReduceLROnPlateau does; 1 = keep the rate and train on.
+  double plateau_decay = 1.0;
   // The first `anchors` shapes of the training set (an augmented set's landmarks) join every
   // batch: min(anchors, batch_size/2) of them per batch (cycling through them when there are
   // more), the rest of the batch from the others, an epoch being one pass over the others. The
@@ -130,6 +134,8 @@ struct TrainOptions {
     v.Field("energy_every", energy_every, "ARAPReg on every n-th step");
     v.Field("patience", patience, "early stopping patience in epochs (0 = off)");
     v.Field("min_improvement", min_improvement, "relative reconstruction improvement");
+    v.Field("plateau_decay", plateau_decay,
+            "learning-rate factor on a plateau that may not stop the training (1 = off)");
     v.Field("anchors", anchors, "leading shapes in every batch (0 = off)");
     v.Field("seed", seed, "random seed");
     v.Field("threads", threads, "torch threads (0 = all cores)");
@@ -174,12 +180,14 @@ struct EpochReport {
   double total = 0.0;
   double seconds = 0.0;      // this epoch
   double eta_seconds = 0.0;  // to the planned maximum at the mean pace so far
+  double learning_rate = 0.0;  // Adam's rate in this epoch (TrainOptions::plateau_decay)
 };
 
 struct TrainSummary {
   int epochs_run = 0;
   bool early_stopped = false;  // the reconstruction plateaued (TrainOptions::patience)
   bool interrupted = false;    // on_epoch returned false or the stop flag was raised
+  int rate_decays = 0;         // plateaus that lowered the learning rate (plateau_decay)
   EpochReport last;            // the last completed epoch
   double seconds = 0.0;
 };

@@ -43,6 +43,8 @@ Status TrainOptions::Validate() const {
         "energy_probes 0");
   if (energy_every < 1) return InvalidArgument("train.energy_every must be >= 1");
   if (patience < 0) return InvalidArgument("train.patience must be >= 0");
+  if (!(plateau_decay > 0 && plateau_decay <= 1))
+    return InvalidArgument("train.plateau_decay must be in (0, 1]");
   if (!(min_improvement >= 0 && min_improvement < 1))
     return InvalidArgument("train.min_improvement must be in [0, 1)");
   if (threads < 0) return InvalidArgument("train.threads must be >= 0");
@@ -573,16 +575,24 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     } else {
       ++since_best;
     }
-    summary.early_stopped =
-        o.patience > 0 && since_best >= o.patience && (!cb.may_stop_early || cb.may_stop_early());
+    r.learning_rate = stepper.learning_rate();
+    const bool plateau = o.patience > 0 && since_best >= o.patience;
+    summary.early_stopped = plateau && (!cb.may_stop_early || cb.may_stop_early());
+    bool decay = plateau && !summary.early_stopped && o.plateau_decay < 1;
     const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
     if (!go_on || stop_requested()) summary.interrupted = true;
     if (comm.size() > 1) {  // rank 0's callbacks decide for every rank
       std::string decision = {static_cast<char>(summary.early_stopped),
-                              static_cast<char>(summary.interrupted)};
+                              static_cast<char>(summary.interrupted), static_cast<char>(decay)};
       GLASS_RETURN_IF_ERROR(comm.Broadcast(&decision));
       summary.early_stopped = decision.at(0) != 0;
       summary.interrupted = decision.at(1) != 0;
+      decay = decision.at(2) != 0;
+    }
+    if (decay) {  // the next epoch's rate; a new patience window to use it
+      stepper.set_learning_rate(stepper.learning_rate() * o.plateau_decay);
+      since_best = 0;
+      ++summary.rate_decays;
     }
     const bool last = epoch == o.epochs || summary.early_stopped || summary.interrupted;
     if (cb.on_checkpoint && (epoch % o.checkpoint_every == 0 || last))

@@ -67,6 +67,9 @@ class VaeStepper {
   // (exchanged before the decode). `stop` (this rank's flag) is shared. Errors: a collective's.
   Result<StepLosses> StepSharded(const torch::Tensor& x, std::mt19937* rng, const Comm& comm,
                                  int shards, bool stop);
+  // Adam's step size (starts at options.learning_rate).
+  double learning_rate() const { return adam_.learning_rate(); }
+  void set_learning_rate(double lr) { adam_.set_learning_rate(lr); }
 
  private:
   Vae vae_;
