@@ -361,6 +361,24 @@ TEST(Trainer, HeldOffPlateauLowersTheLearningRate) {
   }
 }
 
+// After max_rate_decays halvings the next held-off plateau ends the training (epoch 16 here).
+TEST(Trainer, HeldOffPlateauStopsAfterTheLastAllowedDecay) {
+  Tube tube = MakeTube({0.0, 0.4, 0.8});
+  TrainOptions t;
+  t.epochs = 18;
+  t.learning_rate = 1e-12;
+  t.patience = 5;
+  t.min_improvement = 0.9;
+  t.plateau_decay = 0.5;
+  t.max_rate_decays = 2;
+  Result<TrainSummary> r = tube.model.Train(tube.poses, t, {}, "", nullptr, [] { return false; });
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(r->early_stopped);
+  EXPECT_EQ(r->epochs_run, 16);
+  EXPECT_EQ(r->rate_decays, 2);
+  EXPECT_EQ(r->last.learning_rate, 0.25e-12);
+}
+
 TEST(Trainer, StepsPerEpochCountsAnchoredBatches) {
   TrainOptions t;
   t.batch_size = 16;
@@ -491,6 +509,7 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->min_improvement = 1; }, "train.min_improvement"},
       {[](TrainOptions* t) { t->plateau_decay = 0; }, "train.plateau_decay"},
       {[](TrainOptions* t) { t->plateau_decay = 1.5; }, "train.plateau_decay"},
+      {[](TrainOptions* t) { t->max_rate_decays = -1; }, "train.max_rate_decays"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
       {[](TrainOptions* t) { t->device = "tpu"; }, "tpu"},
   };

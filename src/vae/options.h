@@ -98,6 +98,10 @@ struct TrainOptions {
   // training waiting for the landmarks) multiplies the learning rate by this and restarts the
   // patience, as torch's ReduceLROnPlateau does; 1 = keep the rate and train on.
   double plateau_decay = 1.0;
+  // After this many such decays a held-off plateau ends the training all the same: the rate is
+  // then plateau_decay^max_rate_decays of its start (0.5¹⁰ ≈ 1e-3) and, measured on Cats-5's
+  // final training, the reconstruction stops moving after about 9 halvings (README, "Augmentation").
+  int max_rate_decays = 10;
   // The first `anchors` shapes of the training set (an augmented set's landmarks) join every
   // batch: min(anchors, batch_size/2) of them per batch (cycling through them when there are
   // more), the rest of the batch from the others, an epoch being one pass over the others. The
@@ -136,6 +140,8 @@ struct TrainOptions {
     v.Field("min_improvement", min_improvement, "relative reconstruction improvement");
     v.Field("plateau_decay", plateau_decay,
             "learning-rate factor on a plateau that may not stop the training (1 = off)");
+    v.Field("max_rate_decays", max_rate_decays,
+            "plateau_decay steps before a held-off plateau stops the training anyway");
     v.Field("anchors", anchors, "leading shapes in every batch (0 = off)");
     v.Field("seed", seed, "random seed");
     v.Field("threads", threads, "torch threads (0 = all cores)");

@@ -45,6 +45,7 @@ Status TrainOptions::Validate() const {
   if (patience < 0) return InvalidArgument("train.patience must be >= 0");
   if (!(plateau_decay > 0 && plateau_decay <= 1))
     return InvalidArgument("train.plateau_decay must be in (0, 1]");
+  if (max_rate_decays < 0) return InvalidArgument("train.max_rate_decays must be >= 0");
   if (!(min_improvement >= 0 && min_improvement < 1))
     return InvalidArgument("train.min_improvement must be in [0, 1)");
   if (threads < 0) return InvalidArgument("train.threads must be >= 0");
@@ -510,6 +511,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     EpochReport r;
     r.epoch = epoch;
     r.epochs = o.epochs;
+    r.learning_rate = stepper.learning_rate();
     int steps = 0;
     for (int64_t b0 = 0; b0 < others; b0 += take) {
       Result<bool> stop_now = stop_agreed();
@@ -575,10 +577,13 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     } else {
       ++since_best;
     }
-    r.learning_rate = stepper.learning_rate();
     const bool plateau = o.patience > 0 && since_best >= o.patience;
     summary.early_stopped = plateau && (!cb.may_stop_early || cb.may_stop_early());
     bool decay = plateau && !summary.early_stopped && o.plateau_decay < 1;
+    if (decay && summary.rate_decays >= o.max_rate_decays) {  // converged at the lowest rate
+      decay = false;
+      summary.early_stopped = true;
+    }
     const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
     if (!go_on || stop_requested()) summary.interrupted = true;
     if (comm.size() > 1) {  // rank 0's callbacks decide for every rank
