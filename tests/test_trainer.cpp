@@ -361,6 +361,27 @@ TEST(Trainer, HeldOffPlateauLowersTheLearningRate) {
   }
 }
 
+// Once a plateau was held off, may_stop_early is asked after every epoch, not only at the next
+// plateau: saying yes on its second call ends the training at epoch 7 (patience 5: the first
+// plateau is epoch 6), where waiting for the next plateau would have gone on to epoch 11.
+TEST(Trainer, AfterAHeldOffPlateauEveryEpochMayStop) {
+  Tube tube = MakeTube({0.0, 0.4, 0.8});
+  TrainOptions t;
+  t.epochs = 18;
+  t.learning_rate = 1e-12;
+  t.patience = 5;
+  t.min_improvement = 0.9;
+  t.plateau_decay = 0.5;
+  int calls = 0;
+  Result<TrainSummary> r =
+      tube.model.Train(tube.poses, t, {}, "", nullptr, [&] { return ++calls >= 2; });
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_TRUE(r->early_stopped);
+  EXPECT_EQ(r->epochs_run, 7);
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(r->rate_decays, 1);
+}
+
 // After max_rate_decays halvings the next held-off plateau ends the training (epoch 16 here).
 TEST(Trainer, HeldOffPlateauStopsAfterTheLastAllowedDecay) {
   Tube tube = MakeTube({0.0, 0.4, 0.8});

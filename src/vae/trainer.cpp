@@ -502,6 +502,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   size_t next_anchor = 0;
   double best = INFINITY;
   int since_best = 0;
+  bool held_off = false;  // a plateau came and may_stop_early said no
   const auto start = Clock::now();
 
   for (int epoch = 1; epoch <= o.epochs; ++epoch) {
@@ -577,8 +578,11 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     } else {
       ++since_best;
     }
+    // Once a plateau was held off, may_stop_early is asked every epoch: a lowered rate keeps
+    // the loss improving, so the next plateau may come late or never.
     const bool plateau = o.patience > 0 && since_best >= o.patience;
-    summary.early_stopped = plateau && (!cb.may_stop_early || cb.may_stop_early());
+    summary.early_stopped = (plateau || held_off) && (!cb.may_stop_early || cb.may_stop_early());
+    if (plateau && !summary.early_stopped) held_off = true;
     bool decay = plateau && !summary.early_stopped && o.plateau_decay < 1;
     if (decay && summary.rate_decays >= o.max_rate_decays) {  // converged at the lowest rate
       decay = false;

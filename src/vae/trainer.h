@@ -30,8 +30,9 @@ struct TrainCallbacks {
   // of the last completed epoch.
   const std::atomic<bool>* stop = nullptr;
   // Optional: early stopping (TrainOptions::patience) fires only once this returns true, asked
-  // after each epoch at which the patience has run out (e.g. an augmentation's final training
-  // holding off until its landmarks reconstruct as well as under the round-0 model).
+  // after the first epoch at which the patience has run out and after every epoch from then on
+  // (e.g. an augmentation's final training holding off until its landmarks reconstruct as well
+  // as under the round-0 model; TrainOptions::plateau_decay lowers the rate meanwhile).
   std::function<bool()> may_stop_early;
   // The ranks of a data-parallel job (issue 18; null: this process alone). Every rank calls
   // TrainVae with the same model, shapes and options; each computes the gradients of its shards
