@@ -386,8 +386,10 @@ Status Runner::TrainPhase(bool final_round) {
     }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") +
-      (s->rate_decays > 0 ? " (learning rate lowered " + std::to_string(s->rate_decays) +
-                                " times, to " + FormatShort(s->last.learning_rate) + ")"
+      (s->rate_decays > 0 ? " (learning rate lowered " +
+                                (s->rate_decays == 1 ? std::string("once")
+                                                     : std::to_string(s->rate_decays) + " times") +
+                                ", to " + FormatShort(s->last.learning_rate) + ")"
                           : "") +
       ": reconstruction " + FormatShort(s->last.reconstruction));
   if (!round0.empty()) {

@@ -1,7 +1,8 @@
 // Adam (Kingma & Ba 2015) with the update of each parameter fused into one pass over its weights,
 // gradient and two moment buffers. torch::optim::Adam (LibTorch 1.13) makes six passes per
 // parameter (mul_, add_, mul_, addcmul_, sqrt, addcdiv_, plus zero_grad), each streaming the 4.8 M
-// floats of the GLASS VAE through memory (README, "VAE training"). The arithmetic is torch's, operation for operation:
+// floats of the GLASS VAE through memory (README, "VAE training"). The arithmetic is torch's,
+// operation for operation:
 //   m ← β₁ m + (1 − β₁) g,  v ← β₂ v + (1 − β₂) g²,
 //   p ← p − (lr / (1 − β₁ᵗ)) · m / (√v / √(1 − β₂ᵗ) + ε),
 // so the two agree to float rounding (tests/test_adam.cpp).

@@ -100,7 +100,8 @@ struct TrainOptions {
   double plateau_decay = 1.0;
   // After this many such decays a held-off plateau ends the training all the same: the rate is
   // then plateau_decay^max_rate_decays of its start (0.5¹⁰ ≈ 1e-3) and, measured on Cats-5's
-  // final training, the reconstruction stops moving after about 9 halvings (README, "Augmentation").
+  // final training, the reconstruction stops moving after about 9 halvings (README,
+  // "Augmentation").
   int max_rate_decays = 10;
   // The first `anchors` shapes of the training set (an augmented set's landmarks) join every
   // batch: min(anchors, batch_size/2) of them per batch (cycling through them when there are
@@ -184,8 +185,8 @@ struct EpochReport {
   double energy = 0.0;  // ARAPReg penalty (before σ)
   double limp = 0.0;    // LIMP-ARAP loss (before limp_weight), 0 when off
   double total = 0.0;
-  double seconds = 0.0;      // this epoch
-  double eta_seconds = 0.0;  // to the planned maximum at the mean pace so far
+  double seconds = 0.0;        // this epoch
+  double eta_seconds = 0.0;    // to the planned maximum at the mean pace so far
   double learning_rate = 0.0;  // Adam's rate in this epoch (TrainOptions::plateau_decay)
 };
 
