@@ -314,15 +314,21 @@ TEST(TrainerFailure, NanStopsAndKeepsTheLastGoodCheckpoint) {
   EXPECT_EQ(m.Decode(m.SampleCodes(1, 1))[0], saved->Decode(saved->SampleCodes(1, 1))[0]);
 }
 
+// Options under which every patience window is a plateau (patience 5: epochs 6, 11, 16, …).
+TrainOptions PlateauOptions(int epochs) {
+  TrainOptions t;
+  t.epochs = epochs;
+  t.learning_rate = 1e-12;  // nothing improves: only the sampling noise moves the loss
+  t.patience = 5;
+  t.min_improvement = 0.9;  // far beyond that noise
+  return t;
+}
+
 TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
   Tube tube = MakeTube({0.0, 0.4, 0.8});
   const std::vector<MatrixX3d>& poses = tube.poses;
   ShapeVae& m = tube.model;
-  TrainOptions t;
-  t.epochs = 100;
-  t.learning_rate = 1e-12;  // nothing improves: only the sampling noise moves the loss
-  t.patience = 5;
-  t.min_improvement = 0.9;  // far beyond that noise
+  const TrainOptions t = PlateauOptions(100);
   Result<TrainSummary> r = m.Train(poses, t);
   ASSERT_TRUE(r.ok());
   EXPECT_TRUE(r->early_stopped);
@@ -334,11 +340,7 @@ TEST(Trainer, EarlyStoppingEndsOnAReconstructionPlateau) {
 TEST(Trainer, HeldOffPlateauLowersTheLearningRate) {
   for (const double decay : {0.5, 1.0}) {
     Tube tube = MakeTube({0.0, 0.4, 0.8});
-    TrainOptions t;
-    t.epochs = 18;
-    t.learning_rate = 1e-12;  // nothing improves: every patience window is a plateau
-    t.patience = 5;
-    t.min_improvement = 0.9;
+    TrainOptions t = PlateauOptions(18);
     t.plateau_decay = decay;
     std::vector<double> rates;
     Result<TrainSummary> r = tube.model.Train(
@@ -366,11 +368,7 @@ TEST(Trainer, HeldOffPlateauLowersTheLearningRate) {
 // plateau is epoch 6), where waiting for the next plateau would have gone on to epoch 11.
 TEST(Trainer, AfterAHeldOffPlateauEveryEpochMayStop) {
   Tube tube = MakeTube({0.0, 0.4, 0.8});
-  TrainOptions t;
-  t.epochs = 18;
-  t.learning_rate = 1e-12;
-  t.patience = 5;
-  t.min_improvement = 0.9;
+  TrainOptions t = PlateauOptions(18);
   t.plateau_decay = 0.5;
   int calls = 0;
   Result<TrainSummary> r =
@@ -385,11 +383,7 @@ TEST(Trainer, AfterAHeldOffPlateauEveryEpochMayStop) {
 // After max_rate_decays halvings the next held-off plateau ends the training (epoch 16 here).
 TEST(Trainer, HeldOffPlateauStopsAfterTheLastAllowedDecay) {
   Tube tube = MakeTube({0.0, 0.4, 0.8});
-  TrainOptions t;
-  t.epochs = 18;
-  t.learning_rate = 1e-12;
-  t.patience = 5;
-  t.min_improvement = 0.9;
+  TrainOptions t = PlateauOptions(18);
   t.plateau_decay = 0.5;
   t.max_rate_decays = 2;
   Result<TrainSummary> r = tube.model.Train(tube.poses, t, {}, "", nullptr, [] { return false; });

@@ -384,13 +384,14 @@ Status Runner::TrainPhase(bool final_round) {
       std::error_code ec;
       if (!fs::remove(folder.checkpoint(old), ec)) break;  // already gone: so are the older ones
     }
+  std::string decays;
+  if (s->rate_decays > 0)
+    decays =
+        " (learning rate lowered " +
+        (s->rate_decays == 1 ? std::string("once") : std::to_string(s->rate_decays) + " times") +
+        ", to " + FormatShort(s->last.learning_rate) + ")";
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
-      FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") +
-      (s->rate_decays > 0 ? " (learning rate lowered " +
-                                (s->rate_decays == 1 ? std::string("once")
-                                                     : std::to_string(s->rate_decays) + " times") +
-                                ", to " + FormatShort(s->last.learning_rate) + ")"
-                          : "") +
+      FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + decays +
       ": reconstruction " + FormatShort(s->last.reconstruction));
   if (!round0.empty()) {
     Result<std::vector<double>> now = vae->ReconstructionErrors(landmarks);
