@@ -106,3 +106,11 @@ add_test(NAME install_and_consume COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_in
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 add_test(NAME notebooks COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_notebooks.sh $<TARGET_FILE:glass>)
 set_tests_properties(notebooks PROPERTIES TIMEOUT 900)
+
+# scripts/*.py, with Debian's python3 (numpy) as python/ uses.
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3)
+endif()
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME scripts COMMAND ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider
+  ${PROJECT_SOURCE_DIR}/tests/scripts)

@@ -407,6 +407,111 @@ TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
       << Read(base + "/all/log.txt");
 }
 
+// augment.chain_steps 2: round 2 explores only the shapes round 1 added, with round 0's model
+// (no training after round 1), so its shapes are grandchildren of landmarks; round 3 explores the
+// whole set again with the model trained after round 2. Every shape stays within τ of its parent.
+TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.chain_steps = 2;
+  c.augment.target = 30;  // round 3 explores all 15 shapes, the depth-2 ones too
+  c.augment.max_rounds = 3;
+  c.augment.keep_checkpoints = 0;  // all: which rounds trained
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_TRUE(s->done);
+  const RunFolder folder(out);
+  Result<std::vector<ManifestRow>> m =
+      folder.ReadManifest(c.augment.eigen_directions, static_cast<int>(c.vae.latent_dim));
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  Result<Dataset> set = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(set.ok()) << set.status().message();
+  std::vector<int> depth(m->size(), 0), per_round(4, 0);
+  for (size_t id = 5; id < m->size(); ++id) {
+    const ManifestRow& row = (*m)[id];
+    ASSERT_GE(row.round, 1);
+    ASSERT_LE(row.round, 3);
+    ++per_round[row.round];
+    depth[id] = depth[row.parent] + 1;
+    const int parent_round = (*m)[row.parent].round;
+    if (row.round == 1) EXPECT_EQ(parent_round, 0) << "shape " << id;
+    if (row.round == 2) EXPECT_EQ(parent_round, 1) << "shape " << id;  // a chain round
+    const double tolerance =
+        InRelativeUnits(c.augment, set->poses[row.parent], set->F).tolerance;
+    EXPECT_LE(ArapEnergy(set->poses[row.parent], set->F).RelativeValue(set->poses[id]),
+              tolerance * (1 + 1e-9))
+        << "shape " << id;
+  }
+  EXPECT_GT(per_round[1], 0);
+  EXPECT_GT(per_round[2], 0);
+  EXPECT_GT(per_round[3], 0);
+  EXPECT_EQ(*std::max_element(depth.begin(), depth.end()), 3);
+  Result<std::vector<AttemptRow>> attempts = folder.ReadAttempts();
+  ASSERT_TRUE(attempts.ok()) << attempts.status().message();
+  const int round2_first = 5 + per_round[1];
+  int round2_seeds = 0;
+  for (const AttemptRow& a : *attempts)
+    if (a.round == 2) {
+      ++round2_seeds;
+      EXPECT_GE(a.seed, 5);
+      EXPECT_LT(a.seed, round2_first);
+    }
+  EXPECT_EQ(round2_seeds, per_round[1]);  // every shape of round 1, once
+  // Trained after rounds 0 and 2 and finally after 3; never after round 1.
+  EXPECT_TRUE(fs::exists(folder.checkpoint(0)));
+  EXPECT_FALSE(fs::exists(folder.checkpoint(1)));
+  EXPECT_TRUE(fs::exists(folder.checkpoint(2)));
+  EXPECT_TRUE(fs::exists(folder.checkpoint(3)));
+  EXPECT_NE(Read(out + "/log.txt").find("(chain: the shapes round 1 added)"), std::string::npos);
+}
+
+// A chain run stopped inside its chain round (and inside the training after it) resumes to the
+// uninterrupted run's files; keep_checkpoints 1 prunes across the rounds without a checkpoint.
+TEST(AugmentRun, StoppedChainRunMatchesAnUninterruptedOneAndPrunesCheckpoints) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.chain_steps = 2;
+  c.augment.target = 24;
+  c.augment.keep_checkpoints = 1;
+  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/a").ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
+  std::atomic<bool> stop{false};
+  int first_of_round2 = -1;
+  Result<AugmentSummary> s = RunIn(
+      base + "/b", [&](int id) { stop = first_of_round2 >= 0 && id == first_of_round2 + 1; },
+      &stop, [&](const std::string& l) {
+        if (first_of_round2 < 0 && l.find("round 2: exploring") != std::string::npos) {
+          const size_t at = l.find("set ");
+          first_of_round2 = std::stoi(l.substr(at + 4));
+        }
+      });
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_TRUE(s->interrupted);
+  ASSERT_GE(first_of_round2, 6);
+  EXPECT_EQ(s->shapes, first_of_round2 + 2);
+  stop = false;
+  s = RunIn(base + "/b", {}, &stop, [&](const std::string& l) {
+    if (l.find("round 2 train  epoch") != std::string::npos) stop = true;
+  });
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->interrupted);
+  stop = false;
+  s = RunIn(base + "/b", {}, &stop);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  ASSERT_TRUE(s->done);
+  EXPECT_EQ(Read(base + "/b/manifest.csv"), Read(base + "/a/manifest.csv"));
+  EXPECT_EQ(AttemptsWithoutTimes(base + "/b/attempts.csv"),
+            AttemptsWithoutTimes(base + "/a/attempts.csv"));
+  EXPECT_EQ(Read(base + "/b/codes.csv"), Read(base + "/a/codes.csv"));
+  std::vector<std::string> left;
+  for (const auto& e : fs::directory_iterator(base + "/a/checkpoints"))
+    left.push_back(e.path().filename().string());
+  std::sort(left.begin(), left.end());
+  EXPECT_EQ(left, (std::vector<std::string>{"round_00.vae", "round_03.vae"}));
+}
+
 // A finished run grown with GrowAugmentRun continues its last round at the seed where it stopped:
 // the same manifest, attempts, codes and config as a run started with the larger target.
 TEST(AugmentRun, GrowingAFinishedRunMatchesARunStartedWithTheLargerTarget) {
@@ -563,6 +668,16 @@ TEST(AugmentRun, FinalPlateauDecayOutsideZeroToOneIsAnError) {
     c.augment.final_plateau_decay = decay;
     ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
                    "final_plateau_decay must be in (0, 1]");
+  }
+}
+
+TEST(AugmentRun, ChainStepsOutsideOneToSixtyFourIsAnError) {
+  for (const int c : {0, 65}) {
+    const std::string out = test::TempDir() + "/run";
+    RunConfig config = Tiny();
+    config.augment.chain_steps = c;
+    ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", config, false), out,
+                   "chain_steps = " + std::to_string(c) + ": must be in [1, 64]");
   }
 }
 

@@ -112,6 +112,14 @@ struct AugmentOptions {
   double reject = 1e-3;
   ProjectionSolver projection_solver = ProjectionSolver::kLocalGlobal;  // measured fastest
   int max_rounds = 15;  // exploration rounds; the run ends there even below target
+  // Exploration rounds per training (c). Round r ≥ 1 with (r − 1) mod c = 0 explores every shape
+  // of the set; the c − 1 rounds after it explore only the shapes the round before them added,
+  // with the same model (no training in between), and the model is retrained after every c-th
+  // round. A chain then gains c steps per training: after R rounds the set is ≈ L(1 + c)^(R/c)
+  // shapes at depth R, against L·2^R at depth R for c = 1 (the paper's one step per seed and
+  // round), so a target is reached deeper (README, "Chains"). 1 = the paper's loop.
+  int chain_steps = 1;
+  static constexpr int kMaxChainSteps = 64;
   // Epochs of the first training (landmarks only); later rounds use train.epochs.
   int first_epochs = 1000;
   // Cap on Adam steps per later round (0 = none): round r ≥ 1 trains min(train.epochs,
@@ -171,6 +179,8 @@ struct AugmentOptions {
     v.Enum("projection_solver", projection_solver, ProjectionSolverNames(),
            "local-global | newton | ceres");
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
+    v.Field("chain_steps", chain_steps,
+            "rounds per training: later ones explore only the shapes the round before added");
     v.Field("first_epochs", first_epochs, "epochs of the first training");
     v.Field("max_round_steps", max_round_steps, "Adam steps per round at most (0 = no cap)");
     v.Field("anchor_landmarks", anchor_landmarks, "landmarks in every batch after round 0");
@@ -191,6 +201,13 @@ struct AugmentOptions {
   }
   // Error naming the bad field.
   Status Validate() const;
+
+  // chain_steps: round r ≥ 1 explores with the model trained after round ModelRound(r); it is a
+  // whole-set round when FirstPass(r), else it explores the shapes round r − 1 added; a training
+  // follows it when TrainsAfter(r). With chain_steps 1: every round, with round r − 1's model.
+  int ModelRound(int r) const { return (r - 1) / chain_steps * chain_steps; }
+  bool FirstPass(int r) const { return (r - 1) % chain_steps == 0; }
+  bool TrainsAfter(int r) const { return r % chain_steps == 0; }
 };
 
 }  // namespace glass

@@ -170,6 +170,7 @@ struct Runner {
   MatrixX3i F;
   std::vector<MatrixX3d> shapes;  // the set, id order
   std::vector<int> root;          // root landmark of each shape
+  std::vector<int> shape_round;   // the round that added each shape (landmarks: 0)
   RunAppender log;
   Clock::time_point start = Clock::now();
   AugmentSummary summary;
@@ -187,6 +188,17 @@ struct Runner {
     t.anchors = config.augment.anchor_landmarks && round > 0 ? info.landmarks : 0;
     return t;
   }
+  int ModelRound(int r) const { return config.augment.ModelRound(r); }
+  bool FirstPass(int r) const { return config.augment.FirstPass(r); }
+  bool TrainsAfter(int r) const { return config.augment.TrainsAfter(r); }
+  // The first seed of round r: 0 for a whole-set round, else the first shape round r − 1 added
+  // (round_start when it added none: the round has no seeds).
+  int SeedBegin(int r, int round_start) const {
+    if (FirstPass(r)) return 0;
+    int i = round_start;
+    while (i > 0 && shape_round[i - 1] == r - 1) --i;
+    return i;
+  }
   // Epochs (at most) of round r's training with per_epoch steps each: round 0 first_epochs; later
   // rounds train.epochs capped at max_round_steps; the final one final_epochs, uncapped.
   int RoundEpochs(int round, int per_epoch, bool final_round) const {
@@ -198,20 +210,20 @@ struct Runner {
       epochs = std::max(1, std::min(epochs, a.max_round_steps / per_epoch));
     return epochs;
   }
-  // Seconds from the end of round r's training on n shapes to the end of the run, if every seed
-  // is accepted (rejections and early stopping move it either way); < 0 until both rates were
-  // measured in this invocation.
-  double AfterTraining(int r, int n) const {
+  // Seconds from the end of round r (its training included) with n shapes, `added` of them by
+  // round r, to the end of the run, if every seed is accepted (rejections and early stopping move
+  // it either way); < 0 until both rates were measured in this invocation.
+  double AfterTraining(int r, int n, int added) const {
     if (seconds_per_step <= 0 || seconds_per_seed <= 0) return -1;
     const int target = config.augment.target, max_rounds = config.augment.max_rounds;
     double t = 0;
     while (n < target && r < max_rounds) {
-      const int add = std::min(n, target - n);
-      t += seconds_per_seed * add;
-      n += add;
       ++r;
+      added = std::min(FirstPass(r) ? n : added, target - n);
+      t += seconds_per_seed * added;
+      n += added;
       if (n >= target || r >= max_rounds) break;
-      t += seconds_per_step * RoundSteps(r, n);
+      if (TrainsAfter(r)) t += seconds_per_step * RoundSteps(r, n);
     }
     if (config.augment.final_training) t += seconds_per_step * RoundSteps(r, n, true);
     return t;
@@ -294,6 +306,7 @@ Status Runner::Load() {
         *m, file, F, shapes.empty() ? m->V.rows() : shapes[0].rows(), folder.shape(0)));
     shapes.push_back(std::move(m->V));
     root.push_back(id < listed ? (*rows)[id].root : id);
+    shape_round.push_back(id < listed ? (*rows)[id].round : 0);
   }
   summary.landmarks = info.landmarks;
   return Status::Ok();
@@ -309,7 +322,7 @@ Status Runner::TrainPhase(bool final_round) {
                            static_cast<int64_t>(MixSeed(config.augment.seed, 0xC0DE) >> 2),
                            config.train.device);
   } else {
-    vae = LoadCheckpoint(r - 1);
+    vae = LoadCheckpoint(ModelRound(r));
   }
   if (!vae.ok()) return vae.status();
   TrainOptions t = RoundTrain(r);
@@ -328,15 +341,17 @@ Status Runner::TrainPhase(bool final_round) {
   auto last_line = Clock::now();
   auto on_epoch = [&](const EpochReport& e) {
     if (e.epoch == e.epochs || Since(last_line) > 5.0 || e.epoch == 1) {
+      // A training follows a whole-set round's chain: the next round is a whole-set one.
+      const double after = AfterTraining(r, count(), count() - state.round_start);
       last_line = Clock::now();
       Say("round " + std::to_string(r) + " train  epoch " + std::to_string(e.epoch) + "/" +
           std::to_string(e.epochs) + "  rec " + FormatShort(e.reconstruction) + "  gauss " +
           FormatShort(e.gaussian) + "  energy " + FormatShort(e.energy) +
           (final_round ? "  lr " + FormatShort(e.learning_rate) : "") + "  ETA " +
           FormatDuration(e.eta_seconds) +
-          (final_round                     ? EtaRun(e.eta_seconds)
-           : AfterTraining(r, count()) < 0 ? ""
-                                           : EtaRun(e.eta_seconds + AfterTraining(r, count()))));
+          (final_round ? EtaRun(e.eta_seconds)
+           : after < 0 ? ""
+                       : EtaRun(e.eta_seconds + after)));
     }
     return true;
   };
@@ -377,12 +392,18 @@ Status Runner::TrainPhase(bool final_round) {
   if (s->epochs_run > 0)
     seconds_per_step = Since(t0) / (static_cast<double>(s->epochs_run) * steps_per_epoch);
   GLASS_RETURN_IF_ERROR(vae->Save(folder.checkpoint(r)));
-  // Older round checkpoints beyond keep_checkpoints: files this run wrote, named by round. Round
-  // 0's stays: it is the reference of the final training (final_until_landmarks).
+  // Older round checkpoints beyond keep_checkpoints: files this run wrote, named by round (with
+  // chain_steps > 1 only every c-th round has one). Round 0's stays: it is the reference of the
+  // final training (final_until_landmarks).
   if (const int keep = config.augment.keep_checkpoints; keep > 0)
-    for (int old = r - keep; old >= 1; --old) {
+    for (int old = r - 1, kept = 1; old >= 1; --old) {
+      if (!fs::exists(folder.checkpoint(old))) continue;
+      if (kept < keep) {
+        ++kept;
+        continue;
+      }
       std::error_code ec;
-      if (!fs::remove(folder.checkpoint(old), ec)) break;  // already gone: so are the older ones
+      fs::remove(folder.checkpoint(old), ec);
     }
   std::string decays;
   if (s->rate_decays > 0)
@@ -427,13 +448,15 @@ Status Runner::TrainPhase(bool final_round) {
 
 Status Runner::ExplorePhase() {
   const int r = state.round, round_start = state.round_start, target = config.augment.target;
-  Result<ShapeVae> vae = LoadCheckpoint(r - 1);
+  Result<ShapeVae> vae = LoadCheckpoint(ModelRound(r));
   if (!vae.ok()) return vae.status();
+  // The round's seeds are [seed_begin, round_start): the whole set, or a chain round's.
+  const int seed_begin = SeedBegin(r, round_start);
 
   // Resume: attempts of this round whose shape is not in the manifest were cut by a kill.
   Result<std::vector<AttemptRow>> attempts = folder.ReadAttempts();
   if (!attempts.ok()) return attempts.status();
-  int next = 0;
+  int next = seed_begin;
   for (size_t i = 0; i < attempts->size(); ++i) {
     const AttemptRow& a = (*attempts)[i];
     if (a.round != r) continue;
@@ -460,12 +483,11 @@ Status Runner::ExplorePhase() {
   // Seconds to the end of the run with `left` seeds of this round to go.
   auto ExploreEta = [&](int left) {
     const int n = count() + left;
-    const double after = AfterTraining(r, n);
+    const double after = AfterTraining(r, n, n - round_start);
     if (after < 0) return -1.0;
     const bool more = n < target && r < config.augment.max_rounds;
-    return seconds_per_seed * left +
-           (more || config.augment.final_training ? seconds_per_step * RoundSteps(r, n, !more)
-                                                  : 0.0) +
+    const bool trains = more ? TrainsAfter(r) : config.augment.final_training;
+    return seconds_per_seed * left + (trains ? seconds_per_step * RoundSteps(r, n, !more) : 0.0) +
            (more ? after : 0.0);
   };
   auto progress = [&](bool final) {
@@ -473,7 +495,8 @@ Status Runner::ExplorePhase() {
     if (seen > 0) seconds_per_seed = 1.0 / rate;
     const int remaining = std::max(0, std::min(round_start - next - seen, target - count()));
     Say("round " + std::to_string(r) + (final ? " done" : "") + "  seeds " +
-        std::to_string(next + seen) + "/" + std::to_string(round_start) + "  set " +
+        std::to_string(next + seen - seed_begin) + "/" + std::to_string(round_start - seed_begin) +
+        "  set " +
         std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
         std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
         FormatShort(seen ? sum_before / seen : 0) + " -> " +
@@ -486,7 +509,9 @@ Status Runner::ExplorePhase() {
   // The round's first line; `how`: its workers.
   auto announce = [&](const std::string& how) {
     Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
-        " seeds" + (next > 0 ? " (resumed at seed " + std::to_string(next) + ")" : "") + ", set " +
+        " seeds" + (next > seed_begin ? " (resumed at seed " + std::to_string(next) + ")" : "") +
+        (seed_begin > 0 ? " (chain: the shapes round " + std::to_string(r - 1) + " added)" : "") +
+        ", set " +
         std::to_string(count()) + "/" + std::to_string(target) + ", " + how);
   };
   // Commits seed i's result: its attempt line, and when accepted its shape file, then its
@@ -506,6 +531,7 @@ Status Runner::ExplorePhase() {
           manifest_out.Append(FormatManifestRow(m, config.augment.eigen_directions)));
       shapes.push_back(std::move(res.shape));
       root.push_back(root[i]);
+      shape_round.push_back(r);
       ++accepted;
       sum_after += res.energy_after;
       if (cb.on_shape) cb.on_shape(id);
@@ -634,6 +660,7 @@ Status Runner::ExplorePhase() {
     s.reached_target = count() >= target;
     return SetState(s);
   }
+  if (!TrainsAfter(r)) return SetState({RunPhase::kExplore, r + 1, count(), false});
   return SetState({RunPhase::kTrain, r, round_start, false});
 }
 
@@ -645,7 +672,7 @@ Status Runner::FinalPhase() {
     if (Stopped()) return Status::Ok();
   }
   if (workers) workers->Release();  // the rest is rank 0's alone
-  const int last = fs::exists(folder.checkpoint(r)) ? r : r - 1;
+  const int last = fs::exists(folder.checkpoint(r)) ? r : ModelRound(r);
   Result<ShapeVae> vae = LoadCheckpoint(last);
   if (!vae.ok()) return vae.status();
   GLASS_RETURN_IF_ERROR(vae->Save(folder.model()));
@@ -784,8 +811,9 @@ Status GrowAugmentRun(const std::string& out, int target) {
     return InvalidArgument(out + ": the run ended at augment.max_rounds = " +
                            std::to_string(config.augment.max_rounds) + " with " +
                            std::to_string(count) + " shapes; growing it needs more rounds");
-  if (finished && state.round >= 1 && !fs::exists(folder.checkpoint(state.round - 1)))
-    return InvalidArgument(out + ": " + folder.checkpoint(state.round - 1) +
+  const int model_round = config.augment.ModelRound(state.round);
+  if (finished && state.round >= 1 && !fs::exists(folder.checkpoint(model_round)))
+    return InvalidArgument(out + ": " + folder.checkpoint(model_round) +
                            " was pruned (keep_checkpoints); round " + std::to_string(state.round) +
                            " cannot be explored further");
   run->config.augment.target = target;

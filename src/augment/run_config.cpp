@@ -21,6 +21,9 @@ Status AugmentOptions::Validate() const {
   if (!(tolerance > 0) || !(reject >= tolerance))
     return bad("tolerance must be > 0 and reject ≥ tolerance");
   if (max_rounds < 1) return bad("max_rounds must be ≥ 1");
+  if (chain_steps < 1 || chain_steps > kMaxChainSteps)
+    return bad("chain_steps = " + std::to_string(chain_steps) + ": must be in [1, " +
+               std::to_string(kMaxChainSteps) + "]");
   if (first_epochs < 1) return bad("first_epochs must be ≥ 1");
   if (final_epochs < 0) return bad("final_epochs must be ≥ 0");
   if (final_patience < 0) return bad("final_patience must be ≥ 0");
