@@ -261,6 +261,30 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderForEveryRankCount) {
   EXPECT_NE(Read(base + "/two-shards/model.vae"), Read(base + "/one/model.vae"));
 }
 
+// Chain rounds under MPI: exploration orders without a training between them; the folder of 2
+// ranks is the single process's.
+TEST(AugmentRun, ChainRunOnTwoRanksWritesTheSingleProcessFolder) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.train.micro_batches = 2;
+  c.augment.chain_steps = 2;
+  c.augment.target = 20;
+  ASSERT_TRUE(CreateAugmentRun(base + "/one", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
+  const std::string dir = base + "/ranks2";
+  ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
+  test::ThreadGroup group(2);
+  std::vector<Status> status(2);
+  group.Run([&](int rank) {
+    status[rank] = RunAugmentation(dir, {}, 1, &group.comm(rank)).status();
+  });
+  for (int rank = 0; rank < 2; ++rank)
+    ASSERT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();
+  for (const char* f : {"/manifest.csv", "/codes.csv", "/model.vae", "/state.json"})
+    EXPECT_EQ(Read(dir + f), Read(base + "/one" + f)) << f;
+  EXPECT_FALSE(fs::exists(RunFolder(dir).checkpoint(1)));  // no training after round 1
+}
+
 // A rank 0 that cannot run (here: no run in the folder) releases the others: no rank waits.
 TEST(AugmentRun, RanksStopTogetherWhenRankZeroFails) {
   test::ThreadGroup group(2);
