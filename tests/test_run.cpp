@@ -43,6 +43,7 @@ RunConfig Tiny() {
   c.augment.max_round_steps = 40;
   c.augment.threads = 2;
   c.augment.seed = 3;
+  c.augment.chain_steps = 1;  // a training after every round: the tests below count on it
   return c;
 }
 

@@ -1,0 +1,88 @@
+#!/bin/sh
+# The README's chain sweep (issue 14, augment.chain_steps): GLASS on one split of ../shared/data
+# grown to TARGET shapes (default 2000, the paper's size) at each chain length c, otherwise the
+# defaults, without the final training (the generated set is complete without it); each set
+# scored with glass eval against the split's holdout and scripts/chain_travel.py.
+# Usage: [SEED=S] [TARGET=T] [FLAGS="--alpha-max 8" TAG=a8] scripts/sweep_chains.sh OUT SPLIT C…
+#        SPLIT: Horses-3 | Horses-5 | Horses-10 | Cats-5 | Lions-5 (those of
+#        scripts/compare_paper.sh); SEED (default 0) is augment.seed; FLAGS go to glass augment,
+#        TAG names their runs; finished settings are kept.
+# Prints one row per c: coverage, its gain over the landmarks alone, generation smoothness,
+# novelty (median / max distance of the new shapes to their nearest landmark), the deepest chain,
+# the trainings the run made and its wall time.
+set -eu
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+GLASS=${GLASS:-$ROOT/build/src/glass}
+DATA=${DATA:-$ROOT/../shared/data}
+TARGET=${TARGET:-2000}
+SEED=${SEED:-0}
+FLAGS=${FLAGS:-}
+SUFFIX=
+[ "$SEED" = 0 ] || SUFFIX=-s$SEED
+[ -z "${TAG:-}" ] || SUFFIX=$SUFFIX-$TAG
+[ $# -ge 3 ] || { echo "usage: scripts/sweep_chains.sh OUT SPLIT C…" >&2; exit 2; }
+OUT=$1 SPLIT=$2
+shift 2
+[ -d "$DATA/horse-poses" ] || { echo "sweep_chains.sh: $DATA/horse-poses not found (set DATA)" >&2; exit 1; }
+DATA=$(cd "$DATA" && pwd)
+mkdir -p "$OUT"
+list() {  # FILE FOLDER NAME…
+  file=$1 dir=$2
+  shift 2
+  : > "$file"
+  for f in "$@"; do echo "$DATA/$dir/$f" >> "$file"; done
+}
+case $SPLIT in
+  Horses-3) list "$OUT/$SPLIT.txt" horse-poses 1.obj 2.obj 3.obj; HOLDOUT=$DATA/horse-gallop ;;
+  Horses-5) list "$OUT/$SPLIT.txt" horse-poses 1.obj 2.obj 3.obj 4.obj 5.obj; HOLDOUT=$DATA/horse-gallop ;;
+  Horses-10) list "$OUT/$SPLIT.txt" horse-poses 1.obj 2.obj 3.obj 4.obj 5.obj 6.obj 7.obj 8.obj \
+    9.obj 10.obj; HOLDOUT=$DATA/horse-gallop ;;
+  Cats-5) list "$OUT/$SPLIT.txt" cat-poses 0001.obj 0002.obj 0003.obj 0004.obj 0005.obj
+    list "$OUT/cats-holdout.txt" cat-poses 0006.obj 0007.obj 0008.obj 0009.obj
+    HOLDOUT=$OUT/cats-holdout.txt ;;
+  Lions-5) list "$OUT/$SPLIT.txt" lion-poses 1.obj 2.obj 3.obj 4.obj 5.obj
+    list "$OUT/lions-holdout.txt" lion-poses 6.obj 7.obj 8.obj 9.obj
+    HOLDOUT=$OUT/lions-holdout.txt ;;
+  *) echo "sweep_chains.sh: unknown split $SPLIT" >&2; exit 2 ;;
+esac
+for c in "$@"; do
+  run=$OUT/$SPLIT-c$c$SUFFIX
+  [ -f "$run.eval.json" ] && continue
+  if [ -f "$run/glass-folder" ]; then
+    "$GLASS" augment --out "$run" --resume > "$run.log" 2>&1
+  else
+    # max_rounds 60: with c rounds per training the target takes about c·log(T/L)/log(1+c) rounds.
+    # shellcheck disable=SC2086  # FLAGS is a list of flags
+    "$GLASS" augment --data "$OUT/$SPLIT.txt" --out "$run" --target "$TARGET" --chain-steps "$c" \
+      --max-rounds 60 --seed "$SEED" --no-final-training $FLAGS > "$run.log" 2>&1
+  fi
+  "$GLASS" eval --generated "$run" --holdout "$HOLDOUT" --out "$run.eval.json" >> "$run.log" 2>&1
+  /usr/bin/python3 "$ROOT/scripts/chain_travel.py" "$run" --json "$run.chain.json" > /dev/null
+done
+/usr/bin/python3 - "$OUT" "$SPLIT" "$SUFFIX" "$@" <<'PY'
+import json, re, sys
+out, split, suffix = sys.argv[1], sys.argv[2], sys.argv[3]
+
+
+def seconds(d):  # glass's FormatDuration: 1.4s, 5m34s, 1h02m
+    h, m, s = re.fullmatch(r"(?:(\d+)h)?(?:(\d+)m)?(?:([\d.]+)s)?", d).groups()
+    return 3600 * int(h or 0) + 60 * int(m or 0) + float(s or 0)
+
+
+print("| split | c | seed | coverage | below the landmarks | gen. smoothness | novelty median / max | "
+      "deepest | trainings | wall time |")
+print("|---|---|---|---|---|---|---|---|---|---|")
+for c in sys.argv[4:]:
+    run = f"{out}/{split}-c{c}{suffix}"
+    m = json.load(open(f"{run}.eval.json"))
+    t = json.load(open(f"{run}.chain.json"))
+    log = open(f"{run}/log.txt").read()
+    trainings = len(re.findall(r"^round \d+ trained ", log, re.M))  # round 0's included
+    # Every invocation's time (a resumed run's parts; a finished one's resume adds ~1 s).
+    wall = sum(seconds(d) for d in re.findall(r"^done: .*, (\S+) this invocation", log, re.M))
+    cov, lm = m["coverage"], m["landmarks_coverage"]
+    seed = suffix[2:] if suffix.startswith("-s") else "0" + suffix
+    print(f"| {split} | {c} | {seed} | {cov:.5f} | {100 * (1 - cov / lm):.1f}% | "
+          f"{m['generation_smoothness']:.4g} | {t['novelty_median']:.4f} / {t['novelty_max']:.4f} | "
+          f"{t['max_depth']} | {trainings} | {wall / 60:.1f} min |")
+PY
