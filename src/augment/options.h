@@ -111,19 +111,17 @@ struct AugmentOptions {
   double tolerance = 1e-4;
   double reject = 1e-3;
   ProjectionSolver projection_solver = ProjectionSolver::kLocalGlobal;  // measured fastest
-  // Exploration rounds at most; the run ends there even below target. With chain_steps 8 the
-  // paper's 2000 shapes take 18–24 rounds from 10–3 landmarks (3 trainings); 60 only stops a run
-  // that stopped growing.
-  int max_rounds = 60;
+  // Exploration rounds at most; the run ends there even below target (with chain_steps c > 1 the
+  // target takes about c·log(T/L)/log(1 + c) rounds: raise it, e.g. 60).
+  int max_rounds = 15;
   // Exploration rounds per training (c). Round r ≥ 1 with (r − 1) mod c = 0 explores every shape
   // of the set; the c − 1 rounds after it explore only the shapes the round before them added,
   // with the same model (no training in between), and the model is retrained after every c-th
   // round. A chain then gains c steps per training: after R rounds the set is ≈ L(1 + c)^(R/c)
   // shapes at depth R, against L·2^R at depth R for c = 1 (the paper's one step per seed and
-  // round), so a target is reached deeper (README, "Chains"). 1 = the paper's loop; 8: the
-  // depth a chain needs to cross the landmarks' spacing at τ per step (7–21 steps on the shared
-  // data) at the paper's set size, and the best of c = 1, 4, 8, 16 on Horses-5 (README sweep).
-  int chain_steps = 8;
+  // round), so a target is reached deeper (README, "Chains"). 1 = the paper's loop (default): 8
+  // covers Horses-3/5 2–6% better at 2000 shapes but Horses-10 17% worse (README sweep).
+  int chain_steps = 1;
   static constexpr int kMaxChainSteps = 64;
   // Epochs of the first training (landmarks only); later rounds use train.epochs.
   int first_epochs = 1000;
