@@ -86,6 +86,30 @@ Result<AugmentSummary> RunIn(const std::string& out, std::function<void(int)> on
   return RunAugmentation(out, cb);
 }
 
+// Runs `out` until a progress line contains `line`, then raises *stop (the run ends cleanly).
+Result<AugmentSummary> RunUntilLine(const std::string& out, std::atomic<bool>* stop,
+                                    const std::string& line) {
+  *stop = false;
+  return RunIn(out, {}, stop, [&](const std::string& l) {
+    if (l.find(line) != std::string::npos) *stop = true;
+  });
+}
+
+// The run folders b and a hold the same set: manifest, attempts (up to timings) and codes.
+void ExpectSameRun(const std::string& b, const std::string& a) {
+  EXPECT_EQ(Read(b + "/manifest.csv"), Read(a + "/manifest.csv"));
+  EXPECT_EQ(AttemptsWithoutTimes(b + "/attempts.csv"), AttemptsWithoutTimes(a + "/attempts.csv"));
+  EXPECT_EQ(Read(b + "/codes.csv"), Read(a + "/codes.csv"));
+}
+
+// The file names in `dir`, sorted.
+std::vector<std::string> SortedFileNames(const std::string& dir) {
+  std::vector<std::string> names;
+  for (const auto& e : fs::directory_iterator(dir)) names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 TEST(AugmentRun, ReachesTheTargetWithAValidCompleteOutputFolder) {
   const std::string out = test::TempDir() + "/run";
   const RunConfig c = Tiny();
@@ -181,9 +205,7 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
   ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
   std::atomic<bool> stop{false};
   // 1: stop inside round 0's training.
-  Result<AugmentSummary> s = RunIn(base + "/b", {}, &stop, [&](const std::string& l) {
-    if (l.find("round 0 train  epoch") != std::string::npos) stop = true;
-  });
+  Result<AugmentSummary> s = RunUntilLine(base + "/b", &stop, "round 0 train  epoch");
   ASSERT_TRUE(s.ok()) << s.status().message();
   EXPECT_TRUE(s->interrupted);
   EXPECT_FALSE(fs::exists(base + "/b/checkpoints/round_00.vae"));
@@ -200,10 +222,7 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
     torn << "7,shapes/000007.obj,2,2,1,proj";
   }
   // 3: stop inside round 1's training.
-  stop = false;
-  s = RunIn(base + "/b", {}, &stop, [&](const std::string& l) {
-    if (l.find("round 1 train  epoch") != std::string::npos) stop = true;
-  });
+  s = RunUntilLine(base + "/b", &stop, "round 1 train  epoch");
   ASSERT_TRUE(s.ok()) << s.status().message();
   EXPECT_TRUE(s->interrupted);
   // 4: to the end.
@@ -212,10 +231,7 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
   ASSERT_TRUE(s.ok()) << s.status().message();
   EXPECT_TRUE(s->done);
 
-  EXPECT_EQ(Read(base + "/b/manifest.csv"), Read(base + "/a/manifest.csv"));
-  EXPECT_EQ(AttemptsWithoutTimes(base + "/b/attempts.csv"),
-            AttemptsWithoutTimes(base + "/a/attempts.csv"));
-  EXPECT_EQ(Read(base + "/b/codes.csv"), Read(base + "/a/codes.csv"));
+  ExpectSameRun(base + "/b", base + "/a");
   for (int id = 0; id < 14; ++id) {
     const std::string f =
         "/shapes/" + std::string(6 - std::to_string(id).size(), '0') + std::to_string(id) + ".obj";
@@ -415,13 +431,8 @@ TEST(AugmentRun, KeepCheckpointsLeavesRoundZeroAndTheLastOneAndTheSameResult) {
   ASSERT_TRUE(RunIn(base + "/last").ok());
   EXPECT_EQ(Read(base + "/last/manifest.csv"), Read(base + "/all/manifest.csv"));
   EXPECT_EQ(Read(base + "/last/codes.csv"), Read(base + "/all/codes.csv"));
-  std::vector<std::string> all, last;
-  for (const auto& e : fs::directory_iterator(base + "/all/checkpoints"))
-    all.push_back(e.path().filename().string());
-  for (const auto& e : fs::directory_iterator(base + "/last/checkpoints"))
-    last.push_back(e.path().filename().string());
-  std::sort(all.begin(), all.end());
-  std::sort(last.begin(), last.end());
+  const std::vector<std::string> all = SortedFileNames(base + "/all/checkpoints");
+  const std::vector<std::string> last = SortedFileNames(base + "/last/checkpoints");
   ASSERT_GE(all.size(), 3u);
   ASSERT_EQ(last.size(), 2u);  // round 0's, the final training's reference, and the last
   EXPECT_EQ(last[0], all.front());
@@ -516,25 +527,16 @@ TEST(AugmentRun, StoppedChainRunMatchesAnUninterruptedOneAndPrunesCheckpoints) {
   ASSERT_TRUE(s->interrupted);
   ASSERT_GE(first_of_round2, 6);
   EXPECT_EQ(s->shapes, first_of_round2 + 2);
-  stop = false;
-  s = RunIn(base + "/b", {}, &stop, [&](const std::string& l) {
-    if (l.find("round 2 train  epoch") != std::string::npos) stop = true;
-  });
+  s = RunUntilLine(base + "/b", &stop, "round 2 train  epoch");
   ASSERT_TRUE(s.ok()) << s.status().message();
   EXPECT_TRUE(s->interrupted);
   stop = false;
   s = RunIn(base + "/b", {}, &stop);
   ASSERT_TRUE(s.ok()) << s.status().message();
   ASSERT_TRUE(s->done);
-  EXPECT_EQ(Read(base + "/b/manifest.csv"), Read(base + "/a/manifest.csv"));
-  EXPECT_EQ(AttemptsWithoutTimes(base + "/b/attempts.csv"),
-            AttemptsWithoutTimes(base + "/a/attempts.csv"));
-  EXPECT_EQ(Read(base + "/b/codes.csv"), Read(base + "/a/codes.csv"));
-  std::vector<std::string> left;
-  for (const auto& e : fs::directory_iterator(base + "/a/checkpoints"))
-    left.push_back(e.path().filename().string());
-  std::sort(left.begin(), left.end());
-  EXPECT_EQ(left, (std::vector<std::string>{"round_00.vae", "round_03.vae"}));
+  ExpectSameRun(base + "/b", base + "/a");
+  EXPECT_EQ(SortedFileNames(base + "/a/checkpoints"),
+            (std::vector<std::string>{"round_00.vae", "round_03.vae"}));
 }
 
 // A finished run grown with GrowAugmentRun continues its last round at the seed where it stopped:
@@ -555,10 +557,7 @@ TEST(AugmentRun, GrowingAFinishedRunMatchesARunStartedWithTheLargerTarget) {
   ASSERT_TRUE(s.ok()) << s.status().message();
   EXPECT_TRUE(s->done && s->reached_target);
   EXPECT_EQ(s->shapes, 18);
-  EXPECT_EQ(Read(base + "/b/manifest.csv"), Read(base + "/a/manifest.csv"));
-  EXPECT_EQ(AttemptsWithoutTimes(base + "/b/attempts.csv"),
-            AttemptsWithoutTimes(base + "/a/attempts.csv"));
-  EXPECT_EQ(Read(base + "/b/codes.csv"), Read(base + "/a/codes.csv"));
+  ExpectSameRun(base + "/b", base + "/a");
   EXPECT_EQ(Read(base + "/b/config.json"), Read(base + "/a/config.json"));
   // Not a growth: the same or a smaller target.
   EXPECT_NE(GrowAugmentRun(base + "/b", 18).message().find("does not grow the run"),
