@@ -471,8 +471,12 @@ TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
     ++per_round[row.round];
     depth[id] = depth[row.parent] + 1;
     const int parent_round = (*m)[row.parent].round;
-    if (row.round == 1) EXPECT_EQ(parent_round, 0) << "shape " << id;
-    if (row.round == 2) EXPECT_EQ(parent_round, 1) << "shape " << id;  // a chain round
+    if (row.round == 1) {
+      EXPECT_EQ(parent_round, 0) << "shape " << id;
+    }
+    if (row.round == 2) {
+      EXPECT_EQ(parent_round, 1) << "shape " << id;  // a chain round
+    }
     const double tolerance =
         InRelativeUnits(c.augment, set->poses[row.parent], set->F).tolerance;
     EXPECT_LE(ArapEnergy(set->poses[row.parent], set->F).RelativeValue(set->poses[id]),
