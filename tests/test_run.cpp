@@ -699,6 +699,16 @@ TEST(AugmentRun, FinalPlateauDecayOutsideZeroToOneIsAnError) {
   }
 }
 
+TEST(AugmentRun, FinalLandmarkBoostOutsideOneToSixteenIsAnError) {
+  for (const int boost : {0, 17}) {
+    const std::string out = test::TempDir() + "/run";
+    RunConfig c = Tiny();
+    c.augment.final_landmark_boost = boost;
+    ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                   "final_landmark_boost must be in [1, 16]");
+  }
+}
+
 TEST(AugmentRun, ChainStepsOutsideOneToSixtyFourIsAnError) {
   for (const int c : {0, 65}) {
     const std::string out = test::TempDir() + "/run";

@@ -164,7 +164,7 @@ TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
   t.micro_batches = 4;
   // Models are made before the rank threads start: creation seeds torch's global generator.
   auto bytes_of = [&](const Comm& comm, ShapeVae m) {
-    Result<TrainSummary> s = m.Train(poses, t, {}, "", nullptr, {}, &comm);
+    Result<TrainSummary> s = m.Train(poses, t, {}, "", nullptr, {}, {}, &comm);
     EXPECT_TRUE(s.ok()) << s.status().message();
     Result<std::string> b = m.ToBytes();
     EXPECT_TRUE(b.ok());
@@ -394,6 +394,80 @@ TEST(Trainer, HeldOffPlateauStopsAfterTheLastAllowedDecay) {
   EXPECT_EQ(r->last.learning_rate, 0.25e-12);
 }
 
+// Shapes `lead` (tube bends) then 40 milder bends (0 … 0.78); a fresh small model trained on
+// them 15 epochs in batches of 8 on one thread under t's other options, with callbacks that
+// hold every plateau off naming anchor 0 behind when `held_off`. Returns shape 0's
+// reconstruction error.
+double FirstShapeErrorAfter15Epochs(std::vector<double> lead, TrainOptions t, bool held_off) {
+  for (int i = 0; i < 40; ++i) lead.push_back(0.02 * i);
+  Tube tube = MakeTube(lead);
+  ShapeVae m = Make(tube.poses, tube.F, Small());
+  t.epochs = 15;
+  t.batch_size = 8;
+  t.threads = 1;
+  Result<TrainSummary> r = held_off ? m.Train(
+                                          tube.poses, t, {}, "", nullptr, [] { return false; },
+                                          [] { return std::vector<int64_t>{0}; })
+                                    : m.Train(tube.poses, t);
+  EXPECT_TRUE(r.ok()) << r.status().message();
+  if (r.ok()) EXPECT_EQ(r->epochs_run, 15);
+  return Reconstruction(m, {tube.poses[0]});
+}
+
+// Each held-off plateau (epochs 6, 11, 16) doubles the copies of the anchors the callback names
+// (out-of-range names ignored), up to batch_size copies; a decay of 1 leaves the rate alone.
+TEST(Trainer, HeldOffPlateauBoostsTheAnchorsBehindUpToTheBatchSize) {
+  Tube tube = MakeTube({0.0, 0.4, 0.8, 1.2});
+  TrainOptions t = PlateauOptions(18);
+  t.batch_size = 4;
+  t.anchors = 2;
+  t.anchor_boost = 2;
+  int asked = 0;
+  Result<TrainSummary> r = tube.model.Train(
+      tube.poses, t, {}, "", nullptr, [] { return false; },
+      [&]() -> std::vector<int64_t> {
+        ++asked;
+        return {1, 2, -1};
+      });
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(r->epochs_run, 18);
+  EXPECT_EQ(asked, 3);
+  EXPECT_EQ(r->rate_decays, 3);
+  EXPECT_EQ(r->last.learning_rate, 1e-12);
+  EXPECT_EQ(r->anchor_copies, (std::vector<int64_t>{1, 4}));  // 2, 4, then capped at 4
+  // Off (the default): no copies, no adaptation, the callback not asked.
+  t.anchor_boost = 1;
+  asked = 0;
+  Tube again = MakeTube({0.0, 0.4, 0.8, 1.2});
+  r = again.model.Train(
+      again.poses, t, {}, "", nullptr, [] { return false; },
+      [&]() -> std::vector<int64_t> {
+        ++asked;
+        return {1};
+      });
+  ASSERT_TRUE(r.ok()) << r.status().message();
+  EXPECT_EQ(asked, 0);
+  EXPECT_EQ(r->rate_decays, 0);
+  EXPECT_EQ(r->anchor_copies, (std::vector<int64_t>{1, 1}));
+}
+
+// Boosting an anchor the callback names behind makes it reconstruct better after the same
+// epochs: the same set, options and seed with anchor_boost 4 and 1. Every window of 2 epochs is
+// a plateau (min_improvement 0.9), so the boost applies from epoch 3 on.
+TEST(Trainer, BoostedAnchorReconstructsBetter) {
+  double error[2] = {0, 0};
+  for (int boosted : {0, 1}) {
+    TrainOptions t;
+    t.patience = 2;
+    t.min_improvement = 0.9;
+    t.anchors = 2;
+    t.anchor_boost = boosted ? 4 : 1;
+    error[boosted] = FirstShapeErrorAfter15Epochs({1.4, 1.0}, t, true);
+  }
+  std::printf("landmark 0 reconstruction: %.4g unboosted, %.4g boosted\n", error[0], error[1]);
+  EXPECT_LT(error[1], 0.9 * error[0]);
+}
+
 TEST(Trainer, StepsPerEpochCountsAnchoredBatches) {
   TrainOptions t;
   t.batch_size = 16;
@@ -410,23 +484,12 @@ TEST(Trainer, StepsPerEpochCountsAnchoredBatches) {
 // over milder bends. Anchored, the landmark is in every batch and is reconstructed better after
 // the same number of steps.
 TEST(Trainer, AnchoredShapesAreInEveryBatchAndReconstructBetter) {
-  std::vector<double> angles = {1.4};
-  for (int i = 0; i < 40; ++i) angles.push_back(0.02 * i);
-  Tube tube = MakeTube(angles);
-  const std::vector<MatrixX3d>& set = tube.poses;
   double error[2] = {0, 0};
   for (int anchors : {0, 1}) {
-    ShapeVae m = Make(set, tube.F, Small());
     TrainOptions t;
-    t.epochs = 15;
-    t.batch_size = 8;
     t.patience = 0;
-    t.threads = 1;
     t.anchors = anchors;
-    Result<TrainSummary> r = m.Train(set, t);
-    ASSERT_TRUE(r.ok()) << r.status().message();
-    EXPECT_EQ(r->epochs_run, 15);
-    error[anchors] = Reconstruction(m, {set[0]});
+    error[anchors] = FirstShapeErrorAfter15Epochs({1.4}, t, false);
   }
   EXPECT_LT(error[1], 0.9 * error[0]);  // measured 0.0077 vs 0.0097
 }
@@ -525,6 +588,8 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->plateau_decay = 0; }, "train.plateau_decay"},
       {[](TrainOptions* t) { t->plateau_decay = 1.5; }, "train.plateau_decay"},
       {[](TrainOptions* t) { t->max_rate_decays = -1; }, "train.max_rate_decays"},
+      {[](TrainOptions* t) { t->anchor_boost = 0; }, "train.anchor_boost"},
+      {[](TrainOptions* t) { t->anchor_boost = 17; }, "train.anchor_boost"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
       {[](TrainOptions* t) { t->device = "tpu"; }, "tpu"},
   };

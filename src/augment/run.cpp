@@ -332,7 +332,10 @@ Status Runner::TrainPhase(bool final_round) {
   t.epochs = RoundEpochs(r, steps_per_epoch, final_round);
   if (final_round) {
     t.patience = config.augment.final_patience;
-    if (config.augment.final_until_landmarks) t.plateau_decay = config.augment.final_plateau_decay;
+    if (config.augment.final_until_landmarks) {
+      t.plateau_decay = config.augment.final_plateau_decay;
+      t.anchor_boost = config.augment.final_landmark_boost;
+    }
   }
   Say("round " + std::to_string(r) + (final_round ? " (final)" : "") + ": training on " +
       std::to_string(count()) + " shapes, " + std::to_string(t.epochs) + " epochs of " +
@@ -357,6 +360,7 @@ Status Runner::TrainPhase(bool final_round) {
   };
   // The final model must reconstruct every landmark no worse than the round-0 model did.
   std::function<bool()> may_stop_early;
+  std::vector<int64_t> behind;  // the landmarks behind round 0's at the last check
   std::vector<double> round0;
   const std::vector<MatrixX3d> landmarks(shapes.begin(), shapes.begin() + info.landmarks);
   bool held_off = false;
@@ -368,6 +372,7 @@ Status Runner::TrainPhase(bool final_round) {
     round0 = *e;
     may_stop_early = [&]() {
       Result<std::vector<double>> now = vae->ReconstructionErrors(landmarks);
+      behind.clear();
       if (!now.ok()) return true;  // cannot judge: let the patience decide
       for (size_t k = 0; k < round0.size(); ++k)
         if ((*now)[k] > round0[k]) {
@@ -377,14 +382,15 @@ Status Runner::TrainPhase(bool final_round) {
                 " is at " + FormatShort((*now)[k]) +
                 " of its diagonal (round 0: " + FormatShort(round0[k]) + "); training on");
           held_off = true;
-          return false;
+          behind.push_back(static_cast<int64_t>(k));
         }
-      return true;
+      return behind.empty();
     };
   }
+  const auto anchors_behind = [&]() { return behind; };
   if (Distributed()) GLASS_RETURN_IF_ERROR(SendOrder(OrderKind::kTrain, *vae, &t));
   Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop, may_stop_early,
-                                      workers ? workers->comm : nullptr);
+                                      anchors_behind, workers ? workers->comm : nullptr);
   if (!s.ok())
     return Status(s.status().code(),
                   "round " + std::to_string(r) + " training: " + s.status().message());
@@ -406,11 +412,15 @@ Status Runner::TrainPhase(bool final_round) {
       fs::remove(folder.checkpoint(old), ec);
     }
   std::string decays;
-  if (s->rate_decays > 0)
-    decays =
-        " (learning rate lowered " +
-        (s->rate_decays == 1 ? std::string("once") : std::to_string(s->rate_decays) + " times") +
-        ", to " + FormatShort(s->last.learning_rate) + ")";
+  if (s->rate_decays > 0) {
+    decays = " (" + std::to_string(s->rate_decays) + " held-off plateau" +
+             (s->rate_decays == 1 ? "" : "s") + ": learning rate " +
+             FormatShort(s->last.learning_rate);
+    for (size_t k = 0; k < s->anchor_copies.size(); ++k)
+      if (s->anchor_copies[k] > 1)
+        decays += ", landmark " + std::to_string(k) + " ×" + std::to_string(s->anchor_copies[k]);
+    decays += ")";
+  }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +
       FormatDuration(Since(t0)) + (s->early_stopped ? " (early stop)" : "") + decays +
       ": reconstruction " + FormatShort(s->last.reconstruction));
@@ -949,7 +959,7 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
       if (!tn.ok() || !ReadConfig(*tn, &train).ok()) bad("training options");
       train.threads = threads;
       // Its errors are rank 0's too (every rank takes the same steps); rank 0 reports them.
-      (void)vae->Train(shapes, train, {}, "", nullptr, {}, &comm);
+      (void)vae->Train(shapes, train, {}, "", nullptr, {}, {}, &comm);
       continue;
     }
     if (kind != OrderKind::kExplore || round_start > static_cast<int>(shapes.size())) bad("kind");

@@ -29,6 +29,8 @@ Status AugmentOptions::Validate() const {
   if (final_patience < 0) return bad("final_patience must be ≥ 0");
   if (!(final_plateau_decay > 0 && final_plateau_decay <= 1))
     return bad("final_plateau_decay must be in (0, 1]");
+  if (final_landmark_boost < 1 || final_landmark_boost > 16)
+    return bad("final_landmark_boost must be in [1, 16]");
   if (keep_checkpoints < 0) return bad("keep_checkpoints must be ≥ 0");
   if (max_round_steps < 0) return bad("max_round_steps must be ≥ 0");
   if (threads < 0) return bad("threads must be ≥ 0");

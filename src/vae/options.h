@@ -103,6 +103,10 @@ struct TrainOptions {
   // final training, the reconstruction stops moving after about 9 halvings (README,
   // "Augmentation").
   int max_rate_decays = 10;
+  // Each held-off plateau also multiplies by this the copies per batch of the anchors that
+  // held it off (TrainCallbacks::anchors_behind; up to batch_size copies each): a weight on
+  // the constraint's violated terms, as a penalty method raises its multiplier. 1 = off.
+  int anchor_boost = 1;
   // The first `anchors` shapes of the training set (an augmented set's landmarks) join every
   // batch: min(anchors, batch_size/2) of them per batch (cycling through them when there are
   // more), the rest of the batch from the others, an epoch being one pass over the others. The
@@ -144,6 +148,8 @@ struct TrainOptions {
     v.Field("max_rate_decays", max_rate_decays,
             "plateau_decay steps before a held-off plateau stops the training anyway");
     v.Field("anchors", anchors, "leading shapes in every batch (0 = off)");
+    v.Field("anchor_boost", anchor_boost,
+            "copies factor per held-off plateau for the anchors behind (1 = off)");
     v.Field("seed", seed, "random seed");
     v.Field("threads", threads, "torch threads (0 = all cores)");
     v.Field("micro_batches", micro_batches,
@@ -194,8 +200,10 @@ struct TrainSummary {
   int epochs_run = 0;
   bool early_stopped = false;  // the reconstruction plateaued (TrainOptions::patience)
   bool interrupted = false;    // on_epoch returned false or the stop flag was raised
-  int rate_decays = 0;         // plateaus that lowered the learning rate (plateau_decay)
-  EpochReport last;            // the last completed epoch
+  int rate_decays = 0;         // held-off plateaus that lowered the rate or boosted anchors
+  // Rows per batch of each anchor at the end (TrainOptions::anchor_boost; empty: no anchors).
+  std::vector<int64_t> anchor_copies;
+  EpochReport last;  // the last completed epoch
   double seconds = 0.0;
 };
 

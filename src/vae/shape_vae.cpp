@@ -213,7 +213,8 @@ Result<ShapeVae> ShapeVae::LoadStream(std::istream& in, const std::string& path,
 Result<TrainSummary> ShapeVae::Train(
     const std::vector<MatrixX3d>& poses, const TrainOptions& options,
     const std::function<bool(const EpochReport&)>& on_epoch, const std::string& checkpoint_path,
-    const std::atomic<bool>* stop, const std::function<bool()>& may_stop_early, const Comm* comm) {
+    const std::atomic<bool>* stop, const std::function<bool()>& may_stop_early,
+    const std::function<std::vector<int64_t>()>& anchors_behind, const Comm* comm) {
   Impl& m = *impl_;
   for (size_t s = 0; s < poses.size(); ++s)
     if (poses[s].rows() != m.options.num_vertices)
@@ -228,6 +229,7 @@ Result<TrainSummary> ShapeVae::Train(
   cb.on_epoch = on_epoch;
   cb.stop = stop;
   cb.may_stop_early = may_stop_early;
+  cb.anchors_behind = anchors_behind;
   cb.comm = comm;
   if (!checkpoint_path.empty())
     cb.on_checkpoint = [&](int epoch) {

@@ -69,14 +69,16 @@ class ShapeVae {
   // on_epoch gets each epoch's report (return false to stop); if checkpoint_path is not empty the
   // model is saved there every options.checkpoint_every epochs, at the end, and after a NaN with
   // the last good weights. `stop` (optional) is polled every step. may_stop_early (optional):
-  // early stopping only fires once it returns true (TrainCallbacks::may_stop_early). comm
-  // (optional): every rank of it trains this same model data-parallel (TrainCallbacks::comm);
-  // only rank 0 should pass callbacks and a checkpoint path.
+  // early stopping only fires once it returns true (TrainCallbacks::may_stop_early);
+  // anchors_behind (optional): the anchors that held it off (TrainCallbacks::anchors_behind).
+  // comm (optional): every rank of it trains this same model data-parallel
+  // (TrainCallbacks::comm); only rank 0 should pass callbacks and a checkpoint path.
   Result<TrainSummary> Train(const std::vector<MatrixX3d>& poses, const TrainOptions& options,
                              const std::function<bool(const EpochReport&)>& on_epoch = {},
                              const std::string& checkpoint_path = "",
                              const std::atomic<bool>* stop = nullptr,
                              const std::function<bool()>& may_stop_early = {},
+                             const std::function<std::vector<int64_t>()>& anchors_behind = {},
                              const Comm* comm = nullptr);
 
   // Code means of `poses` (each #V×3, data units): #poses×K. Runs the encoder in eval mode (and

@@ -46,6 +46,8 @@ Status TrainOptions::Validate() const {
   if (!(plateau_decay > 0 && plateau_decay <= 1))
     return InvalidArgument("train.plateau_decay must be in (0, 1]");
   if (max_rate_decays < 0) return InvalidArgument("train.max_rate_decays must be >= 0");
+  if (anchor_boost < 1 || anchor_boost > 16)
+    return InvalidArgument("train.anchor_boost must be in [1, 16]");
   if (!(min_improvement >= 0 && min_improvement < 1))
     return InvalidArgument("train.min_improvement must be in [0, 1)");
   if (threads < 0) return InvalidArgument("train.threads must be >= 0");
@@ -500,6 +502,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   std::iota(order.begin(), order.end(), A);
   std::iota(anchor_order.begin(), anchor_order.end(), 0);
   size_t next_anchor = 0;
+  std::vector<int64_t> copies(A, 1);  // rows of each anchor per batch (anchor_boost)
   double best = INFINITY;
   int since_best = 0;
   bool held_off = false;  // a plateau came and may_stop_early said no
@@ -525,7 +528,8 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       const int64_t B = std::min<int64_t>(take, others - b0);
       std::vector<int64_t> batch;
       for (int64_t a = 0; a < per; ++a) {
-        batch.push_back(anchor_order[next_anchor]);
+        const int64_t k = anchor_order[next_anchor];
+        batch.insert(batch.end(), copies[k], k);
         next_anchor = (next_anchor + 1) % anchor_order.size();
       }
       batch.insert(batch.end(), order.begin() + b0, order.begin() + b0 + B);
@@ -583,23 +587,37 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     const bool plateau = o.patience > 0 && since_best >= o.patience;
     summary.early_stopped = (plateau || held_off) && (!cb.may_stop_early || cb.may_stop_early());
     if (plateau && !summary.early_stopped) held_off = true;
-    bool decay = plateau && !summary.early_stopped && o.plateau_decay < 1;
+    // A held-off plateau adapts the training (a lower rate, more copies of the anchors behind)
+    // and opens a new patience window, at most max_rate_decays times.
+    const bool adapts = o.plateau_decay < 1 || (o.anchor_boost > 1 && A > 0);
+    bool decay = plateau && !summary.early_stopped && adapts;
     if (decay && summary.rate_decays >= o.max_rate_decays) {  // converged at the lowest rate
       decay = false;
       summary.early_stopped = true;
     }
+    std::vector<int64_t> boost;  // the anchors behind, on a held-off plateau
+    if (decay && o.anchor_boost > 1 && cb.anchors_behind)
+      for (const int64_t k : cb.anchors_behind())
+        if (k >= 0 && k < A) boost.push_back(k);
     const bool go_on = cb.on_epoch ? cb.on_epoch(r) : true;
     if (!go_on || stop_requested()) summary.interrupted = true;
     if (comm.size() > 1) {  // rank 0's callbacks decide for every rank
       std::string decision = {static_cast<char>(summary.early_stopped),
                               static_cast<char>(summary.interrupted), static_cast<char>(decay)};
+      for (const int64_t k : boost) decision += std::to_string(k) + ",";
       GLASS_RETURN_IF_ERROR(comm.Broadcast(&decision));
       summary.early_stopped = decision.at(0) != 0;
       summary.interrupted = decision.at(1) != 0;
       decay = decision.at(2) != 0;
+      boost.clear();
+      for (size_t at = 3, comma; (comma = decision.find(',', at)) != std::string::npos;
+           at = comma + 1)
+        boost.push_back(std::stoll(decision.substr(at, comma - at)));
     }
-    if (decay) {  // the next epoch's rate; a new patience window to use it
+    if (decay) {  // the next epoch's rate and batches; a new patience window to use them
       stepper.set_learning_rate(stepper.learning_rate() * o.plateau_decay);
+      for (const int64_t k : boost)
+        copies[k] = std::min<int64_t>(copies[k] * o.anchor_boost, o.batch_size);
       since_best = 0;
       ++summary.rate_decays;
     }
@@ -609,6 +627,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     if (last) break;
   }
   vae->eval();
+  summary.anchor_copies = copies;
   summary.seconds = Since(start);
   return summary;
 }

@@ -34,6 +34,10 @@ struct TrainCallbacks {
   // (e.g. an augmentation's final training holding off until its landmarks reconstruct as well
   // as under the round-0 model; TrainOptions::plateau_decay lowers the rate meanwhile).
   std::function<bool()> may_stop_early;
+  // Optional, with may_stop_early: the anchors (indices < TrainOptions::anchors) that held the
+  // last plateau off, asked on each held-off plateau; TrainOptions::anchor_boost multiplies
+  // their copies per batch.
+  std::function<std::vector<int64_t>()> anchors_behind;
   // The ranks of a data-parallel job (issue 18; null: this process alone). Every rank calls
   // TrainVae with the same model, shapes and options; each computes the gradients of its shards
   // (TrainOptions::micro_batches), and all apply the same summed step. Rank 0's callbacks decide
