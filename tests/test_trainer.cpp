@@ -185,6 +185,58 @@ TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
   EXPECT_FALSE(bytes_of(SelfComm(), Make(poses, F, Small(), 11)) == one);
 }
 
+// Rank 0's hold-off and the anchors it names behind reach every rank: on 2 ranks each ends with
+// the one-process run's weights and anchor copies (the other ranks pass no callbacks).
+TEST(TrainerSharded, BoostedAnchorsAreTheSameOnEveryRank) {
+  MatrixX3i F;
+  const std::vector<MatrixX3d> poses =
+      test::BentTubePoses({1.2, 0.0, 0.2, 0.4, 0.6, 0.8, 1.0}, 12, 10, &F);
+  TrainOptions t;
+  t.epochs = 9;
+  t.batch_size = 4;
+  t.patience = 2;
+  t.min_improvement = 0.9;  // every window of 2 epochs is a plateau
+  t.anchors = 2;
+  t.anchor_boost = 2;
+  t.seed = 7;
+  t.threads = 1;
+  t.micro_batches = 2;
+  auto train = [&](const Comm& comm, ShapeVae m, bool callbacks, TrainSummary* out) {
+    std::function<bool()> wait;
+    std::function<std::vector<int64_t>()> behind;
+    if (callbacks) {
+      wait = [] { return false; };
+      behind = [] { return std::vector<int64_t>{1}; };
+    }
+    Result<TrainSummary> s = m.Train(poses, t, {}, "", nullptr, wait, behind, &comm);
+    EXPECT_TRUE(s.ok()) << s.status().message();
+    if (s.ok()) *out = *s;
+    Result<std::string> b = m.ToBytes();
+    return b.ok() ? *b : std::string();
+  };
+  TrainSummary alone;
+  const std::string one = train(SelfComm(), Make(poses, F, Small(), 11), true, &alone);
+  ASSERT_EQ(alone.anchor_copies.size(), 2u);
+  EXPECT_EQ(alone.anchor_copies[0], 1);
+  EXPECT_GT(alone.anchor_copies[1], 1) << "no held-off plateau boosted anchor 1";
+  test::ThreadGroup group(2);
+  std::vector<std::string> got(2);
+  std::vector<TrainSummary> summaries(2);
+  std::vector<ShapeVae> models;
+  for (int rank = 0; rank < 2; ++rank) models.push_back(Make(poses, F, Small(), 11));
+  group.Run([&](int rank) {
+    got[rank] = train(group.comm(rank), models[rank], rank == 0, &summaries[rank]);
+  });
+  for (int rank = 0; rank < 2; ++rank) {
+    EXPECT_TRUE(got[rank] == one) << "rank " << rank << ": other weights";
+    EXPECT_EQ(summaries[rank].anchor_copies, alone.anchor_copies) << "rank " << rank;
+  }
+  // Negative control: without the boost the weights differ, so the comparison above can fail.
+  t.anchor_boost = 1;
+  TrainSummary plain;
+  EXPECT_FALSE(train(SelfComm(), Make(poses, F, Small(), 11), true, &plain) == one);
+}
+
 // The sharded step computes the unsharded step's objective: the same loss terms from the same
 // draws (the moments from sums instead of centred products: rounding only).
 TEST(TrainerSharded, ShardedStepHasTheUnshardedLosses) {
