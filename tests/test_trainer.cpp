@@ -149,6 +149,20 @@ TEST(Trainer, OneSeedGivesIdenticalWeights) {
   EXPECT_NE(c.Decode(Z)[0], da[0]);
 }
 
+// `run(comm, model, rank)` on `ranks` in-process ranks, each with its own model from `make`
+// (made before the rank threads start: creation seeds torch's global generator); each rank's
+// result.
+template <class T>
+std::vector<T> OnRanks(int ranks, const std::function<ShapeVae()>& make,
+                       const std::function<T(const Comm&, ShapeVae, int)>& run) {
+  std::vector<ShapeVae> models;
+  for (int rank = 0; rank < ranks; ++rank) models.push_back(make());
+  std::vector<T> out(ranks);
+  test::ThreadGroup group(ranks);
+  group.Run([&](int rank) { out[rank] = run(group.comm(rank), models[rank], rank); });
+  return out;
+}
+
 // Data-parallel training (TrainOptions::micro_batches): S fixed shards, summed exactly, give
 // the same weights on 1, 2 and 3 ranks (here in-process ranks; mpirun in test_cli_mpi).
 TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
@@ -162,7 +176,6 @@ TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
   t.seed = 7;
   t.threads = 1;
   t.micro_batches = 4;
-  // Models are made before the rank threads start: creation seeds torch's global generator.
   auto bytes_of = [&](const Comm& comm, ShapeVae m) {
     Result<TrainSummary> s = m.Train(poses, t, {}, "", nullptr, {}, {}, &comm);
     EXPECT_TRUE(s.ok()) << s.status().message();
@@ -172,11 +185,9 @@ TEST(TrainerSharded, FixedShardsGiveTheSameWeightsForEveryRankCount) {
   };
   const std::string one = bytes_of(SelfComm(), Make(poses, F, Small(), 11));
   for (int ranks : {2, 3}) {
-    test::ThreadGroup group(ranks);
-    std::vector<std::string> got(ranks);
-    std::vector<ShapeVae> models;
-    for (int rank = 0; rank < ranks; ++rank) models.push_back(Make(poses, F, Small(), 11));
-    group.Run([&](int rank) { got[rank] = bytes_of(group.comm(rank), models[rank]); });
+    const std::vector<std::string> got = OnRanks<std::string>(
+        ranks, [&] { return Make(poses, F, Small(), 11); },
+        [&](const Comm& comm, ShapeVae m, int) { return bytes_of(comm, m); });
     for (int rank = 0; rank < ranks; ++rank)
       EXPECT_TRUE(got[rank] == one) << ranks << " ranks, rank " << rank << ": other weights";
   }
@@ -219,14 +230,12 @@ TEST(TrainerSharded, BoostedAnchorsAreTheSameOnEveryRank) {
   ASSERT_EQ(alone.anchor_copies.size(), 2u);
   EXPECT_EQ(alone.anchor_copies[0], 1);
   EXPECT_GT(alone.anchor_copies[1], 1) << "no held-off plateau boosted anchor 1";
-  test::ThreadGroup group(2);
-  std::vector<std::string> got(2);
   std::vector<TrainSummary> summaries(2);
-  std::vector<ShapeVae> models;
-  for (int rank = 0; rank < 2; ++rank) models.push_back(Make(poses, F, Small(), 11));
-  group.Run([&](int rank) {
-    got[rank] = train(group.comm(rank), models[rank], rank == 0, &summaries[rank]);
-  });
+  const std::vector<std::string> got = OnRanks<std::string>(
+      2, [&] { return Make(poses, F, Small(), 11); },
+      [&](const Comm& comm, ShapeVae m, int rank) {
+        return train(comm, m, rank == 0, &summaries[rank]);
+      });
   for (int rank = 0; rank < 2; ++rank) {
     EXPECT_TRUE(got[rank] == one) << "rank " << rank << ": other weights";
     EXPECT_EQ(summaries[rank].anchor_copies, alone.anchor_copies) << "rank " << rank;
@@ -462,7 +471,9 @@ double FirstShapeErrorAfter15Epochs(std::vector<double> lead, TrainOptions t, bo
                                           [] { return std::vector<int64_t>{0}; })
                                     : m.Train(tube.poses, t);
   EXPECT_TRUE(r.ok()) << r.status().message();
-  if (r.ok()) EXPECT_EQ(r->epochs_run, 15);
+  if (r.ok()) {
+    EXPECT_EQ(r->epochs_run, 15);
+  }
   return Reconstruction(m, {tube.poses[0]});
 }
 
