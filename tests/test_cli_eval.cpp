@@ -87,6 +87,24 @@ TEST(CliBaseline, EveryMethodWritesTheLandmarksAndTheRequestedShapes) {
   EXPECT_FALSE(fs::exists(dir + "/x"));
 }
 
+// The built-in names read anywhere a dataset is: the landmarks cover the poses between them
+// (no file written), but not at 0; an unknown built-in name is an error naming it.
+TEST(CliEval, BuiltInTentacleBetweenPosesAsTheHoldout) {
+  const auto r = RunGlass("eval --generated builtin:tentacle --holdout builtin:tentacle-between");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("holdout 30,"), std::string::npos) << r.output;
+  EXPECT_EQ(r.output.find("coverage 0 "), std::string::npos) << r.output;
+  const auto self =
+      RunGlass("eval --generated builtin:tentacle-between --holdout builtin:tentacle-between");
+  ASSERT_EQ(self.code, 0) << self.output;
+  EXPECT_NE(self.output.find("coverage 0 "), std::string::npos) << self.output;
+  const auto bad = RunGlass("eval --generated builtin:tentacle --holdout builtin:octopus");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("builtin:octopus: no such file, and not a built-in dataset"),
+            std::string::npos)
+      << bad.output;
+}
+
 TEST(CliEval, BadArgumentsAreRejected) {
   const std::string dir = test::TempDir(), poses = Poses(dir);
   EXPECT_NE(RunGlass("eval --holdout " + poses).output.find("missing --generated"),

@@ -60,5 +60,38 @@ TEST(TentaclePoses, PassesDatasetValidationWhenWritten) {
   EXPECT_TRUE(d->warnings.empty());
 }
 
+// Ten pairs, `steps` poses each, named by pair and t; along each pair the pose leaves the first
+// landmark and nears the second monotonically, and every one is a gentle bend of the straight
+// pose, distinct from every landmark.
+TEST(TentacleBetweenPoses, SlerpedJointsRunMonotonicallyFromOneLandmarkToTheOther) {
+  const PoseSet landmarks = TentaclePoses();
+  const PoseSet between = TentacleBetweenPoses(3);
+  ASSERT_EQ(between.poses.size(), 30u);
+  ASSERT_EQ(between.names.size(), 30u);
+  EXPECT_EQ(between.names[0], "straight-curl-0.25");
+  EXPECT_EQ(between.names[29], "s-bend-twist-bend-0.75");
+  EXPECT_TRUE(between.F == landmarks.F);
+  EXPECT_EQ(TentacleBetweenPoses(1).poses.size(), 10u);
+  auto dist = [](const MatrixX3d& a, const MatrixX3d& b) {
+    return (a - b).rowwise().norm().mean();
+  };
+  const ArapEnergy straight(landmarks.poses[0], landmarks.F);
+  int i = 0;
+  for (int a = 0; a < 5; ++a)
+    for (int b = a + 1; b < 5; ++b) {
+      double from_a = 0, to_b = dist(landmarks.poses[a], landmarks.poses[b]);
+      for (int k = 0; k < 3; ++k, ++i) {
+        const MatrixX3d& P = between.poses[i];
+        const double da = dist(P, landmarks.poses[a]), db = dist(P, landmarks.poses[b]);
+        EXPECT_GT(da, from_a) << between.names[i];
+        EXPECT_LT(db, to_b) << between.names[i];
+        from_a = da;
+        to_b = db;
+        for (const MatrixX3d& L : landmarks.poses) EXPECT_GT(dist(P, L), 0.05) << between.names[i];
+        EXPECT_LT(straight.RelativeValue(P), 0.2) << between.names[i];
+      }
+    }
+}
+
 }  // namespace
 }  // namespace glass

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "common/suggest.h"
+#include "shapes/tentacle.h"
 
 namespace glass::cli {
 
@@ -255,7 +256,20 @@ Result<std::string> Args::Require(const std::string& name) const {
   return it->second;
 }
 
-Result<Dataset> Inputs(const std::string& path) { return LoadDataset(path); }
+bool IsBuiltinDataset(const std::string& path) {
+  return path.rfind("builtin:", 0) == 0 && !std::filesystem::exists(path);
+}
+
+Result<Dataset> Inputs(const std::string& path) {
+  if (IsBuiltinDataset(path)) {
+    if (path == "builtin:tentacle") return TentacleDataset();
+    if (path == "builtin:tentacle-between") return TentacleBetweenDataset();
+    return InvalidArgument(path +
+                           ": no such file, and not a built-in dataset (builtin:tentacle, "
+                           "builtin:tentacle-between)");
+  }
+  return LoadDataset(path);
+}
 
 Status MakeDir(const std::string& dir) {
   std::error_code ec;

@@ -104,8 +104,12 @@ Status ApplyMpiTimeout(const Args& a);
 Status AgreeOnSetup(const Status& rank0);
 
 // Meshes named by `path`: a mesh file, every mesh file of a folder, or the files a list file
-// names (one per line), all of one topology.
+// names (one per line), all of one topology; or a generated dataset, "builtin:tentacle" (the
+// default landmarks) or "builtin:tentacle-between" (30 poses between them), unless a file of
+// that name exists.
 Result<Dataset> Inputs(const std::string& path);
+// Whether Inputs reads `path` as a generated dataset: "builtin:…" and no file of that name.
+bool IsBuiltinDataset(const std::string& path);
 // Creates `dir` and its parents; error names the folder.
 Status MakeDir(const std::string& dir);
 // Ctrl-C / SIGTERM for long commands: while a StopSignals object lives, either signal raises

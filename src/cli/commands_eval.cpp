@@ -119,8 +119,8 @@ int RunEval(const std::vector<std::string>& argv) {
     const int count = std::min(static_cast<int>(sources->size()), d->num_poses());
     landmarks.assign(d->poses.begin(), d->poses.begin() + count);
     if (map_path.empty() && fs::exists(run.map())) map_path = run.map();
-  } else if (fs::is_directory(gen)) {
-    Result<Dataset> d = LoadDataset(gen);
+  } else if (fs::is_directory(gen) || IsBuiltinDataset(gen)) {
+    Result<Dataset> d = Inputs(gen);
     if (!d.ok()) return Fail(d.status());
     generated = d->poses;
     F = d->F;

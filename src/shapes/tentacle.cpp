@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 
 #include "shapes/primitives.h"
 
@@ -24,16 +25,34 @@ struct JointPose {
   double degrees;
 };
 
+// The five landmark poses: two joint rotations each.
+struct NamedPose {
+  const char* name;
+  JointPose joints[2];
+};
+const JointPose kStill{Eigen::Vector3d::UnitX(), 0.0};
+const NamedPose kPoses[] = {
+    {"straight", {kStill, kStill}},
+    {"curl", {{Eigen::Vector3d::UnitY(), 50}, {Eigen::Vector3d::UnitY(), 55}}},
+    {"hook", {{Eigen::Vector3d::UnitX(), -60}, {Eigen::Vector3d::UnitX(), -20}}},
+    {"s-bend", {{Eigen::Vector3d::UnitY(), 45}, {Eigen::Vector3d::UnitY(), -75}}},
+    {"twist-bend", {{Eigen::Vector3d::UnitX(), 40}, {Eigen::Vector3d(1, 1, 0), 70}}},
+};
+constexpr int kPoseCount = sizeof(kPoses) / sizeof(kPoses[0]);
+
+Eigen::AngleAxisd Rotation(const JointPose& j) {
+  return Eigen::AngleAxisd(j.degrees * M_PI / 180.0, j.axis.normalized());
+}
+
 // Linear blend skinning of `rest` with bone k rotated by joints 0..k−1 composed (each about its
 // joint centre on the rest axis).
-MatrixX3d Skin(const MatrixX3d& rest, const JointPose (&joints)[2]) {
+MatrixX3d Skin(const MatrixX3d& rest, const Eigen::Matrix3d (&joints)[2]) {
   Eigen::Isometry3d bone[3];
   bone[0].setIdentity();
   for (int j = 0; j < 2; ++j) {
     const Eigen::Vector3d c(0.0, 0.0, kJoints[j]);
-    const Eigen::AngleAxisd r(joints[j].degrees * M_PI / 180.0, joints[j].axis.normalized());
     Eigen::Isometry3d local = Eigen::Isometry3d::Identity();
-    local.translate(c).rotate(r).translate(-c);
+    local.translate(c).rotate(joints[j]).translate(-c);
     bone[j + 1] = bone[j] * local;
   }
   MatrixX3d X(rest.rows(), 3);
@@ -49,9 +68,8 @@ MatrixX3d Skin(const MatrixX3d& rest, const JointPose (&joints)[2]) {
   return X;
 }
 
-}  // namespace
-
-PoseSet TentaclePoses(int rings, int per_ring) {
+// The rest mesh (straight, tapered, capped) as a PoseSet with no poses.
+PoseSet RestTentacle(int rings, int per_ring, MatrixX3d* rest_out) {
   const Mesh tube = TubeMesh(rings, per_ring, 1.0, kLength);
   const int n = static_cast<int>(tube.V.rows());
   MatrixX3d rest(n + 2, 3);
@@ -74,31 +92,60 @@ PoseSet TentaclePoses(int rings, int per_ring) {
     set.F.row(f++) << n, j1, j;                  // faces −z: ring 0 runs counter-clockwise
     set.F.row(f++) << n + 1, top + j, top + j1;  // faces +z
   }
-  const JointPose still{Eigen::Vector3d::UnitX(), 0.0};
-  const struct {
-    const char* name;
-    JointPose joints[2];
-  } poses[] = {
-      {"straight", {still, still}},
-      {"curl", {{Eigen::Vector3d::UnitY(), 50}, {Eigen::Vector3d::UnitY(), 55}}},
-      {"hook", {{Eigen::Vector3d::UnitX(), -60}, {Eigen::Vector3d::UnitX(), -20}}},
-      {"s-bend", {{Eigen::Vector3d::UnitY(), 45}, {Eigen::Vector3d::UnitY(), -75}}},
-      {"twist-bend", {{Eigen::Vector3d::UnitX(), 40}, {Eigen::Vector3d(1, 1, 0), 70}}},
-  };
-  for (const auto& p : poses) {
-    set.poses.push_back(Skin(rest, p.joints));
+  *rest_out = rest;
+  return set;
+}
+
+}  // namespace
+
+PoseSet TentaclePoses(int rings, int per_ring) {
+  MatrixX3d rest;
+  PoseSet set = RestTentacle(rings, per_ring, &rest);
+  for (const NamedPose& p : kPoses) {
+    const Eigen::Matrix3d q[2] = {Rotation(p.joints[0]).toRotationMatrix(),
+                                  Rotation(p.joints[1]).toRotationMatrix()};
+    set.poses.push_back(Skin(rest, q));
     set.names.push_back(p.name);
   }
   return set;
 }
 
-Dataset TentacleDataset(int rings, int per_ring) {
-  const PoseSet set = TentaclePoses(rings, per_ring);
+PoseSet TentacleBetweenPoses(int steps, int rings, int per_ring) {
+  MatrixX3d rest;
+  PoseSet set = RestTentacle(rings, per_ring, &rest);
+  for (int a = 0; a < kPoseCount; ++a)
+    for (int b = a + 1; b < kPoseCount; ++b)
+      for (int k = 1; k <= steps; ++k) {
+        const double t = static_cast<double>(k) / (steps + 1);
+        Eigen::Matrix3d q[2];
+        for (int j = 0; j < 2; ++j)
+          q[j] = Eigen::Quaterniond(Rotation(kPoses[a].joints[j]))
+                     .slerp(t, Eigen::Quaterniond(Rotation(kPoses[b].joints[j])))
+                     .toRotationMatrix();
+        set.poses.push_back(Skin(rest, q));
+        char name[96];
+        std::snprintf(name, sizeof name, "%s-%s-%.2f", kPoses[a].name, kPoses[b].name, t);
+        set.names.push_back(name);
+      }
+  return set;
+}
+
+namespace {
+Dataset AsDataset(const PoseSet& set, const std::string& prefix) {
   Dataset d;
   d.F = set.F;
   d.poses = set.poses;
-  for (const std::string& n : set.names) d.files.push_back("builtin:tentacle/" + n);
+  for (const std::string& n : set.names) d.files.push_back(prefix + n);
   return d;
+}
+}  // namespace
+
+Dataset TentacleDataset(int rings, int per_ring) {
+  return AsDataset(TentaclePoses(rings, per_ring), "builtin:tentacle/");
+}
+
+Dataset TentacleBetweenDataset() {
+  return AsDataset(TentacleBetweenPoses(), "builtin:tentacle-between/");
 }
 
 }  // namespace glass

@@ -23,7 +23,15 @@ struct PoseSet {
 // different planes). Defaults give 786 vertices and 1568 faces.
 PoseSet TentaclePoses(int rings = 49, int per_ring = 16);
 
+// Poses between the landmarks, for measuring how a generated set fills the space between them:
+// for every pair (a, b) of TentaclePoses' five (10 pairs) and t = k/(steps + 1), k = 1…steps,
+// the tentacle skinned with each joint's rotation slerped from pose a's to pose b's by t.
+// Named "<a>-<b>-<t>" (e.g. "curl-hook-0.50"); 10·steps poses, steps ≥ 1 (default 30 poses).
+PoseSet TentacleBetweenPoses(int steps = 3, int rings = 49, int per_ring = 16);
+
 // TentaclePoses as a Dataset, files named "builtin:tentacle/<pose name>".
 Dataset TentacleDataset(int rings = 49, int per_ring = 16);
+// TentacleBetweenPoses(3) as a Dataset, files named "builtin:tentacle-between/<pose name>".
+Dataset TentacleBetweenDataset();
 
 }  // namespace glass
