@@ -36,6 +36,25 @@ TEST(Losses, ReconstructionIsTheMeanSquaredError) {
   EXPECT_DOUBLE_EQ(ReconstructionLoss(a, b).item<double>(), 4.0 / 12.0);
 }
 
+// Integer weights count a row as that many copies: the weighted loss of a batch is the plain
+// loss of the batch with each row repeated w times; unit weights give the plain loss.
+TEST(Losses, WeightedReconstructionCountsARowAsItsWeightInCopies) {
+  torch::manual_seed(1);
+  const torch::Tensor d = torch::randn({3, 5, 3}, torch::kDouble),
+                      x = torch::randn({3, 5, 3}, torch::kDouble);
+  const torch::Tensor w = torch::tensor({1.0, 4.0, 2.0}, torch::kDouble);
+  const torch::Tensor rows = torch::tensor({0, 1, 1, 1, 1, 2, 2}, torch::kInt64);
+  const double copied =
+      ReconstructionLoss(d.index_select(0, rows), x.index_select(0, rows)).item<double>();
+  EXPECT_NEAR(ReconstructionLoss(d, x, w).item<double>(), copied, 1e-14 * copied);
+  EXPECT_NEAR(ReconstructionLoss(d, x, torch::ones({3}, torch::kDouble)).item<double>(),
+              ReconstructionLoss(d, x).item<double>(), 1e-15);
+  // Negative control: the weights matter.
+  EXPECT_GT(std::abs(ReconstructionLoss(d, x, w).item<double>() -
+                     ReconstructionLoss(d, x).item<double>()),
+            1e-3);
+}
+
 TEST(Losses, GaussianMomentsByHand) {
   // z = (1, 0), (−1, 0): mean 0, unbiased covariance diag(2, 0); (Σ − I)² = diag(1, 1) → 2/4.
   const torch::Tensor z = torch::tensor({1.0, 0.0, -1.0, 0.0}, torch::kDouble).view({2, 2});

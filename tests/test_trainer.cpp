@@ -227,9 +227,9 @@ TEST(TrainerSharded, BoostedAnchorsAreTheSameOnEveryRank) {
   };
   TrainSummary alone;
   const std::string one = train(SelfComm(), Make(poses, F, Small(), 11), true, &alone);
-  ASSERT_EQ(alone.anchor_copies.size(), 2u);
-  EXPECT_EQ(alone.anchor_copies[0], 1);
-  EXPECT_GT(alone.anchor_copies[1], 1) << "no held-off plateau boosted anchor 1";
+  ASSERT_EQ(alone.anchor_weights.size(), 2u);
+  EXPECT_EQ(alone.anchor_weights[0], 1);
+  EXPECT_GT(alone.anchor_weights[1], 1) << "no held-off plateau boosted anchor 1";
   std::vector<TrainSummary> summaries(2);
   const std::vector<std::string> got = OnRanks<std::string>(
       2, [&] { return Make(poses, F, Small(), 11); },
@@ -238,7 +238,7 @@ TEST(TrainerSharded, BoostedAnchorsAreTheSameOnEveryRank) {
       });
   for (int rank = 0; rank < 2; ++rank) {
     EXPECT_TRUE(got[rank] == one) << "rank " << rank << ": other weights";
-    EXPECT_EQ(summaries[rank].anchor_copies, alone.anchor_copies) << "rank " << rank;
+    EXPECT_EQ(summaries[rank].anchor_weights, alone.anchor_weights) << "rank " << rank;
   }
   // Negative control: without the boost the weights differ, so the comparison above can fail.
   t.anchor_boost = 1;
@@ -248,39 +248,53 @@ TEST(TrainerSharded, BoostedAnchorsAreTheSameOnEveryRank) {
 
 // The sharded step computes the unsharded step's objective: the same loss terms from the same
 // draws (the moments from sums instead of centred products: rounding only).
+// With and without reconstruction weights (row 1 weighted 4, as a boosted anchor): the shards'
+// terms add up to the unsharded step's, and the weights change the reconstruction term only
+// (the batch moments and ARAPReg stay those of the rows given).
 TEST(TrainerSharded, ShardedStepHasTheUnshardedLosses) {
-  MatrixX3i F;
-  const std::vector<MatrixX3d> poses =
-      test::BentTubePoses({0.0, 0.3, 0.6, 0.9, 1.2, 1.5}, 12, 10, &F);
-  VaeOptions o = Small();
-  o.num_vertices = poses[0].rows();
-  TrainOptions t;
-  t.sigma = 1e-3;
-  t.seed = 5;
-  std::vector<StepLosses> l;
-  for (int shards : {1, 3}) {
-    torch::manual_seed(3);
-    Vae vae(o);
-    std::vector<torch::Tensor> xs;
-    for (const MatrixX3d& P : poses)
-      xs.push_back(torch::from_blob(const_cast<double*>(P.data()), {P.rows(), 3}, torch::kDouble)
-                       .to(torch::kFloat));
-    const torch::Tensor x = torch::stack(xs) / 4.0;
-    VaeStepper stepper(vae, F, t, WeightType::kCotangentClamped);
-    std::mt19937 rng(9);
-    if (shards == 1) {
-      l.push_back(stepper.Step(x, &rng));
-    } else {
-      Result<StepLosses> r = stepper.StepSharded(x, &rng, SelfComm(), shards, false);
-      ASSERT_TRUE(r.ok()) << r.status().message();
-      l.push_back(*r);
+  std::vector<StepLosses> by_weighting;  // the unsharded step's, unweighted then weighted
+  for (bool weighted : {false, true}) {
+    SCOPED_TRACE(weighted ? "weighted" : "unweighted");
+    MatrixX3i F;
+    const std::vector<MatrixX3d> poses =
+        test::BentTubePoses({0.0, 0.3, 0.6, 0.9, 1.2, 1.5}, 12, 10, &F);
+    VaeOptions o = Small();
+    o.num_vertices = poses[0].rows();
+    TrainOptions t;
+    t.sigma = 1e-3;
+    t.seed = 5;
+    std::vector<StepLosses> l;
+    for (int shards : {1, 3}) {
+      torch::manual_seed(3);
+      Vae vae(o);
+      std::vector<torch::Tensor> xs;
+      for (const MatrixX3d& P : poses)
+        xs.push_back(torch::from_blob(const_cast<double*>(P.data()), {P.rows(), 3}, torch::kDouble)
+                         .to(torch::kFloat));
+      const torch::Tensor x = torch::stack(xs) / 4.0;
+      VaeStepper stepper(vae, F, t, WeightType::kCotangentClamped);
+      std::mt19937 rng(9);
+      const torch::Tensor w =
+          weighted ? torch::tensor({1.0, 4.0, 1.0, 1.0, 1.0, 1.0}, x.options()) : torch::Tensor();
+      if (shards == 1) {
+        l.push_back(stepper.Step(x, &rng, w));
+      } else {
+        Result<StepLosses> r = stepper.StepSharded(x, &rng, SelfComm(), shards, false, w);
+        ASSERT_TRUE(r.ok()) << r.status().message();
+        l.push_back(*r);
+      }
     }
+    EXPECT_NEAR(l[1].reconstruction, l[0].reconstruction, 1e-5 * l[0].reconstruction);
+    EXPECT_NEAR(l[1].gaussian, l[0].gaussian, 1e-4 * l[0].gaussian);
+    EXPECT_GT(l[0].energy, 0);
+    EXPECT_NEAR(l[1].energy, l[0].energy, 1e-4 * l[0].energy);
+    EXPECT_NEAR(l[1].total, l[0].total, 1e-4 * l[0].total);
+    by_weighting.push_back(l[0]);
   }
-  EXPECT_NEAR(l[1].reconstruction, l[0].reconstruction, 1e-5 * l[0].reconstruction);
-  EXPECT_NEAR(l[1].gaussian, l[0].gaussian, 1e-4 * l[0].gaussian);
-  EXPECT_GT(l[0].energy, 0);
-  EXPECT_NEAR(l[1].energy, l[0].energy, 1e-4 * l[0].energy);
-  EXPECT_NEAR(l[1].total, l[0].total, 1e-4 * l[0].total);
+  EXPECT_GT(std::abs(by_weighting[1].reconstruction - by_weighting[0].reconstruction),
+            1e-3 * by_weighting[0].reconstruction);
+  EXPECT_EQ(by_weighting[1].gaussian, by_weighting[0].gaussian);
+  EXPECT_EQ(by_weighting[1].energy, by_weighting[0].energy);
 }
 
 TEST(TrainerBadInput, ShardsRefuseLimpAndBatchNorm) {
@@ -497,7 +511,7 @@ TEST(Trainer, HeldOffPlateauBoostsTheAnchorsBehindUpToTheBatchSize) {
   EXPECT_EQ(asked, 3);
   EXPECT_EQ(r->rate_decays, 3);
   EXPECT_EQ(r->last.learning_rate, 1e-12);
-  EXPECT_EQ(r->anchor_copies, (std::vector<int64_t>{1, 4}));  // 2, 4, then capped at 4
+  EXPECT_EQ(r->anchor_weights, (std::vector<int64_t>{1, 4}));  // 2, 4, then capped at 4
   // Off (the default): no copies, no adaptation, the callback not asked.
   t.anchor_boost = 1;
   asked = 0;
@@ -511,7 +525,7 @@ TEST(Trainer, HeldOffPlateauBoostsTheAnchorsBehindUpToTheBatchSize) {
   ASSERT_TRUE(r.ok()) << r.status().message();
   EXPECT_EQ(asked, 0);
   EXPECT_EQ(r->rate_decays, 0);
-  EXPECT_EQ(r->anchor_copies, (std::vector<int64_t>{1, 1}));
+  EXPECT_EQ(r->anchor_weights, (std::vector<int64_t>{1, 1}));
 }
 
 // Boosting an anchor the callback names behind makes it reconstruct better after the same

@@ -142,8 +142,8 @@ struct AugmentOptions {
   // learning rate by this (train.plateau_decay): at a fixed rate Adam's noise floor kept the
   // landmarks behind round 0's until the epoch cap (README, "Augmentation"). 1 = a fixed rate.
   double final_plateau_decay = 0.5;
-  // ... and multiplies by this the copies per batch of the landmarks still behind round 0's
-  // (train.anchor_boost, up to train.batch_size copies): the rate decay alone left Cats-5's
+  // ... and multiplies by this the reconstruction weight of the landmarks still behind round
+  // 0's (train.anchor_boost, up to train.batch_size): the rate decay alone left Cats-5's
   // landmarks behind (README, "Augmentation"). 1 = off.
   int final_landmark_boost = 2;
   // The final training's early stop waits until every landmark reconstructs at least as well as
@@ -198,7 +198,7 @@ struct AugmentOptions {
     v.Field("final_plateau_decay", final_plateau_decay,
             "final training: learning-rate factor per plateau while the landmarks hold it off");
     v.Field("final_landmark_boost", final_landmark_boost,
-            "copies factor per held-off plateau for the landmarks behind (1 = off)");
+            "reconstruction-weight factor per held-off plateau for the landmarks behind (1 = off)");
     v.Field("final_until_landmarks", final_until_landmarks,
             "final training: no early stop before the landmarks beat round 0's reconstruction");
     v.Field("keep_checkpoints", keep_checkpoints,

@@ -416,9 +416,9 @@ Status Runner::TrainPhase(bool final_round) {
     decays = " (" + std::to_string(s->rate_decays) + " held-off plateau" +
              (s->rate_decays == 1 ? "" : "s") + ": learning rate " +
              FormatShort(s->last.learning_rate);
-    for (size_t k = 0; k < s->anchor_copies.size(); ++k)
-      if (s->anchor_copies[k] > 1)
-        decays += ", landmark " + std::to_string(k) + " ×" + std::to_string(s->anchor_copies[k]);
+    for (size_t k = 0; k < s->anchor_weights.size(); ++k)
+      if (s->anchor_weights[k] > 1)
+        decays += ", landmark " + std::to_string(k) + " ×" + std::to_string(s->anchor_weights[k]);
     decays += ")";
   }
   Say("round " + std::to_string(r) + " trained " + std::to_string(s->epochs_run) + " epochs in " +

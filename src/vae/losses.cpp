@@ -6,6 +6,12 @@ torch::Tensor ReconstructionLoss(const torch::Tensor& decoded, const torch::Tens
   return torch::mse_loss(decoded, target);
 }
 
+torch::Tensor ReconstructionLoss(const torch::Tensor& decoded, const torch::Tensor& target,
+                                 const torch::Tensor& weights) {
+  const torch::Tensor per_row = (decoded - target).pow(2).sum({1, 2});
+  return (per_row * weights).sum() / (weights.sum() * static_cast<double>(decoded.size(1) * 3));
+}
+
 torch::Tensor GaussianMomentLoss(const torch::Tensor& z) {
   const int64_t B = z.size(0), K = z.size(1);
   const torch::Tensor mu = z.mean(0);

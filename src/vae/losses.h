@@ -12,6 +12,11 @@ namespace glass {
 
 // Mean squared error between decoded (B, N, 3) and target (B, N, 3) normalised shapes.
 torch::Tensor ReconstructionLoss(const torch::Tensor& decoded, const torch::Tensor& target);
+// The same with row b's squared errors weighted by weights[b] (B, > 0): Σ_b w_b Σ_{n,c} (d − x)² /
+// (Σ_b w_b · N · 3), a row of weight m counting as m copies of it would, without adding rows
+// to the batch (and so to its moments). Equal to ReconstructionLoss (to rounding) for w = 1.
+torch::Tensor ReconstructionLoss(const torch::Tensor& decoded, const torch::Tensor& target,
+                                 const torch::Tensor& weights);
 
 // Batch moment matching of codes z (B, K), B ≥ 2: mean_k(μ_k²) + mean_kl((Σ − I)_kl²) with μ the
 // batch mean and Σ the unbiased batch covariance. With B ≤ K, Σ has rank ≤ B − 1 and the minimum

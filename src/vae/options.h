@@ -103,9 +103,12 @@ struct TrainOptions {
   // final training, the reconstruction stops moving after about 9 halvings (README,
   // "Augmentation").
   int max_rate_decays = 10;
-  // Each held-off plateau also multiplies by this the copies per batch of the anchors that
-  // held it off (TrainCallbacks::anchors_behind; up to batch_size copies each): a weight on
-  // the constraint's violated terms, as a penalty method raises its multiplier. 1 = off.
+  // Each held-off plateau also multiplies by this the reconstruction weight of the anchors that
+  // held it off (TrainCallbacks::anchors_behind; up to batch_size each): a weight on the
+  // constraint's violated terms, as a penalty method raises its multiplier. The weight counts
+  // the anchor's row as that many copies in the reconstruction mean without adding rows to the
+  // batch: copied rows also entered the batch moments and ARAPReg, and on the tentacle with
+  // chains they left 4 of 5 landmarks behind round 0 (README, "Augmentation"). 1 = off.
   int anchor_boost = 1;
   // The first `anchors` shapes of the training set (an augmented set's landmarks) join every
   // batch: min(anchors, batch_size/2) of them per batch (cycling through them when there are
@@ -149,7 +152,7 @@ struct TrainOptions {
             "plateau_decay steps before a held-off plateau stops the training anyway");
     v.Field("anchors", anchors, "leading shapes in every batch (0 = off)");
     v.Field("anchor_boost", anchor_boost,
-            "copies factor per held-off plateau for the anchors behind (1 = off)");
+            "reconstruction-weight factor per held-off plateau for the anchors behind (1 = off)");
     v.Field("seed", seed, "random seed");
     v.Field("threads", threads, "torch threads (0 = all cores)");
     v.Field("micro_batches", micro_batches,
@@ -201,8 +204,9 @@ struct TrainSummary {
   bool early_stopped = false;  // the reconstruction plateaued (TrainOptions::patience)
   bool interrupted = false;    // on_epoch returned false or the stop flag was raised
   int rate_decays = 0;         // held-off plateaus that lowered the rate or boosted anchors
-  // Rows per batch of each anchor at the end (TrainOptions::anchor_boost; empty: no anchors).
-  std::vector<int64_t> anchor_copies;
+  // Reconstruction weight of each anchor at the end (TrainOptions::anchor_boost; empty: no
+  // anchors).
+  std::vector<int64_t> anchor_weights;
   EpochReport last;  // the last completed epoch
   double seconds = 0.0;
 };

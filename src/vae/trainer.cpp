@@ -129,7 +129,8 @@ VaeStepper::VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options,
     gen_ = at::make_generator<at::CPUGeneratorImpl>(static_cast<uint64_t>(options.seed));
 }
 
-StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
+StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng,
+                            const torch::Tensor& row_weights) {
   const int64_t B = x.size(0);
   const VaeEncoding enc = vae_->Encode(x);
   const torch::Tensor z = enc.mean + torch::exp(enc.log_std.clamp(-20.0, 5.0)) *
@@ -163,7 +164,8 @@ StepLosses VaeStepper::Step(const torch::Tensor& x, std::mt19937* rng) {
       energy = ArapRegLoss(*vae_, hessian_, rows.defined() ? z.index_select(0, rows) : z,
                            o_.energy_penalty, o_.energy_exponent);
   }
-  const torch::Tensor rec = ReconstructionLoss(decoded, x);
+  const torch::Tensor rec = row_weights.defined() ? ReconstructionLoss(decoded, x, row_weights)
+                                                  : ReconstructionLoss(decoded, x);
   torch::Tensor total = rec;
   torch::Tensor gauss = torch::zeros({}, rec.options());
   if (B >= 2 && o_.gaussian_weight > 0) {
@@ -239,7 +241,8 @@ void FromFixedPoint(const int64_t* fixed, int64_t n, int shift, T* g) {
 }  // namespace
 
 Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937* rng,
-                                           const Comm& comm, int shards_in, bool stop) {
+                                           const Comm& comm, int shards_in, bool stop,
+                                           const torch::Tensor& row_weights) {
   const int64_t B = x.size(0), N = x.size(1);
   const int64_t S = std::max<int64_t>(1, std::min<int64_t>(shards_in, B));
   const int rank = comm.rank(), ranks = comm.size();
@@ -343,8 +346,12 @@ Result<StepLosses> VaeStepper::StepSharded(const torch::Tensor& x, std::mt19937*
                                          0, torch::tensor(local, torch::kInt64).to(x.device())),
                                      o_.energy_penalty, o_.energy_exponent);
     }
-    const torch::Tensor rec =
-        (decoded - x.slice(0, sh.b0, sh.b1)).pow(2).sum() / static_cast<double>(B * N * 3);
+    const torch::Tensor diff2 = (decoded - x.slice(0, sh.b0, sh.b1)).pow(2);
+    // Every shard divides by the whole batch's weight, so the shards' terms sum to Step's.
+    const torch::Tensor rec = row_weights.defined()
+                                  ? (diff2.sum({1, 2}) * row_weights.slice(0, sh.b0, sh.b1)).sum() /
+                                        (row_weights.sum() * static_cast<double>(N * 3))
+                                  : diff2.sum() / static_cast<double>(B * N * 3);
     torch::Tensor total = rec;
     if (gaussian)  // the batch's moments, differentiable through this shard's codes only
       total = total + o_.gaussian_weight * moment_loss(S1c + (sh.s1 - sh.s1.detach()),
@@ -502,7 +509,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   std::iota(order.begin(), order.end(), A);
   std::iota(anchor_order.begin(), anchor_order.end(), 0);
   size_t next_anchor = 0;
-  std::vector<int64_t> copies(A, 1);  // rows of each anchor per batch (anchor_boost)
+  std::vector<int64_t> copies(A, 1);  // reconstruction weight of each anchor (anchor_boost)
   double best = INFINITY;
   int since_best = 0;
   bool held_off = false;  // a plateau came and may_stop_early said no
@@ -527,22 +534,30 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       }
       const int64_t B = std::min<int64_t>(take, others - b0);
       std::vector<int64_t> batch;
+      std::vector<double> weight;  // reconstruction weights: an anchor's copies, else 1
+      bool boosted = false;
       for (int64_t a = 0; a < per; ++a) {
         const int64_t k = anchor_order[next_anchor];
-        batch.insert(batch.end(), copies[k], k);
+        batch.push_back(k);
+        weight.push_back(static_cast<double>(copies[k]));
+        boosted = boosted || copies[k] > 1;
         next_anchor = (next_anchor + 1) % anchor_order.size();
       }
       batch.insert(batch.end(), order.begin() + b0, order.begin() + b0 + B);
+      weight.resize(batch.size(), 1.0);
       const torch::Tensor idx = torch::tensor(batch, torch::kInt64).to(*device);
       const torch::Tensor x = shapes.index_select(0, idx);
+      // Unboosted batches take the unweighted loss, bit for bit the same as before weights.
+      const torch::Tensor w =
+          boosted ? torch::tensor(weight, torch::kDouble).to(x.options()) : torch::Tensor();
       StepLosses l;
       if (sharded) {
-        Result<StepLosses> sl = stepper.StepSharded(x, &rng, comm, shards, stop_requested());
+        Result<StepLosses> sl = stepper.StepSharded(x, &rng, comm, shards, stop_requested(), w);
         if (!sl.ok()) return sl.status();
         l = *sl;
         stop_pending = l.stop;
       } else {
-        l = stepper.Step(x, &rng);
+        l = stepper.Step(x, &rng, w);
       }
       if (l.non_finite) {
         good.Restore(*vae);
@@ -627,7 +642,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     if (last) break;
   }
   vae->eval();
-  summary.anchor_copies = copies;
+  summary.anchor_weights = copies;
   summary.seconds = Since(start);
   return summary;
 }

@@ -63,15 +63,19 @@ class VaeStepper {
   // options.seed, never from torch's global one (CPU; on CUDA torch's global generator).
   VaeStepper(Vae vae, const MatrixX3i& F, const TrainOptions& options, WeightType weights);
   // One Adam step on x (B, N, 3) (on the model's device and dtype); `rng` picks the ARAPReg
-  // subset. A non-finite loss leaves the weights unchanged.
-  StepLosses Step(const torch::Tensor& x, std::mt19937* rng);
+  // subset. `row_weights` (B, the model's dtype and device; undefined: all 1) weighs each row's
+  // reconstruction term (ReconstructionLoss with weights), the other terms unchanged. A
+  // non-finite loss leaves the weights unchanged.
+  StepLosses Step(const torch::Tensor& x, std::mt19937* rng,
+                  const torch::Tensor& row_weights = torch::Tensor());
   // The same step from `shards` fixed shards of x, of which this rank (of comm) computes those
   // m ≡ rank (mod size), their gradients and loss terms summed exactly over every rank in shard
   // order: the result depends on x, rng, shards and the weights only — the same on every rank
   // and for every rank count. The batch moments of GaussianMomentLoss are the whole batch's
   // (exchanged before the decode). `stop` (this rank's flag) is shared. Errors: a collective's.
   Result<StepLosses> StepSharded(const torch::Tensor& x, std::mt19937* rng, const Comm& comm,
-                                 int shards, bool stop);
+                                 int shards, bool stop,
+                                 const torch::Tensor& row_weights = torch::Tensor());
   // Adam's step size (starts at options.learning_rate).
   double learning_rate() const { return adam_.learning_rate(); }
   void set_learning_rate(double lr) { adam_.set_learning_rate(lr); }
