@@ -66,6 +66,31 @@ def landmark_count(run):
         return sum(1 for line in f if line.strip() and not line.startswith("#"))
 
 
+def read_shapes(run, rows):
+    """The shapes of manifest rows, each normalised as glass's metrics do (centred on its
+    bounding box, unit diagonal) and flattened: #shapes×3N."""
+    X = []
+    for r in rows:
+        V, _ = read_obj(os.path.join(run, r["file"]))
+        lo, hi = V.min(0), V.max(0)
+        X.append(((V - (lo + hi) / 2) / max(np.linalg.norm(hi - lo), 1e-300)).ravel())
+    return np.asarray(X)
+
+
+def landmark_plane(X, L):
+    """Rows of X (#shapes×3N, landmarks first) projected onto the plane of the landmarks' two
+    largest principal directions, through their mean: a linear map, so distances along that
+    plane are the shapes' own (in the metrics' units) and each blend of two landmarks is the
+    segment between them; with 2 landmarks, their axis and the set's next principal direction."""
+    mu = X[:L].mean(0)
+    _, _, Vt = np.linalg.svd(X[:L] - mu, full_matrices=False)
+    axes = Vt[: min(2, L - 1)]
+    if len(axes) < 2:  # two landmarks span a line: add the set's largest direction off it
+        R = (X - mu) - ((X - mu) @ axes.T) @ axes
+        axes = np.vstack([axes, np.linalg.svd(R, full_matrices=False)[2][:1]])
+    return (X - mu) @ axes.T
+
+
 def farthest_points(Z, count, start):
     """Greedy farthest-point selection on the rows of Z, from the rows in `start`."""
     chosen = list(start)

@@ -18,7 +18,7 @@ ls "$TMP/run/shapes/000003.obj" "$TMP/run/shapes/000004.obj" > "$TMP/holdout.txt
   > "$TMP/compare.log" 2>&1 || { cat "$TMP/compare.log"; exit 1; }
 "$ROOT/notebooks/render.sh" "$TMP/run" "$TMP/compare"
 F=$TMP/run/figures
-for png in latent_map latent_rounds gallery interpolation metrics_rounds metrics_compare; do
+for png in latent_map latent_rounds shape_map shape_rounds gallery interpolation metrics_rounds metrics_compare; do
   [ -f "$F/$png.png" ] || { echo "test_notebooks: $png.png was not written" >&2; exit 1; }
 done
 PY=${PYTHON:-/usr/bin/python3}
@@ -41,7 +41,7 @@ done
 # The executed notebooks keep their figures inline (image/png outputs), one per figure written.
 "$PY" -c "
 import json, sys
-want = {'latent_map': 2, 'gallery': 1, 'interpolation': 1, 'metrics': 2}
+want = {'latent_map': 4, 'gallery': 1, 'interpolation': 1, 'metrics': 2}
 for nb, n in want.items():
     cells = json.load(open('$F/' + nb + '.ipynb'))['cells']
     images = sum('image/png' in o.get('data', {}) for c in cells for o in c.get('outputs', []))
