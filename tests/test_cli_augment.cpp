@@ -61,6 +61,11 @@ TEST(CliAugment, RunsOnTheBuiltInDatasetWithoutData) {
   ASSERT_TRUE(set.ok()) << set.status().message();
   EXPECT_EQ(set->num_poses(), 7);
   EXPECT_EQ(set->num_vertices(), 786);
+  // The built-in preset's chains (scripts/sweep_tentacle.sh), under the flags given.
+  const std::string config = Read(s.dir + "/out/config.json");
+  EXPECT_NE(config.find("\"chain_steps\": 8"), std::string::npos) << config;
+  EXPECT_NE(config.find("\"max_rounds\": 60"), std::string::npos) << config;
+  EXPECT_NE(config.find("\"target\": 7"), std::string::npos) << config;
 }
 
 TEST(CliAugment, KilledRunResumesToTheUninterruptedResult) {

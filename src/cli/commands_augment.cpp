@@ -14,10 +14,15 @@ namespace glass::cli {
 
 namespace {
 
-// Defaults for the built-in dataset: a run of a few minutes on 2 cores (README).
+// Defaults for the built-in dataset: a run of a few minutes on 2 cores. Target and chains from
+// scripts/sweep_tentacle.sh (README, "Augmentation"): the landmarks lie 20 steps apart, and 1000
+// shapes in chains of 8 cover the poses between them 29% better than the landmarks alone
+// (200 shapes, c = 1: 19%) in 1.6 min; 2000 shapes (33%) take twice as long.
 GlassConfig BuiltinPreset() {
   GlassConfig c;
-  c.augment.target = 200;
+  c.augment.target = 1000;
+  c.augment.chain_steps = 8;
+  c.augment.max_rounds = 60;  // about c·log(T/L)/log(1 + c) = 19 rounds at c = 8
   c.augment.first_epochs = 400;
   c.augment.max_round_steps = 200;
   return c;
@@ -43,7 +48,8 @@ CommandSpec AugmentSpec() {
   AddRunFlags(&spec);
   spec.notes =
       "Every key of the config's augment section is a flag (above); the built-in data defaults\n"
-      "to --target 200 --first-epochs 400 --max-round-steps 200. Ctrl-C stops cleanly (exit 130).";
+      "to --target 1000 --chain-steps 8 --max-rounds 60 --first-epochs 400 --max-round-steps 200.\n"
+      "Ctrl-C stops cleanly (exit 130).";
   return spec;
 }
 
