@@ -93,6 +93,7 @@ TEST(CliEval, BuiltInTentacleBetweenPosesAsTheHoldout) {
   const auto r = RunGlass("eval --generated builtin:tentacle --holdout builtin:tentacle-between");
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("holdout 30,"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("(built-in dataset, 5 shapes"), std::string::npos) << r.output;
   EXPECT_EQ(r.output.find("coverage 0 "), std::string::npos) << r.output;
   const auto self =
       RunGlass("eval --generated builtin:tentacle-between --holdout builtin:tentacle-between");

@@ -124,7 +124,7 @@ int RunEval(const std::vector<std::string>& argv) {
     if (!d.ok()) return Fail(d.status());
     generated = d->poses;
     F = d->F;
-    kind = "folder";
+    kind = IsBuiltinDataset(gen) ? "built-in dataset" : "folder";
   } else {
     model = ShapeVae::Load(gen);
     if (!model.ok()) return Fail(model.status());
