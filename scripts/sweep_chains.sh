@@ -59,14 +59,11 @@ for c in "$@"; do
   "$GLASS" eval --generated "$run" --holdout "$HOLDOUT" --out "$run.eval.json" >> "$run.log" 2>&1
   /usr/bin/python3 "$ROOT/scripts/chain_travel.py" "$run" --json "$run.chain.json" > /dev/null
 done
-/usr/bin/python3 - "$OUT" "$SPLIT" "$SUFFIX" "$@" <<'PY'
-import json, re, sys
+ROOT="$ROOT" /usr/bin/python3 - "$OUT" "$SPLIT" "$SUFFIX" "$@" <<'PY'
+import json, os, re, sys
 out, split, suffix = sys.argv[1], sys.argv[2], sys.argv[3]
-
-
-def seconds(d):  # glass's FormatDuration: 1.4s, 5m34s, 1h02m
-    h, m, s = re.fullmatch(r"(?:(\d+)h)?(?:(\d+)m)?(?:([\d.]+)s)?", d).groups()
-    return 3600 * int(h or 0) + 60 * int(m or 0) + float(s or 0)
+sys.path.insert(0, os.environ["ROOT"] + "/scripts")
+from run_log import wall_seconds
 
 
 print("| split | c | seed | coverage | below the landmarks | gen. smoothness | novelty median / max | "
@@ -78,8 +75,7 @@ for c in sys.argv[4:]:
     t = json.load(open(f"{run}.chain.json"))
     log = open(f"{run}/log.txt").read()
     trainings = len(re.findall(r"^round \d+ trained ", log, re.M))  # round 0's included
-    # Every invocation's time (a resumed run's parts; a finished one's resume adds ~1 s).
-    wall = sum(seconds(d) for d in re.findall(r"^done: .*, (\S+) this invocation", log, re.M))
+    wall = wall_seconds(log)
     cov, lm = m["coverage"], m["landmarks_coverage"]
     seed = suffix[2:] if suffix.startswith("-s") else "0" + suffix
     print(f"| {split} | {c} | {seed} | {cov:.5f} | {100 * (1 - cov / lm):.1f}% | "

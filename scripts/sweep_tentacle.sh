@@ -32,14 +32,11 @@ for setting in "$@"; do
     >> "$run.log" 2>&1
   /usr/bin/python3 "$ROOT/scripts/chain_travel.py" "$run" --json "$run.chain.json" > /dev/null
 done
-/usr/bin/python3 - "$OUT" "$SEED" "$@" <<'PY'
-import json, re, sys
+ROOT="$ROOT" /usr/bin/python3 - "$OUT" "$SEED" "$@" <<'PY'
+import json, os, re, sys
 out, seed = sys.argv[1], sys.argv[2]
-
-
-def seconds(d):  # glass's FormatDuration: 1.4s, 5m34s, 1h02m
-    h, m, s = re.fullmatch(r"(?:(\d+)h)?(?:(\d+)m)?(?:([\d.]+)s)?", d).groups()
-    return 3600 * int(h or 0) + 60 * int(m or 0) + float(s or 0)
+sys.path.insert(0, os.environ["ROOT"] + "/scripts")
+from run_log import wall_seconds
 
 
 print("| target | c | seed | coverage between | below the landmarks | gen. smoothness | "
@@ -52,7 +49,7 @@ for setting in sys.argv[3:]:
     t = json.load(open(f"{run}.chain.json"))
     log = open(f"{run}/log.txt").read()
     behind = re.findall(r"(\d+) of (\d+) landmarks worse than under the round-0 model", log)
-    wall = sum(seconds(d) for d in re.findall(r"^done: .*, (\S+) this invocation", log, re.M))
+    wall = wall_seconds(log)
     cov, lm = m["coverage"], m["landmarks_coverage"]
     print(f"| {target} | {c} | {seed} | {cov:.5f} | {100 * (1 - cov / lm):.1f}% | "
           f"{m['generation_smoothness']:.4g} | {t['novelty_median']:.4f} / {t['novelty_max']:.4f} | "
