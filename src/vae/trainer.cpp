@@ -509,7 +509,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
   std::iota(order.begin(), order.end(), A);
   std::iota(anchor_order.begin(), anchor_order.end(), 0);
   size_t next_anchor = 0;
-  std::vector<int64_t> copies(A, 1);  // reconstruction weight of each anchor (anchor_boost)
+  std::vector<int64_t> anchor_weight(A, 1);  // reconstruction weight of each anchor (anchor_boost)
   double best = INFINITY;
   int since_best = 0;
   bool held_off = false;  // a plateau came and may_stop_early said no
@@ -534,13 +534,13 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
       }
       const int64_t B = std::min<int64_t>(take, others - b0);
       std::vector<int64_t> batch;
-      std::vector<double> weight;  // reconstruction weights: an anchor's copies, else 1
+      std::vector<double> weight;  // each row's reconstruction weight: an anchor's, else 1
       bool boosted = false;
       for (int64_t a = 0; a < per; ++a) {
         const int64_t k = anchor_order[next_anchor];
         batch.push_back(k);
-        weight.push_back(static_cast<double>(copies[k]));
-        boosted = boosted || copies[k] > 1;
+        weight.push_back(static_cast<double>(anchor_weight[k]));
+        boosted = boosted || anchor_weight[k] > 1;
         next_anchor = (next_anchor + 1) % anchor_order.size();
       }
       batch.insert(batch.end(), order.begin() + b0, order.begin() + b0 + B);
@@ -602,7 +602,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     const bool plateau = o.patience > 0 && since_best >= o.patience;
     summary.early_stopped = (plateau || held_off) && (!cb.may_stop_early || cb.may_stop_early());
     if (plateau && !summary.early_stopped) held_off = true;
-    // A held-off plateau adapts the training (a lower rate, more copies of the anchors behind)
+    // A held-off plateau adapts the training (a lower rate, more weight on the anchors behind)
     // and opens a new patience window, at most max_rate_decays times.
     const bool adapts = o.plateau_decay < 1 || (o.anchor_boost > 1 && A > 0);
     bool decay = plateau && !summary.early_stopped && adapts;
@@ -632,7 +632,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     if (decay) {  // the next epoch's rate and batches; a new patience window to use them
       stepper.set_learning_rate(stepper.learning_rate() * o.plateau_decay);
       for (const int64_t k : boost)
-        copies[k] = std::min<int64_t>(copies[k] * o.anchor_boost, o.batch_size);
+        anchor_weight[k] = std::min<int64_t>(anchor_weight[k] * o.anchor_boost, o.batch_size);
       since_best = 0;
       ++summary.rate_decays;
     }
@@ -642,7 +642,7 @@ Result<TrainSummary> TrainVae(Vae& vae, const torch::Tensor& shapes_in, const Ma
     if (last) break;
   }
   vae->eval();
-  summary.anchor_weights = copies;
+  summary.anchor_weights = anchor_weight;
   summary.seconds = Since(start);
   return summary;
 }
