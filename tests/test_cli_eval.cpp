@@ -4,6 +4,7 @@
 #include <filesystem>
 
 #include "io/atomic_file.h"
+#include "io/config.h"
 #include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "shapes/tentacle.h"
@@ -103,6 +104,39 @@ TEST(CliEval, BuiltInTentacleBetweenPosesAsTheHoldout) {
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("builtin:octopus: no such file, and not a built-in dataset"),
             std::string::npos)
+      << bad.output;
+}
+
+TEST(CliEval, RigidAlignmentCoversAQuarterTurnedCopyThatRawCoverageMisses) {
+  const std::string dir = test::TempDir(), poses = Poses(dir), turned = dir + "/turned";
+  fs::create_directories(turned);
+  Eigen::Matrix3d R;  // a quarter turn about z keeps each box's diagonal (metrics.h)
+  R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  const PoseSet set = TentaclePoses(9, 8);
+  for (size_t p = 0; p < set.poses.size(); ++p)
+    ASSERT_TRUE(WriteMesh(turned + "/" + set.names[p] + ".obj",
+                          {MatrixX3d(set.poses[p] * R.transpose()), set.F})
+                    .ok());
+  auto coverage = [&](const std::string& align) {
+    const std::string json = dir + "/" + align + ".json";
+    const auto r = RunGlass("eval --generated " + turned + " --holdout " + poses + " --align " +
+                            align + " --out " + json);
+    EXPECT_EQ(r.code, 0) << r.output;
+    Result<ConfigNode> node = ConfigNode::ReadFile(json);
+    EXPECT_TRUE(node.ok());
+    std::string written;
+    double c = -1;
+    EXPECT_TRUE(node->Read("alignment", &written).ok());
+    EXPECT_EQ(written, align);
+    EXPECT_TRUE(node->Read("coverage", &c).ok());
+    return c;
+  };
+  EXPECT_GT(coverage("none"), 0.01);
+  EXPECT_LT(coverage("rigid"), 1e-12);
+  const auto bad =
+      RunGlass("eval --generated " + turned + " --holdout " + poses + " --align affine");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("--align 'affine': not one of none, rigid"), std::string::npos)
       << bad.output;
 }
 

@@ -2,6 +2,8 @@
 // against brute force.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <cmath>
 #include <random>
 
@@ -133,6 +135,79 @@ TEST(Coverage, ExactAgainstBruteForce) {
     total += best;
   }
   EXPECT_NEAR(c->coverage, total / h.size(), 1e-14);
+}
+
+// A quarter turn about z then a shift: the box's diagonal is kept, so normalisation commutes with
+// it and the rigid alignment can undo it exactly.
+MatrixX3d QuarterTurnAndShift(const MatrixX3d& X) {
+  Eigen::Matrix3d R;
+  R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  return (X * R.transpose()).rowwise() + Eigen::RowVector3d(0.3, -2, 5);
+}
+
+TEST(Coverage, RigidAlignmentUndoesARotationThatRawCoverageCounts) {
+  const Mesh s = CubeSphereMesh(4);
+  const MatrixX3d holdout = test::Perturb(s.V, 0.05, 1), other = test::Perturb(s.V, 0.05, 2);
+  const MatrixX3d turned = QuarterTurnAndShift(holdout);
+  Result<CoverageResult> raw = Coverage({holdout}, {other, turned});
+  Result<CoverageResult> rigid = Coverage({holdout}, {other, turned}, 2, Alignment::kRigid);
+  ASSERT_TRUE(raw.ok() && rigid.ok());
+  EXPECT_GT(raw->coverage, 0.01);  // orientation counts as normalised
+  EXPECT_NEAR(rigid->coverage, 0.0, 1e-13);
+  EXPECT_EQ(rigid->nearest_index[0], 1);
+  // Negative control: a mirror image is no rotation of an asymmetric shape.
+  MatrixX3d mirrored = holdout;
+  mirrored.col(0) *= -1.0;
+  rigid = Coverage({holdout}, {mirrored}, 1, Alignment::kRigid);
+  ASSERT_TRUE(rigid.ok());
+  EXPECT_GT(rigid->coverage, 1e-3);
+}
+
+TEST(Coverage, RigidAlignmentExactAgainstBruteForceKabsch) {
+  // Random rotations (which change the boxes' scales) of perturbed spheres; the reference aligns
+  // each pair by its own Kabsch solve (Eigen's SVD with the reflection fix) on every vertex.
+  const Mesh s = CubeSphereMesh(3);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  auto rotated = [&](const MatrixX3d& X) {
+    const Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));
+    return MatrixX3d(X * q.normalized().toRotationMatrix().transpose());
+  };
+  std::vector<MatrixX3d> holdout, generated;
+  for (int i = 0; i < 5; ++i) holdout.push_back(rotated(test::Perturb(s.V, 0.1, 100 + i)));
+  for (int i = 0; i < 30; ++i) generated.push_back(rotated(test::Perturb(s.V, 0.1, 200 + i)));
+  Result<CoverageResult> c = Coverage(holdout, generated, 2, Alignment::kRigid);
+  ASSERT_TRUE(c.ok());
+  const std::vector<MatrixX3d> h = NormalizeEach(holdout), g = NormalizeEach(generated);
+  for (size_t i = 0; i < h.size(); ++i) {
+    double best = INFINITY;
+    for (const MatrixX3d& x : g) {
+      const MatrixX3d a = h[i].rowwise() - h[i].colwise().mean();
+      const MatrixX3d b = x.rowwise() - x.colwise().mean();
+      Eigen::JacobiSVD<Eigen::Matrix3d> svd(b.transpose() * a,
+                                            Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+      D(2, 2) = (svd.matrixV() * svd.matrixU().transpose()).determinant() < 0 ? -1 : 1;
+      const Eigen::Matrix3d R = svd.matrixV() * D * svd.matrixU().transpose();  // b → a
+      best = std::min(best, MeanVertexDistance(a, b * R.transpose()));
+    }
+    EXPECT_NEAR(c->nearest[i], best, 1e-12);
+    // Aligned, no pair is farther than as normalised here (small perturbations).
+    Result<CoverageResult> raw = Coverage({holdout[i]}, generated);
+    ASSERT_TRUE(raw.ok());
+    EXPECT_LT(c->nearest[i], raw->nearest[0]);
+  }
+}
+
+TEST(Novelty, RigidAlignmentCountsARotatedLandmarkAsACopy) {
+  const Mesh m = CubeSphereMesh(3);
+  const MatrixX3d A = test::Perturb(m.V, 0.2, 1), B = test::Perturb(m.V, 0.3, 2);
+  const MatrixX3d turned = QuarterTurnAndShift(A);
+  Result<NoveltyResult> raw = Novelty({turned}, {A, B});
+  Result<NoveltyResult> rigid = Novelty({turned}, {A, B}, 1, Alignment::kRigid);
+  ASSERT_TRUE(raw.ok() && rigid.ok());
+  EXPECT_EQ(raw->copies, 0);
+  EXPECT_EQ(rigid->copies, 1);
 }
 
 TEST(Coverage, RejectsEmptySetsAndMixedVertexCounts) {

@@ -82,6 +82,11 @@ CommandSpec EvalSpec() {
   spec.Option("seed", "S", "sampling seed", "0");
   spec.Option("sequence", "DIR", "a keyframe sequence (with --keyframes): in-between errors");
   spec.Option("keyframes", "I,J,…", "indices of the sequence's keyframes");
+  spec.Option("align", "none|rigid",
+              "poses compared as normalised (the paper's metric) or after the least-squares "
+              "rotation of each generated pose onto each holdout pose (orientation ignored), for "
+              "coverage and novelty",
+              "none");
   spec.Option("out", "FILE", "also write the metrics as JSON");
   spec.Option("threads", "T", "worker threads (0 = all cores)", "0");
   return spec;
@@ -97,6 +102,9 @@ int RunEval(const std::vector<std::string>& argv) {
   for (const Status& s : {samples.status(), scale.status(), seed.status(), threads.status()})
     if (!s.ok()) return Fail(s);
   if (*samples < 1) return Fail(UsageError("--samples must be >= 1"));
+  Alignment alignment = Alignment::kNone;
+  if (std::string valid; !FindEnum(a->Get("align", "none"), AlignmentNames(), &alignment, &valid))
+    return Fail(UsageError("--align '" + a->Get("align") + "': not one of " + valid));
   SetVaeThreads(*threads);
 
   // The generated set, and the model and landmarks that come with it.
@@ -152,11 +160,12 @@ int RunEval(const std::vector<std::string>& argv) {
   json.Write("holdout", a->Get("holdout"));
   std::printf("generated: %s (%s, %zu shapes of %ld vertices)\n", gen.c_str(), kind.c_str(),
               generated.size(), static_cast<long>(generated[0].rows()));
-  Result<MethodMetrics> m =
-      EvaluateMethod(generated, F, *holdout, model.ok() ? &*model : nullptr, landmarks, *threads);
+  Result<MethodMetrics> m = EvaluateMethod(generated, F, *holdout, model.ok() ? &*model : nullptr,
+                                           landmarks, *threads, {}, alignment);
   if (!m.ok()) return Fail(m.status());
-  std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal)\n",
-              m->coverage, holdout->size());
+  std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal%s)\n",
+              m->coverage, holdout->size(),
+              alignment == Alignment::kRigid ? ", each pair rigidly aligned" : "");
   std::printf("generation smoothness %.6g\n", m->generation_smoothness);
   if (m->has_landmarks)
     std::printf(

@@ -19,6 +19,7 @@ void MethodMetrics::Write(ConfigNode* node) const {
   MethodMetrics m = *this;
   node->Write("generated_count", m.generated);
   node->Write("holdout_count", m.holdout);
+  node->Write("alignment", std::string(EnumName(m.alignment, AlignmentNames())));
   node->Write("coverage", m.coverage);
   node->Write("generation_smoothness", m.generation_smoothness);
   if (m.has_landmarks) {
@@ -43,6 +44,12 @@ Status MethodMetrics::Read(ConfigNode& node) {
   };
   read("generated_count", generated);
   read("holdout_count", holdout);
+  std::string align;  // absent from metrics.json files made before it existed: none
+  read("alignment", align);
+  std::string valid;
+  alignment = Alignment::kNone;
+  if (s.ok() && !align.empty() && !FindEnum(align, AlignmentNames(), &alignment, &valid))
+    s = InvalidArgument(node.where() + ": alignment = '" + align + "' is not one of " + valid);
   read("coverage", coverage);
   read("generation_smoothness", generation_smoothness);
   // Written only with landmarks (and absent from metrics.json files made before issue 14).
@@ -66,19 +73,21 @@ Status MethodMetrics::Read(ConfigNode& node) {
 Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
                                      const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
                                      const std::vector<MatrixX3d>& landmarks, int threads,
-                                     const InterpolationOptions& interpolation) {
+                                     const InterpolationOptions& interpolation,
+                                     Alignment alignment) {
   if (generated.empty()) return InvalidArgument("evaluation: the generated set is empty");
   MethodMetrics m;
   m.generated = static_cast<int>(generated.size());
   m.holdout = static_cast<int>(holdout.size());
-  Result<CoverageResult> cov = Coverage(holdout, generated, threads);
+  m.alignment = alignment;
+  Result<CoverageResult> cov = Coverage(holdout, generated, threads, alignment);
   if (!cov.ok()) return cov.status();
   m.coverage = cov->coverage;
   m.generation_smoothness = MeanMeshSmoothness(generated, F);
   if (landmarks.size() >= 2) {
-    Result<CoverageResult> own = Coverage(holdout, landmarks, threads);
+    Result<CoverageResult> own = Coverage(holdout, landmarks, threads, alignment);
     if (!own.ok()) return own.status();
-    Result<NoveltyResult> nov = Novelty(generated, landmarks, threads);
+    Result<NoveltyResult> nov = Novelty(generated, landmarks, threads, alignment);
     if (!nov.ok()) return nov.status();
     m.landmarks_coverage = own->coverage;
     m.novelty = *nov;

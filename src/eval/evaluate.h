@@ -14,13 +14,14 @@
 namespace glass {
 
 struct MethodMetrics {
-  int generated = 0;                   // shapes in the generated set
-  int holdout = 0;                     // shapes in the holdout
-  double coverage = 0.0;               // Coverage(holdout, generated)
-  double generation_smoothness = 0.0;  // MeanMeshSmoothness(generated)
-  bool has_interpolation = false;      // a model and ≥ 2 landmarks were given
-  InterpolationMetrics interpolation;  // between landmark pairs in latent space
-  InterpolationMetrics extrapolation;  // beyond them, the same length
+  int generated = 0;                       // shapes in the generated set
+  int holdout = 0;                         // shapes in the holdout
+  Alignment alignment = Alignment::kNone;  // of every distance below (coverage, novelty)
+  double coverage = 0.0;                   // Coverage(holdout, generated)
+  double generation_smoothness = 0.0;      // MeanMeshSmoothness(generated)
+  bool has_interpolation = false;          // a model and ≥ 2 landmarks were given
+  InterpolationMetrics interpolation;      // between landmark pairs in latent space
+  InterpolationMetrics extrapolation;      // beyond them, the same length
   // LandmarkReconstruction of the model (with has_interpolation): mean and worst landmark.
   double landmark_reconstruction = 0.0;
   double landmark_reconstruction_max = 0.0;
@@ -38,10 +39,12 @@ struct MethodMetrics {
 
 // generated and holdout: shapes (each #V×3) of faces F; with `model` and ≥ 2 `landmarks`
 // (the model's topology) also the interpolation and extrapolation scores; with ≥ 2 landmarks
-// the landmarks' own coverage and the novelty. threads as Coverage.
+// the landmarks' own coverage and the novelty. threads and alignment (of the coverages and the
+// novelty) as Coverage.
 Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
                                      const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
                                      const std::vector<MatrixX3d>& landmarks, int threads = 0,
-                                     const InterpolationOptions& interpolation = {});
+                                     const InterpolationOptions& interpolation = {},
+                                     Alignment alignment = Alignment::kNone);
 
 }  // namespace glass

@@ -10,6 +10,7 @@
 
 #include "io/normalization.h"
 #include "solvers/geometry.h"
+#include "solvers/rotation.h"
 
 namespace glass {
 
@@ -41,10 +42,53 @@ double DistanceSumBelow(const double* a, const double* b, Eigen::Index n, double
   return sum;
 }
 
+// Σ_v ‖s_v − R g_v‖ over all vertices of centred poses, or a value > limit as soon as the partial
+// sum passes it.
+double RotatedDistanceSumBelow(const MatrixX3d& s, const MatrixX3d& g, const Eigen::Matrix3d& R,
+                               double limit) {
+  double sum = 0;
+  for (Eigen::Index v = 0; v < s.rows(); ++v) {
+    sum += (s.row(v).transpose() - R * g.row(v).transpose()).norm();
+    if (sum > limit) return sum;
+  }
+  return sum;
+}
+
+// Each pose minus its centroid.
+std::vector<MatrixX3d> CentreEach(std::vector<MatrixX3d> poses) {
+  for (MatrixX3d& P : poses) P.rowwise() -= P.colwise().mean();
+  return poses;
+}
+
+// Coverage with Alignment::kRigid: every pair's own least-squares rotation, so no cheap first
+// guess; the partial sums still stop at the best so far.
+void RigidNearest(const std::vector<MatrixX3d>& holdout, const std::vector<MatrixX3d>& generated,
+                  int threads, CoverageResult* r) {
+  const std::vector<MatrixX3d> hc = CentreEach(holdout), gc = CentreEach(generated);
+  const int h = static_cast<int>(hc.size()), g = static_cast<int>(gc.size());
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+  for (int i = 0; i < h; ++i) {
+    double best = std::numeric_limits<double>::infinity();
+    int best_j = 0;
+    for (int j = 0; j < g; ++j) {
+      // S = Σ_v s_v g_vᵀ: OptimalRotation(S) minimises Σ_v ‖s_v − R g_v‖².
+      const Eigen::Matrix3d S = hc[i].transpose() * gc[j];
+      const double sum = RotatedDistanceSumBelow(hc[i], gc[j], OptimalRotation(S), best);
+      if (sum < best) {
+        best = sum;
+        best_j = j;
+      }
+    }
+    r->nearest[i] = best / static_cast<double>(hc[i].rows());
+    r->nearest_index[i] = best_j;
+  }
+}
+
 }  // namespace
 
 Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout_in,
-                                const std::vector<MatrixX3d>& generated_in, int threads) {
+                                const std::vector<MatrixX3d>& generated_in, int threads,
+                                Alignment alignment) {
   if (holdout_in.empty() || generated_in.empty())
     return InvalidArgument("coverage: the holdout and the generated set must not be empty");
   const Eigen::Index n = holdout_in[0].rows();
@@ -66,32 +110,36 @@ Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout_in,
   r.nearest_index.assign(h, -1);
   const int t =
       threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (alignment == Alignment::kRigid) {
+    RigidNearest(holdout, generated, t, &r);
+  } else {
 #pragma omp parallel for schedule(dynamic) num_threads(t)
-  for (int i = 0; i < h; ++i) {
-    const MatrixX3d& s = holdout[i];
-    int guess = 0;
-    double guess_sum = std::numeric_limits<double>::infinity();
-    for (int j = 0; j < g; ++j) {
-      double sum = 0;
-      for (Eigen::Index v : probe) sum += (s.row(v) - generated[j].row(v)).norm();
-      if (sum < guess_sum) {
-        guess_sum = sum;
-        guess = j;
+    for (int i = 0; i < h; ++i) {
+      const MatrixX3d& s = holdout[i];
+      int guess = 0;
+      double guess_sum = std::numeric_limits<double>::infinity();
+      for (int j = 0; j < g; ++j) {
+        double sum = 0;
+        for (Eigen::Index v : probe) sum += (s.row(v) - generated[j].row(v)).norm();
+        if (sum < guess_sum) {
+          guess_sum = sum;
+          guess = j;
+        }
       }
-    }
-    double best = DistanceSumBelow(s.data(), generated[guess].data(), n,
-                                   std::numeric_limits<double>::infinity());
-    int best_j = guess;
-    for (int j = 0; j < g; ++j) {
-      if (j == guess) continue;
-      const double sum = DistanceSumBelow(s.data(), generated[j].data(), n, best);
-      if (sum < best) {
-        best = sum;
-        best_j = j;
+      double best = DistanceSumBelow(s.data(), generated[guess].data(), n,
+                                     std::numeric_limits<double>::infinity());
+      int best_j = guess;
+      for (int j = 0; j < g; ++j) {
+        if (j == guess) continue;
+        const double sum = DistanceSumBelow(s.data(), generated[j].data(), n, best);
+        if (sum < best) {
+          best = sum;
+          best_j = j;
+        }
       }
+      r.nearest[i] = best / static_cast<double>(n);
+      r.nearest_index[i] = best_j;
     }
-    r.nearest[i] = best / static_cast<double>(n);
-    r.nearest_index[i] = best_j;
   }
   double total = 0;
   for (double d : r.nearest) total += d;
@@ -112,10 +160,11 @@ double Median(std::vector<double> v) {
 }  // namespace
 
 Result<NoveltyResult> Novelty(const std::vector<MatrixX3d>& generated,
-                              const std::vector<MatrixX3d>& landmarks, int threads) {
+                              const std::vector<MatrixX3d>& landmarks, int threads,
+                              Alignment alignment) {
   if (landmarks.size() < 2) return InvalidArgument("novelty: needs at least two landmarks");
   // Each generated shape's nearest landmark is Coverage with the roles swapped.
-  Result<CoverageResult> near = Coverage(generated, landmarks, threads);
+  Result<CoverageResult> near = Coverage(generated, landmarks, threads, alignment);
   if (!near.ok()) return near.status();
   NoveltyResult r;
   std::vector<double> fresh;
@@ -133,7 +182,7 @@ Result<NoveltyResult> Novelty(const std::vector<MatrixX3d>& generated,
     std::vector<MatrixX3d> others;
     for (size_t j = 0; j < landmarks.size(); ++j)
       if (j != i) others.push_back(landmarks[j]);
-    Result<CoverageResult> c = Coverage({landmarks[i]}, others, threads);
+    Result<CoverageResult> c = Coverage({landmarks[i]}, others, threads, alignment);
     if (!c.ok()) return c.status();
     spacing.push_back(c->coverage);
   }

@@ -5,10 +5,29 @@
 
 #include <vector>
 
+#include "common/enum_names.h"
 #include "common/mesh.h"
 #include "common/status.h"
 
 namespace glass {
+
+// How Coverage and Novelty compare two normalised poses (issue 14's diagnostic of orientation).
+enum class Alignment {
+  kNone,  // as normalised: the paper's metric, in which a pose's global orientation counts
+  // The generated pose rotated about its centroid onto the holdout pose's centroid by the
+  // least-squares rotation (Kabsch; proper, det +1) before the distance. Orientation no longer
+  // counts, as in the ARAP energy; each pose keeps its own box's scale (NormalizeEach), which a
+  // rotation changes, so a rotated copy is 0 only when the rotation keeps the box's diagonal
+  // (e.g. a quarter turn about an axis). The rotation minimises the squared distances, not the
+  // mean distance the metric reports.
+  kRigid,
+};
+
+inline const EnumNames<Alignment>& AlignmentNames() {
+  static const EnumNames<Alignment> names = {{"none", Alignment::kNone},
+                                             {"rigid", Alignment::kRigid}};
+  return names;
+}
 
 // Every pose (#V×3) centred on its own bounding box and scaled to unit diagonal.
 std::vector<MatrixX3d> NormalizeEach(const std::vector<MatrixX3d>& poses);
@@ -27,9 +46,11 @@ struct CoverageResult {
 // MeanVertexDistance(s, g). 0 when every holdout shape is among the generated ones. Exact; the
 // search visits candidates in order of a cheap lower bound and abandons a candidate as soon as
 // its partial sum exceeds the best so far, on `threads` threads (0 = all cores). Errors on empty
-// sets or mismatched vertex counts.
+// sets or mismatched vertex counts. alignment kRigid aligns each generated pose onto each holdout
+// pose first (Alignment).
 Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout,
-                                const std::vector<MatrixX3d>& generated, int threads = 0);
+                                const std::vector<MatrixX3d>& generated, int threads = 0,
+                                Alignment alignment = Alignment::kNone);
 
 // How far a generated set leaves its landmarks, in Coverage's units (NormalizeEach, then
 // MeanVertexDistance): the issue-14 control that tells new poses from near-copies.
@@ -40,9 +61,10 @@ struct NoveltyResult {
   double spacing = 0.0;  // median over the landmarks of the distance to the nearest other one
 };
 // generated, landmarks: #V×3 poses of one topology (raw units); ≥ 2 landmarks. With no shape
-// beyond the copies, median and max are 0. Errors as Coverage.
+// beyond the copies, median and max are 0. Errors and alignment as Coverage.
 Result<NoveltyResult> Novelty(const std::vector<MatrixX3d>& generated,
-                              const std::vector<MatrixX3d>& landmarks, int threads = 0);
+                              const std::vector<MatrixX3d>& landmarks, int threads = 0,
+                              Alignment alignment = Alignment::kNone);
 
 // Mesh smoothness of one pose V (#V×3) with faces F: ½ Σ_i ‖(ΔV)_i‖ with Δ = M⁻¹L the
 // area-normalised cotangent Laplace–Beltrami operator (L the cotangent Laplacian, M the
