@@ -1,6 +1,6 @@
 // Evaluation benchmarks (issue 6): coverage of a holdout by a generated set, 1000 vertices, with
 // sets of 500 and 2000 shapes (issue target: 2000 × 2000 in seconds), on 1 and 2 threads; mesh
-// smoothness of one shape.
+// smoothness of one shape; coverage with rigid alignment.
 //
 //   build/bench/bench_eval
 //
@@ -28,21 +28,26 @@ std::vector<MatrixX3d> Noisy(const PoseSet& set, int count, unsigned seed) {
   return out;
 }
 
-// Args: holdout size, generated size, threads.
+// Args: holdout size, generated size, threads, alignment (0 none, 1 rigid: every pair its own
+// rotation, no first guess; at the sizes of a compare's horse split, 48 gallop frames).
 void BM_Coverage(benchmark::State& state) {
   const PoseSet set = TentaclePoses(62, 16);
   const std::vector<MatrixX3d> holdout = Noisy(set, static_cast<int>(state.range(0)), 1);
   const std::vector<MatrixX3d> generated = Noisy(set, static_cast<int>(state.range(1)), 2);
+  const Alignment alignment = state.range(3) ? Alignment::kRigid : Alignment::kNone;
   for (auto _ : state)
-    benchmark::DoNotOptimize(Coverage(holdout, generated, static_cast<int>(state.range(2))));
+    benchmark::DoNotOptimize(
+        Coverage(holdout, generated, static_cast<int>(state.range(2)), alignment));
   state.SetLabel("N=994, " + std::to_string(state.range(0)) + " x " +
                  std::to_string(state.range(1)) + ", " + std::to_string(state.range(2)) +
-                 " threads");
+                 " threads" + (state.range(3) ? ", rigid" : ""));
 }
 BENCHMARK(BM_Coverage)
-    ->Args({500, 2000, 2})
-    ->Args({2000, 2000, 1})
-    ->Args({2000, 2000, 2})
+    ->Args({500, 2000, 2, 0})
+    ->Args({2000, 2000, 1, 0})
+    ->Args({2000, 2000, 2, 0})
+    ->Args({48, 2000, 1, 1})
+    ->Args({48, 2000, 2, 1})
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 
@@ -51,6 +56,25 @@ void BM_MeshSmoothness(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(MeshSmoothness(set.poses[3], set.F));
   state.SetLabel("N=994");
 }
+// Alignment::kRigid (every pair its own rotation, no first guess); args as BM_Coverage, the sizes
+// of a compare's horse split (48 gallop frames, 2000 shapes).
+void BM_CoverageRigid(benchmark::State& state) {
+  const PoseSet set = TentaclePoses(62, 16);
+  const std::vector<MatrixX3d> holdout = Noisy(set, static_cast<int>(state.range(0)), 1);
+  const std::vector<MatrixX3d> generated = Noisy(set, static_cast<int>(state.range(1)), 2);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(
+        Coverage(holdout, generated, static_cast<int>(state.range(2)), Alignment::kRigid));
+  state.SetLabel("N=994, " + std::to_string(state.range(0)) + " x " +
+                 std::to_string(state.range(1)) + ", " + std::to_string(state.range(2)) +
+                 " threads, rigid");
+}
+BENCHMARK(BM_CoverageRigid)
+    ->Args({48, 2000, 1})
+    ->Args({48, 2000, 2})
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(1);
+
 BENCHMARK(BM_MeshSmoothness)->Unit(benchmark::kMillisecond);
 
 }  // namespace
