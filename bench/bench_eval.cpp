@@ -56,25 +56,6 @@ void BM_MeshSmoothness(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(MeshSmoothness(set.poses[3], set.F));
   state.SetLabel("N=994");
 }
-// Alignment::kRigid (every pair its own rotation, no first guess); args as BM_Coverage, the sizes
-// of a compare's horse split (48 gallop frames, 2000 shapes).
-void BM_CoverageRigid(benchmark::State& state) {
-  const PoseSet set = TentaclePoses(62, 16);
-  const std::vector<MatrixX3d> holdout = Noisy(set, static_cast<int>(state.range(0)), 1);
-  const std::vector<MatrixX3d> generated = Noisy(set, static_cast<int>(state.range(1)), 2);
-  for (auto _ : state)
-    benchmark::DoNotOptimize(
-        Coverage(holdout, generated, static_cast<int>(state.range(2)), Alignment::kRigid));
-  state.SetLabel("N=994, " + std::to_string(state.range(0)) + " x " +
-                 std::to_string(state.range(1)) + ", " + std::to_string(state.range(2)) +
-                 " threads, rigid");
-}
-BENCHMARK(BM_CoverageRigid)
-    ->Args({48, 2000, 1})
-    ->Args({48, 2000, 2})
-    ->Unit(benchmark::kMillisecond)
-    ->Iterations(1);
-
 BENCHMARK(BM_MeshSmoothness)->Unit(benchmark::kMillisecond);
 
 }  // namespace
