@@ -42,6 +42,44 @@ double DistanceSumBelow(const double* a, const double* b, Eigen::Index n, double
   return sum;
 }
 
+// Coverage as normalised: a first guess per holdout shape from 64 spread vertices, whose exact
+// distance then bounds every other candidate's partial sum.
+void NormalisedNearest(const std::vector<MatrixX3d>& holdout,
+                       const std::vector<MatrixX3d>& generated, int threads, CoverageResult* r) {
+  const Eigen::Index n = holdout[0].rows();
+  std::vector<Eigen::Index> probe;
+  const Eigen::Index step = std::max<Eigen::Index>(1, n / 64);
+  for (Eigen::Index v = 0; v < n; v += step) probe.push_back(v);
+  const int h = static_cast<int>(holdout.size()), g = static_cast<int>(generated.size());
+#pragma omp parallel for schedule(dynamic) num_threads(threads)
+  for (int i = 0; i < h; ++i) {
+    const MatrixX3d& s = holdout[i];
+    int guess = 0;
+    double guess_sum = std::numeric_limits<double>::infinity();
+    for (int j = 0; j < g; ++j) {
+      double sum = 0;
+      for (Eigen::Index v : probe) sum += (s.row(v) - generated[j].row(v)).norm();
+      if (sum < guess_sum) {
+        guess_sum = sum;
+        guess = j;
+      }
+    }
+    double best = DistanceSumBelow(s.data(), generated[guess].data(), n,
+                                   std::numeric_limits<double>::infinity());
+    int best_j = guess;
+    for (int j = 0; j < g; ++j) {
+      if (j == guess) continue;
+      const double sum = DistanceSumBelow(s.data(), generated[j].data(), n, best);
+      if (sum < best) {
+        best = sum;
+        best_j = j;
+      }
+    }
+    r->nearest[i] = best / static_cast<double>(n);
+    r->nearest_index[i] = best_j;
+  }
+}
+
 // Σ_v ‖s_v − R g_v‖ over all vertices of centred poses, or a value > limit as soon as the partial
 // sum passes it.
 double RotatedDistanceSumBelow(const MatrixX3d& s, const MatrixX3d& g, const Eigen::Matrix3d& R,
@@ -99,48 +137,13 @@ Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout_in,
                                std::to_string(n) + " vertices");
   const std::vector<MatrixX3d> holdout = NormalizeEach(holdout_in);
   const std::vector<MatrixX3d> generated = NormalizeEach(generated_in);
-  // A first guess per holdout shape from 64 spread vertices, whose exact distance then bounds
-  // every other candidate's partial sum.
-  std::vector<Eigen::Index> probe;
-  const Eigen::Index step = std::max<Eigen::Index>(1, n / 64);
-  for (Eigen::Index v = 0; v < n; v += step) probe.push_back(v);
-  const int h = static_cast<int>(holdout.size()), g = static_cast<int>(generated.size());
+  const int h = static_cast<int>(holdout.size());
   CoverageResult r;
   r.nearest.assign(h, 0.0);
   r.nearest_index.assign(h, -1);
   const int t =
       threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
-  if (alignment == Alignment::kRigid) {
-    RigidNearest(holdout, generated, t, &r);
-  } else {
-#pragma omp parallel for schedule(dynamic) num_threads(t)
-    for (int i = 0; i < h; ++i) {
-      const MatrixX3d& s = holdout[i];
-      int guess = 0;
-      double guess_sum = std::numeric_limits<double>::infinity();
-      for (int j = 0; j < g; ++j) {
-        double sum = 0;
-        for (Eigen::Index v : probe) sum += (s.row(v) - generated[j].row(v)).norm();
-        if (sum < guess_sum) {
-          guess_sum = sum;
-          guess = j;
-        }
-      }
-      double best = DistanceSumBelow(s.data(), generated[guess].data(), n,
-                                     std::numeric_limits<double>::infinity());
-      int best_j = guess;
-      for (int j = 0; j < g; ++j) {
-        if (j == guess) continue;
-        const double sum = DistanceSumBelow(s.data(), generated[j].data(), n, best);
-        if (sum < best) {
-          best = sum;
-          best_j = j;
-        }
-      }
-      r.nearest[i] = best / static_cast<double>(n);
-      r.nearest_index[i] = best_j;
-    }
-  }
+  (alignment == Alignment::kRigid ? RigidNearest : NormalisedNearest)(holdout, generated, t, &r);
   double total = 0;
   for (double d : r.nearest) total += d;
   r.coverage = total / h;
