@@ -4,7 +4,7 @@
 glass's coverage (the paper's) compares poses as normalised, so a holdout pose that differs from
 every generated one by a global rotation counts as uncovered, although the ARAP energy, and so
 every ARAP-based generator, cannot tell the two apart. This scores each method's generated set
-again with `glass eval --align rigid` (each generated pose rotated onto each holdout pose by the
+again with `glass eval --alignment rigid` (each generated pose rotated onto each holdout pose by the
 least-squares rotation first) and prints, per split, both coverages of every method divided by
 the split's Vanilla VAE's, and each method's gain over the landmarks alone.
 
@@ -48,7 +48,7 @@ def evaluate(glass, compare, method, align, out):
         if generated is None:
             return None
         subprocess.run([glass, "eval", "--generated", generated, "--holdout",
-                        os.path.join(compare, "holdout"), "--align", align, "--out", path],
+                        os.path.join(compare, "holdout"), "--alignment", align, "--out", path],
                        check=True, stdout=subprocess.DEVNULL)
     with open(path) as f:
         return json.load(f)["coverage"]

@@ -119,7 +119,7 @@ TEST(CliEval, RigidAlignmentCoversAQuarterTurnedCopyThatRawCoverageMisses) {
                     .ok());
   auto coverage = [&](const std::string& align) {
     const std::string json = dir + "/" + align + ".json";
-    const auto r = RunGlass("eval --generated " + turned + " --holdout " + poses + " --align " +
+    const auto r = RunGlass("eval --generated " + turned + " --holdout " + poses + " --alignment " +
                             align + " --out " + json);
     EXPECT_EQ(r.code, 0) << r.output;
     Result<ConfigNode> node = ConfigNode::ReadFile(json);
@@ -134,9 +134,9 @@ TEST(CliEval, RigidAlignmentCoversAQuarterTurnedCopyThatRawCoverageMisses) {
   EXPECT_GT(coverage("none"), 0.01);
   EXPECT_LT(coverage("rigid"), 1e-12);
   const auto bad =
-      RunGlass("eval --generated " + turned + " --holdout " + poses + " --align affine");
+      RunGlass("eval --generated " + turned + " --holdout " + poses + " --alignment affine");
   EXPECT_NE(bad.code, 0);
-  EXPECT_NE(bad.output.find("--align 'affine': not one of none, rigid"), std::string::npos)
+  EXPECT_NE(bad.output.find("--alignment 'affine': not one of none, rigid"), std::string::npos)
       << bad.output;
 }
 

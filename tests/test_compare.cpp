@@ -149,6 +149,30 @@ TEST(Compare, TablesAreNormalisedToVanillaInThePapersLayout) {
   EXPECT_EQ(rows, 4u);  // two rows in each of the two generation-type tables
 }
 
+TEST(Compare, RigidAlignmentScoresEveryCoverageAlignedAndLabelsTheSplit) {
+  const std::string dir = test::TempDir() + "/rigid";
+  Tiny t;
+  t.options.methods = "landmarks,vanilla";
+  t.options.alignment = Alignment::kRigid;
+  ASSERT_TRUE(Create(dir, t).ok());
+  Result<CompareSummary> s = RunCompare(dir, {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  Result<ConfigNode> m = ConfigNode::ReadFile(dir + "/methods/landmarks/metrics.json");
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  std::string alignment;
+  double coverage = -1;
+  ASSERT_TRUE(m->Read("alignment", &alignment).ok() && m->Read("coverage", &coverage).ok());
+  EXPECT_EQ(alignment, "rigid");
+  Result<CoverageResult> rigid = Coverage(Holdout().poses, Landmarks().poses, 1, Alignment::kRigid);
+  Result<CoverageResult> raw = Coverage(Holdout().poses, Landmarks().poses, 1);
+  ASSERT_TRUE(rigid.ok() && raw.ok());
+  EXPECT_DOUBLE_EQ(coverage, rigid->coverage);
+  EXPECT_GT(std::abs(rigid->coverage - raw->coverage), 1e-6);  // the alignment mattered
+  const std::string md = Read(dir + "/tables.md");
+  EXPECT_NE(md.find("| tubes (rigidly aligned) | 1.00 / 1.00 |"), std::string::npos) << md;
+  EXPECT_EQ(Read(Full() + "/tables.md").find("rigidly aligned"), std::string::npos);
+}
+
 TEST(Compare, InterruptedAndResumedEqualsUninterrupted) {
   const std::string out = test::TempDir() + "/resumed";
   Tiny t;

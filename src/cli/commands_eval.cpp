@@ -82,7 +82,7 @@ CommandSpec EvalSpec() {
   spec.Option("seed", "S", "sampling seed", "0");
   spec.Option("sequence", "DIR", "a keyframe sequence (with --keyframes): in-between errors");
   spec.Option("keyframes", "I,J,…", "indices of the sequence's keyframes");
-  spec.Option("align", "none|rigid",
+  spec.Option("alignment", "none|rigid",
               "poses compared as normalised (the paper's metric) or after the least-squares "
               "rotation of each generated pose onto each holdout pose (orientation ignored), for "
               "coverage and novelty",
@@ -103,8 +103,9 @@ int RunEval(const std::vector<std::string>& argv) {
     if (!s.ok()) return Fail(s);
   if (*samples < 1) return Fail(UsageError("--samples must be >= 1"));
   Alignment alignment = Alignment::kNone;
-  if (std::string valid; !FindEnum(a->Get("align", "none"), AlignmentNames(), &alignment, &valid))
-    return Fail(UsageError("--align '" + a->Get("align") + "': not one of " + valid));
+  if (std::string valid;
+      !FindEnum(a->Get("alignment", "none"), AlignmentNames(), &alignment, &valid))
+    return Fail(UsageError("--alignment '" + a->Get("alignment") + "': not one of " + valid));
   SetVaeThreads(*threads);
 
   // The generated set, and the model and landmarks that come with it.

@@ -210,7 +210,8 @@ class Runner {
     bool sample_model = true;
 
     if (m == CompareMethod::kLandmarks)  // no model: coverage, smoothness and novelty only
-      return EvaluateMethod(landmarks_, F_, holdout_, nullptr, landmarks_, c_.options.threads);
+      return EvaluateMethod(landmarks_, F_, holdout_, nullptr, landmarks_, c_.options.threads, {},
+                            c_.options.alignment);
     if (IsAugmentMethod(m)) {
       const std::string run = dir + "/run";
       if (!IsAugmentRun(run)) {
@@ -318,7 +319,7 @@ class Runner {
     // Deep-MCMC's model is the vanilla VAE: its interpolation is vanilla's (the paper omits it).
     const bool interpolation = m != CompareMethod::kDeepMcmc;
     return EvaluateMethod(generated, F_, holdout_, interpolation ? &*model : nullptr, landmarks_,
-                          c_.options.threads);
+                          c_.options.threads, {}, c_.options.alignment);
   }
 
   Result<CompareSummary> Run() {
@@ -698,7 +699,9 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
     if (!c.ok()) return c.status();
     Result<std::map<CompareMethod, MethodMetrics>> metrics = FinishedMetrics(f);
     if (!metrics.ok()) return metrics.status();
-    splits.push_back({c->options.name, *metrics});
+    splits.push_back(
+        {c->options.name + (c->options.alignment == Alignment::kRigid ? " (rigidly aligned)" : ""),
+         *metrics});
   }
   using M = CompareMethod;
   // One table: for each split a row of cells, each cell the listed quantities ÷ vanilla's.

@@ -25,6 +25,7 @@
 #include "common/comm.h"
 #include "common/status.h"
 #include "eval/mcmc.h"
+#include "eval/metrics.h"
 #include "io/config.h"
 #include "io/dataset.h"
 
@@ -65,6 +66,9 @@ struct CompareOptions {
   int samples = 2000;  // decodes of each VAE method's generated set (and HMC codes)
   double scale = 0.1;  // z ~ N(0, scale² I) for those decodes (the authors' choice)
   int threads = 0;     // coverage and augment workers (0 = all cores); results do not depend on it
+  // How the coverages and novelties compare poses (eval/metrics.h): kNone is the paper's metric;
+  // kRigid, the diagnostic of orientation, labels the split "(rigidly aligned)" in the tables.
+  Alignment alignment = Alignment::kNone;
 
   template <class V>
   void VisitFields(V& v) {
@@ -77,6 +81,8 @@ struct CompareOptions {
     v.Field("samples", samples, "decodes per VAE method");
     v.Field("scale", scale, "sampling scale of those decodes");
     v.Field("threads", threads, "worker threads");
+    v.Enum("alignment", alignment, AlignmentNames(),
+           "poses compared as normalised (none, the paper's metric) or rigidly aligned (rigid)");
   }
   Status Validate() const;
 };
