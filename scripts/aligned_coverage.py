@@ -10,7 +10,9 @@ the split's Vanilla VAE's, and each method's gain over the landmarks alone.
 
 The generated sets are the compare's own: a GLASS run's shapes, the landmarks, and 2000 decodes
 of each VAE method's model at scale 0.1 with seed 0 (compare's defaults, so the unaligned column
-reproduces compare's metrics.json). Deep-MCMC is left out: compare does not store its HMC codes.
+reproduces compare's metrics.json). Deep-MCMC is left out: compare does not store its HMC codes
+(`glass compare --alignment rigid --methods vanilla,deep-mcmc` with the compare's own config reruns
+it aligned).
 
 Usage: scripts/aligned_coverage.py OUT COMPARE… (e.g. out/paper/Horses-5 out/paper/Lions-5);
 each evaluation is kept as OUT/SPLIT-METHOD-{none,rigid}.json and reused when present.
