@@ -129,6 +129,13 @@ TEST(CliEval, RigidAlignmentCoversAQuarterTurnedCopyThatRawCoverageMisses) {
     EXPECT_TRUE(node->Read("alignment", &written).ok());
     EXPECT_EQ(written, align);
     EXPECT_TRUE(node->Read("coverage", &c).ok());
+    std::vector<double> nearest;  // one per holdout pose, their mean the coverage
+    EXPECT_TRUE(node->Read("coverage_nearest", &nearest).ok());
+    EXPECT_EQ(nearest.size(), 5u);
+    double mean = 0;
+    for (double d : nearest) mean += d / 5;
+    EXPECT_NEAR(mean, c, 1e-15);
+    EXPECT_NE(r.output.find("farthest holdout shape: "), std::string::npos) << r.output;
     return c;
   };
   EXPECT_GT(coverage("none"), 0.01);

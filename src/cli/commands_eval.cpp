@@ -1,5 +1,6 @@
 // glass eval: the paper's metrics of a generated set (a glass augment run, a folder of meshes, or
 // a model sampled at a given scale) against a holdout set.
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -167,6 +168,14 @@ int RunEval(const std::vector<std::string>& argv) {
   std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal%s)\n",
               m->coverage, holdout->size(),
               alignment == Alignment::kRigid ? ", each pair rigidly aligned" : "");
+  if (!m->coverage_nearest.empty()) {  // the pose that weighs most on the coverage
+    const size_t far = std::max_element(m->coverage_nearest.begin(), m->coverage_nearest.end()) -
+                       m->coverage_nearest.begin();
+    const std::string name = far < holdout_data->files.size()
+                                 ? fs::path(holdout_data->files[far]).filename().string()
+                                 : std::to_string(far);
+    std::printf("farthest holdout shape: %s at %.6g\n", name.c_str(), m->coverage_nearest[far]);
+  }
   std::printf("generation smoothness %.6g\n", m->generation_smoothness);
   if (m->has_landmarks)
     std::printf(

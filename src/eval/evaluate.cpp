@@ -21,6 +21,7 @@ void MethodMetrics::Write(ConfigNode* node) const {
   node->Write("holdout_count", m.holdout);
   node->Write("alignment", std::string(EnumName(m.alignment, AlignmentNames())));
   node->Write("coverage", m.coverage);
+  node->Write("coverage_nearest", m.coverage_nearest);
   node->Write("generation_smoothness", m.generation_smoothness);
   if (m.has_landmarks) {
     node->Write("landmarks_coverage", m.landmarks_coverage);
@@ -51,6 +52,8 @@ Status MethodMetrics::Read(ConfigNode& node) {
   if (s.ok() && !align.empty() && !FindEnum(align, AlignmentNames(), &alignment, &valid))
     s = InvalidArgument(node.where() + ": alignment = '" + align + "' is not one of " + valid);
   read("coverage", coverage);
+  coverage_nearest.clear();  // absent from files made before session 16
+  read("coverage_nearest", coverage_nearest);
   read("generation_smoothness", generation_smoothness);
   // Written only with landmarks (and absent from metrics.json files made before issue 14).
   landmarks_coverage = -1.0;  // absent keys leave the value as it is
@@ -83,6 +86,7 @@ Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, co
   Result<CoverageResult> cov = Coverage(holdout, generated, threads, alignment);
   if (!cov.ok()) return cov.status();
   m.coverage = cov->coverage;
+  m.coverage_nearest = cov->nearest;
   m.generation_smoothness = MeanMeshSmoothness(generated, F);
   if (landmarks.size() >= 2) {
     Result<CoverageResult> own = Coverage(holdout, landmarks, threads, alignment);

@@ -18,6 +18,7 @@ struct MethodMetrics {
   int holdout = 0;                         // shapes in the holdout
   Alignment alignment = Alignment::kNone;  // of every distance below (coverage, novelty)
   double coverage = 0.0;                   // Coverage(holdout, generated)
+  std::vector<double> coverage_nearest;    // per holdout shape: its distance to the generated set
   double generation_smoothness = 0.0;      // MeanMeshSmoothness(generated)
   bool has_interpolation = false;          // a model and ≥ 2 landmarks were given
   InterpolationMetrics interpolation;      // between landmark pairs in latent space
