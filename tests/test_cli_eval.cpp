@@ -110,8 +110,7 @@ TEST(CliEval, BuiltInTentacleBetweenPosesAsTheHoldout) {
 TEST(CliEval, RigidAlignmentCoversAQuarterTurnedCopyThatRawCoverageMisses) {
   const std::string dir = test::TempDir(), poses = Poses(dir), turned = dir + "/turned";
   fs::create_directories(turned);
-  Eigen::Matrix3d R;  // a quarter turn about z keeps each box's diagonal (metrics.h)
-  R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  const Eigen::Matrix3d R = test::QuarterTurnZ();  // keeps each box's diagonal (metrics.h)
   const PoseSet set = TentaclePoses(9, 8);
   for (size_t p = 0; p < set.poses.size(); ++p)
     ASSERT_TRUE(WriteMesh(turned + "/" + set.names[p] + ".obj",

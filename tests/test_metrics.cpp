@@ -2,7 +2,7 @@
 // against brute force.
 #include <gtest/gtest.h>
 
-#include <Eigen/Geometry>
+#include <Eigen/LU>
 #include <Eigen/SVD>
 #include <cmath>
 #include <random>
@@ -140,9 +140,7 @@ TEST(Coverage, ExactAgainstBruteForce) {
 // A quarter turn about z then a shift: the box's diagonal is kept, so normalisation commutes with
 // it and the rigid alignment can undo it exactly.
 MatrixX3d QuarterTurnAndShift(const MatrixX3d& X) {
-  Eigen::Matrix3d R;
-  R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
-  return (X * R.transpose()).rowwise() + Eigen::RowVector3d(0.3, -2, 5);
+  return (X * test::QuarterTurnZ().transpose()).rowwise() + Eigen::RowVector3d(0.3, -2, 5);
 }
 
 TEST(Coverage, RigidAlignmentUndoesARotationThatRawCoverageCounts) {
@@ -168,10 +166,8 @@ TEST(Coverage, RigidAlignmentExactAgainstBruteForceKabsch) {
   // each pair by its own Kabsch solve (Eigen's SVD with the reflection fix) on every vertex.
   const Mesh s = CubeSphereMesh(3);
   std::mt19937 rng(7);
-  std::normal_distribution<double> normal;
   auto rotated = [&](const MatrixX3d& X) {
-    const Eigen::Quaterniond q(normal(rng), normal(rng), normal(rng), normal(rng));
-    return MatrixX3d(X * q.normalized().toRotationMatrix().transpose());
+    return MatrixX3d(X * test::RandomRotation(rng).transpose());
   };
   std::vector<MatrixX3d> holdout, generated;
   for (int i = 0; i < 5; ++i) holdout.push_back(rotated(test::Perturb(s.V, 0.1, 100 + i)));

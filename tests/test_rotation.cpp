@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "solvers/rotation.h"
+#include "test_util.h"
 
 namespace glass {
 namespace {
@@ -17,12 +18,6 @@ Eigen::Matrix3d RandomMatrix(std::mt19937& rng) {
   Eigen::Matrix3d S;
   for (int k = 0; k < 9; ++k) S.data()[k] = n(rng);
   return S;
-}
-
-Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
-  std::normal_distribution<double> n(0, 1);
-  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
-  return q.normalized().toRotationMatrix();
 }
 
 // max tr(Rᵀ S) over rotations, by brute force over a fine sample would be slow; instead check the
@@ -66,7 +61,7 @@ TEST(Rotation, OptimalRotationIsOptimalAlsoForReflections) {
 TEST(Rotation, RecoversExactRotationOfRotatedCovariance) {
   std::mt19937 rng(9);
   for (int trial = 0; trial < 50; ++trial) {
-    const Eigen::Matrix3d R = RandomRotation(rng);
+    const Eigen::Matrix3d R = test::RandomRotation(rng);
     Eigen::Matrix3d P = RandomMatrix(rng);
     P = P * P.transpose() + 0.1 * Eigen::Matrix3d::Identity();  // SPD
     EXPECT_LT((OptimalRotation(R * P) - R).norm(), 1e-13);
@@ -83,7 +78,8 @@ TEST(Rotation, WarmStartGivesTheSameRotationFromAnyGuess) {
     const Eigen::Matrix3d near =
         ref * Eigen::AngleAxisd(1e-3, Eigen::Vector3d(1, 2, 3).normalized());
     EXPECT_LT((OptimalRotation(S, near) - ref).norm(), 1e-13) << "trial " << trial;
-    EXPECT_LT((OptimalRotation(S, RandomRotation(rng)) - ref).norm(), 1e-13) << "trial " << trial;
+    EXPECT_LT((OptimalRotation(S, test::RandomRotation(rng)) - ref).norm(), 1e-13)
+        << "trial " << trial;
     EXPECT_LT((OptimalRotation(S, Eigen::Matrix3d::Identity()) - ref).norm(), 1e-13);
   }
 }
@@ -103,7 +99,7 @@ TEST(Rotation, BatchGivesTheScalarRotationsBitForBit) {
       const Eigen::Matrix3d ref = OptimalRotation(S[k]);
       guess[k] =
           k % 4 == 1
-              ? RandomRotation(rng)
+              ? test::RandomRotation(rng)
               : Eigen::Matrix3d(
                     ref * Eigen::AngleAxisd(1e-3 * (k % 5), Eigen::Vector3d(1, 2, 3).normalized()));
     }

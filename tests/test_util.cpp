@@ -67,6 +67,18 @@ MatrixX3d Perturb(const MatrixX3d& V, double scale, unsigned seed) {
   return X;
 }
 
+Eigen::Matrix3d RandomRotation(std::mt19937& rng) {
+  std::normal_distribution<double> n(0, 1);
+  Eigen::Quaterniond q(n(rng), n(rng), n(rng), n(rng));
+  return q.normalized().toRotationMatrix();
+}
+
+Eigen::Matrix3d QuarterTurnZ() {
+  Eigen::Matrix3d R;
+  R << 0, -1, 0, 1, 0, 0, 0, 0, 1;
+  return R;
+}
+
 void WriteText(const std::string& path, const std::string& text) {
   std::error_code ec;
   std::filesystem::create_directories(std::filesystem::path(path).parent_path(), ec);

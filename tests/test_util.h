@@ -1,6 +1,7 @@
 // Helpers shared by the glass tests.
 #pragma once
 
+#include <random>
 #include <string>
 #include <vector>
 
@@ -26,6 +27,13 @@ std::string SharedDataDir();
 
 // V with every coordinate moved by scale·N(0, 1), seeded.
 MatrixX3d Perturb(const MatrixX3d& V, double scale, unsigned seed);
+
+// A uniformly random rotation (a normalised Gaussian quaternion) drawn from rng.
+Eigen::Matrix3d RandomRotation(std::mt19937& rng);
+
+// The quarter turn about +z (x → y): it permutes the bounding box's extents, so it keeps the box's
+// diagonal and commutes with the metrics' per-shape normalisation.
+Eigen::Matrix3d QuarterTurnZ();
 
 // Writes `text` to `path` (test fixtures).
 void WriteText(const std::string& path, const std::string& text);
