@@ -74,6 +74,7 @@ add_dependencies(test_cli_vae glass)
 # Tests of the augmentation layer.
 set(GLASS_AUGMENT_TESTS
   test_explore
+  test_orientation
   test_run
   test_run_folder
   test_readers_fuzz

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "augment/explore.h"
+#include "augment/orientation.h"
 #include "augment/run.h"
 #include "augment/run_folder.h"
 #include "io/atomic_file.h"
@@ -504,6 +505,77 @@ TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
   EXPECT_TRUE(fs::exists(folder.checkpoint(2)));
   EXPECT_TRUE(fs::exists(folder.checkpoint(3)));
   EXPECT_NE(Read(out + "/log.txt").find("(chain: the shapes round 1 added)"), std::string::npos);
+}
+
+// augment.orientations = landmarks (orientation.h): round 1 explores with the round-0 model from
+// the landmarks alone in both runs, so each of its shapes is the keep run's shape as it is or
+// turned onto a landmark, and some are turned; every shape stays within τ of its parent.
+TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
+  const std::string base = test::TempDir();
+  RunConfig keep = Tiny(), turn = Tiny();
+  turn.augment.orientations = OrientationMode::kLandmarks;
+  ASSERT_TRUE(CreateAugmentRun(base + "/keep", Tentacle(), "tentacle", keep, false).ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/turn", Tentacle(), "tentacle", turn, false).ok());
+  ASSERT_TRUE(RunIn(base + "/keep").ok());
+  ASSERT_TRUE(RunIn(base + "/turn").ok());
+  Result<Dataset> a = LoadDataset(base + "/keep/shapes"), b = LoadDataset(base + "/turn/shapes");
+  ASSERT_TRUE(a.ok() && b.ok());
+  const RunFolder folder(base + "/turn");
+  Result<std::vector<ManifestRow>> m =
+      folder.ReadManifest(turn.augment.eigen_directions, static_cast<int>(turn.vae.latent_dim));
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  ASSERT_EQ(b->poses.size(), 14u);
+  const std::vector<MatrixX3d> landmarks(b->poses.begin(), b->poses.begin() + 5);
+  int round1 = 0, turned = 0;
+  for (size_t id = 5; id < m->size(); ++id) {
+    const ManifestRow& row = (*m)[id];
+    const MatrixX3d& X = b->poses[id];
+    if (row.round == 1) {
+      ++round1;
+      std::vector<MatrixX3d> options{a->poses[id]};
+      for (const MatrixX3d& L : landmarks) options.push_back(RotateOnto(a->poses[id], L));
+      double best = 1e300;
+      int which = -1;
+      for (size_t k = 0; k < options.size(); ++k) {
+        const double d = (options[k] - X).cwiseAbs().maxCoeff();
+        if (d < best) best = d, which = static_cast<int>(k);
+      }
+      EXPECT_LT(best, 1e-13) << "shape " << id;
+      turned += which > 0;
+    }
+    const double tolerance =
+        InRelativeUnits(turn.augment, b->poses[row.parent], b->F).tolerance;
+    EXPECT_LE(ArapEnergy(b->poses[row.parent], b->F).RelativeValue(X), tolerance * (1 + 1e-9))
+        << "shape " << id;
+  }
+  EXPECT_GT(round1, 0);
+  EXPECT_GT(turned, 0);
+  EXPECT_NE(Read(base + "/turn/log.txt").find(" turned "), std::string::npos);
+  EXPECT_EQ(Read(base + "/keep/log.txt").find(" turned "), std::string::npos);
+}
+
+TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.orientations = OrientationMode::kLandmarks;
+  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/a").ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
+  std::atomic<bool> stop{false};
+  Result<AugmentSummary> s = RunIn(
+      base + "/b", [&](int id) { stop = id == 7; }, &stop);  // inside round 1
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->interrupted);
+  stop = false;
+  s = RunIn(base + "/b", {}, &stop);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->done);
+  ExpectSameRun(base + "/b", base + "/a");
+  for (int id = 0; id < 14; ++id) {
+    const std::string f =
+        "/shapes/" + std::string(6 - std::to_string(id).size(), '0') + std::to_string(id) + ".obj";
+    EXPECT_EQ(Read(base + "/b" + f), Read(base + "/a" + f)) << f;
+  }
 }
 
 // A chain run stopped inside its chain round (and inside the training after it) resumes to the

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "common/status.h"
+#include "augment/orientation.h"
 #include "io/config.h"
 #include "solvers/projection.h"
 
@@ -111,6 +112,10 @@ struct AugmentOptions {
   double tolerance = 1e-4;
   double reject = 1e-3;
   ProjectionSolver projection_solver = ProjectionSolver::kLocalGlobal;  // measured fastest
+  // The orientation an accepted shape joins the set in (augment/orientation.h): as projected
+  // (keep, the paper), or of it and its least-squares turns onto each landmark the one farthest
+  // from the set (landmarks). A turn leaves its energy unchanged (ARAP ignores rotations).
+  OrientationMode orientations = OrientationMode::kKeep;
   // Exploration rounds at most; the run ends there even below target (with chain_steps c > 1 the
   // target takes about c·log(T/L)/log(1 + c) rounds: raise it, e.g. 60).
   int max_rounds = 15;
@@ -185,6 +190,8 @@ struct AugmentOptions {
     v.Field("reject", reject, "reject candidates above this relative energy");
     v.Enum("projection_solver", projection_solver, ProjectionSolverNames(),
            "local-global | newton | ceres");
+    v.Enum("orientations", orientations, OrientationModeNames(),
+           "keep = as projected (paper); landmarks = or turned onto a landmark, farthest from the set");
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
     v.Field("chain_steps", chain_steps,
             "rounds per training: later ones explore only the shapes the round before added");

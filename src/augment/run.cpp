@@ -10,8 +10,10 @@
 #include <thread>
 
 #include "augment/explore.h"
+#include "augment/orientation.h"
 #include "augment/run_folder.h"
 #include "common/format.h"
+#include "eval/metrics.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
@@ -171,6 +173,9 @@ struct Runner {
   std::vector<MatrixX3d> shapes;  // the set, id order
   std::vector<int> root;          // root landmark of each shape
   std::vector<int> shape_round;   // the round that added each shape (landmarks: 0)
+  // NormalizeEach of the set's first shapes, for augment.orientations = landmarks (built on first
+  // use, then one pose per commit).
+  std::vector<MatrixX3d> normalized;
   RunAppender log;
   Clock::time_point start = Clock::now();
   AugmentSummary summary;
@@ -484,6 +489,13 @@ Status Runner::ExplorePhase() {
   GLASS_RETURN_IF_ERROR(manifest_out.Open(folder.manifest()));
 
   const RoundSeeds round_seeds = MakeRoundSeeds(*vae, shapes, round_start);
+  // augment.orientations = landmarks: accepted shapes turned onto a landmark (orientation.h).
+  const bool orient = config.augment.orientations == OrientationMode::kLandmarks;
+  const std::vector<MatrixX3d> landmarks(shapes.begin(), shapes.begin() + info.landmarks);
+  if (orient)
+    for (int id = static_cast<int>(normalized.size()); id < count(); ++id)
+      normalized.push_back(NormalizeEach({shapes[id]})[0]);
+  int turned = 0;  // shapes this invocation committed turned in this round
 
   const auto t0 = Clock::now();
   auto last_line = Clock::now();
@@ -508,7 +520,8 @@ Status Runner::ExplorePhase() {
         std::to_string(next + seen - seed_begin) + "/" + std::to_string(round_start - seed_begin) +
         "  set " +
         std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
-        std::to_string(accepted) + " rejected " + std::to_string(rejected) + "  E " +
+        std::to_string(accepted) + " rejected " + std::to_string(rejected) +
+        (orient ? " turned " + std::to_string(turned) : "") + "  E " +
         FormatShort(seen ? sum_before / seen : 0) + " -> " +
         FormatShort(accepted ? sum_after / accepted : 0) + "  alpha " +
         FormatShort(seen ? sum_alpha / seen : 0) + "  " + FormatShort(rate) + " seeds/s  " +
@@ -528,6 +541,13 @@ Status Runner::ExplorePhase() {
   // manifest line (a manifest line always names a complete shape).
   auto commit = [&](int i, SeedResult res) -> Status {
     const int id = res.accepted ? count() : -1;
+    if (res.accepted && orient) {
+      // In seed order on rank 0, so the choice depends only on the set before it.
+      Oriented o = OrientFarthest(res.shape, landmarks, normalized);
+      res.shape = std::move(o.shape);
+      normalized.push_back(NormalizeEach({res.shape})[0]);
+      turned += o.landmark >= 0;
+    }
     const AttemptRow a = AttemptRowOf(res, r, i, id);
     GLASS_RETURN_IF_ERROR(attempts_out.Append(FormatAttemptRow(a)));
     ++seen;

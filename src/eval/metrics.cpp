@@ -124,6 +124,15 @@ void RigidNearest(const std::vector<MatrixX3d>& holdout, const std::vector<Matri
 
 }  // namespace
 
+std::vector<double> NearestDistances(const std::vector<MatrixX3d>& queries,
+                                     const std::vector<MatrixX3d>& set, int threads) {
+  CoverageResult r;
+  r.nearest.assign(queries.size(), 0.0);
+  r.nearest_index.assign(queries.size(), -1);
+  if (!queries.empty() && !set.empty()) NormalisedNearest(queries, set, std::max(1, threads), &r);
+  return r.nearest;
+}
+
 Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout_in,
                                 const std::vector<MatrixX3d>& generated_in, int threads,
                                 Alignment alignment) {

@@ -52,6 +52,12 @@ Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout,
                                 const std::vector<MatrixX3d>& generated, int threads = 0,
                                 Alignment alignment = Alignment::kNone);
 
+// For each pose of `queries`, MeanVertexDistance to its nearest pose of `set` (every pose #V×3,
+// already normalised by NormalizeEach; neither empty, one vertex count): Coverage's exact search
+// as normalised, without its copies, for callers that keep a normalised set (augment/orientation).
+std::vector<double> NearestDistances(const std::vector<MatrixX3d>& queries,
+                                     const std::vector<MatrixX3d>& set, int threads = 1);
+
 // How far a generated set leaves its landmarks, in Coverage's units (NormalizeEach, then
 // MeanVertexDistance): the issue-14 control that tells new poses from near-copies.
 struct NoveltyResult {
