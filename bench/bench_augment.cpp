@@ -1,7 +1,8 @@
 // Augmentation benchmarks (issue 5): the cost of one seed split into its parts (encode, latent
 // Hessian, eigen-decomposition, decode, MMR, projection) and the whole seed, over a size sweep of
 // the built-in tentacle (258 / 994 / 4002 vertices) and on horse-poses decimated to 1000 vertices
-// when ../shared/data is present; MMR's max-cosine over sets of 500 to 8000 shapes.
+// when ../shared/data is present; MMR's max-cosine over sets of 500 to 8000 shapes; the
+// orientation choice (augment.orientations) against sets of 500 and 2000.
 //
 //   build/bench/bench_augment
 //
@@ -11,11 +12,14 @@
 // thread (torch and OpenBLAS): the run explores seeds on all cores, one seed per worker.
 #include <benchmark/benchmark.h>
 
+#include <Eigen/Geometry>
 #include <filesystem>
 #include <map>
 #include <random>
 
 #include "augment/explore.h"
+#include "augment/orientation.h"
+#include "eval/metrics.h"
 #include "bench_data.h"
 #include "io/dataset.h"
 #include "io/normalization.h"
@@ -164,6 +168,29 @@ void BM_MmrSelect(benchmark::State& state) {
   state.SetLabel("N=1000, set " + std::to_string(size));
 }
 BENCHMARK(BM_MmrSelect)->Arg(500)->Arg(2000)->Arg(8000)->Unit(benchmark::kMillisecond);
+
+// The orientation choice of augment.orientations = landmarks, once per accepted shape on the
+// committing thread: a shape and its turns onto the 5 tentacle landmarks (994 vertices) against a
+// set of range(0) shapes, the landmarks under 1% noise, each turned by a random rotation as in a
+// turned set (the exact search stops early, so the cost depends on the values).
+void BM_OrientFarthest(benchmark::State& state) {
+  const PoseSet lm = TentaclePoses(62, 16);
+  std::mt19937 rng(4);
+  std::normal_distribution<double> normal(0.0, 0.01);
+  auto noisy_turned = [&](int i) {
+    MatrixX3d X = lm.poses[i % lm.poses.size()];
+    for (Eigen::Index k = 0; k < X.size(); ++k) X.data()[k] += normal(rng);
+    Eigen::Quaterniond q(normal(rng) + 1, normal(rng) * 30, normal(rng) * 30, normal(rng) * 30);
+    return MatrixX3d(X * q.normalized().toRotationMatrix().transpose());
+  };
+  std::vector<MatrixX3d> set;
+  for (int i = 0; i < state.range(0); ++i) set.push_back(noisy_turned(i));
+  const std::vector<MatrixX3d> normalized = NormalizeEach(set);
+  const MatrixX3d X = noisy_turned(2);
+  for (auto _ : state) benchmark::DoNotOptimize(OrientFarthest(X, lm.poses, normalized));
+  state.SetLabel("N=994, 5 landmarks, set " + std::to_string(state.range(0)) + ", 1 thread");
+}
+BENCHMARK(BM_OrientFarthest)->Arg(500)->Arg(2000)->Unit(benchmark::kMillisecond);
 
 }  // namespace
 }  // namespace glass

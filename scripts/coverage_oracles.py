@@ -9,7 +9,11 @@ the holdout itself, so they are bounds for blending, not generators:
   pairwise             the best of 41 linear interpolants of every landmark pair, per holdout shape
   affine span          per holdout shape, its least-squares projection onto the affine span of
                        the landmarks (any blend of all of them, weights unconstrained)
-and the coverage 15% below the landmarks' (issue 14's target).
+and the coverage 15% below the landmarks' (issue 14's target), and one generator that does not
+look at the holdout:
+  landmarks turned     the landmarks and every landmark turned onto every other one (the
+                       least-squares rotation about its centroid, augment/orientation.h): each
+                       articulation in each landmark's orientation, at zero ARAP energy
 
 Usage: scripts/coverage_oracles.py out/compare/Horses-5 [more compare folders]
 Needs Debian's python3-numpy (scripts/install-deps.sh).
@@ -34,13 +38,33 @@ def distance(a, b):
     return np.linalg.norm(a - b, axis=1).mean()
 
 
+def rotate_onto(X, T):
+    """X turned about its centroid by the rotation that best maps it onto T (proper, det +1)."""
+    c = X.mean(0)
+    Xc, Tc = X - c, T - T.mean(0)
+    U, _, Vt = np.linalg.svd(Tc.T @ Xc)
+    Q = U @ np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+    return Xc @ Q.T + c
+
+
+def turned(raw):
+    """Each raw landmark (#V×3) and its turns onto every other landmark, normalised."""
+    return [normalize(a if i == j else rotate_onto(a, b))
+            for i, a in enumerate(raw) for j, b in enumerate(raw)]
+
+
+def coverage(G, H):
+    return np.mean([min(distance(h, g) for g in G) for h in H])
+
+
 def oracles(folder):
-    L = np.array([normalize(read_obj(f)) for f in sorted(glob.glob(folder + "/landmarks/*.obj"))])
+    raw = [read_obj(f) for f in sorted(glob.glob(folder + "/landmarks/*.obj"))]
+    L = np.array([normalize(x) for x in raw])
     H = np.array([normalize(read_obj(f)) for f in sorted(glob.glob(folder + "/holdout/*.obj"))])
     if len(L) < 2 or len(H) == 0:
         sys.exit(f"{folder}: needs landmarks/ (≥ 2 meshes) and holdout/ (a glass compare folder)")
     n = len(L)
-    landmarks = np.mean([min(distance(h, l) for l in L) for h in H])
+    landmarks = coverage(L, H)
     ts = np.linspace(0, 1, 41)
     pairwise = np.mean([min(distance(h, normalize((1 - t) * L[i] + t * L[j]))
                             for i in range(n) for j in range(i + 1, n) for t in ts) for h in H])
@@ -49,18 +73,20 @@ def oracles(folder):
     for h in H:
         w = np.linalg.lstsq(A, (h - L[0]).ravel(), rcond=None)[0]
         span.append(distance(h, L[0] + (A @ w).reshape(-1, 3)))
-    return landmarks, pairwise, np.mean(span)
+    return landmarks, pairwise, np.mean(span), coverage(turned(raw), H)
 
 
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
-    print("| split | landmarks | pairwise interpolation | affine span | 15% below landmarks |")
-    print("|---|---|---|---|---|")
+    print("| split | landmarks | pairwise interpolation | affine span | 15% below landmarks | "
+          "landmarks turned |")
+    print("|---|---|---|---|---|---|")
     for folder in sys.argv[1:]:
-        lm, pair, span = oracles(folder.rstrip("/"))
+        lm, pair, span, turn = oracles(folder.rstrip("/"))
         name = folder.rstrip("/").split("/")[-1]
-        print(f"| {name} | {lm:.5f} | {pair:.5f} | {span:.5f} | {0.85 * lm:.5f} |")
+        print(f"| {name} | {lm:.5f} | {pair:.5f} | {span:.5f} | {0.85 * lm:.5f} | {turn:.5f} "
+              f"({100 * (1 - turn / lm):.1f}% below) |")
 
 
 if __name__ == "__main__":

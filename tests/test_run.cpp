@@ -513,6 +513,7 @@ TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
 TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
   const std::string base = test::TempDir();
   RunConfig keep = Tiny(), turn = Tiny();
+  keep.augment.orientations = OrientationMode::kKeep;
   turn.augment.orientations = OrientationMode::kLandmarks;
   ASSERT_TRUE(CreateAugmentRun(base + "/keep", Tentacle(), "tentacle", keep, false).ok());
   ASSERT_TRUE(CreateAugmentRun(base + "/turn", Tentacle(), "tentacle", turn, false).ok());
@@ -683,6 +684,10 @@ TEST(AugmentRun, FinalModelReconstructsEveryLandmarkAsWellAsRoundZero) {
   RunConfig c = Tiny();
   c.augment.final_epochs = 400;
   c.augment.final_patience = 3;
+  // The tentacle's own setting (BuiltinPreset: its poses share one fixed base). With turns this
+  // 14-shape set leaves landmark 0 1.9% behind round 0 at the 400-epoch cap; the rule is what
+  // is tested here, and the paper-size turned sets meet it (README, "Orientations").
+  c.augment.orientations = OrientationMode::kKeep;
   ASSERT_TRUE(CreateAugmentRun(base + "/rule", Tentacle(), "tentacle", c, false).ok());
   ASSERT_TRUE(RunIn(base + "/rule").ok());
   Result<ShapeVae> final_model = ShapeVae::Load(base + "/rule/model.vae");

@@ -115,7 +115,9 @@ struct AugmentOptions {
   // The orientation an accepted shape joins the set in (augment/orientation.h): as projected
   // (keep, the paper), or of it and its least-squares turns onto each landmark the one farthest
   // from the set (landmarks). A turn leaves its energy unchanged (ARAP ignores rotations).
-  OrientationMode orientations = OrientationMode::kKeep;
+  // landmarks covers every paper-size split of ../shared/data better (README, "Orientations");
+  // the built-in tentacle, whose poses share one fixed base, keeps (commands_augment.cpp).
+  OrientationMode orientations = OrientationMode::kLandmarks;
   // Exploration rounds at most; the run ends there even below target (with chain_steps c > 1 the
   // target takes about c·log(T/L)/log(1 + c) rounds: raise it, e.g. 60).
   int max_rounds = 15;

@@ -25,6 +25,10 @@ GlassConfig BuiltinPreset() {
   c.augment.max_rounds = 60;  // about c·log(T/L)/log(1 + c) = 19 rounds at c = 8
   c.augment.first_epochs = 400;
   c.augment.max_round_steps = 200;
+  // Its poses share one fixed base, so a turn onto another landmark moves the base: measured,
+  // turned shapes cover the poses between the landmarks 14% better than the landmarks alone,
+  // kept ones 29% (README, "Orientations").
+  c.augment.orientations = OrientationMode::kKeep;
   return c;
 }
 
@@ -48,7 +52,8 @@ CommandSpec AugmentSpec() {
   AddRunFlags(&spec);
   spec.notes =
       "Every key of the config's augment section is a flag (above); the built-in data defaults\n"
-      "to --target 1000 --chain-steps 8 --max-rounds 60 --first-epochs 400 --max-round-steps 200.\n"
+      "to --target 1000 --chain-steps 8 --max-rounds 60 --first-epochs 400 --max-round-steps 200\n"
+      "--orientations keep.\n"
       "Ctrl-C stops cleanly (exit 130).";
   return spec;
 }

@@ -1,0 +1,45 @@
+"""scripts/coverage_oracles.py: the landmarks' bounds and the turned-landmarks generator."""
+import os
+import sys
+
+import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "scripts"))
+from coverage_oracles import oracles, rotate_onto  # noqa: E402
+
+
+def turn(X, angle):
+    c, s = np.cos(angle), np.sin(angle)
+    return X @ np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]]).T
+
+
+def write_obj(path, X):
+    with open(path, "w") as f:
+        for x in X:
+            f.write("v %.17g %.17g %.17g\n" % tuple(x))
+
+
+def test_rotate_onto_recovers_a_turn_and_keeps_the_centroid():
+    rng = np.random.default_rng(1)
+    X = rng.normal(size=(30, 3))
+    T = turn(X, 0.8) + [1.0, 2.0, 3.0]
+    Y = rotate_onto(X, T)
+    assert np.allclose(Y.mean(0), X.mean(0), atol=1e-12)
+    assert np.allclose(Y - Y.mean(0), T - T.mean(0), atol=1e-12)
+    mirror = X * [-1, 1, 1]  # no rotation reaches a mirror image
+    assert not np.allclose(rotate_onto(X, mirror) - X.mean(0), mirror - mirror.mean(0), atol=1e-3)
+
+
+def test_turned_landmarks_cover_an_articulation_in_the_other_landmarks_orientation(tmp_path):
+    rng = np.random.default_rng(2)
+    A = rng.normal(size=(40, 3))
+    B = A + 0.3 * rng.normal(size=(40, 3))  # another articulation
+    B = turn(B, 1.2)  # in another orientation
+    os.makedirs(tmp_path / "landmarks")
+    os.makedirs(tmp_path / "holdout")
+    write_obj(tmp_path / "landmarks" / "0.obj", A)
+    write_obj(tmp_path / "landmarks" / "1.obj", B)
+    write_obj(tmp_path / "holdout" / "0.obj", rotate_onto(A, B))  # A's pose, B's orientation
+    landmarks, _, _, turned = oracles(str(tmp_path))
+    assert turned < 1e-9  # the holdout is one of the turned landmarks
+    assert landmarks > 0.05
