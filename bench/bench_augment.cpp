@@ -19,8 +19,8 @@
 
 #include "augment/explore.h"
 #include "augment/orientation.h"
-#include "eval/metrics.h"
 #include "bench_data.h"
+#include "eval/metrics.h"
 #include "io/dataset.h"
 #include "io/normalization.h"
 #include "resolution/decimate.h"

@@ -1,12 +1,11 @@
 // Orientation of accepted shapes (augment/orientation.h): the Kabsch turn onto a landmark, the
 // ARAP energy it leaves unchanged, and the farthest-from-the-set choice with its ties.
-#include "augment/orientation.h"
-
 #include <gtest/gtest.h>
 
 #include <Eigen/LU>
 #include <Eigen/QR>
 
+#include "augment/orientation.h"
 #include "eval/metrics.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
@@ -15,9 +14,7 @@ namespace glass {
 namespace {
 
 // A bent tube (asymmetric: no rotation maps it onto itself) and its faces.
-MatrixX3d BentTube(double angle, MatrixX3i* F) {
-  return test::BentTubePoses({angle}, 12, 8, F)[0];
-}
+MatrixX3d BentTube(double angle, MatrixX3i* F) { return test::BentTubePoses({angle}, 12, 8, F)[0]; }
 
 // X turned by Q about the origin and moved by t.
 MatrixX3d Moved(const MatrixX3d& X, const Eigen::Matrix3d& Q, const Eigen::RowVector3d& t) {
@@ -59,7 +56,8 @@ TEST(RotateOnto, LeavesTheArapEnergyUnchanged) {
   std::mt19937 rng(11);
   const MatrixX3d target = Moved(W, test::RandomRotation(rng), Eigen::RowVector3d(1, 2, 3));
   const ArapEnergy energy(W, F);
-  const double before = energy.RelativeValue(X), after = energy.RelativeValue(RotateOnto(X, target));
+  const double before = energy.RelativeValue(X),
+               after = energy.RelativeValue(RotateOnto(X, target));
   EXPECT_GT(before, 1e-4);  // a real deformation, not a copy
   EXPECT_NEAR(after, before, 1e-12 * before);
 }

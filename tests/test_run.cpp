@@ -11,6 +11,7 @@
 #include "augment/explore.h"
 #include "augment/orientation.h"
 #include "augment/run.h"
+#include "augment/run_config.h"
 #include "augment/run_folder.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
@@ -544,8 +545,7 @@ TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
       EXPECT_LT(best, 1e-13) << "shape " << id;
       turned += which > 0;
     }
-    const double tolerance =
-        InRelativeUnits(turn.augment, b->poses[row.parent], b->F).tolerance;
+    const double tolerance = InRelativeUnits(turn.augment, b->poses[row.parent], b->F).tolerance;
     EXPECT_LE(ArapEnergy(b->poses[row.parent], b->F).RelativeValue(X), tolerance * (1 + 1e-9))
         << "shape " << id;
   }
@@ -553,6 +553,23 @@ TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
   EXPECT_GT(turned, 0);
   EXPECT_NE(Read(base + "/turn/log.txt").find(" turned "), std::string::npos);
   EXPECT_EQ(Read(base + "/keep/log.txt").find(" turned "), std::string::npos);
+}
+
+// A run's config.json or a compare's compare.json lists every key of the version that wrote
+// it: one written before augment.orientations existed ran without turns and must resume so.
+TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
+  auto read = [](const std::string& augment, bool written) {
+    Result<ConfigNode> root = ConfigNode::Parse("{\"augment\": {" + augment + "}}", "config.json");
+    EXPECT_TRUE(root.ok());
+    RunConfig c;
+    const Status s = written ? ReadWrittenRunConfig(*root, &c) : ReadRunConfig(*root, &c);
+    EXPECT_TRUE(s.ok()) << s.message();
+    return c.augment.orientations;
+  };
+  EXPECT_EQ(read("\"target\": 50", true), OrientationMode::kKeep);
+  EXPECT_EQ(read("\"target\": 50", false), OrientationMode::kLandmarks);  // a user's file
+  EXPECT_EQ(read("\"orientations\": \"landmarks\"", true), OrientationMode::kLandmarks);
+  EXPECT_EQ(read("\"orientations\": \"keep\"", false), OrientationMode::kKeep);
 }
 
 TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {

@@ -5,8 +5,8 @@
 #include <cstdint>
 #include <string>
 
-#include "common/status.h"
 #include "augment/orientation.h"
+#include "common/status.h"
 #include "io/config.h"
 #include "solvers/projection.h"
 
@@ -193,7 +193,8 @@ struct AugmentOptions {
     v.Enum("projection_solver", projection_solver, ProjectionSolverNames(),
            "local-global | newton | ceres");
     v.Enum("orientations", orientations, OrientationModeNames(),
-           "keep = as projected (paper); landmarks = or turned onto a landmark, farthest from the set");
+           "keep = as projected (paper); landmarks = or turned onto a landmark, farthest from the "
+           "set");
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
     v.Field("chain_steps", chain_steps,
             "rounds per training: later ones explore only the shapes the round before added");

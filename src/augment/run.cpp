@@ -53,7 +53,7 @@ Result<ConfigNode> ReadRunFolder(const RunFolder& folder, RunConfig* config, Run
                                  RunState* state) {
   Result<ConfigNode> root = ConfigNode::ReadFile(folder.config());
   if (!root.ok()) return root.status();
-  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, config));
+  GLASS_RETURN_IF_ERROR(ReadWrittenRunConfig(*root, config));
   Result<ConfigNode> run = root->Section("run");
   if (!run.ok()) return run.status();
   GLASS_RETURN_IF_ERROR(ReadConfig(*run, info));

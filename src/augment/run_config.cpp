@@ -54,6 +54,11 @@ Status ReadRunConfig(ConfigNode& root, RunConfig* c) {
   return Status::Ok();
 }
 
+Status ReadWrittenRunConfig(ConfigNode& root, RunConfig* c) {
+  c->augment.orientations = OrientationMode::kKeep;  // absent: written before the key existed
+  return ReadRunConfig(root, c);
+}
+
 void WriteRunConfig(const RunConfig& c, ConfigNode* root) {
   ConfigNode vae, train, augment;
   WriteConfig(c.vae, &vae);

@@ -95,7 +95,7 @@ Result<Compare> ReadCompare(const std::string& out) {
   c.out = out;
   Result<ConfigNode> root = ConfigNode::ReadFile(out + "/compare.json");
   if (!root.ok()) return root.status();
-  GLASS_RETURN_IF_ERROR(ReadRunConfig(*root, &c.config));
+  GLASS_RETURN_IF_ERROR(ReadWrittenRunConfig(*root, &c.config));
   for (auto [key, read] : std::vector<std::pair<const char*, std::function<Status(ConfigNode&)>>>{
            {"compare", [&](ConfigNode& n) { return ReadConfig(n, &c.options); }},
            {"hmc", [&](ConfigNode& n) { return ReadConfig(n, &c.hmc); }},
