@@ -137,6 +137,24 @@ TEST(Coverage, ExactAgainstBruteForce) {
   EXPECT_NEAR(c->coverage, total / h.size(), 1e-14);
 }
 
+// NearestDistances takes poses already normalised: the same distances as Coverage's, and a pose
+// of the set itself at 0.
+TEST(NearestDistances, EqualsCoveragesNearestOnNormalisedPoses) {
+  const Mesh s = CubeSphereMesh(4);
+  std::vector<MatrixX3d> queries, set;
+  for (int i = 0; i < 6; ++i) queries.push_back(test::Perturb(s.V, 0.05, 300 + i));
+  for (int i = 0; i < 40; ++i) set.push_back(test::Perturb(s.V, 0.05, 400 + i));
+  Result<CoverageResult> c = Coverage(queries, set, 1);
+  ASSERT_TRUE(c.ok());
+  const std::vector<MatrixX3d> q = NormalizeEach(queries), g = NormalizeEach(set);
+  const std::vector<double> d = NearestDistances(q, g, 2);
+  ASSERT_EQ(d.size(), queries.size());
+  for (size_t i = 0; i < d.size(); ++i) EXPECT_EQ(d[i], c->nearest[i]) << i;
+  EXPECT_EQ(NearestDistances({g[7]}, g)[0], 0.0);
+  // Raw poses are not normalised by it: a scaled copy is far from its normalised original.
+  EXPECT_GT(NearestDistances({MatrixX3d(3.0 * g[7])}, g)[0], 0.1);
+}
+
 // A quarter turn about z then a shift: the box's diagonal is kept, so normalisation commutes with
 // it and the rigid alignment can undo it exactly.
 MatrixX3d QuarterTurnAndShift(const MatrixX3d& X) {
