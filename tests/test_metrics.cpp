@@ -119,11 +119,17 @@ TEST(Coverage, ByHandOnAGrid) {
   EXPECT_EQ(c->nearest_index[0], 1);
 }
 
-TEST(Coverage, ExactAgainstBruteForce) {
+// `count` copies of a cube sphere, each under its own seeded noise (seeds first_seed, …).
+std::vector<MatrixX3d> PerturbedSpheres(int count, unsigned first_seed) {
   const Mesh s = CubeSphereMesh(4);
-  std::vector<MatrixX3d> holdout, generated;
-  for (int i = 0; i < 12; ++i) holdout.push_back(test::Perturb(s.V, 0.05, 100 + i));
-  for (int i = 0; i < 60; ++i) generated.push_back(test::Perturb(s.V, 0.05, 200 + i));
+  std::vector<MatrixX3d> out;
+  for (int i = 0; i < count; ++i) out.push_back(test::Perturb(s.V, 0.05, first_seed + i));
+  return out;
+}
+
+TEST(Coverage, ExactAgainstBruteForce) {
+  const std::vector<MatrixX3d> holdout = PerturbedSpheres(12, 100),
+                               generated = PerturbedSpheres(60, 200);
   Result<CoverageResult> c = Coverage(holdout, generated, 2);
   ASSERT_TRUE(c.ok());
   const std::vector<MatrixX3d> h = NormalizeEach(holdout), g = NormalizeEach(generated);
@@ -140,10 +146,7 @@ TEST(Coverage, ExactAgainstBruteForce) {
 // NearestDistances takes poses already normalised: the same distances as Coverage's, and a pose
 // of the set itself at 0.
 TEST(NearestDistances, EqualsCoveragesNearestOnNormalisedPoses) {
-  const Mesh s = CubeSphereMesh(4);
-  std::vector<MatrixX3d> queries, set;
-  for (int i = 0; i < 6; ++i) queries.push_back(test::Perturb(s.V, 0.05, 300 + i));
-  for (int i = 0; i < 40; ++i) set.push_back(test::Perturb(s.V, 0.05, 400 + i));
+  const std::vector<MatrixX3d> queries = PerturbedSpheres(6, 300), set = PerturbedSpheres(40, 400);
   Result<CoverageResult> c = Coverage(queries, set, 1);
   ASSERT_TRUE(c.ok());
   const std::vector<MatrixX3d> q = NormalizeEach(queries), g = NormalizeEach(set);

@@ -104,6 +104,12 @@ void ExpectSameRun(const std::string& b, const std::string& a) {
   EXPECT_EQ(Read(b + "/codes.csv"), Read(a + "/codes.csv"));
 }
 
+// The run folders b and a hold the same first `count` shape files, byte for byte.
+void ExpectSameShapes(const std::string& b, const std::string& a, int count) {
+  for (int id = 0; id < count; ++id)
+    EXPECT_EQ(Read(RunFolder(b).shape(id)), Read(RunFolder(a).shape(id))) << "shape " << id;
+}
+
 // The file names in `dir`, sorted.
 std::vector<std::string> SortedFileNames(const std::string& dir) {
   std::vector<std::string> names;
@@ -234,11 +240,7 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
   EXPECT_TRUE(s->done);
 
   ExpectSameRun(base + "/b", base + "/a");
-  for (int id = 0; id < 14; ++id) {
-    const std::string f =
-        "/shapes/" + std::string(6 - std::to_string(id).size(), '0') + std::to_string(id) + ".obj";
-    EXPECT_EQ(Read(base + "/b" + f), Read(base + "/a" + f)) << f;
-  }
+  ExpectSameShapes(base + "/b", base + "/a", 14);
 }
 
 // The MPI protocol (rank 0 owns the folder, seeds spread over the ranks, sharded training) on
@@ -269,9 +271,8 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderForEveryRankCount) {
       EXPECT_EQ(Read(dir + f), Read(base + "/one" + f)) << ranks << " ranks: " << f;
     EXPECT_EQ(AttemptsWithoutTimes(dir + "/attempts.csv"),
               AttemptsWithoutTimes(base + "/one/attempts.csv"));
-    for (int id = 0; id < c.augment.target; ++id)
-      EXPECT_EQ(Read(RunFolder(dir).shape(id)), Read(RunFolder(base + "/one").shape(id)))
-          << ranks << " ranks: shape " << id;
+    SCOPED_TRACE(std::to_string(ranks) + " ranks");
+    ExpectSameShapes(dir, base + "/one", c.augment.target);
   }
   // Negative control: another shard count trains other weights (the test can see a difference).
   c.train.micro_batches = 2;
@@ -589,11 +590,7 @@ TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {
   ASSERT_TRUE(s.ok()) << s.status().message();
   EXPECT_TRUE(s->done);
   ExpectSameRun(base + "/b", base + "/a");
-  for (int id = 0; id < 14; ++id) {
-    const std::string f =
-        "/shapes/" + std::string(6 - std::to_string(id).size(), '0') + std::to_string(id) + ".obj";
-    EXPECT_EQ(Read(base + "/b" + f), Read(base + "/a" + f)) << f;
-  }
+  ExpectSameShapes(base + "/b", base + "/a", 14);
 }
 
 // A chain run stopped inside its chain round (and inside the training after it) resumes to the

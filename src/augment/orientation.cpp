@@ -18,16 +18,14 @@ Oriented OrientFarthest(const MatrixX3d& X, const std::vector<MatrixX3d>& landma
                         const std::vector<MatrixX3d>& set_normalized) {
   std::vector<MatrixX3d> poses{X};
   for (const MatrixX3d& L : landmarks) poses.push_back(RotateOnto(X, L));
-  Oriented best;
-  if (set_normalized.empty()) {
-    best.shape = X;
-    return best;
-  }
-  const std::vector<double> d = NearestDistances(NormalizeEach(poses), set_normalized);
-  int k = 0;
+  std::vector<MatrixX3d> normalized = NormalizeEach(poses);
+  const std::vector<double> d = NearestDistances(normalized, set_normalized);
+  int k = 0;  // an empty set leaves every distance 0: X is kept
   for (int i = 1; i < static_cast<int>(d.size()); ++i)
     if (d[i] > d[k]) k = i;
+  Oriented best;
   best.shape = std::move(poses[k]);
+  best.normalized = std::move(normalized[k]);
   best.landmark = k - 1;
   best.distance = d[k];
   return best;

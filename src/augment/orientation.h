@@ -34,9 +34,10 @@ inline const EnumNames<OrientationMode>& OrientationModeNames() {
 MatrixX3d RotateOnto(const MatrixX3d& X, const MatrixX3d& target);
 
 struct Oriented {
-  MatrixX3d shape;      // #V×3: X itself or RotateOnto(X, landmarks[landmark])
-  int landmark = -1;    // the landmark it was turned onto; −1: kept as it is
-  double distance = 0;  // its nearest distance to the set (NearestDistances' units)
+  MatrixX3d shape;       // #V×3: X itself or RotateOnto(X, landmarks[landmark])
+  MatrixX3d normalized;  // #V×3: NormalizeEach of shape, for the caller's normalised set
+  int landmark = -1;     // the landmark it was turned onto; −1: kept as it is
+  double distance = 0;   // its nearest distance to the set (NearestDistances' units)
 };
 
 // Of X (#V×3, raw units) and RotateOnto(X, L_j) for every landmark L_j (#V×3 each), the pose

@@ -491,10 +491,13 @@ Status Runner::ExplorePhase() {
   const RoundSeeds round_seeds = MakeRoundSeeds(*vae, shapes, round_start);
   // augment.orientations = landmarks: accepted shapes turned onto a landmark (orientation.h).
   const bool orient = config.augment.orientations == OrientationMode::kLandmarks;
-  const std::vector<MatrixX3d> landmarks(shapes.begin(), shapes.begin() + info.landmarks);
-  if (orient)
-    for (int id = static_cast<int>(normalized.size()); id < count(); ++id)
-      normalized.push_back(NormalizeEach({shapes[id]})[0]);
+  std::vector<MatrixX3d> landmarks;
+  if (orient) {
+    landmarks.assign(shapes.begin(), shapes.begin() + info.landmarks);
+    const std::vector<MatrixX3d> added =
+        NormalizeEach(std::vector<MatrixX3d>(shapes.begin() + normalized.size(), shapes.end()));
+    normalized.insert(normalized.end(), added.begin(), added.end());
+  }
   int turned = 0;  // shapes this invocation committed turned in this round
 
   const auto t0 = Clock::now();
@@ -545,7 +548,7 @@ Status Runner::ExplorePhase() {
       // In seed order on rank 0, so the choice depends only on the set before it.
       Oriented o = OrientFarthest(res.shape, landmarks, normalized);
       res.shape = std::move(o.shape);
-      normalized.push_back(NormalizeEach({res.shape})[0]);
+      normalized.push_back(std::move(o.normalized));
       turned += o.landmark >= 0;
     }
     const AttemptRow a = AttemptRowOf(res, r, i, id);

@@ -53,8 +53,9 @@ Result<CoverageResult> Coverage(const std::vector<MatrixX3d>& holdout,
                                 Alignment alignment = Alignment::kNone);
 
 // For each pose of `queries`, MeanVertexDistance to its nearest pose of `set` (every pose #V×3,
-// already normalised by NormalizeEach; neither empty, one vertex count): Coverage's exact search
-// as normalised, without its copies, for callers that keep a normalised set (augment/orientation).
+// already normalised by NormalizeEach, one vertex count; an empty set gives 0 for every query):
+// Coverage's exact search as normalised, without its copies, for callers that keep a normalised
+// set (augment/orientation).
 std::vector<double> NearestDistances(const std::vector<MatrixX3d>& queries,
                                      const std::vector<MatrixX3d>& set, int threads = 1);
 
