@@ -88,6 +88,12 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   o.threads = omp_get_max_threads();  // as many as OMP_NUM_THREADS gives Newton
   o.formulation =
       which == 1 ? CeresArapOptions::Formulation::kReduced : CeresArapOptions::Formulation::kJoint;
+  // 5, 6: joint LM with inner iterations (rotations re-fitted after each step), Ceres' default
+  // inner tolerance / always.
+  if (which >= 5) {
+    o.inner_iterations = true;
+    o.inner_iteration_tolerance = which == 5 ? 1e-3 : 0.0;
+  }
   NewtonOptions no;
   no.tolerance = 1e-8;
   // 3, 4: second-order steps alone from the plain start (no local-global bursts), what any LM
@@ -100,10 +106,12 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   SolveReport r;
   for (auto _ : state) {
     MatrixX3d X = p.initial;
-    r = which >= 2 ? nt->Solve(p.targets, &X, no) : cs->Solve(p.targets, &X, o);
+    r = which >= 2 && which <= 4 ? nt->Solve(p.targets, &X, no) : cs->Solve(p.targets, &X, o);
   }
   static const char* kNames[] = {"Ceres joint LM", "Ceres reduced LM", "Newton",
-                                 "Newton projected, no bursts", "Newton exact+shift, no bursts"};
+                                 "Newton projected, no bursts", "Newton exact+shift, no bursts",
+                                 "Ceres joint LM + inner iterations",
+                                 "Ceres joint LM + inner iterations always"};
   state.SetLabel(std::string(kNames[which]) +
                  (r.status.ok() ? "" : " [" + r.status.message() + "]"));
   state.counters["iterations"] = r.iterations;
@@ -241,7 +249,7 @@ BENCHMARK(BM_CeresTube)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 4)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Projection)
     ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMillisecond)

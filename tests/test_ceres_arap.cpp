@@ -100,6 +100,38 @@ TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStart) {
   EXPECT_GT(capped.relative_gradient(), 1e-8);
 }
 
+TEST(CeresArap, InnerIterationsRefitTheRotationsAndReachTheNewtonMinimum) {
+  const DeformationProblem p = test::SmallBendProblem();
+  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(nt.ok() && cs.ok());
+  NewtonOptions no;
+  no.tolerance = 1e-10;
+  MatrixX3d Xn = p.initial;
+  const SolveReport rn = nt->Solve(p.targets, &Xn, no);
+  ASSERT_TRUE(rn.status.ok()) << rn.status.message();
+  CeresArapOptions o;
+  o.local_global_warmup = 0;
+  o.linear = CeresArapOptions::Linear::kSparseSchur;
+  o.max_iterations = 3;
+  CeresArapOptions inner = o;
+  inner.inner_iterations = true;
+  inner.inner_iteration_tolerance = 0;
+  // After the first step the LM steps start from re-fitted rotations: a lower energy after
+  // three (at the first, only the rotations differ, and SolveReport::energy re-fits them anyway).
+  MatrixX3d A = p.initial, B = p.initial;
+  const SolveReport plain_3 = cs->Solve(p.targets, &A, o);
+  const SolveReport inner_3 = cs->Solve(p.targets, &B, inner);
+  EXPECT_LT(inner_3.energy, plain_3.energy);
+  inner.max_iterations = 500;
+  inner.function_tolerance = 1e-12;
+  MatrixX3d X = p.initial;
+  const SolveReport r = cs->Solve(p.targets, &X, inner);
+  ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_LT(std::abs(r.energy - rn.energy), 1e-7 * rn.energy);
+  for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
+}
+
 void ExpectAllSolversAgree(const DeformationProblem& p, double rel) {
   Result<LocalGlobalSolver> lg = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
   Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);

@@ -377,6 +377,14 @@ struct CeresArapSolver::Impl {
       }
       so.linear_solver_ordering = ordering;
     }
+    if (!reduced_form && options.inner_iterations) {
+      auto inner = std::make_shared<ceres::ParameterBlockOrdering>();
+      for (int i = 0; i < energy->num_vertices(); ++i)
+        if (has_rotation[i]) inner->AddElementToGroup(q.data() + 4 * i, 0);
+      so.use_inner_iterations = true;
+      so.inner_iteration_ordering = inner;
+      so.inner_iteration_tolerance = options.inner_iteration_tolerance;
+    }
     ceres::Solver::Summary summary;
     ceres::Solve(so, &problem, &summary);
     rep.iterations = static_cast<int>(summary.iterations.size()) - 1;
