@@ -70,16 +70,30 @@ TEST(CeresArap, ReducedRingJacobiansMatchCentralDifferencesAndFailWithoutTheRota
 // LM on the reduced formulation from the plain start (no local-global warm-up) stops on the exact
 // gradient and lands on Newton's minimum; the joint formulation from the same start is reported,
 // not assumed, to be slower (it relies on the warm-up).
-TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStart) {
-  const DeformationProblem p = test::SmallBendProblem();
+// Newton's minimum of p from its initial pose, to a relative gradient of 1e-10.
+SolveReport NewtonMinimum(const DeformationProblem& p) {
   Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
-  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
-  ASSERT_TRUE(nt.ok() && cs.ok());
+  if (!nt.ok()) {
+    ADD_FAILURE() << nt.status().message();
+    SolveReport failed;
+    failed.status = nt.status();
+    return failed;
+  }
   NewtonOptions no;
   no.tolerance = 1e-10;
-  MatrixX3d Xn = p.initial, X = p.initial;
-  const SolveReport rn = nt->Solve(p.targets, &Xn, no);
-  ASSERT_TRUE(rn.status.ok()) << rn.status.message();
+  MatrixX3d X = p.initial;
+  SolveReport r = nt->Solve(p.targets, &X, no);
+  EXPECT_TRUE(r.status.ok()) << r.status.message();
+  return r;
+}
+
+TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStart) {
+  const DeformationProblem p = test::SmallBendProblem();
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(cs.ok());
+  const SolveReport rn = NewtonMinimum(p);
+  ASSERT_TRUE(rn.status.ok());
+  MatrixX3d X = p.initial;
   CeresArapOptions o;
   o.formulation = CeresArapOptions::Formulation::kReduced;
   o.local_global_warmup = 0;
@@ -102,14 +116,10 @@ TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStart) {
 
 TEST(CeresArap, InnerIterationsRefitTheRotationsAndReachTheNewtonMinimum) {
   const DeformationProblem p = test::SmallBendProblem();
-  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
   Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
-  ASSERT_TRUE(nt.ok() && cs.ok());
-  NewtonOptions no;
-  no.tolerance = 1e-10;
-  MatrixX3d Xn = p.initial;
-  const SolveReport rn = nt->Solve(p.targets, &Xn, no);
-  ASSERT_TRUE(rn.status.ok()) << rn.status.message();
+  ASSERT_TRUE(cs.ok());
+  const SolveReport rn = NewtonMinimum(p);
+  ASSERT_TRUE(rn.status.ok());
   CeresArapOptions o;
   o.local_global_warmup = 0;
   o.linear = CeresArapOptions::Linear::kSparseSchur;

@@ -13,6 +13,7 @@
 #include "augment/run.h"
 #include "augment/run_config.h"
 #include "augment/run_folder.h"
+#include "eval/metrics.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "io/npz.h"
@@ -243,6 +244,21 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
   ExpectSameShapes(base + "/b", base + "/a", 14);
 }
 
+// Runs the augmentation in `dir` to its end on `ranks` in-process ranks (the MPI protocol).
+void RunOnInProcessRanks(const std::string& dir, int ranks) {
+  test::ThreadGroup group(ranks);
+  std::vector<Status> status(ranks);
+  group.Run([&](int rank) {
+    Result<AugmentSummary> r = RunAugmentation(dir, {}, 1, &group.comm(rank));
+    status[rank] = r.status();
+    if (r.ok() && rank == 0) {
+      EXPECT_TRUE(r->done);
+    }
+  });
+  for (int rank = 0; rank < ranks; ++rank)
+    EXPECT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();
+}
+
 // The MPI protocol (rank 0 owns the folder, seeds spread over the ranks, sharded training) on
 // in-process ranks: the folder of 2 and 3 ranks is the single process's, byte for byte (the
 // timing columns of attempts.csv aside), for a fixed number of training shards.
@@ -255,17 +271,7 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderForEveryRankCount) {
   for (int ranks : {2, 3}) {
     const std::string dir = base + "/ranks" + std::to_string(ranks);
     ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
-    test::ThreadGroup group(ranks);
-    std::vector<Status> status(ranks);
-    group.Run([&](int rank) {
-      Result<AugmentSummary> r = RunAugmentation(dir, {}, 1, &group.comm(rank));
-      status[rank] = r.status();
-      if (r.ok() && rank == 0) {
-        EXPECT_TRUE(r->done);
-      }
-    });
-    for (int rank = 0; rank < ranks; ++rank)
-      ASSERT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();
+    RunOnInProcessRanks(dir, ranks);
     for (const char* f : {"/manifest.csv", "/codes.csv", "/model.vae", "/state.json",
                           "/config.json", "/checkpoints/round_00.vae"})
       EXPECT_EQ(Read(dir + f), Read(base + "/one" + f)) << ranks << " ranks: " << f;
@@ -512,6 +518,33 @@ TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
 // augment.orientations = landmarks (orientation.h): round 1 explores with the round-0 model from
 // the landmarks alone in both runs, so each of its shapes is the keep run's shape as it is or
 // turned onto a landmark, and some are turned; every shape stays within τ of its parent.
+// A run with `mode` stopped inside round 1 (at shape 7) and resumed writes the uninterrupted
+// run's files, the loop's copies (output) included.
+void ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode mode) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.augment.orientations = mode;
+  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunIn(base + "/a").ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
+  std::atomic<bool> stop{false};
+  Result<AugmentSummary> s = RunIn(
+      base + "/b", [&](int id) { stop = id == 7; }, &stop);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->interrupted);
+  stop = false;
+  s = RunIn(base + "/b", {}, &stop);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_TRUE(s->done);
+  ExpectSameRun(base + "/b", base + "/a");
+  ExpectSameShapes(base + "/b", base + "/a", 14);
+  if (mode != OrientationMode::kOutput) return;
+  for (int id = 5; id < 14; ++id)
+    EXPECT_EQ(Read(RunFolder(base + "/b").loop_shape(id)),
+              Read(RunFolder(base + "/a").loop_shape(id)))
+        << "shape " << id;
+}
+
 TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
   const std::string base = test::TempDir();
   RunConfig keep = Tiny(), turn = Tiny();
@@ -556,6 +589,92 @@ TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
   EXPECT_EQ(Read(base + "/keep/log.txt").find(" turned "), std::string::npos);
 }
 
+// orientations = output: the loop is keep's, file for file (manifest, attempts, codes, the
+// loop's copies), and the set written is OrientFarthest applied to keep's set in id order.
+TEST(AugmentRun, OutputOrientationsTurnOnlyTheWrittenSetOfTheKeepLoop) {
+  const std::string base = test::TempDir();
+  RunConfig keep = Tiny(), output = Tiny();
+  keep.augment.orientations = OrientationMode::kKeep;
+  output.augment.orientations = OrientationMode::kOutput;
+  ASSERT_TRUE(CreateAugmentRun(base + "/keep", Tentacle(), "tentacle", keep, false).ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/out", Tentacle(), "tentacle", output, false).ok());
+  ASSERT_TRUE(RunIn(base + "/keep").ok());
+  ASSERT_TRUE(RunIn(base + "/out").ok());
+  ExpectSameRun(base + "/out", base + "/keep");
+  const RunFolder kept(base + "/keep"), out(base + "/out");
+  for (int id = 5; id < 14; ++id)
+    EXPECT_EQ(Read(out.loop_shape(id)), Read(kept.shape(id))) << "shape " << id;
+  EXPECT_FALSE(fs::exists(kept.loop_shapes()));
+  Result<Dataset> a = LoadDataset(kept.shapes()), b = LoadDataset(out.shapes());
+  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_EQ(b->poses.size(), 14u);
+  const std::vector<MatrixX3d> landmarks(a->poses.begin(), a->poses.begin() + 5);
+  std::vector<MatrixX3d> set = NormalizeEach(landmarks);
+  int turned = 0;
+  for (int id = 0; id < 14; ++id) {
+    if (id < 5) {
+      EXPECT_EQ(Read(out.shape(id)), Read(kept.shape(id))) << "landmark " << id;
+      continue;
+    }
+    Oriented o = OrientFarthest(a->poses[id], landmarks, set);
+    EXPECT_LT((o.shape - b->poses[id]).cwiseAbs().maxCoeff(), 1e-13) << "shape " << id;
+    turned += o.landmark >= 0;
+    set.push_back(std::move(o.normalized));
+  }
+  EXPECT_GT(turned, 0);
+  Result<std::vector<ManifestRow>> m =
+      out.ReadManifest(output.augment.eigen_directions, static_cast<int>(output.vae.latent_dim));
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  for (size_t id = 5; id < m->size(); ++id) {  // the written shapes against their written parents
+    const ManifestRow& row = (*m)[id];
+    const double tolerance = InRelativeUnits(output.augment, b->poses[row.parent], b->F).tolerance;
+    EXPECT_LE(ArapEnergy(b->poses[row.parent], b->F).RelativeValue(b->poses[id]),
+              tolerance * (1 + 1e-9))
+        << "shape " << id;
+  }
+}
+
+TEST(AugmentRun, StoppedRunWithOutputOrientationsMatchesAnUninterruptedOne) {
+  ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode::kOutput);
+}
+
+// The workers explore from the loop's copies: 2 in-process ranks write the single process's
+// folder, loop copies included (the training shards fixed, as above).
+TEST(AugmentRun, RanksWriteTheSingleProcessFolderWithOutputOrientations) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.train.micro_batches = 3;
+  c.augment.orientations = OrientationMode::kOutput;
+  ASSERT_TRUE(CreateAugmentRun(base + "/one", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
+  const std::string dir = base + "/ranks2";
+  ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
+  RunOnInProcessRanks(dir, 2);
+  ExpectSameRun(dir, base + "/one");
+  ExpectSameShapes(dir, base + "/one", c.augment.target);
+  for (int id = 5; id < c.augment.target; ++id)
+    EXPECT_EQ(Read(RunFolder(dir).loop_shape(id)), Read(RunFolder(base + "/one").loop_shape(id)))
+        << "shape " << id;
+}
+
+TEST(AugmentRun, ResumingAnOutputOrientationsRunMissingALoopCopyNamesIt) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.orientations = OrientationMode::kOutput;
+  ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+  std::atomic<bool> stop{false};
+  Result<AugmentSummary> s = RunIn(
+      out, [&](int id) { stop = id == 7; }, &stop);
+  ASSERT_TRUE(s.ok() && s->interrupted);
+  const std::string missing = RunFolder(out).loop_shape(6);
+  ASSERT_TRUE(fs::remove(missing));
+  stop = false;
+  s = RunIn(out, {}, &stop);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.status().message().find(missing), std::string::npos) << s.status().message();
+  EXPECT_TRUE(fs::exists(RunFolder(out).shape(6)));  // nothing else touched
+}
+
 // A run's config.json or a compare's compare.json lists every key of the version that wrote
 // it: one written before augment.orientations existed ran without turns and must resume so.
 TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
@@ -574,23 +693,7 @@ TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
 }
 
 TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {
-  const std::string base = test::TempDir();
-  RunConfig c = Tiny();
-  c.augment.orientations = OrientationMode::kLandmarks;
-  ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
-  ASSERT_TRUE(RunIn(base + "/a").ok());
-  ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
-  std::atomic<bool> stop{false};
-  Result<AugmentSummary> s = RunIn(
-      base + "/b", [&](int id) { stop = id == 7; }, &stop);  // inside round 1
-  ASSERT_TRUE(s.ok()) << s.status().message();
-  EXPECT_TRUE(s->interrupted);
-  stop = false;
-  s = RunIn(base + "/b", {}, &stop);
-  ASSERT_TRUE(s.ok()) << s.status().message();
-  EXPECT_TRUE(s->done);
-  ExpectSameRun(base + "/b", base + "/a");
-  ExpectSameShapes(base + "/b", base + "/a", 14);
+  ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode::kLandmarks);
 }
 
 // A chain run stopped inside its chain round (and inside the training after it) resumes to the

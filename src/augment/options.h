@@ -114,9 +114,11 @@ struct AugmentOptions {
   ProjectionSolver projection_solver = ProjectionSolver::kLocalGlobal;  // measured fastest
   // The orientation an accepted shape joins the set in (augment/orientation.h): as projected
   // (keep, the paper), or of it and its least-squares turns onto each landmark the one farthest
-  // from the set (landmarks). A turn leaves its energy unchanged (ARAP ignores rotations).
-  // landmarks covers every paper-size split of ../shared/data better (README, "Orientations");
-  // the built-in tentacle, whose poses share one fixed base, keeps (commands_augment.cpp).
+  // from the set, the turned shape also training the VAE and seeding later rounds (landmarks) or
+  // only written to the set, the loop keeping the shape as projected (output). A turn leaves its
+  // energy unchanged (ARAP ignores rotations). landmarks covers four of the five paper-size
+  // splits of ../shared/data best, output Horses-10 (README, "Orientations"); the built-in
+  // tentacle, whose poses share one fixed base, keeps (commands_augment.cpp).
   OrientationMode orientations = OrientationMode::kLandmarks;
   // Exploration rounds at most; the run ends there even below target (with chain_steps c > 1 the
   // target takes about c·log(T/L)/log(1 + c) rounds: raise it, e.g. 60).
@@ -194,7 +196,7 @@ struct AugmentOptions {
            "local-global | newton | ceres");
     v.Enum("orientations", orientations, OrientationModeNames(),
            "keep = as projected (paper); landmarks = or turned onto a landmark, farthest from the "
-           "set");
+           "set; output = turned so in the set written only, the loop keeps them as projected");
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
     v.Field("chain_steps", chain_steps,
             "rounds per training: later ones explore only the shapes the round before added");

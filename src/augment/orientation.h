@@ -18,13 +18,19 @@ namespace glass {
 
 enum class OrientationMode {
   kKeep,  // every shape as projected (the paper)
-  // OrientFarthest against the set so far: the shape as it is or turned onto a landmark.
+  // OrientFarthest against the set so far: the shape as it is or turned onto a landmark; the
+  // turned shape is the loop's too (the VAE trains on it, later rounds explore from it).
   kLandmarks,
+  // The set written is kLandmarks' choice against the written set, but the loop (training, seeds,
+  // codes) keeps every shape as projected: the loop is kKeep's, shape for shape, and only the
+  // written copy turns.
+  kOutput,
 };
 
 inline const EnumNames<OrientationMode>& OrientationModeNames() {
   static const EnumNames<OrientationMode> names = {{"keep", OrientationMode::kKeep},
-                                                   {"landmarks", OrientationMode::kLandmarks}};
+                                                   {"landmarks", OrientationMode::kLandmarks},
+                                                   {"output", OrientationMode::kOutput}};
   return names;
 }
 

@@ -170,11 +170,14 @@ struct Runner {
   AugmentCallbacks cb;
   int threads = 1;
   MatrixX3i F;
-  std::vector<MatrixX3d> shapes;  // the set, id order
+  std::vector<MatrixX3d> shapes;  // the set, id order, as written to shapes/
+  // augment.orientations = output: the loop's copy of every shape (as projected, loop-shapes/);
+  // empty otherwise, the loop then works on `shapes` itself.
+  std::vector<MatrixX3d> loop;
   std::vector<int> root;          // root landmark of each shape
   std::vector<int> shape_round;   // the round that added each shape (landmarks: 0)
-  // NormalizeEach of the set's first shapes, for augment.orientations = landmarks (built on first
-  // use, then one pose per commit).
+  // NormalizeEach of the set's first shapes, for augment.orientations landmarks / output (built on
+  // first use, then one pose per commit).
   std::vector<MatrixX3d> normalized;
   RunAppender log;
   Clock::time_point start = Clock::now();
@@ -239,6 +242,9 @@ struct Runner {
   }
 
   int count() const { return static_cast<int>(shapes.size()); }
+  bool TurnsOutputOnly() const { return config.augment.orientations == OrientationMode::kOutput; }
+  // The shapes the VAE trains on, exploration starts from and the codes encode.
+  const std::vector<MatrixX3d>& Loop() const { return TurnsOutputOnly() ? loop : shapes; }
   bool Stopped() const { return cb.stop && cb.stop->load(); }
 
   void Say(const std::string& line) {
@@ -266,7 +272,7 @@ struct Runner {
     w.Put<int32_t>(synced);
     w.Put<int32_t>(count() - synced);
     if (synced == 0) w.PutMatrix(F);
-    for (int id = synced; id < count(); ++id) w.PutMatrix(shapes[id]);
+    for (int id = synced; id < count(); ++id) w.PutMatrix(Loop()[id]);
     Result<std::string> model = vae.ToBytes();
     if (!model.ok()) return model.status();
     w.PutString(*model);
@@ -309,6 +315,19 @@ Status Runner::Load() {
     if (id == 0) F = m->F;
     GLASS_RETURN_IF_ERROR(CheckSameTopology(
         *m, file, F, shapes.empty() ? m->V.rows() : shapes[0].rows(), folder.shape(0)));
+    if (TurnsOutputOnly()) {
+      if (id < info.landmarks) {
+        loop.push_back(m->V);
+      } else {
+        const std::string loop_file = folder.loop_shape(id);
+        Result<Mesh> l = ReadMesh(loop_file);
+        if (!l.ok())
+          return Status(l.status().code(), l.status().message() + " (the loop's copy of shape " +
+                                               std::to_string(id) + ", listed in manifest)");
+        GLASS_RETURN_IF_ERROR(CheckSameTopology(*l, loop_file, F, shapes[0].rows(), file));
+        loop.push_back(std::move(l->V));
+      }
+    }
     shapes.push_back(std::move(m->V));
     root.push_back(id < listed ? (*rows)[id].root : id);
     shape_round.push_back(id < listed ? (*rows)[id].round : 0);
@@ -394,7 +413,7 @@ Status Runner::TrainPhase(bool final_round) {
   }
   const auto anchors_behind = [&]() { return behind; };
   if (Distributed()) GLASS_RETURN_IF_ERROR(SendOrder(OrderKind::kTrain, *vae, &t));
-  Result<TrainSummary> s = vae->Train(shapes, t, on_epoch, "", cb.stop, may_stop_early,
+  Result<TrainSummary> s = vae->Train(Loop(), t, on_epoch, "", cb.stop, may_stop_early,
                                       anchors_behind, workers ? workers->comm : nullptr);
   if (!s.ok())
     return Status(s.status().code(),
@@ -447,7 +466,7 @@ Status Runner::TrainPhase(bool final_round) {
   if (r == 0) {
     // Landmark lines, with their codes under the round-0 model (rewritten from the header: a
     // killed earlier attempt may have left some).
-    Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
+    Result<Eigen::MatrixXd> Z = vae->Encode(Loop());
     if (!Z.ok()) return Z.status();
     const int k = config.augment.eigen_directions, K = static_cast<int>(config.vae.latent_dim);
     std::vector<ManifestRow> rows(count());
@@ -488,9 +507,10 @@ Status Runner::ExplorePhase() {
   GLASS_RETURN_IF_ERROR(attempts_out.Open(folder.attempts()));
   GLASS_RETURN_IF_ERROR(manifest_out.Open(folder.manifest()));
 
-  const RoundSeeds round_seeds = MakeRoundSeeds(*vae, shapes, round_start);
-  // augment.orientations = landmarks: accepted shapes turned onto a landmark (orientation.h).
-  const bool orient = config.augment.orientations == OrientationMode::kLandmarks;
+  const RoundSeeds round_seeds = MakeRoundSeeds(*vae, Loop(), round_start);
+  // augment.orientations = landmarks / output: accepted shapes turned onto a landmark
+  // (orientation.h), in the loop too / in the set written only.
+  const bool orient = config.augment.orientations != OrientationMode::kKeep;
   std::vector<MatrixX3d> landmarks;
   if (orient) {
     landmarks.assign(shapes.begin(), shapes.begin() + info.landmarks);
@@ -544,6 +564,8 @@ Status Runner::ExplorePhase() {
   // manifest line (a manifest line always names a complete shape).
   auto commit = [&](int i, SeedResult res) -> Status {
     const int id = res.accepted ? count() : -1;
+    MatrixX3d projected;  // output: the loop's copy
+    if (res.accepted && TurnsOutputOnly()) projected = res.shape;
     if (res.accepted && orient) {
       // In seed order on rank 0, so the choice depends only on the set before it.
       Oriented o = OrientFarthest(res.shape, landmarks, normalized);
@@ -557,12 +579,15 @@ Status Runner::ExplorePhase() {
     sum_before += res.energy_before;
     sum_alpha += res.alpha;
     if (res.accepted) {
-      // The shape file first: a manifest line always names a complete shape.
+      // The shape files first: a manifest line always names complete shapes.
+      if (TurnsOutputOnly())
+        GLASS_RETURN_IF_ERROR(WriteMesh(folder.loop_shape(id), {projected, F}));
       GLASS_RETURN_IF_ERROR(WriteMesh(folder.shape(id), {res.shape, F}));
       const ManifestRow m = ManifestRowOf(res, r, i, id, root[i]);
       GLASS_RETURN_IF_ERROR(
           manifest_out.Append(FormatManifestRow(m, config.augment.eigen_directions)));
       shapes.push_back(std::move(res.shape));
+      if (TurnsOutputOnly()) loop.push_back(std::move(projected));
       root.push_back(root[i]);
       shape_round.push_back(r);
       ++accepted;
@@ -709,7 +734,7 @@ Status Runner::FinalPhase() {
   Result<ShapeVae> vae = LoadCheckpoint(last);
   if (!vae.ok()) return vae.status();
   GLASS_RETURN_IF_ERROR(vae->Save(folder.model()));
-  Result<Eigen::MatrixXd> Z = vae->Encode(shapes);
+  Result<Eigen::MatrixXd> Z = vae->Encode(Loop());
   if (!Z.ok()) return Z.status();
   Codes codes{{}, *Z};
   for (int id = 0; id < count(); ++id) codes.ids.push_back(std::to_string(id));
@@ -910,7 +935,9 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
   // Built in a staging folder and renamed: a folder either is a complete new run or is not there.
   return RunFolder::Create(out, force, [&](const RunFolder& tmp) -> Status {
     std::error_code ec;
-    for (const std::string& d : {tmp.shapes(), tmp.checkpoints()})
+    std::vector<std::string> dirs = {tmp.shapes(), tmp.checkpoints()};
+    if (config.augment.orientations == OrientationMode::kOutput) dirs.push_back(tmp.loop_shapes());
+    for (const std::string& d : dirs)
       if (!fs::create_directories(d, ec))
         return IoError(d + ": cannot create folder (" + ec.message() + ")");
     std::string listing = "# landmark id, source file\n";

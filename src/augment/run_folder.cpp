@@ -279,6 +279,10 @@ Status RunFolder::Create(const std::string& out, bool force,
 
 std::string RunFolder::ShapeFile(int id) { return "shapes/" + PaddedId(id) + ".obj"; }
 
+std::string RunFolder::loop_shape(int id) const {
+  return loop_shapes() + "/" + PaddedId(id) + ".obj";
+}
+
 std::string RunFolder::checkpoint(int round) const {
   char buf[32];
   std::snprintf(buf, sizeof buf, "checkpoints/round_%02d.vae", round);

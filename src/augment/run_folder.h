@@ -136,6 +136,10 @@ class RunFolder {
   std::string npz() const { return Path("shapes.npz"); }
   std::string map() const { return Path("map.txt"); }
   std::string shapes() const { return Path("shapes"); }
+  // augment.orientations = output: the loop's copy (as projected) of every shape past the
+  // landmarks, loop-shapes/NNNNNN.obj; shapes/ holds the turned copies the set consists of.
+  std::string loop_shapes() const { return Path("loop-shapes"); }
+  std::string loop_shape(int id) const;
   std::string checkpoints() const { return Path("checkpoints"); }
   std::string landmarks_highres() const { return Path("landmarks-highres"); }
   std::string shapes_highres() const { return Path("shapes-highres"); }

@@ -47,8 +47,10 @@ struct CeresArapOptions {
   } linear = Linear::kIterativeSchur;
   // kJoint: after each LM step, Ceres' inner iterations re-fit every rotation block with the
   // positions held (the rotations form an independent set): Ruhe & Wedin's Algorithm II, the
-  // variable-projection form of LM. inner_iteration_tolerance: Ceres stops using them once one
-  // lowers the cost by less than this relative amount (0: always).
+  // variable-projection form of LM. Measured on the bent tube from the plain start: no faster
+  // than without (README, "Ceres, projection, decimation, transfer"); an option for experiments.
+  // inner_iteration_tolerance: Ceres stops using them once one lowers the cost by less than this
+  // relative amount (0: always).
   bool inner_iterations = false;
   double inner_iteration_tolerance = 1e-3;
   int max_iterations = 50;           // LM iterations; reaching the cap is kNoConvergence
