@@ -10,6 +10,8 @@
 //   OUT/checkpoints/    round_RR.vae: the model trained at the end of round RR (0: landmarks)
 //   OUT/model.vae       the final model; OUT/codes.csv its codes of every shape
 //   OUT/map.txt, OUT/landmarks-highres/, OUT/shapes-highres/   when the input was decimated
+//   OUT/loop-shapes/    augment.orientations = output: the loop's copy (as projected) of every
+//                       new shape, which the VAE trains on and exploration starts from
 //   OUT/state.json      phase and round; OUT/log.txt the progress lines
 //
 // Round 0 trains the VAE on the landmarks. Round r ≥ 1 explores every shape of the set as it was
