@@ -111,6 +111,14 @@ void ExpectSameShapes(const std::string& b, const std::string& a, int count) {
     EXPECT_EQ(Read(RunFolder(b).shape(id)), Read(RunFolder(a).shape(id))) << "shape " << id;
 }
 
+// orientations = output: the run folders b and a hold the same loop copies of shapes 5…count−1
+// (the tentacle's five landmarks have none), byte for byte.
+void ExpectSameLoopShapes(const std::string& b, const std::string& a, int count) {
+  for (int id = 5; id < count; ++id)
+    EXPECT_EQ(Read(RunFolder(b).loop_shape(id)), Read(RunFolder(a).loop_shape(id)))
+        << "loop copy of shape " << id;
+}
+
 // The file names in `dir`, sorted.
 std::vector<std::string> SortedFileNames(const std::string& dir) {
   std::vector<std::string> names;
@@ -244,8 +252,9 @@ TEST(AugmentRun, StoppedAndResumedRunMatchesAnUninterruptedOne) {
   ExpectSameShapes(base + "/b", base + "/a", 14);
 }
 
-// Runs the augmentation in `dir` to its end on `ranks` in-process ranks (the MPI protocol).
-void RunOnInProcessRanks(const std::string& dir, int ranks) {
+// Runs the augmentation in `dir` to its end on `ranks` in-process ranks (the MPI protocol);
+// fails naming the first rank that failed.
+testing::AssertionResult RunOnInProcessRanks(const std::string& dir, int ranks) {
   test::ThreadGroup group(ranks);
   std::vector<Status> status(ranks);
   group.Run([&](int rank) {
@@ -256,7 +265,9 @@ void RunOnInProcessRanks(const std::string& dir, int ranks) {
     }
   });
   for (int rank = 0; rank < ranks; ++rank)
-    EXPECT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();
+    if (!status[rank].ok())
+      return testing::AssertionFailure() << "rank " << rank << ": " << status[rank].message();
+  return testing::AssertionSuccess();
 }
 
 // The MPI protocol (rank 0 owns the folder, seeds spread over the ranks, sharded training) on
@@ -271,7 +282,7 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderForEveryRankCount) {
   for (int ranks : {2, 3}) {
     const std::string dir = base + "/ranks" + std::to_string(ranks);
     ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
-    RunOnInProcessRanks(dir, ranks);
+    ASSERT_TRUE(RunOnInProcessRanks(dir, ranks));
     for (const char* f : {"/manifest.csv", "/codes.csv", "/model.vae", "/state.json",
                           "/config.json", "/checkpoints/round_00.vae"})
       EXPECT_EQ(Read(dir + f), Read(base + "/one" + f)) << ranks << " ranks: " << f;
@@ -538,11 +549,7 @@ void ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode mode) {
   EXPECT_TRUE(s->done);
   ExpectSameRun(base + "/b", base + "/a");
   ExpectSameShapes(base + "/b", base + "/a", 14);
-  if (mode != OrientationMode::kOutput) return;
-  for (int id = 5; id < 14; ++id)
-    EXPECT_EQ(Read(RunFolder(base + "/b").loop_shape(id)),
-              Read(RunFolder(base + "/a").loop_shape(id)))
-        << "shape " << id;
+  if (mode == OrientationMode::kOutput) ExpectSameLoopShapes(base + "/b", base + "/a", 14);
 }
 
 TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
@@ -649,12 +656,10 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderWithOutputOrientations) {
   ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
   const std::string dir = base + "/ranks2";
   ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
-  RunOnInProcessRanks(dir, 2);
+  ASSERT_TRUE(RunOnInProcessRanks(dir, 2));
   ExpectSameRun(dir, base + "/one");
   ExpectSameShapes(dir, base + "/one", c.augment.target);
-  for (int id = 5; id < c.augment.target; ++id)
-    EXPECT_EQ(Read(RunFolder(dir).loop_shape(id)), Read(RunFolder(base + "/one").loop_shape(id)))
-        << "shape " << id;
+  ExpectSameLoopShapes(dir, base + "/one", c.augment.target);
 }
 
 TEST(AugmentRun, ResumingAnOutputOrientationsRunMissingALoopCopyNamesIt) {
