@@ -59,9 +59,9 @@ for c in "$@"; do
   "$GLASS" eval --generated "$run" --holdout "$HOLDOUT" --out "$run.eval.json" >> "$run.log" 2>&1
   /usr/bin/python3 "$ROOT/scripts/chain_travel.py" "$run" --json "$run.chain.json" > /dev/null
 done
-ROOT="$ROOT" /usr/bin/python3 - "$OUT" "$SPLIT" "$SUFFIX" "$@" <<'PY'
+ROOT="$ROOT" /usr/bin/python3 - "$OUT" "$SPLIT" "$SUFFIX" "$SEED" "${TAG:-}" "$@" <<'PY'
 import json, os, re, sys
-out, split, suffix = sys.argv[1], sys.argv[2], sys.argv[3]
+out, split, suffix, seed, tag = sys.argv[1:6]
 sys.path.insert(0, os.environ["ROOT"] + "/scripts")
 from run_log import wall_seconds
 
@@ -69,7 +69,8 @@ from run_log import wall_seconds
 print("| split | c | seed | coverage | below the landmarks | gen. smoothness | novelty median / max | "
       "deepest | trainings | wall time |")
 print("|---|---|---|---|---|---|---|---|---|---|")
-for c in sys.argv[4:]:
+seed += f" ({tag})" if tag else ""
+for c in sys.argv[6:]:
     run = f"{out}/{split}-c{c}{suffix}"
     m = json.load(open(f"{run}.eval.json"))
     t = json.load(open(f"{run}.chain.json"))
@@ -77,7 +78,6 @@ for c in sys.argv[4:]:
     trainings = len(re.findall(r"^round \d+ trained ", log, re.M))  # round 0's included
     wall = wall_seconds(log)
     cov, lm = m["coverage"], m["landmarks_coverage"]
-    seed = suffix[2:] if suffix.startswith("-s") else "0" + suffix
     print(f"| {split} | {c} | {seed} | {cov:.5f} | {100 * (1 - cov / lm):.1f}% | "
           f"{m['generation_smoothness']:.4g} | {t['novelty_median']:.4f} / {t['novelty_max']:.4f} | "
           f"{t['max_depth']} | {trainings} | {wall / 60:.1f} min |")

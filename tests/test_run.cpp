@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <map>
 #include <sstream>
 
 #include "augment/explore.h"
@@ -695,6 +696,98 @@ TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
   EXPECT_EQ(read("\"target\": 50", false), OrientationMode::kLandmarks);  // a user's file
   EXPECT_EQ(read("\"orientations\": \"landmarks\"", true), OrientationMode::kLandmarks);
   EXPECT_EQ(read("\"orientations\": \"keep\"", false), OrientationMode::kKeep);
+}
+
+// augment.seed_order: id when absent (every run before session 19 visited its seeds so), both
+// names read.
+TEST(AugmentRun, SeedOrderReadsAsIdWhenAbsent) {
+  auto read = [](const std::string& augment, bool written) {
+    Result<ConfigNode> root = ConfigNode::Parse("{\"augment\": {" + augment + "}}", "config.json");
+    EXPECT_TRUE(root.ok());
+    RunConfig c;
+    const Status s = written ? ReadWrittenRunConfig(*root, &c) : ReadRunConfig(*root, &c);
+    EXPECT_TRUE(s.ok()) << s.message();
+    return c.augment.seed_order;
+  };
+  for (const bool written : {true, false}) {
+    EXPECT_EQ(read("\"target\": 50", written), SeedOrder::kId);
+    EXPECT_EQ(read("\"seed_order\": \"spread\"", written), SeedOrder::kSpread);
+    EXPECT_EQ(read("\"seed_order\": \"id\"", written), SeedOrder::kId);
+  }
+}
+
+// RoundSeedOrder: a permutation of [begin, end); spread's prefixes are even samples of it (for a
+// power of two exactly the multiples of a stride), id's are its oldest seeds.
+TEST(AugmentRun, SpreadSeedOrderIsAPermutationWhosePrefixesSampleEveryPartOfTheRound) {
+  EXPECT_TRUE(RoundSeedOrder(SeedOrder::kSpread, 4, 4).empty());
+  EXPECT_EQ(RoundSeedOrder(SeedOrder::kSpread, 7, 8), std::vector<int>{7});
+  EXPECT_EQ(RoundSeedOrder(SeedOrder::kSpread, 0, 8), (std::vector<int>{0, 4, 2, 6, 1, 5, 3, 7}));
+  EXPECT_EQ(RoundSeedOrder(SeedOrder::kId, 3, 6), (std::vector<int>{3, 4, 5}));
+  // Mean of the prefix of length k, in units of the round's length n, from its centre.
+  auto offset = [](const std::vector<int>& order, int begin, int k) {
+    const double n = static_cast<double>(order.size());
+    double sum = 0;
+    for (int i = 0; i < k; ++i) sum += order[i] - begin;
+    return sum / k / n - (n - 1) / (2 * n);
+  };
+  for (const int n : {10, 12, 1000, 1212, 1536}) {
+    const int begin = 5;
+    const std::vector<int> spread = RoundSeedOrder(SeedOrder::kSpread, begin, begin + n);
+    std::vector<int> sorted = spread;
+    std::sort(sorted.begin(), sorted.end());
+    EXPECT_EQ(sorted, RoundSeedOrder(SeedOrder::kId, begin, begin + n)) << n;
+    const std::vector<int> id = RoundSeedOrder(SeedOrder::kId, begin, begin + n);
+    for (const int k : {n / 4, n / 3, n / 2, 3 * n / 4}) {
+      // Within 5% of the centre, up to one seed's share of the prefix on short rounds.
+      EXPECT_LT(std::abs(offset(spread, begin, k)), 0.05 + 1.0 / k)
+          << "n " << n << ", prefix " << k;
+      EXPECT_GT(std::abs(offset(id, begin, k)), 0.1) << "n " << n << ", prefix " << k;
+    }
+    // Each quarter of the round holds its share of every prefix, to a few seeds.
+    for (const int k : {n / 4, n / 2}) {
+      std::vector<int> per_quarter(4, 0);
+      for (int i = 0; i < k; ++i) ++per_quarter[4 * (spread[i] - begin) / n];
+      for (int q = 0; q < 4; ++q) EXPECT_NEAR(per_quarter[q], k / 4.0, 2.0 + 0.02 * k) << n;
+    }
+  }
+}
+
+// augment.seed_order: each round commits its seeds in RoundSeedOrder; the last one, cut at the
+// target, grows round 1's shapes too under spread, only the landmarks under id.
+TEST(AugmentRun, TheRoundCutAtTheTargetGrowsAnEvenSampleOfTheSetUnderSpread) {
+  const std::string base = test::TempDir();
+  for (const SeedOrder order : {SeedOrder::kSpread, SeedOrder::kId}) {
+    RunConfig c = Tiny();  // round 2 explores the 10 shapes of rounds 0 and 1 and stops at 14
+    c.augment.seed_order = order;
+    c.augment.final_training = false;
+    const std::string out = base + "/" + EnumName(order, SeedOrderNames());
+    ASSERT_TRUE(CreateAugmentRun(out, Tentacle(), "tentacle", c, false).ok());
+    Result<AugmentSummary> s = RunIn(out);
+    ASSERT_TRUE(s.ok()) << s.status().message();
+    ASSERT_TRUE(s->reached_target);
+    Result<std::vector<AttemptRow>> attempts = RunFolder(out).ReadAttempts();
+    ASSERT_TRUE(attempts.ok()) << attempts.status().message();
+    std::map<int, std::vector<int>> seeds;  // round → its attempts' seeds, in file order
+    int round2_start = 5;                   // the landmarks and round 1's shapes
+    for (const AttemptRow& a : *attempts) {
+      seeds[a.round].push_back(a.seed);
+      round2_start += a.round == 1 && a.id >= 0;
+    }
+    ASSERT_EQ(seeds.size(), 2u);
+    ASSERT_GT(round2_start, 5);
+    for (const int r : {1, 2}) {
+      const std::vector<int> all = RoundSeedOrder(order, 0, r == 1 ? 5 : round2_start);
+      ASSERT_LE(seeds[r].size(), all.size()) << "round " << r;
+      EXPECT_EQ(seeds[r], std::vector<int>(all.begin(), all.begin() + seeds[r].size()))
+          << "round " << r;
+    }
+    ASSERT_LT(static_cast<int>(seeds[2].size()), round2_start);  // cut at the target
+    const int newest = *std::max_element(seeds[2].begin(), seeds[2].end());
+    if (order == SeedOrder::kSpread)
+      EXPECT_GE(newest, 5);  // a shape of round 1 grew
+    else
+      EXPECT_LT(newest, static_cast<int>(seeds[2].size()));  // the oldest shapes only
+  }
 }
 
 TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {

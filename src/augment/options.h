@@ -4,6 +4,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include "augment/orientation.h"
 #include "common/status.h"
@@ -75,6 +76,28 @@ inline const EnumNames<ThresholdUnits>& ThresholdUnitsNames() {
   return names;
 }
 
+// The order a round visits its seeds in. A round's seeds are explored and committed in this order
+// until the set reaches the target, so it decides which seeds the last, truncated round grows
+// (issue 14, session 19).
+enum class SeedOrder {
+  // Ascending id (the default): a truncated round grows only the set's oldest shapes, the
+  // landmarks and the shallowest rounds' children.
+  kId,
+  // The van der Corput (bit-reversal) order of the round's seeds: every prefix is spread evenly
+  // over them, so a truncated round grows an even sample of the seeds the whole round would have.
+  // Measured at the paper's size: no consistent gain (README, "Seed order").
+  kSpread,
+};
+
+inline const EnumNames<SeedOrder>& SeedOrderNames() {
+  static const EnumNames<SeedOrder> names = {{"id", SeedOrder::kId},
+                                             {"spread", SeedOrder::kSpread}};
+  return names;
+}
+
+// The seeds [begin, end) of a round in `order`: a permutation of them.
+std::vector<int> RoundSeedOrder(SeedOrder order, int begin, int end);
+
 struct AugmentOptions {
   int target = 2000;  // shapes in the final set, landmarks included
   // Working resolution: inputs with more vertices are decimated to this many (a vertex subset);
@@ -120,6 +143,10 @@ struct AugmentOptions {
   // splits of ../shared/data best, output Horses-10 (README, "Orientations"); the built-in
   // tentacle, whose poses share one fixed base, keeps (commands_augment.cpp).
   OrientationMode orientations = OrientationMode::kLandmarks;
+  // The order a round's seeds are explored and committed in (it matters in the last round, cut at
+  // the target): id grows the set's oldest shapes there, spread an even sample of it (README,
+  // "Seed order": spread covers no better over the five paper-size splits).
+  SeedOrder seed_order = SeedOrder::kId;
   // Exploration rounds at most; the run ends there even below target (with chain_steps c > 1 the
   // target takes about c·log(T/L)/log(1 + c) rounds: raise it, e.g. 60).
   int max_rounds = 15;
@@ -197,6 +224,9 @@ struct AugmentOptions {
     v.Enum("orientations", orientations, OrientationModeNames(),
            "keep = as projected (paper); landmarks = or turned onto a landmark, farthest from the "
            "set; output = turned so in the set written only, the loop keeps them as projected");
+    v.Enum("seed_order", seed_order, SeedOrderNames(),
+           "order of a round's seeds: id = oldest first; spread = an even sample first (the round "
+           "cut at the target grows one)");
     v.Field("max_rounds", max_rounds, "exploration rounds at most");
     v.Field("chain_steps", chain_steps,
             "rounds per training: later ones explore only the shapes the round before added");

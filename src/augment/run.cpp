@@ -105,30 +105,32 @@ int ResolveThreads(int flag, int config) {
   return t > 0 ? t : CoresPerRank();
 }
 
-// Explores the seeds i in [begin, end) with i ≡ rank (mod ranks) on `threads` threads, as
-// (i, ok, result or error message) records in seed order.
+// Explores the round's positions p in [begin, begin + #seeds) with p ≡ rank (mod ranks), seeds[k]
+// the seed at position begin + k, on `threads` threads, as (p, ok, result or error message)
+// records in position order.
 std::string ExploreBlock(const ShapeVae& vae, const RoundSeeds& round_seeds,
-                         const AugmentOptions& options, int round, int begin, int end, int rank,
-                         int ranks, int threads) {
-  std::vector<int> ids;
-  for (int i = begin; i < end; ++i)
-    if (i % ranks == rank) ids.push_back(i);
-  std::vector<SeedResult> results(ids.size());
-  std::vector<std::string> errors(ids.size());
+                         const AugmentOptions& options, int round, const std::vector<int>& seeds,
+                         int begin, int rank, int ranks, int threads) {
+  std::vector<int> positions;
+  for (int k = 0; k < static_cast<int>(seeds.size()); ++k)
+    if ((begin + k) % ranks == rank) positions.push_back(begin + k);
+  std::vector<SeedResult> results(positions.size());
+  std::vector<std::string> errors(positions.size());
   std::atomic<size_t> next{0};
   auto work = [&] {
     const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
-    for (size_t k; (k = next++) < ids.size();)
-      results[k] = ExploreSeedOf(vae, round_seeds, options, round, ids[k], &errors[k]);
+    for (size_t k; (k = next++) < positions.size();)
+      results[k] =
+          ExploreSeedOf(vae, round_seeds, options, round, seeds[positions[k] - begin], &errors[k]);
   };
   std::vector<std::thread> pool;
-  for (int w = 1; w < std::min<int>(threads, static_cast<int>(ids.size())); ++w)
+  for (int w = 1; w < std::min<int>(threads, static_cast<int>(positions.size())); ++w)
     pool.emplace_back(work);
   work();
   for (std::thread& t : pool) t.join();
   ByteWriter out;
-  for (size_t k = 0; k < ids.size(); ++k) {
-    out.Put<int32_t>(ids[k]);
+  for (size_t k = 0; k < positions.size(); ++k) {
+    out.Put<int32_t>(positions[k]);
     out.Put<char>(errors[k].empty());
     if (errors[k].empty())
       WriteSeedResult(results[k], &out);
@@ -486,15 +488,19 @@ Status Runner::ExplorePhase() {
   if (!vae.ok()) return vae.status();
   // The round's seeds are [seed_begin, round_start): the whole set, or a chain round's.
   const int seed_begin = SeedBegin(r, round_start);
+  // ... explored and committed in augment.seed_order: position p is seed order[p].
+  const std::vector<int> order = RoundSeedOrder(config.augment.seed_order, seed_begin, round_start);
+  const int seeds = static_cast<int>(order.size());
 
   // Resume: attempts of this round whose shape is not in the manifest were cut by a kill.
   Result<std::vector<AttemptRow>> attempts = folder.ReadAttempts();
   if (!attempts.ok()) return attempts.status();
-  int next = seed_begin;
+  int next = 0;  // the first position not yet committed
   for (size_t i = 0; i < attempts->size(); ++i) {
     const AttemptRow& a = (*attempts)[i];
     if (a.round != r) continue;
-    if (a.seed != next || a.id >= count()) {  // the first cut one: drop it and everything after
+    // The first cut one: drop it and everything after.
+    if (next >= seeds || a.seed != order[next] || a.id >= count()) {
       attempts->resize(i);
       GLASS_RETURN_IF_ERROR(folder.WriteAttempts(*attempts));
       break;
@@ -538,10 +544,9 @@ Status Runner::ExplorePhase() {
   auto progress = [&](bool final) {
     const double rate = seen / std::max(Since(t0), 1e-9);
     if (seen > 0) seconds_per_seed = 1.0 / rate;
-    const int remaining = std::max(0, std::min(round_start - next - seen, target - count()));
+    const int remaining = std::max(0, std::min(seeds - next - seen, target - count()));
     Say("round " + std::to_string(r) + (final ? " done" : "") + "  seeds " +
-        std::to_string(next + seen - seed_begin) + "/" + std::to_string(round_start - seed_begin) +
-        "  set " +
+        std::to_string(next + seen) + "/" + std::to_string(seeds) + "  set " +
         std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
         std::to_string(accepted) + " rejected " + std::to_string(rejected) +
         (orient ? " turned " + std::to_string(turned) : "") + "  E " +
@@ -554,11 +559,10 @@ Status Runner::ExplorePhase() {
   };
   // The round's first line; `how`: its workers.
   auto announce = [&](const std::string& how) {
-    Say("round " + std::to_string(r) + ": exploring " + std::to_string(round_start - next) +
-        " seeds" + (next > seed_begin ? " (resumed at seed " + std::to_string(next) + ")" : "") +
+    Say("round " + std::to_string(r) + ": exploring " + std::to_string(seeds - next) + " seeds" +
+        (next > 0 ? " (resumed, " + std::to_string(next) + " done)" : "") +
         (seed_begin > 0 ? " (chain: the shapes round " + std::to_string(r - 1) + " added)" : "") +
-        ", set " +
-        std::to_string(count()) + "/" + std::to_string(target) + ", " + how);
+        ", set " + std::to_string(count()) + "/" + std::to_string(target) + ", " + how);
   };
   // Commits seed i's result: its attempt line, and when accepted its shape file, then its
   // manifest line (a manifest line always names a complete shape).
@@ -611,15 +615,18 @@ Status Runner::ExplorePhase() {
     GLASS_RETURN_IF_ERROR(SendOrder(OrderKind::kExplore, *vae, nullptr));
     const AugmentOptions& a = config.augment;
     for (int i = next;;) {
-      const bool go = status.ok() && i < round_start && count() < target && !Stopped();
-      const int end = go ? std::min(round_start, i + block) : i;
+      const bool go = status.ok() && i < seeds && count() < target && !Stopped();
+      const int end = go ? std::min(seeds, i + block) : i;
+      const std::vector<int> block_seeds(order.begin() + i, order.begin() + end);
       ByteWriter control;
       control.Put<int32_t>(i);
       control.Put<int32_t>(end);
+      for (const int seed : block_seeds) control.Put<int32_t>(seed);
       workers->Send(control.Take());
       if (!go) break;
       std::vector<std::string> all;
-      const std::string mine = ExploreBlock(*vae, round_seeds, a, r, i, end, 0, ranks, threads);
+      const std::string mine =
+          ExploreBlock(*vae, round_seeds, a, r, block_seeds, i, 0, ranks, threads);
       const Status gathered = workers->comm->Gather(mine, &all);
       if (!gathered.ok()) workers->comm->Abort("exploration: " + gathered.message(), 1);
       std::map<int, SeedResult> results;
@@ -636,7 +643,7 @@ Status Runner::ExplorePhase() {
                                                  ": a bad message from rank " + std::to_string(k));
           else if (!ok)
             status = Status(StatusCode::kNumericalError, "round " + std::to_string(r) + ", seed " +
-                                                             std::to_string(id) + " (rank " +
+                                                             std::to_string(order[id]) + " (rank " +
                                                              std::to_string(k) + "): " + error);
           else
             results.emplace(id, std::move(res));
@@ -644,18 +651,18 @@ Status Runner::ExplorePhase() {
       }
       for (; i < end && count() < target && status.ok(); ++i) {
         if (!results.count(i)) {
-          status = Status(StatusCode::kIoError, "round " + std::to_string(r) + ": seed " +
-                                                    std::to_string(i) + " missing from rank " +
-                                                    std::to_string(i % ranks));
+          status = Status(StatusCode::kIoError,
+                          "round " + std::to_string(r) + ": seed " + std::to_string(order[i]) +
+                              " missing from rank " + std::to_string(i % ranks));
           break;
         }
-        status = commit(i, std::move(results[i]));
+        status = commit(order[i], std::move(results[i]));
       }
       i = end;
     }
     GLASS_RETURN_IF_ERROR(status);
   } else {
-    const int pool_size = std::max(1, std::min(threads, round_start - next));
+    const int pool_size = std::max(1, std::min(threads, seeds - next));
     std::mutex mu;
     std::condition_variable cv;
     std::map<int, SeedResult> done;
@@ -664,14 +671,14 @@ Status Runner::ExplorePhase() {
     Status worker_error;  // an exception from a seed (a bug or an allocation failure), under mu
     auto work = [&] {
       const ScopedThreads one(1);  // torch, OpenMP: each worker on its own thread only
-      for (int i; !quit && (i = next_seed++) < round_start;) {
+      for (int i; !quit && (i = next_seed++) < seeds;) {
         std::string error;
-        SeedResult res = ExploreSeedOf(*vae, round_seeds, config.augment, r, i, &error);
+        SeedResult res = ExploreSeedOf(*vae, round_seeds, config.augment, r, order[i], &error);
         if (!error.empty()) {
           std::lock_guard<std::mutex> lock(mu);
           worker_error =
-              Status(StatusCode::kNumericalError,
-                     "round " + std::to_string(r) + ", seed " + std::to_string(i) + ": " + error);
+              Status(StatusCode::kNumericalError, "round " + std::to_string(r) + ", seed " +
+                                                      std::to_string(order[i]) + ": " + error);
           quit = true;
           cv.notify_all();
           return;
@@ -687,7 +694,7 @@ Status Runner::ExplorePhase() {
     for (int w = 0; w < pool_size; ++w) pool.emplace_back(work);
 
     announce(std::to_string(pool_size) + " workers");
-    for (int i = next; i < round_start && count() < target && status.ok(); ++i) {
+    for (int i = next; i < seeds && count() < target && status.ok(); ++i) {
       SeedResult res;
       {
         std::unique_lock<std::mutex> lock(mu);
@@ -701,7 +708,7 @@ Status Runner::ExplorePhase() {
         res = std::move(done[i]);
         done.erase(i);
       }
-      status = commit(i, std::move(res));
+      status = commit(order[i], std::move(res));
     }
     quit = true;
     for (std::thread& t : pool) t.join();
@@ -1022,10 +1029,18 @@ Result<AugmentSummary> RunWorker(const Comm& comm, int threads_flag) {
       int32_t begin = 0, end = 0;
       if (!block.Get(&begin) || !block.Get(&end)) bad("block");
       if (end <= begin) break;
+      if (end - begin > round_start) bad("block");
+      std::vector<int> block_seeds(end - begin);
+      for (int& seed : block_seeds) {
+        int32_t s = 0;
+        if (!block.Get(&s) || s < 0 || s >= round_start) bad("block seeds");
+        seed = s;
+      }
       std::vector<std::string> unused;
-      const Status g = comm.Gather(ExploreBlock(*vae, round_seeds, config.augment, round, begin,
-                                                end, comm.rank(), comm.size(), threads),
-                                   &unused);
+      const Status g =
+          comm.Gather(ExploreBlock(*vae, round_seeds, config.augment, round, block_seeds, begin,
+                                   comm.rank(), comm.size(), threads),
+                      &unused);
       if (!g.ok()) comm.Abort("cannot send seeds to rank 0: " + g.message(), 1);
     }
   }

@@ -1,6 +1,28 @@
 #include "augment/run_config.h"
 
+#include <algorithm>
+
 namespace glass {
+
+std::vector<int> RoundSeedOrder(SeedOrder order, int begin, int end) {
+  const int n = std::max(0, end - begin);
+  std::vector<int> seeds;
+  seeds.reserve(n);
+  if (order == SeedOrder::kId) {
+    for (int k = 0; k < n; ++k) seeds.push_back(begin + k);
+    return seeds;
+  }
+  int bits = 0;
+  while ((int64_t{1} << bits) < n) ++bits;
+  // k's bits reversed: the first 2^j of them are the multiples of 2^(bits − j).
+  for (int64_t k = 0; k < (int64_t{1} << bits); ++k) {
+    int64_t reversed = 0;
+    for (int b = 0; b < bits; ++b)
+      if ((k >> b) & 1) reversed |= int64_t{1} << (bits - 1 - b);
+    if (reversed < n) seeds.push_back(begin + static_cast<int>(reversed));
+  }
+  return seeds;
+}
 
 Status AugmentOptions::Validate() const {
   auto bad = [](const std::string& what) { return InvalidArgument("augment." + what); };
