@@ -663,6 +663,29 @@ TEST(AugmentRun, RanksWriteTheSingleProcessFolderWithOutputOrientations) {
   ExpectSameLoopShapes(dir, base + "/one", c.augment.target);
 }
 
+// seed_order = spread under MPI: rank 0 sends each block's seeds with it (position p is seed
+// order[p], explored on rank p mod N), so 3 ranks still write the single process's folder.
+TEST(AugmentRun, RanksWriteTheSingleProcessFolderWithSpreadSeedOrder) {
+  const std::string base = test::TempDir();
+  RunConfig c = Tiny();
+  c.train.micro_batches = 3;
+  c.augment.seed_order = SeedOrder::kSpread;
+  ASSERT_TRUE(CreateAugmentRun(base + "/one", Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
+  const std::string dir = base + "/ranks3";
+  ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunOnInProcessRanks(dir, 3));
+  ExpectSameRun(dir, base + "/one");
+  ExpectSameShapes(dir, base + "/one", c.augment.target);
+  // The round cut at the target visited its seeds out of id order (the test can see the order).
+  Result<std::vector<AttemptRow>> attempts = RunFolder(dir).ReadAttempts();
+  ASSERT_TRUE(attempts.ok()) << attempts.status().message();
+  EXPECT_FALSE(std::is_sorted(attempts->begin(), attempts->end(),
+                              [](const AttemptRow& a, const AttemptRow& b) {
+                                return a.round < b.round || (a.round == b.round && a.seed < b.seed);
+                              }));
+}
+
 TEST(AugmentRun, ResumingAnOutputOrientationsRunMissingALoopCopyNamesIt) {
   const std::string out = test::TempDir() + "/run";
   RunConfig c = Tiny();
@@ -683,14 +706,19 @@ TEST(AugmentRun, ResumingAnOutputOrientationsRunMissingALoopCopyNamesIt) {
 
 // A run's config.json or a compare's compare.json lists every key of the version that wrote
 // it: one written before augment.orientations existed ran without turns and must resume so.
+// The augment section `{augment}` read as a file glass wrote (ReadWrittenRunConfig) or a user's.
+AugmentOptions ReadAugmentSection(const std::string& augment, bool written) {
+  Result<ConfigNode> root = ConfigNode::Parse("{\"augment\": {" + augment + "}}", "config.json");
+  EXPECT_TRUE(root.ok());
+  RunConfig c;
+  const Status s = written ? ReadWrittenRunConfig(*root, &c) : ReadRunConfig(*root, &c);
+  EXPECT_TRUE(s.ok()) << s.message();
+  return c.augment;
+}
+
 TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
   auto read = [](const std::string& augment, bool written) {
-    Result<ConfigNode> root = ConfigNode::Parse("{\"augment\": {" + augment + "}}", "config.json");
-    EXPECT_TRUE(root.ok());
-    RunConfig c;
-    const Status s = written ? ReadWrittenRunConfig(*root, &c) : ReadRunConfig(*root, &c);
-    EXPECT_TRUE(s.ok()) << s.message();
-    return c.augment.orientations;
+    return ReadAugmentSection(augment, written).orientations;
   };
   EXPECT_EQ(read("\"target\": 50", true), OrientationMode::kKeep);
   EXPECT_EQ(read("\"target\": 50", false), OrientationMode::kLandmarks);  // a user's file
@@ -702,12 +730,7 @@ TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
 // names read.
 TEST(AugmentRun, SeedOrderReadsAsIdWhenAbsent) {
   auto read = [](const std::string& augment, bool written) {
-    Result<ConfigNode> root = ConfigNode::Parse("{\"augment\": {" + augment + "}}", "config.json");
-    EXPECT_TRUE(root.ok());
-    RunConfig c;
-    const Status s = written ? ReadWrittenRunConfig(*root, &c) : ReadRunConfig(*root, &c);
-    EXPECT_TRUE(s.ok()) << s.message();
-    return c.augment.seed_order;
+    return ReadAugmentSection(augment, written).seed_order;
   };
   for (const bool written : {true, false}) {
     EXPECT_EQ(read("\"target\": 50", written), SeedOrder::kId);
