@@ -607,8 +607,9 @@ Status Runner::ExplorePhase() {
     return Status::Ok();
   };
   if (Distributed()) {
-    // Blocks of seeds spread over the ranks (seed i on rank i mod N), gathered, committed in
-    // seed order: the same files as one process for every N, up to the timing columns.
+    // Blocks of the round's positions spread over the ranks (position p on rank p mod N), each
+    // sent with its seeds, gathered, committed in order: the same files as one process for every
+    // N, up to the timing columns.
     const int ranks = workers->comm->size();
     const int block = ranks * std::max(1, threads) * 2;
     announce(std::to_string(ranks) + " ranks x " + std::to_string(threads) + " threads");

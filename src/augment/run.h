@@ -70,10 +70,11 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
 // comm (optional, issue 18): every rank of an MPI job calls this with the same arguments. Rank 0
 // owns the folder and does everything a single process does, in the same order; it hands each
 // training and exploration to the others (the set, the model, the options travel in the
-// message): exploration seeds are spread over the ranks (seed i on rank i mod N) and committed
-// in seed order, so the folder is byte-identical for every N (the timing columns of attempts.csv
-// aside); training is data-parallel (TrainOptions::micro_batches). Only rank 0 reads or writes
-// `out` and uses `callbacks`; the others return an empty summary when rank 0 releases them.
+// message): exploration seeds are spread over the ranks (the round's p-th seed on rank p mod N)
+// and committed in the round's order (augment.seed_order), so the folder is byte-identical for
+// every N (the timing columns of attempts.csv aside); training is data-parallel
+// (TrainOptions::micro_batches). Only rank 0 reads or writes `out` and uses `callbacks`; the others
+// return an empty summary when rank 0 releases them.
 Result<AugmentSummary> RunAugmentation(const std::string& out, const AugmentCallbacks& callbacks,
                                        int threads = -1, const Comm* comm = nullptr);
 
