@@ -646,37 +646,37 @@ TEST(AugmentRun, StoppedRunWithOutputOrientationsMatchesAnUninterruptedOne) {
   ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode::kOutput);
 }
 
+// Runs c (the training shards fixed, micro_batches 3) as one process in `one` and on `ranks`
+// in-process ranks in `dir`, and expects the same manifest, attempts, codes and shape files.
+void ExpectRanksWriteTheSingleProcessFolder(RunConfig c, int ranks, const std::string& one,
+                                            const std::string& dir) {
+  c.train.micro_batches = 3;
+  ASSERT_TRUE(CreateAugmentRun(one, Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunAugmentation(one, {}, 1).ok());
+  ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
+  ASSERT_TRUE(RunOnInProcessRanks(dir, ranks));
+  ExpectSameRun(dir, one);
+  ExpectSameShapes(dir, one, c.augment.target);
+}
+
 // The workers explore from the loop's copies: 2 in-process ranks write the single process's
 // folder, loop copies included (the training shards fixed, as above).
 TEST(AugmentRun, RanksWriteTheSingleProcessFolderWithOutputOrientations) {
   const std::string base = test::TempDir();
   RunConfig c = Tiny();
-  c.train.micro_batches = 3;
   c.augment.orientations = OrientationMode::kOutput;
-  ASSERT_TRUE(CreateAugmentRun(base + "/one", Tentacle(), "tentacle", c, false).ok());
-  ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
-  const std::string dir = base + "/ranks2";
-  ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
-  ASSERT_TRUE(RunOnInProcessRanks(dir, 2));
-  ExpectSameRun(dir, base + "/one");
-  ExpectSameShapes(dir, base + "/one", c.augment.target);
-  ExpectSameLoopShapes(dir, base + "/one", c.augment.target);
+  ASSERT_NO_FATAL_FAILURE(
+      ExpectRanksWriteTheSingleProcessFolder(c, 2, base + "/one", base + "/ranks2"));
+  ExpectSameLoopShapes(base + "/ranks2", base + "/one", c.augment.target);
 }
 
 // seed_order = spread under MPI: rank 0 sends each block's seeds with it (position p is seed
 // order[p], explored on rank p mod N), so 3 ranks still write the single process's folder.
 TEST(AugmentRun, RanksWriteTheSingleProcessFolderWithSpreadSeedOrder) {
-  const std::string base = test::TempDir();
+  const std::string base = test::TempDir(), dir = base + "/ranks3";
   RunConfig c = Tiny();
-  c.train.micro_batches = 3;
   c.augment.seed_order = SeedOrder::kSpread;
-  ASSERT_TRUE(CreateAugmentRun(base + "/one", Tentacle(), "tentacle", c, false).ok());
-  ASSERT_TRUE(RunAugmentation(base + "/one", {}, 1).ok());
-  const std::string dir = base + "/ranks3";
-  ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
-  ASSERT_TRUE(RunOnInProcessRanks(dir, 3));
-  ExpectSameRun(dir, base + "/one");
-  ExpectSameShapes(dir, base + "/one", c.augment.target);
+  ASSERT_NO_FATAL_FAILURE(ExpectRanksWriteTheSingleProcessFolder(c, 3, base + "/one", dir));
   // The round cut at the target visited its seeds out of id order (the test can see the order).
   Result<std::vector<AttemptRow>> attempts = RunFolder(dir).ReadAttempts();
   ASSERT_TRUE(attempts.ok()) << attempts.status().message();
@@ -704,8 +704,6 @@ TEST(AugmentRun, ResumingAnOutputOrientationsRunMissingALoopCopyNamesIt) {
   EXPECT_TRUE(fs::exists(RunFolder(out).shape(6)));  // nothing else touched
 }
 
-// A run's config.json or a compare's compare.json lists every key of the version that wrote
-// it: one written before augment.orientations existed ran without turns and must resume so.
 // The augment section `{augment}` read as a file glass wrote (ReadWrittenRunConfig) or a user's.
 AugmentOptions ReadAugmentSection(const std::string& augment, bool written) {
   Result<ConfigNode> root = ConfigNode::Parse("{\"augment\": {" + augment + "}}", "config.json");
@@ -716,6 +714,8 @@ AugmentOptions ReadAugmentSection(const std::string& augment, bool written) {
   return c.augment;
 }
 
+// A run's config.json or a compare's compare.json lists every key of the version that wrote
+// it: one written before augment.orientations existed ran without turns and must resume so.
 TEST(AugmentRun, AConfigGlassWroteBeforeOrientationsExistedReadsAsKeep) {
   auto read = [](const std::string& augment, bool written) {
     return ReadAugmentSection(augment, written).orientations;
@@ -756,10 +756,10 @@ TEST(AugmentRun, SpreadSeedOrderIsAPermutationWhosePrefixesSampleEveryPartOfTheR
   for (const int n : {10, 12, 1000, 1212, 1536}) {
     const int begin = 5;
     const std::vector<int> spread = RoundSeedOrder(SeedOrder::kSpread, begin, begin + n);
+    const std::vector<int> id = RoundSeedOrder(SeedOrder::kId, begin, begin + n);
     std::vector<int> sorted = spread;
     std::sort(sorted.begin(), sorted.end());
-    EXPECT_EQ(sorted, RoundSeedOrder(SeedOrder::kId, begin, begin + n)) << n;
-    const std::vector<int> id = RoundSeedOrder(SeedOrder::kId, begin, begin + n);
+    EXPECT_EQ(sorted, id) << n;
     for (const int k : {n / 4, n / 3, n / 2, 3 * n / 4}) {
       // Within 5% of the centre, up to one seed's share of the prefix on short rounds.
       EXPECT_LT(std::abs(offset(spread, begin, k)), 0.05 + 1.0 / k)
