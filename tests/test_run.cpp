@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -1021,6 +1022,16 @@ TEST(AugmentRun, FinalLandmarkBoostOutsideOneToSixteenIsAnError) {
     c.augment.final_landmark_boost = boost;
     ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
                    "final_landmark_boost must be in [1, 16]");
+  }
+}
+
+TEST(AugmentRun, JacobianStepNegativeOrNotFiniteIsAnError) {
+  for (const double e : {-0.1, std::numeric_limits<double>::quiet_NaN(), 1e3}) {
+    const std::string out = test::TempDir() + "/run";
+    RunConfig c = Tiny();
+    c.augment.jacobian_step = e;
+    ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                   "jacobian_step must be in [0, 100]");
   }
 }
 

@@ -199,6 +199,46 @@ TEST(ShapeVae, LatentHessianIsTheHessianOfTheRelativeEnergy) {
       << es.eigenvalues().transpose();
 }
 
+// The secant Jacobian (secant_step ε): H̄ and G equal JᵀHJ/Σw‖e‖² and JᵀJ/#V built here from the
+// decodes of z0 ± εe_k and the foundation's exact Hessian; they tend to the exact-Jacobian ones
+// as ε → 0, and at ε = 0.25 they differ from them (the decoder is not linear over ±0.25), so a
+// secant_step that were ignored would fail.
+TEST(ShapeVae, SecantLatentHessianIsJtHJOfTheDecodersSecantAndTendsToTheExactOne) {
+  Fixture f = Make();
+  const Eigen::VectorXd z0 = f.model.SampleCodes(1, 2).row(0).transpose();
+  const int K = 4;
+  const MatrixX3d X0 = f.model.DecodeNormalized(z0.transpose())[0];
+  const ArapEnergy E(X0, f.F);
+  const Eigen::SparseMatrix<double> H = E.Hessian(X0);
+  const double eps = 0.25;
+  Eigen::MatrixXd J(3 * X0.rows(), K);
+  for (int k = 0; k < K; ++k) {
+    Eigen::MatrixXd Z(2, K);
+    Z.row(0) = z0.transpose();
+    Z.row(1) = z0.transpose();
+    Z(0, k) += eps;
+    Z(1, k) -= eps;
+    const std::vector<MatrixX3d> D = f.model.DecodeNormalized(Z);
+    const MatrixX3d d = (D[0] - D[1]) / (2 * eps);
+    for (Eigen::Index i = 0; i < d.rows(); ++i) J.block<3, 1>(3 * i, k) = d.row(i).transpose();
+  }
+  const Eigen::MatrixXd Hbar = J.transpose() * (H * J) / E.rest_norm();
+  const Eigen::MatrixXd Gbar = J.transpose() * J / static_cast<double>(X0.rows());
+  Eigen::MatrixXd G;
+  const Eigen::MatrixXd Hs = f.model.LatentHessian(z0, WeightType::kCotangentClamped, &G, eps);
+  EXPECT_LT((Hs - Hbar).norm(), 1e-5 * Hbar.norm()) << Hs << "\n\n" << Hbar;
+  EXPECT_LT((G - Gbar).norm(), 1e-5 * Gbar.norm());
+  EXPECT_LT((Hs - Hs.transpose()).cwiseAbs().maxCoeff(), 1e-14 * Hs.cwiseAbs().maxCoeff());
+
+  Eigen::MatrixXd G0, Gt;
+  const Eigen::MatrixXd H0 = f.model.LatentHessian(z0, WeightType::kCotangentClamped, &G0);
+  EXPECT_GT((Hs - H0).norm(), 1e-2 * H0.norm()) << "the secant over +-0.25 is not the derivative";
+  // Float decoding: J's entries carry ~1e-7/ε of noise, 1e-4 at ε = 1e-3.
+  const Eigen::MatrixXd Ht = f.model.LatentHessian(z0, WeightType::kCotangentClamped, &Gt, 1e-3);
+  EXPECT_LT((Ht - H0).norm(), 1e-2 * H0.norm());
+  EXPECT_LT((Gt - G0).norm(), 1e-2 * G0.norm());
+}
+
 // LatentEnergy: the smallest relative energy against the rest poses, evaluated in data units
 // with the foundation's energy, and its gradient in z against central differences (float model:
 // the tolerance is that of single-precision decoding).

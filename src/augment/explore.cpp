@@ -198,8 +198,8 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
   t = Clock::now();
   const bool metric = options.directions == DirectionMode::kMetric;
   Eigen::MatrixXd G;
-  const Eigen::MatrixXd H =
-      vae.LatentHessian(code, WeightType::kCotangentClamped, metric ? &G : nullptr);
+  const Eigen::MatrixXd H = vae.LatentHessian(code, WeightType::kCotangentClamped,
+                                              metric ? &G : nullptr, options.jacobian_step);
   r.timings.hessian = Since(t);
   t = Clock::now();
   Result<LatentModes> modes = metric ? SmallestMetricModes(H, G, options.eigen_directions)

@@ -114,6 +114,11 @@ struct AugmentOptions {
   double alpha_max = 2.0;                                   // cap on the latent step length α
   CandidateMode candidates = CandidateMode::kResidual;      // how a step becomes a candidate shape
   DirectionMode directions = DirectionMode::kMetric;        // which latent directions are explored
+  // The decoder Jacobian J behind H̄ = JᵀHJ and G = JᵀJ/#V (step (i)): 0 = the exact local
+  // derivative (closed form); ε > 0 = the central secant (D(l + εe_k) − D(l − εe_k)) / 2ε over
+  // ±ε latent units, the decoder's slope averaged over that scale (the authors' code takes a
+  // finite difference with ε = 0.1). Measured at the paper's size: README, "Secant Jacobian".
+  double jacobian_step = 0.0;
   StepRule step_rule = StepRule::kEnergy;                   // how α is chosen
   ThresholdUnits threshold_units = ThresholdUnits::kPaper;  // units of the energy thresholds
   // Energy rule: the realised energy a candidate may reach before projection (3τ: README sweep).
@@ -207,6 +212,8 @@ struct AugmentOptions {
            "residual = W + D(l+ad) - D(l); decoded = D(l+ad) (paper)");
     v.Enum("directions", directions, DirectionModeNames(),
            "hessian = smallest eigenpairs of JtHJ (paper); metric = least energy per shape move");
+    v.Field("jacobian_step", jacobian_step,
+            "decoder Jacobian: 0 = exact; e > 0 = central secant over +-e latent units");
     v.Enum("step_rule", step_rule, StepRuleNames(),
            "quadratic = alpha from delta (paper); energy = largest alpha within step_energy");
     v.Enum("threshold_units", threshold_units, ThresholdUnitsNames(),

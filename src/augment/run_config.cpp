@@ -35,6 +35,8 @@ Status AugmentOptions::Validate() const {
   if (samples < 1 || samples > 1000) return bad("samples must be in [1, 1000]");
   if (!(delta > 0)) return bad("delta must be > 0");
   if (!(alpha_max > 0)) return bad("alpha_max must be > 0");
+  if (!(jacobian_step >= 0 && jacobian_step <= 100))
+    return bad("jacobian_step must be in [0, 100] (latent units; 0 = the exact Jacobian)");
   if (!(max_step_energy >= 0)) return bad("max_step_energy must be ≥ 0");
   if (max_halvings < 0) return bad("max_halvings must be ≥ 0");
   if (!(step_energy > 0)) return bad("step_energy must be > 0");

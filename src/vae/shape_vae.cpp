@@ -318,13 +318,27 @@ Eigen::MatrixXd ShapeVae::InterpolateCodes(const Eigen::VectorXd& a, const Eigen
 }
 
 Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType weights,
-                                        Eigen::MatrixXd* metric) const {
+                                        Eigen::MatrixXd* metric, double secant_step) const {
   Impl& m = *impl_;  // torch modules have no const forward
   torch::NoGradGuard g;
   const auto dtype = m.vae->parameters().front().scalar_type();
   const torch::Tensor z = ToTensor(z0.transpose()).to(m.device, dtype);
   const torch::Tensor X = m.vae->Decode(z)[0].to(torch::kDouble);
-  const torch::Tensor J = m.vae->DecoderJacobian(z)[0].to(torch::kDouble);
+  torch::Tensor J;
+  if (secant_step > 0) {
+    // Rows k and K + k: z0 ± εe_k. Divided by the codes' own difference, as rounded in the
+    // model's precision, not by 2ε.
+    const int64_t K = z.size(1);
+    const torch::Tensor E = torch::eye(K, z.options()) * secant_step;
+    const torch::Tensor plus = z + E, minus = z - E;
+    const torch::Tensor D = m.vae->Decode(torch::cat({plus, minus})).to(torch::kDouble);
+    const torch::Tensor h = (plus - minus).diagonal().to(torch::kDouble);  // (K)
+    J = ((D.slice(0, 0, K) - D.slice(0, K, 2 * K)) / h.view({K, 1, 1}))
+            .permute({1, 2, 0})
+            .contiguous();
+  } else {
+    J = m.vae->DecoderJacobian(z)[0].to(torch::kDouble);
+  }
   const TorchArapHessian h(m.F, static_cast<int>(m.options.num_vertices), weights);
   if (metric) {
     const torch::Tensor Jf = J.reshape({-1, J.size(-1)});  // (N, 3, K) → (3N, K)

@@ -101,10 +101,13 @@ class ShapeVae {
   // z0 (K), in double precision with the exact decoder Jacobian: K×K, symmetric PSD. With
   // `metric`, also the pullback of the shape metric G = JᵀJ / #V (K×K, symmetric PSD): dᵀGd is the
   // mean squared vertex displacement (normalised space, unit diagonal) of a latent step d, to
-  // first order.
+  // first order. With secant_step ε > 0, J is the central secant (D(z0 + εe_k) − D(z0 − εe_k))
+  // / 2ε (2K decodes in one batch) instead of the exact derivative: H̄ is then the exact ARAP
+  // Hessian at D(z0) seen through the decoder's slope averaged over ±ε (the GLASS authors take a
+  // finite difference with ε = 0.1), still symmetric PSD.
   Eigen::MatrixXd LatentHessian(const Eigen::VectorXd& z0,
                                 WeightType weights = WeightType::kCotangentClamped,
-                                Eigen::MatrixXd* metric = nullptr) const;
+                                Eigen::MatrixXd* metric = nullptr, double secant_step = 0.0) const;
 
   // The latent energy field of latent-space MCMC (eval/mcmc.h): for each code z_m (row m of Z,
   // #codes×K) the smallest relative ARAP energy of its decode against the rest poses `rests`
