@@ -1025,7 +1025,7 @@ TEST(AugmentRun, FinalLandmarkBoostOutsideOneToSixteenIsAnError) {
   }
 }
 
-TEST(AugmentRun, JacobianStepNegativeOrNotFiniteIsAnError) {
+TEST(AugmentRun, JacobianStepOutsideZeroToHundredIsAnError) {
   for (const double e : {-0.1, std::numeric_limits<double>::quiet_NaN(), 1e3}) {
     const std::string out = test::TempDir() + "/run";
     RunConfig c = Tiny();
