@@ -220,7 +220,7 @@ TEST(ShapeVae, SecantLatentHessianIsJtHJOfTheDecodersSecantAndTendsToTheExactOne
     Z(1, k) -= eps;
     const std::vector<MatrixX3d> D = f.model.DecodeNormalized(Z);
     const MatrixX3d d = (D[0] - D[1]) / (2 * eps);
-    for (Eigen::Index i = 0; i < d.rows(); ++i) J.block<3, 1>(3 * i, k) = d.row(i).transpose();
+    J.col(k) = Eigen::Map<const Eigen::VectorXd>(d.data(), d.size());  // row-major: 3i + c
   }
   const Eigen::MatrixXd Hbar = J.transpose() * (H * J) / E.rest_norm();
   const Eigen::MatrixXd Gbar = J.transpose() * J / static_cast<double>(X0.rows());

@@ -332,8 +332,8 @@ Eigen::MatrixXd ShapeVae::LatentHessian(const Eigen::VectorXd& z0, WeightType we
     const torch::Tensor E = torch::eye(K, z.options()) * secant_step;
     const torch::Tensor plus = z + E, minus = z - E;
     const torch::Tensor D = m.vae->Decode(torch::cat({plus, minus})).to(torch::kDouble);
-    const torch::Tensor h = (plus - minus).diagonal().to(torch::kDouble);  // (K)
-    J = ((D.slice(0, 0, K) - D.slice(0, K, 2 * K)) / h.view({K, 1, 1}))
+    const torch::Tensor dz = (plus - minus).diagonal().to(torch::kDouble);  // (K)
+    J = ((D.slice(0, 0, K) - D.slice(0, K, 2 * K)) / dz.view({K, 1, 1}))
             .permute({1, 2, 0})
             .contiguous();
   } else {
