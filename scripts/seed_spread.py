@@ -31,10 +31,10 @@ def seed_metrics(compare, sweep, split, seed, tag):
     name = f"{split}-c1" + (f"-s{seed}" if seed else "") + (f"-{tag}" if tag else "")
     path = os.path.join(sweep, name + ".eval.json")
     if os.path.exists(path):
-        return load(path), path
+        return load(path)
     fallback = os.path.join(compare, split, "methods", "glass", "metrics.json")
     if seed == 0 and os.path.exists(fallback):
-        return load(fallback), fallback
+        return load(fallback)
     raise FileNotFoundError(f"{path} not found" + (f" (nor {fallback})" if seed == 0 else ""))
 
 
@@ -46,7 +46,7 @@ def mean_sd(values):
 
 def split_row(compare, sweep, split, seeds, tag):
     vanilla = load(os.path.join(compare, split, "methods", "vanilla", "metrics.json"))
-    runs = [seed_metrics(compare, sweep, split, s, tag)[0] for s in seeds]
+    runs = [seed_metrics(compare, sweep, split, s, tag) for s in seeds]
     cov = [r["coverage"] for r in runs]
     gain = [1 - r["coverage"] / r["landmarks_coverage"] for r in runs]
     ratio = [c / vanilla["coverage"] for c in cov]
