@@ -86,11 +86,15 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   o.max_iterations = 200;
   o.gradient_tolerance = 1e-8;
   o.threads = omp_get_max_threads();  // as many as OMP_NUM_THREADS gives Newton
-  o.formulation =
-      which == 1 ? CeresArapOptions::Formulation::kReduced : CeresArapOptions::Formulation::kJoint;
+  // 1: reduced LM on the Gauss–Newton matrix; 7: reduced LM on the rings' PSD-projected exact
+  // Hessians (the default reduced model).
+  o.formulation = which == 1 || which == 7 ? CeresArapOptions::Formulation::kReduced
+                                           : CeresArapOptions::Formulation::kJoint;
+  o.reduced_model = which == 7 ? CeresArapOptions::ReducedModel::kProjectedHessian
+                               : CeresArapOptions::ReducedModel::kGaussNewton;
   // 5, 6: joint LM with inner iterations (rotations re-fitted after each step), Ceres' default
   // inner tolerance / always.
-  if (which >= 5) {
+  if (which == 5 || which == 6) {
     o.inner_iterations = true;
     o.inner_iteration_tolerance = which == 5 ? 1e-3 : 0.0;
   }
@@ -98,7 +102,7 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   no.tolerance = 1e-8;
   // 3, 4: second-order steps alone from the plain start (no local-global bursts), what any LM
   // with an exact or PSD-projected Gauss–Newton matrix could at best do per iteration.
-  if (which >= 3) {
+  if (which == 3 || which == 4) {
     no.local_global_burst = 0;
     no.max_iterations = 500;
     no.hessian = which == 3 ? NewtonOptions::Hessian::kProjected : NewtonOptions::Hessian::kExact;
@@ -111,7 +115,8 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   static const char* kNames[] = {"Ceres joint LM", "Ceres reduced LM", "Newton",
                                  "Newton projected, no bursts", "Newton exact+shift, no bursts",
                                  "Ceres joint LM + inner iterations",
-                                 "Ceres joint LM + inner iterations always"};
+                                 "Ceres joint LM + inner iterations always",
+                                 "Ceres reduced LM, projected Hessian"};
   state.SetLabel(std::string(kNames[which]) +
                  (r.status.ok() ? "" : " [" + r.status.message() + "]"));
   state.counters["iterations"] = r.iterations;
@@ -249,7 +254,7 @@ BENCHMARK(BM_CeresTube)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 6)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 7)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Projection)
     ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMillisecond)

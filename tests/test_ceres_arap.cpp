@@ -67,6 +67,35 @@ TEST(CeresArap, ReducedRingJacobiansMatchCentralDifferencesAndFailWithoutTheRota
   EXPECT_NEAR(sum, E.Value(X), 1e-12 * sum);
 }
 
+// kProjectedHessian's model of a ring. Stretched 1.25× (and perturbed), every ring's Hessian is
+// semidefinite: Jᵀr is the exact gradient and JᵀJ the exact ring Hessian (both ½E_i's, by
+// central differences), where Gauss–Newton's JᵀJ (the negative control: (1 − κ)² for 1 − κ on
+// the rotation-orbit directions) is not. Compressed to 0.3 of its size, a ring's Hessian is
+// indefinite: Jᵀr stays exact and JᵀJ is positive semidefinite.
+TEST(CeresArap, ProjectedHessianRingModelHasTheExactGradientAndHessianAndStaysSemidefinite) {
+  using Model = CeresArapOptions::ReducedModel;
+  const DeformationProblem p = test::SmallBendProblem();
+  const MatrixX3d X = test::Perturb(1.25 * p.mesh.V, 0.02, 4);
+  for (int i = 0; i < p.mesh.V.rows(); i += 37) {
+    const RingModelCheck m = EvaluateRingModel(p.mesh.V, p.mesh.F, X, i, Model::kProjectedHessian);
+    const RingModelCheck gn = EvaluateRingModel(p.mesh.V, p.mesh.F, X, i, Model::kGaussNewton);
+    // Semidefinite (its translations: eigenvalue 0), so the projection leaves it as it is.
+    ASSERT_GT(m.min_hessian_eigenvalue, -1e-6) << "vertex " << i;
+    EXPECT_LT(m.gradient_error, 1e-8) << "vertex " << i;
+    EXPECT_LT(m.hessian_error, 1e-6) << "vertex " << i;
+    EXPECT_LT(gn.gradient_error, 1e-8) << "vertex " << i;
+    EXPECT_GT(gn.hessian_error, 100 * m.hessian_error) << "vertex " << i;
+  }
+  const MatrixX3d C = 0.3 * p.mesh.V;
+  for (int i = 0; i < p.mesh.V.rows(); i += 37) {
+    const RingModelCheck m = EvaluateRingModel(p.mesh.V, p.mesh.F, C, i, Model::kProjectedHessian);
+    EXPECT_LT(m.min_hessian_eigenvalue, -0.1) << "vertex " << i;
+    EXPECT_LT(m.gradient_error, 1e-8) << "vertex " << i;
+    EXPECT_GT(m.min_model_eigenvalue, -1e-12) << "vertex " << i;
+    EXPECT_GT(m.hessian_error, 0.1) << "vertex " << i;
+  }
+}
+
 // LM on the reduced formulation from the plain start (no local-global warm-up) stops on the exact
 // gradient and lands on Newton's minimum; the joint formulation from the same start is reported,
 // not assumed, to be slower (it relies on the warm-up).
@@ -87,31 +116,44 @@ SolveReport NewtonMinimum(const DeformationProblem& p) {
   return r;
 }
 
-TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStart) {
+// Both LM models of the reduced formulation, from the plain start (no warm-up), stop on the
+// exact gradient at Newton's minimum; the projected exact Hessian needs fewer LM iterations
+// than Gauss–Newton (which leaves out the rotations' curvature).
+TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStartWithEitherModel) {
+  using Model = CeresArapOptions::ReducedModel;
   const DeformationProblem p = test::SmallBendProblem();
   Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
   ASSERT_TRUE(cs.ok());
   const SolveReport rn = NewtonMinimum(p);
   ASSERT_TRUE(rn.status.ok());
-  MatrixX3d X = p.initial;
-  CeresArapOptions o;
-  o.formulation = CeresArapOptions::Formulation::kReduced;
-  o.local_global_warmup = 0;
-  o.max_iterations = 1000;
-  o.gradient_tolerance = 1e-8;
-  const SolveReport r = cs->Solve(p.targets, &X, o);
-  ASSERT_TRUE(r.status.ok()) << r.status.message();
-  EXPECT_EQ(r.inner_iterations, 0);
-  EXPECT_LE(r.relative_gradient(), 1e-8);
-  // A relative gradient of 1e-8 bounds the energy gap far below 1e-7 (solver_comparison's test).
-  EXPECT_LT(std::abs(r.energy - rn.energy), 1e-7 * rn.energy);
-  for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
-  // An iteration cap it cannot meet is kNoConvergence with the gradient reached.
-  o.max_iterations = 2;
-  MatrixX3d Y = p.initial;
-  const SolveReport capped = cs->Solve(p.targets, &Y, o);
-  EXPECT_EQ(capped.status.code(), StatusCode::kNoConvergence);
-  EXPECT_GT(capped.relative_gradient(), 1e-8);
+  int iterations[2] = {0, 0};
+  for (Model model : {Model::kGaussNewton, Model::kProjectedHessian}) {
+    SCOPED_TRACE(model == Model::kGaussNewton ? "Gauss-Newton" : "projected Hessian");
+    MatrixX3d X = p.initial;
+    CeresArapOptions o;
+    o.formulation = CeresArapOptions::Formulation::kReduced;
+    o.reduced_model = model;
+    o.local_global_warmup = 0;
+    o.max_iterations = 1000;
+    o.gradient_tolerance = 1e-8;
+    const SolveReport r = cs->Solve(p.targets, &X, o);
+    ASSERT_TRUE(r.status.ok()) << r.status.message();
+    iterations[model == Model::kProjectedHessian] = r.iterations;
+    EXPECT_EQ(r.inner_iterations, 0);
+    EXPECT_LE(r.relative_gradient(), 1e-8);
+    // A relative gradient of 1e-8 bounds the energy gap far below 1e-7 (solver_comparison's
+    // test).
+    EXPECT_LT(std::abs(r.energy - rn.energy), 1e-7 * rn.energy);
+    for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
+    // An iteration cap it cannot meet is kNoConvergence with the gradient reached.
+    o.max_iterations = 2;
+    MatrixX3d Y = p.initial;
+    const SolveReport capped = cs->Solve(p.targets, &Y, o);
+    EXPECT_EQ(capped.status.code(), StatusCode::kNoConvergence);
+    EXPECT_GT(capped.relative_gradient(), 1e-8);
+  }
+  std::cerr << "LM iterations " << iterations[0] << " " << iterations[1] << "\n";
+  EXPECT_LT(iterations[1], iterations[0]);
 }
 
 TEST(CeresArap, InnerIterationsRefitTheRotationsAndReachTheNewtonMinimum) {

@@ -363,18 +363,19 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   ASSERT_EQ(r.code, 0) << r.output;
   const nlohmann::json j = nlohmann::json::parse(r.output);
   EXPECT_EQ(j["vertices"], m.V.rows());
-  ASSERT_EQ(j["solvers"].size(), 10u);
+  ASSERT_EQ(j["solvers"].size(), 11u);
   EXPECT_EQ(j["solvers"][0]["solver"], "local-global");
   EXPECT_EQ(j["solvers"][1]["solver"], "anderson");
   EXPECT_EQ(j["solvers"][2]["solver"], "newton");
   EXPECT_EQ(j["solvers"][8]["solver"], "ceres-autodiff-sparse-normal");
   EXPECT_EQ(j["solvers"][9]["solver"], "ceres-reduced-plain-start");
+  EXPECT_EQ(j["solvers"][10]["solver"], "ceres-reduced-gn-plain-start");
   double best = 1e300, min_gap = 1.0;
   for (const auto& row : j["solvers"]) best = std::min(best, row["energy"].get<double>());
   for (size_t k = 0; k < j["solvers"].size(); ++k) {
     const auto& row = j["solvers"][k];
     SCOPED_TRACE(row["solver"].get<std::string>());
-    if (k < 3 || k == 9) {
+    if (k < 3 || k >= 9) {
       EXPECT_EQ(row["status"], "ok");
       EXPECT_LE(row["relative_gradient"].get<double>(), 1e-8);
     }

@@ -28,7 +28,8 @@ TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
                                           "ceres-autodiff-iterative-schur",
                                           "ceres-autodiff-sparse-schur",
                                           "ceres-autodiff-sparse-normal",
-                                          "ceres-reduced-plain-start"};
+                                          "ceres-reduced-plain-start",
+                                          "ceres-reduced-gn-plain-start"};
   ASSERT_EQ(rows->size(), names.size());
   double min_gap = 1.0;
   for (size_t k = 0; k < names.size(); ++k) {
@@ -37,7 +38,7 @@ TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
     EXPECT_EQ(r.name, names[k]);
     // Ceres' joint rows stop on its own tests and may end at their iteration cap; the others
     // stop on the exact gradient and must converge.
-    if (k < 3 || k == names.size() - 1) {
+    if (k < 3 || k >= names.size() - 2) {
       EXPECT_TRUE(r.report.status.ok()) << r.report.status.message();
       EXPECT_LE(r.report.relative_gradient(), o.tolerance);
     }

@@ -4,6 +4,7 @@
 #include <ceres/gradient_checker.h>
 #include <ceres/rotation.h>
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <chrono>
 #include <thread>
@@ -117,9 +118,15 @@ class ArapRingCost : public ceres::CostFunction {
   // slots: the one-ring slots of vertex i with w > 0 (CSR slots of the energy's topology).
   // drop_rotation_derivative (tests only): leave dR/dX out of the Jacobian, i.e. the
   // local-global Jacobian, which is not the residual's derivative.
+  // projected_hessian: the model Jacobian S_i·A_i of ReducedModel::kProjectedHessian (below)
+  // instead of the residuals' derivative.
   ArapRingCost(const ArapEnergy& energy, std::vector<int> slots, const double* scale,
-               bool drop_rotation_derivative = false)
-      : energy_(energy), slots_(std::move(slots)), scale_(scale), drop_(drop_rotation_derivative) {
+               bool drop_rotation_derivative = false, bool projected_hessian = false)
+      : energy_(energy),
+        slots_(std::move(slots)),
+        scale_(scale),
+        drop_(drop_rotation_derivative),
+        projected_(projected_hessian) {
     set_num_residuals(3 * static_cast<int>(slots_.size()));
     mutable_parameter_block_sizes()->assign(slots_.size() + 1, 3);
   }
@@ -151,7 +158,8 @@ class ArapRingCost : public ceres::CostFunction {
     const Eigen::Vector3d inv(1.0 / std::max(sg(1) + sg(2), floor),
                               1.0 / std::max(sg(0) + sg(2), floor),
                               1.0 / std::max(sg(0) + sg(1), floor));
-    const Eigen::Matrix3d Kinv = svd.V * inv.asDiagonal() * svd.V.transpose();
+    Eigen::Matrix3d Kinv = svd.V * inv.asDiagonal() * svd.V.transpose();
+    if (projected_) Kinv = ProjectedRotationGain(Kinv);
     auto cross = [](const Eigen::Vector3d& a) {
       Eigen::Matrix3d m;
       m << 0, -a(2), a(1), a(2), 0, -a(0), -a(1), a(0), 0;
@@ -186,10 +194,47 @@ class ArapRingCost : public ceres::CostFunction {
   }
 
  private:
+  // In the residual space y = (s√w_p e_p)_p the ring's reduced energy is the squared distance
+  // to the orbit {(s√w_p R v_p)_p : R ∈ SO(3)}, so its Hessian/2 is I − K, K = B Kinv Bᵀ/s²
+  // (B = (s√w_p R[v_p]×)_p, the orbit's tangent), rank 3, and the residual r (normal to the orbit)
+  // has Kr = 0. With Q = B(BᵀB)^{-1/2} and K̂ = QᵀKQ = Gʷ^{1/2} Kinv Gʷ^{1/2} (Gʷ = BᵀB/s² =
+  // Σw_p[v_p]×ᵀ[v_p]×), the model S = I − Q(I − F)Qᵀ with F = (max(I − K̂, 0))^{1/2} has
+  // S² = the PSD part of I − K and Sr = r. The Jacobian S·A (A: the local-global Jacobian) is the
+  // Gauss–Newton one, S = I − K (F = I − K̂), with Kinv replaced by Gʷ^{-1/2}(I − F)Gʷ^{-1/2},
+  // which this returns. So JᵀJ = AᵀS²A is the ring's exact reduced Hessian/2 wherever that is
+  // positive semidefinite (its eigenvalues clamped at 0 elsewhere) and Jᵀr = Aᵀr is the exact
+  // gradient/2, where Gauss–Newton's AᵀS²A has (I − K)² in place of I − K.
+  Eigen::Matrix3d ProjectedRotationGain(const Eigen::Matrix3d& Kinv) const {
+    const auto& w = energy_.slot_weight();
+    const MatrixX3d& v = energy_.slot_rest();
+    Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
+    for (int k : slots_) {
+      const Eigen::Vector3d vk = v.row(k).transpose();
+      G += w[k] * (vk.squaredNorm() * Eigen::Matrix3d::Identity() - vk * vk.transpose());
+    }
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ge;
+    ge.computeDirect(G);
+    const double gfloor = 1e-12 * std::max(ge.eigenvalues().maxCoeff(), 1e-300);
+    const Eigen::Vector3d gl = ge.eigenvalues().cwiseMax(gfloor);
+    const Eigen::Matrix3d Gh = ge.eigenvectors() * gl.cwiseSqrt().asDiagonal() *
+                               ge.eigenvectors().transpose();
+    const Eigen::Matrix3d Gih = ge.eigenvectors() * gl.cwiseSqrt().cwiseInverse().asDiagonal() *
+                                ge.eigenvectors().transpose();
+    const Eigen::Matrix3d Khat = Gh * Kinv * Gh;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ke;
+    ke.computeDirect(Eigen::Matrix3d::Identity() - 0.5 * (Khat + Khat.transpose()));
+    const Eigen::Vector3d f = ke.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+    const Eigen::Matrix3d ImF =
+        ke.eigenvectors() * (Eigen::Vector3d::Ones() - f).asDiagonal() *
+        ke.eigenvectors().transpose();
+    return Gih * ImF * Gih;
+  }
+
   const ArapEnergy& energy_;
   std::vector<int> slots_;
   const double* scale_;
   bool drop_;
+  bool projected_;
 };
 
 // Ends LM once the exact gradient is below the tolerance (convergence.h): with the rotations
@@ -228,10 +273,10 @@ struct CeresArapSolver::Impl {
   Eigen::Matrix<double, Eigen::Dynamic, 4, Eigen::RowMajor> q;  // (w, x, y, z) per vertex
   MatrixX3d anchor;
   double scale = 1.0;  // √μ on the edge residuals
-  // Problems by (proximal, jacobian kind) for the joint formulation, by proximal for the reduced
-  // one; built on first use.
+  // Problems by (proximal, jacobian kind) for the joint formulation, by (proximal, model) for the
+  // reduced one; built on first use.
   std::unique_ptr<ceres::Problem> problems[2][2];
-  std::unique_ptr<ceres::Problem> reduced[2];
+  std::unique_ptr<ceres::Problem> reduced[2][2];
   std::vector<char> has_rotation;  // vertex has at least one edge residual
 
   // What both formulations add after their edge residuals: the proximity residuals x_i − a_i
@@ -278,8 +323,9 @@ struct CeresArapSolver::Impl {
     return *p;
   }
 
-  ceres::Problem& GetReducedProblem(bool proximal) {
-    auto& p = reduced[proximal];
+  ceres::Problem& GetReducedProblem(bool proximal, CeresArapOptions::ReducedModel model) {
+    const bool projected = model == CeresArapOptions::ReducedModel::kProjectedHessian;
+    auto& p = reduced[proximal][projected];
     if (p) return *p;
     p = std::make_unique<ceres::Problem>();
     const MeshTopology& t = energy->topology();
@@ -293,7 +339,8 @@ struct CeresArapSolver::Impl {
           blocks.push_back(x.data() + 3 * t.ring[k]);
         }
       if (slots.empty()) continue;
-      p->AddResidualBlock(new ArapRingCost(*energy, std::move(slots), &scale), nullptr, blocks);
+      p->AddResidualBlock(new ArapRingCost(*energy, std::move(slots), &scale, false, projected),
+                          nullptr, blocks);
     }
     HoldOrAnchor(proximal, p.get());
     return *p;
@@ -338,7 +385,8 @@ struct CeresArapSolver::Impl {
     }
     const bool reduced_form = options.formulation == CeresArapOptions::Formulation::kReduced;
     ceres::Problem& problem =
-        reduced_form ? GetReducedProblem(proximal) : GetProblem(proximal, options.jacobian);
+        reduced_form ? GetReducedProblem(proximal, options.reduced_model)
+                     : GetProblem(proximal, options.jacobian);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
@@ -532,6 +580,71 @@ RingResidualCheck EvaluateRingResidual(const MatrixX3d& V, const MatrixX3i& F, c
     }
   out.gradient_checker_error = worst / std::max(scale, 1e-300);
   out.gradient_checker_ok = out.gradient_checker_error < 1e-6;
+  return out;
+}
+
+RingModelCheck EvaluateRingModel(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
+                                 int vertex, CeresArapOptions::ReducedModel model) {
+  RingModelCheck out;
+  const ArapEnergy energy(V, F);
+  const MeshTopology& t = energy.topology();
+  std::vector<int> slots;
+  MatrixX3d Y = X;  // row-major: vertex i at Y.data() + 3i
+  std::vector<const double*> params = {Y.data() + 3 * vertex};
+  for (int k = t.ring_offsets[vertex]; k < t.ring_offsets[vertex + 1]; ++k)
+    if (energy.slot_weight()[k] != 0.0) {
+      slots.push_back(k);
+      params.push_back(Y.data() + 3 * t.ring[k]);
+    }
+  if (slots.empty()) return out;
+  static const double one = 1.0;
+  const ArapRingCost exact(energy, slots, &one);
+  const ArapRingCost tested(energy, slots, &one, false,
+                            model == CeresArapOptions::ReducedModel::kProjectedHessian);
+  const int nr = exact.num_residuals(), nb = static_cast<int>(params.size()), n = 3 * nb;
+  // r and the dense Jacobian (nr × n) of a cost at the current parameters.
+  auto evaluate = [&](const ArapRingCost& cost, Eigen::VectorXd* r, Eigen::MatrixXd* J) {
+    r->resize(nr);
+    std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> blocks(
+        nb, Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>(nr, 3));
+    std::vector<double*> jp(nb);
+    for (int b = 0; b < nb; ++b) jp[b] = blocks[b].data();
+    if (!cost.Evaluate(params.data(), r->data(), J ? jp.data() : nullptr)) return false;
+    if (J) {
+      J->resize(nr, n);
+      for (int b = 0; b < nb; ++b) J->middleCols<3>(3 * b) = blocks[b];
+    }
+    return true;
+  };
+  Eigen::VectorXd r;
+  Eigen::MatrixXd J;
+  if (!evaluate(tested, &r, &J)) return out;
+  const Eigen::VectorXd model_gradient = J.transpose() * r;
+  const Eigen::MatrixXd model_hessian = J.transpose() * J;
+  Eigen::VectorXd g(n), rp, rm, gp, gm;
+  Eigen::MatrixXd H(n, n), Jp, Jm;
+  const double h = 1e-5;
+  for (int c = 0; c < n; ++c) {
+    double* x = const_cast<double*>(params[c / 3]) + c % 3;
+    const double keep = *x;
+    *x = keep + h;
+    const bool okp = evaluate(exact, &rp, &Jp);
+    *x = keep - h;
+    const bool okm = evaluate(exact, &rm, &Jm);
+    *x = keep;
+    if (!okp || !okm) return out;
+    g(c) = 0.25 * (rp.squaredNorm() - rm.squaredNorm()) / h;
+    H.col(c) = (Jp.transpose() * rp - Jm.transpose() * rm) / (2 * h);
+  }
+  H = 0.5 * (H + H.transpose()).eval();
+  out.gradient_error = (model_gradient - g).norm() / std::max(g.norm(), 1e-300);
+  out.hessian_error = (model_hessian - H).norm() / std::max(H.norm(), 1e-300);
+  const Eigen::VectorXd eh = Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(H).eigenvalues();
+  const Eigen::VectorXd em =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(model_hessian).eigenvalues();
+  const double top = std::max(eh.cwiseAbs().maxCoeff(), 1e-300);
+  out.min_hessian_eigenvalue = eh.minCoeff() / top;
+  out.min_model_eigenvalue = em.minCoeff() / top;
   return out;
 }
 

@@ -27,6 +27,16 @@ struct CeresArapOptions {
   // reduced energy; always sparse normal Cholesky (no rotation blocks to eliminate), stopped by
   // the exact gradient at gradient_tolerance (convergence.h) as well as by Ceres' own tests.
   enum class Formulation { kJoint, kReduced } formulation = Formulation::kJoint;
+  // kReduced: the Jacobian Ceres is given, hence LM's model matrix JᵀJ. kGaussNewton: the ring
+  // residuals' derivative; JᵀJ drops Σ r∇²r (the rotations' curvature times the residuals), so
+  // LM ends linearly. kProjectedHessian: per one-ring, in residual space, the square root S of the
+  // PSD part of the ring's exact reduced Hessian/2 times the local-global Jacobian; because the
+  // residual is an eigenvector of that Hessian/2 with eigenvalue 1 (the energy is a squared
+  // distance to the ring's rotation orbit), Jᵀr is still the exact gradient/2 and ½‖r‖² the exact
+  // ½E, while JᵀJ is the sum of the rings' PSD-projected exact Hessians/2 — LM with the exact
+  // Hessian wherever each ring's is positive semidefinite (near a minimum of small strain).
+  enum class ReducedModel { kGaussNewton, kProjectedHessian } reduced_model =
+      ReducedModel::kProjectedHessian;
   // kReduced: stop once ‖∇F‖ ≤ gradient_tolerance · max(‖∇F(X₀)‖, G) (StopRule::kGradient).
   double gradient_tolerance = 1e-8;
   // Jacobians of the edge residuals: hand-written (default, measured faster) or automatic
@@ -116,5 +126,18 @@ struct RingResidualCheck {
 };
 RingResidualCheck EvaluateRingResidual(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
                                        int vertex, bool drop_rotation_derivative = false);
+
+// For tests: the LM model of vertex `vertex`'s block (kReduced) at pose X, against central
+// differences (step 1e-5) of the ring's ½E_i — the gradient from ½‖r‖², the Hessian from the
+// exact gradient J_GNᵀr (J_GN the residuals' derivative, checked above). Matrices are over the
+// block's 3(d+1) coordinates; errors are Frobenius norms relative to the reference's.
+struct RingModelCheck {
+  double gradient_error = 1;          // ‖Jᵀr − ∇½E_i‖ / ‖∇½E_i‖
+  double hessian_error = 1;           // ‖JᵀJ − ∇²½E_i‖ / ‖∇²½E_i‖
+  double min_hessian_eigenvalue = 0;  // of ∇²½E_i (by differences), ÷ its largest |eigenvalue|
+  double min_model_eigenvalue = 0;    // of JᵀJ, ÷ the same
+};
+RingModelCheck EvaluateRingModel(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
+                                 int vertex, CeresArapOptions::ReducedModel model);
 
 }  // namespace glass

@@ -95,15 +95,21 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
             [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
       }
     if (all) {
-      // Rotations eliminated, LM from the start itself (no warm-up), the exact-gradient stop.
-      CeresArapOptions o;
-      o.formulation = CeresArapOptions::Formulation::kReduced;
-      o.local_global_warmup = 0;
-      o.max_iterations = 1000;
-      o.gradient_tolerance = options.tolerance;
-      o.threads = options.ceres_threads;
-      add("ceres-reduced-plain-start", std::max(1, options.ceres_threads),
-          [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
+      // Rotations eliminated, LM from the start itself (no warm-up), the exact-gradient stop:
+      // on the rings' projected exact Hessians (the default model), then on Gauss–Newton's.
+      using M = CeresArapOptions::ReducedModel;
+      for (auto [model, name] : {std::pair{M::kProjectedHessian, "ceres-reduced-plain-start"},
+                                 {M::kGaussNewton, "ceres-reduced-gn-plain-start"}}) {
+        CeresArapOptions o;
+        o.formulation = CeresArapOptions::Formulation::kReduced;
+        o.reduced_model = model;
+        o.local_global_warmup = 0;
+        o.max_iterations = 1000;
+        o.gradient_tolerance = options.tolerance;
+        o.threads = options.ceres_threads;
+        add(name, std::max(1, options.ceres_threads),
+            [&](MatrixX3d* X) { return cs->Solve(targets, X, o); });
+      }
     }
   }
   FinishRows(
