@@ -112,8 +112,11 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
     MatrixX3d X = p.initial;
     r = which >= 2 && which <= 4 ? nt->Solve(p.targets, &X, no) : cs->Solve(p.targets, &X, o);
   }
-  static const char* kNames[] = {"Ceres joint LM", "Ceres reduced LM", "Newton",
-                                 "Newton projected, no bursts", "Newton exact+shift, no bursts",
+  static const char* kNames[] = {"Ceres joint LM",
+                                 "Ceres reduced LM",
+                                 "Newton",
+                                 "Newton projected, no bursts",
+                                 "Newton exact+shift, no bursts",
                                  "Ceres joint LM + inner iterations",
                                  "Ceres joint LM + inner iterations always",
                                  "Ceres reduced LM, projected Hessian"};

@@ -216,17 +216,16 @@ class ArapRingCost : public ceres::CostFunction {
     ge.computeDirect(G);
     const double gfloor = 1e-12 * std::max(ge.eigenvalues().maxCoeff(), 1e-300);
     const Eigen::Vector3d gl = ge.eigenvalues().cwiseMax(gfloor);
-    const Eigen::Matrix3d Gh = ge.eigenvectors() * gl.cwiseSqrt().asDiagonal() *
-                               ge.eigenvectors().transpose();
+    const Eigen::Matrix3d Gh =
+        ge.eigenvectors() * gl.cwiseSqrt().asDiagonal() * ge.eigenvectors().transpose();
     const Eigen::Matrix3d Gih = ge.eigenvectors() * gl.cwiseSqrt().cwiseInverse().asDiagonal() *
                                 ge.eigenvectors().transpose();
     const Eigen::Matrix3d Khat = Gh * Kinv * Gh;
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ke;
     ke.computeDirect(Eigen::Matrix3d::Identity() - 0.5 * (Khat + Khat.transpose()));
     const Eigen::Vector3d f = ke.eigenvalues().cwiseMax(0.0).cwiseSqrt();
-    const Eigen::Matrix3d ImF =
-        ke.eigenvectors() * (Eigen::Vector3d::Ones() - f).asDiagonal() *
-        ke.eigenvectors().transpose();
+    const Eigen::Matrix3d ImF = ke.eigenvectors() * (Eigen::Vector3d::Ones() - f).asDiagonal() *
+                                ke.eigenvectors().transpose();
     return Gih * ImF * Gih;
   }
 
@@ -384,9 +383,8 @@ struct CeresArapSolver::Impl {
       return rep;
     }
     const bool reduced_form = options.formulation == CeresArapOptions::Formulation::kReduced;
-    ceres::Problem& problem =
-        reduced_form ? GetReducedProblem(proximal, options.reduced_model)
-                     : GetProblem(proximal, options.jacobian);
+    ceres::Problem& problem = reduced_form ? GetReducedProblem(proximal, options.reduced_model)
+                                           : GetProblem(proximal, options.jacobian);
     ceres::Solver::Options so;
     so.minimizer_type = ceres::TRUST_REGION;
     so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

@@ -35,8 +35,10 @@ struct CeresArapOptions {
   // distance to the ring's rotation orbit), Jᵀr is still the exact gradient/2 and ½‖r‖² the exact
   // ½E, while JᵀJ is the sum of the rings' PSD-projected exact Hessians/2 — LM with the exact
   // Hessian wherever each ring's is positive semidefinite (near a minimum of small strain).
-  enum class ReducedModel { kGaussNewton, kProjectedHessian } reduced_model =
-      ReducedModel::kProjectedHessian;
+  enum class ReducedModel {
+    kGaussNewton,
+    kProjectedHessian
+  } reduced_model = ReducedModel::kProjectedHessian;
   // kReduced: stop once ‖∇F‖ ≤ gradient_tolerance · max(‖∇F(X₀)‖, G) (StopRule::kGradient).
   double gradient_tolerance = 1e-8;
   // Jacobians of the edge residuals: hand-written (default, measured faster) or automatic
