@@ -88,11 +88,10 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   o.threads = omp_get_max_threads();  // as many as OMP_NUM_THREADS gives Newton
   // 1: reduced LM on the Gauss–Newton matrix; 7: reduced LM on the rings' PSD-projected exact
   // Hessians (the default reduced model).
-  o.formulation = which == 1 || which >= 7 ? CeresArapOptions::Formulation::kReduced
+  o.formulation = which == 1 || which == 7 ? CeresArapOptions::Formulation::kReduced
                                            : CeresArapOptions::Formulation::kJoint;
-  o.reduced_model = which == 7   ? CeresArapOptions::ReducedModel::kProjectedHessian
-                    : which == 8 ? CeresArapOptions::ReducedModel::kClusterHessian
-                                 : CeresArapOptions::ReducedModel::kGaussNewton;
+  o.reduced_model = which == 7 ? CeresArapOptions::ReducedModel::kProjectedHessian
+                               : CeresArapOptions::ReducedModel::kGaussNewton;
   // 5, 6: joint LM with inner iterations (rotations re-fitted after each step), Ceres' default
   // inner tolerance / always.
   if (which == 5 || which == 6) {
@@ -120,8 +119,7 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
                                  "Newton exact+shift, no bursts",
                                  "Ceres joint LM + inner iterations",
                                  "Ceres joint LM + inner iterations always",
-                                 "Ceres reduced LM, projected Hessian",
-                                 "Ceres reduced LM, cluster Hessian"};
+                                 "Ceres reduced LM, projected Hessian"};
   state.SetLabel(std::string(kNames[which]) +
                  (r.status.ok() ? "" : " [" + r.status.message() + "]"));
   state.counters["iterations"] = r.iterations;
@@ -259,7 +257,7 @@ BENCHMARK(BM_CeresTube)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
-BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 8)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 7)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Projection)
     ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
     ->Unit(benchmark::kMillisecond)

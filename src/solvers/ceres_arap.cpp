@@ -6,12 +6,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
-#include <algorithm>
-#include <atomic>
 #include <chrono>
-#include <cstdio>
-#include <cstdlib>
-#include <map>
 #include <thread>
 
 #include "common/format.h"
@@ -241,151 +236,6 @@ class ArapRingCost : public ceres::CostFunction {
   bool projected_;
 };
 
-// A cluster of one-rings in one block (ReducedModel::kClusterHessian): the residuals of the
-// rings of `centres`, parameters the union of their closed one-rings. With H the cluster's exact
-// reduced Hessian/2 (Σ of its rings' AᵀJ_GN), g = Σ Aᵀr the exact gradient/2 and ρ = ‖r‖, the
-// Jacobian J = Hh·[cᵀ/ρ; (I − ccᵀ/ρ²)^{1/2}; 0]·H₊^{1/2}, c = H₊^{-1/2}g and Hh the Householder
-// reflection taking e₁ to r/ρ, has JᵀJ = H₊ (H's PSD part) and Jᵀr = g whenever ‖c‖ ≤ ρ and g
-// lies in H₊'s range; where not, c is cut to that (counted in `shortfalls`).
-class ArapClusterCost : public ceres::CostFunction {
- public:
-  ArapClusterCost(const ArapEnergy& energy, const std::vector<int>& centres,
-                  const double* scale, std::vector<int>* block_vertices,
-                  std::atomic<long>* shortfalls)
-      : scale_(scale), shortfalls_(shortfalls) {
-    const MeshTopology& t = energy.topology();
-    std::map<int, int> local;
-    auto index = [&](int v) {
-      auto it = local.find(v);
-      if (it != local.end()) return it->second;
-      const int k = static_cast<int>(block_vertices->size());
-      block_vertices->push_back(v);
-      local[v] = k;
-      return k;
-    };
-    int residuals = 0;
-    for (int c : centres) {
-      Ring ring;
-      std::vector<int> slots;
-      ring.params.push_back(index(c));
-      for (int k = t.ring_offsets[c]; k < t.ring_offsets[c + 1]; ++k)
-        if (energy.slot_weight()[k] != 0.0) {
-          slots.push_back(k);
-          ring.params.push_back(index(t.ring[k]));
-          ring.sqrt_w.push_back(std::sqrt(energy.slot_weight()[k]));
-        }
-      if (slots.empty()) continue;
-      ring.offset = residuals;
-      residuals += 3 * static_cast<int>(slots.size());
-      ring.cost = std::make_unique<ArapRingCost>(energy, std::move(slots), scale);
-      rings_.push_back(std::move(ring));
-    }
-    set_num_residuals(residuals);
-    mutable_parameter_block_sizes()->assign(block_vertices->size(), 3);
-  }
-
-  bool Evaluate(double const* const* p, double* r, double** J) const override {
-    const int m = num_residuals();
-    const int nb = static_cast<int>(parameter_block_sizes().size()), n = 3 * nb;
-    Eigen::MatrixXd H, Jr;
-    Eigen::VectorXd g;
-    if (J) {
-      H.setZero(n, n);
-      g.setZero(n);
-    }
-    std::vector<const double*> rp;
-    std::vector<double*> jp;
-    for (const Ring& ring : rings_) {
-      const int d = static_cast<int>(ring.sqrt_w.size());
-      rp.clear();
-      for (int b : ring.params) rp.push_back(p[b]);
-      double* rr = r + ring.offset;
-      if (!J) {
-        if (!ring.cost->Evaluate(rp.data(), rr, nullptr)) return false;
-        continue;
-      }
-      std::vector<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>> blocks(
-          d + 1, Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>(3 * d, 3));
-      jp.clear();
-      for (auto& b : blocks) jp.push_back(b.data());
-      if (!ring.cost->Evaluate(rp.data(), rr, jp.data())) return false;
-      // H += AᵀJ_GN, g += Aᵀr, A_q = s√w_q (e_centre − e_jq) ⊗ I.
-      const double s = *scale_;
-      const Eigen::Map<const Eigen::VectorXd> rv(rr, 3 * d);
-      for (int q = 0; q < d; ++q) {
-        const double a = s * ring.sqrt_w[q];
-        const int ci = 3 * ring.params[0], cj = 3 * ring.params[q + 1];
-        g.segment<3>(ci) += a * rv.segment<3>(3 * q);
-        g.segment<3>(cj) -= a * rv.segment<3>(3 * q);
-        for (int b = 0; b <= d; ++b) {
-          const int cb = 3 * ring.params[b];
-          H.block<3, 3>(ci, cb) += a * blocks[b].middleRows<3>(3 * q);
-          H.block<3, 3>(cj, cb) -= a * blocks[b].middleRows<3>(3 * q);
-        }
-      }
-    }
-    if (!J) return true;
-    H = 0.5 * (H + H.transpose()).eval();
-    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(H);
-    if (es.info() != Eigen::Success) return false;
-    const Eigen::VectorXd lam = es.eigenvalues().cwiseMax(0.0);
-    const double tiny = 1e-12 * std::max(lam.maxCoeff(), 1e-300);
-    const Eigen::MatrixXd& U = es.eigenvectors();
-    Eigen::VectorXd gu = U.transpose() * g, cu(n);
-    for (int k = 0; k < n; ++k) cu(k) = lam(k) > tiny ? gu(k) / std::sqrt(lam(k)) : 0.0;
-    const Eigen::Map<const Eigen::VectorXd> rv(r, m);
-    const double rho = rv.norm();
-    double cn = cu.norm();
-    bool cut = false;
-    for (int k = 0; k < n; ++k)
-      if (lam(k) <= tiny && std::abs(gu(k)) > 1e-9 * std::max(gu.norm(), 1e-300)) cut = true;
-    if (cn >= rho) {
-      cu *= (1.0 - 1e-12) * rho / std::max(cn, 1e-300);
-      cn = cu.norm();
-      cut = true;
-    }
-    if (cut) ++*shortfalls_;
-    // Y = [cᵀ/ρ; M; 0]·H₊^{1/2} in H's eigenbasis, M = (I − ccᵀ/ρ²)^{1/2}.
-    const Eigen::MatrixXd Hh = U * lam.cwiseSqrt().asDiagonal() * U.transpose();
-    const Eigen::VectorXd c = U * cu;
-    Eigen::MatrixXd Y = Eigen::MatrixXd::Zero(m, n);
-    if (rho > 0 && m > n) {
-      Y.row(0) = (c / rho).transpose() * Hh;
-      const double chat2 = cn * cn / (rho * rho);
-      Eigen::MatrixXd M = Eigen::MatrixXd::Identity(n, n);
-      if (cn > 0)
-        M -= (1.0 - std::sqrt(std::max(0.0, 1.0 - chat2))) * (c / cn) * (c / cn).transpose();
-      Y.middleRows(1, n) = M * Hh;
-      // Householder: e₁ ↔ r/ρ.
-      Eigen::VectorXd u = -rv / rho;
-      u(0) += 1.0;
-      const double un = u.norm();
-      if (un > 1e-14) {
-        u /= un;
-        Y -= 2.0 * u * (u.transpose() * Y);
-      }
-    } else {
-      Y.topRows(std::min(m, n)) = Hh.topRows(std::min(m, n));
-    }
-    for (int b = 0; b < nb; ++b)
-      if (J[b])
-        Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>>(J[b], m, 3) =
-            Y.middleCols<3>(3 * b);
-    return true;
-  }
-
- private:
-  struct Ring {
-    std::unique_ptr<ArapRingCost> cost;
-    std::vector<int> params;  // local block indices: centre, then the neighbours
-    std::vector<double> sqrt_w;
-    int offset = 0;  // first residual
-  };
-  std::vector<Ring> rings_;
-  const double* scale_;
-  std::atomic<long>* shortfalls_;
-};
-
 // Ends LM once the exact gradient is below the tolerance (convergence.h): with the rotations
 // eliminated Ceres' gradient of ½Σ‖r‖² is ½∇F over the free dofs, F the objective.
 class GradientStop : public ceres::IterationCallback {
@@ -425,8 +275,7 @@ struct CeresArapSolver::Impl {
   // Problems by (proximal, jacobian kind) for the joint formulation, by (proximal, model) for the
   // reduced one; built on first use.
   std::unique_ptr<ceres::Problem> problems[2][2];
-  std::unique_ptr<ceres::Problem> reduced[2][3];
-  std::atomic<long> cluster_shortfalls{0};
+  std::unique_ptr<ceres::Problem> reduced[2][2];
   std::vector<char> has_rotation;  // vertex has at least one edge residual
 
   // What both formulations add after their edge residuals: the proximity residuals x_i − a_i
@@ -474,40 +323,13 @@ struct CeresArapSolver::Impl {
   }
 
   ceres::Problem& GetReducedProblem(bool proximal, CeresArapOptions::ReducedModel model) {
-    const bool projected = model != CeresArapOptions::ReducedModel::kGaussNewton;
-    auto& p = reduced[proximal][static_cast<int>(model)];
+    const bool projected = model == CeresArapOptions::ReducedModel::kProjectedHessian;
+    auto& p = reduced[proximal][projected];
     if (p) return *p;
     p = std::make_unique<ceres::Problem>();
     const MeshTopology& t = energy->topology();
     const int n = t.num_vertices;
-    std::vector<char> claimed(n, 0);
-    if (model == CeresArapOptions::ReducedModel::kClusterHessian) {
-      auto has_ring = [&](int v) {
-        for (int k = t.ring_offsets[v]; k < t.ring_offsets[v + 1]; ++k)
-          if (energy->slot_weight()[k] != 0.0) return true;
-        return false;
-      };
-      for (int i = 0; i < n; ++i) {
-        if (claimed[i] || !has_ring(i)) continue;
-        std::vector<int> centres = {i};
-        for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k) {
-          const int j = t.ring[k];
-          if (!claimed[j] && has_ring(j) &&
-              std::find(centres.begin(), centres.end(), j) == centres.end())
-            centres.push_back(j);
-        }
-        std::vector<int> verts;
-        auto cost = std::make_unique<ArapClusterCost>(*energy, centres, &scale, &verts,
-                                                      &cluster_shortfalls);
-        if (cost->num_residuals() - 1 < 3 * static_cast<int>(verts.size())) continue;
-        std::vector<double*> blocks;
-        for (int v : verts) blocks.push_back(x.data() + 3 * v);
-        p->AddResidualBlock(cost.release(), nullptr, blocks);
-        for (int c : centres) claimed[c] = 1;
-      }
-    }
     for (int i = 0; i < n; ++i) {
-      if (claimed[i]) continue;
       std::vector<int> slots;
       std::vector<double*> blocks = {x.data() + 3 * i};
       for (int k = t.ring_offsets[i]; k < t.ring_offsets[i + 1]; ++k)
@@ -610,15 +432,7 @@ struct CeresArapSolver::Impl {
       so.inner_iteration_tolerance = options.inner_iteration_tolerance;
     }
     ceres::Solver::Summary summary;
-    cluster_shortfalls = 0;
-    if (std::getenv("GLASS_CERES_LOG")) {
-      so.logging_type = ceres::PER_MINIMIZER_ITERATION;
-      so.minimizer_progress_to_stdout = true;
-    }
     ceres::Solve(so, &problem, &summary);
-    if (std::getenv("GLASS_CERES_LOG"))
-      std::fprintf(stderr, "blocks %d shortfalls %ld\n", problem.NumResidualBlocks(),
-                   cluster_shortfalls.load());
     rep.iterations = static_cast<int>(summary.iterations.size()) - 1;
     if (summary.termination_type == ceres::FAILURE) {
       rep.status = Status(StatusCode::kNumericalError, "Ceres: " + summary.message);

@@ -33,15 +33,11 @@ struct CeresArapOptions {
   // PSD part of the ring's exact reduced Hessian/2 times the local-global Jacobian; because the
   // residual is an eigenvector of that Hessian/2 with eigenvalue 1 (the energy is a squared
   // distance to the ring's rotation orbit), Jᵀr is still the exact gradient/2 and ½‖r‖² the exact
-  // ½E, while JᵀJ is the sum of the rings' PSD-projected exact Hessians/2. Near a minimum about
-  // half of the rings' rotation-orbit curvatures are slightly negative and clamped, so LM still
-  // ends linearly, with fewer iterations than kGaussNewton (README, Performance).
-  // kClusterHessian (experimental): blocks of several rings (a vertex and its unclaimed
-  // neighbours), JᵀJ the cluster's PSD-projected exact Hessian/2 through a dense square root.
+  // ½E, while JᵀJ is the sum of the rings' PSD-projected exact Hessians/2 — LM with the exact
+  // Hessian wherever each ring's is positive semidefinite (near a minimum of small strain).
   enum class ReducedModel {
     kGaussNewton,
-    kProjectedHessian,
-    kClusterHessian
+    kProjectedHessian
   } reduced_model = ReducedModel::kProjectedHessian;
   // kReduced: stop once ‖∇F‖ ≤ gradient_tolerance · max(‖∇F(X₀)‖, G) (StopRule::kGradient).
   double gradient_tolerance = 1e-8;
