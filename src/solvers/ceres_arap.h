@@ -33,8 +33,9 @@ struct CeresArapOptions {
   // PSD part of the ring's exact reduced Hessian/2 times the local-global Jacobian; because the
   // residual is an eigenvector of that Hessian/2 with eigenvalue 1 (the energy is a squared
   // distance to the ring's rotation orbit), Jᵀr is still the exact gradient/2 and ½‖r‖² the exact
-  // ½E, while JᵀJ is the sum of the rings' PSD-projected exact Hessians/2 — LM with the exact
-  // Hessian wherever each ring's is positive semidefinite (near a minimum of small strain).
+  // ½E, while JᵀJ is the sum of the rings' PSD-projected exact Hessians/2. Near a minimum about
+  // half of the rings' rotation-orbit curvatures are slightly negative and clamped, so LM still
+  // ends linearly, with fewer iterations than kGaussNewton (README, Performance).
   enum class ReducedModel {
     kGaussNewton,
     kProjectedHessian
