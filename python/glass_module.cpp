@@ -207,14 +207,19 @@ PYBIND11_MODULE(glass, m) {
       "ceres",
       [](const MatrixX3d& V, const MatrixX3i& F, const std::vector<int>& fixed,
          const MatrixX3d& targets, const MatrixX3d& X0, int max_iters, const std::string& weights,
-         const std::string& formulation, int warmup, double tol) {
-        CeresArapSolver s = Take(CeresArapSolver::Create(V, F, fixed, Weights(weights)));
+         const std::string& formulation, int warmup, double tol, const std::string& model) {
         CeresArapOptions o;
         if (formulation == "reduced")
           o.formulation = CeresArapOptions::Formulation::kReduced;
         else if (formulation != "joint")
           throw py::value_error("formulation must be 'joint' or 'reduced', not '" + formulation +
                                 "'");
+        if (model == "gauss-newton")
+          o.reduced_model = CeresArapOptions::ReducedModel::kGaussNewton;
+        else if (model != "projected")
+          throw py::value_error("model must be 'projected' or 'gauss-newton', not '" + model +
+                                "'");
+        CeresArapSolver s = Take(CeresArapSolver::Create(V, F, fixed, Weights(weights)));
         o.max_iterations = max_iters;
         o.local_global_warmup = warmup;
         o.gradient_tolerance = tol;
@@ -223,10 +228,12 @@ PYBIND11_MODULE(glass, m) {
       },
       py::arg("V"), py::arg("F"), py::arg("fixed"), py::arg("targets"), py::arg("X0"),
       py::arg("max_iters") = 50, py::arg("weights") = "cotan", py::arg("formulation") = "joint",
-      py::arg("warmup") = 1000, py::arg("tol") = 1e-8,
+      py::arg("warmup") = 1000, py::arg("tol") = 1e-8, py::arg("model") = "projected",
       "ARAP as a Ceres Levenberg-Marquardt problem, one thread: formulation 'joint' (positions and "
-      "quaternions) or 'reduced' (rotations eliminated, stopped at relative gradient tol), after "
-      "up to `warmup` local-global steps (0: from X0 itself); returns (X, report)");
+      "quaternions) or 'reduced' (rotations eliminated, stopped at relative gradient tol; LM's "
+      "matrix the rings' projected exact Hessians, model 'projected', or Gauss-Newton's, "
+      "'gauss-newton'), after up to `warmup` local-global steps (0: from X0 itself); returns "
+      "(X, report)");
   m.def(
       "project",
       [](const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& candidate, double tol,

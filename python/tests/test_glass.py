@@ -81,6 +81,8 @@ def test_ceres_rejects_an_unknown_formulation():
     V, F = tube()
     with pytest.raises(ValueError, match="formulation"):
         glass.ceres(V, F, [0], V[[0]], V, formulation="mixed")
+    with pytest.raises(ValueError, match="model"):
+        glass.ceres(V, F, [0], V[[0]], V, formulation="reduced", model="exact")
 
 
 def test_solvers_reach_the_same_minimum():
@@ -99,6 +101,10 @@ def test_solvers_reach_the_same_minimum():
     assert r_lg["ok"] and r_n["ok"] and r_r["ok"], (r_lg, r_n, r_r)
     assert r_r["relative_gradient"] < 1e-9
     assert r_r["energy"] == pytest.approx(r_n["energy"], rel=1e-8)
+    X_g, r_g = glass.ceres(V, F, fixed, targets, X0, formulation="reduced", warmup=0,
+                           max_iters=1000, tol=1e-9, model="gauss-newton")
+    assert r_g["ok"] and r_g["relative_gradient"] < 1e-9, r_g
+    assert r_g["energy"] == pytest.approx(r_n["energy"], rel=1e-8)
     assert r_n["relative_gradient"] < 1e-10
     # Equal energies to the precision a relative gradient of 1e-10 leaves (quadratic in it).
     assert r_lg["energy"] == pytest.approx(r_n["energy"], rel=1e-8)
