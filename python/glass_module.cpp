@@ -217,8 +217,7 @@ PYBIND11_MODULE(glass, m) {
         if (model == "gauss-newton")
           o.reduced_model = CeresArapOptions::ReducedModel::kGaussNewton;
         else if (model != "projected")
-          throw py::value_error("model must be 'projected' or 'gauss-newton', not '" + model +
-                                "'");
+          throw py::value_error("model must be 'projected' or 'gauss-newton', not '" + model + "'");
         CeresArapSolver s = Take(CeresArapSolver::Create(V, F, fixed, Weights(weights)));
         o.max_iterations = max_iters;
         o.local_global_warmup = warmup;
