@@ -531,22 +531,38 @@ SolveReport CeresArapSolver::SolveProximal(const MatrixX3d& anchor, double mu, M
   return s.Run(true, options, X, t0, rep);
 }
 
+namespace {
+
+// For the test probes below: vertex `vertex`'s ring block (its slots with w > 0) and its parameter
+// pointers into `pose`, a copy of X that the probes perturb in place.
+struct RingProbe {
+  static constexpr double kUnitScale = 1.0;  // the residuals' scale s
+  MatrixX3d pose;  // row-major: vertex i at pose.data() + 3i
+  std::vector<int> slots;
+  std::vector<const double*> params;
+  RingProbe(const ArapEnergy& energy, const MatrixX3d& X, int vertex) : pose(X) {
+    const MeshTopology& t = energy.topology();
+    params.push_back(pose.data() + 3 * vertex);
+    for (int k = t.ring_offsets[vertex]; k < t.ring_offsets[vertex + 1]; ++k)
+      if (energy.slot_weight()[k] != 0.0) {
+        slots.push_back(k);
+        params.push_back(pose.data() + 3 * t.ring[k]);
+      }
+  }
+  RingProbe(const RingProbe&) = delete;  // params point into pose
+  RingProbe& operator=(const RingProbe&) = delete;
+};
+
+}  // namespace
+
 RingResidualCheck EvaluateRingResidual(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X,
                                        int vertex, bool drop_rotation_derivative) {
   RingResidualCheck out;
   const ArapEnergy energy(V, F);
-  const MeshTopology& t = energy.topology();
-  std::vector<int> slots;
-  MatrixX3d Y = X;  // row-major: vertex i at Y.data() + 3i
-  std::vector<const double*> params = {Y.data() + 3 * vertex};
-  for (int k = t.ring_offsets[vertex]; k < t.ring_offsets[vertex + 1]; ++k)
-    if (energy.slot_weight()[k] != 0.0) {
-      slots.push_back(k);
-      params.push_back(Y.data() + 3 * t.ring[k]);
-    }
-  if (slots.empty()) return out;
-  static const double one = 1.0;
-  ArapRingCost cost(energy, slots, &one, drop_rotation_derivative);
+  RingProbe probe(energy, X, vertex);  // not const: the probes perturb its pose
+  if (probe.slots.empty()) return out;
+  const std::vector<const double*>& params = probe.params;
+  ArapRingCost cost(energy, probe.slots, &RingProbe::kUnitScale, drop_rotation_derivative);
   std::vector<double> r(cost.num_residuals());
   if (!cost.Evaluate(params.data(), r.data(), nullptr)) return out;
   for (double x : r) out.squared_norm += x * x;
@@ -585,19 +601,11 @@ RingModelCheck EvaluateRingModel(const MatrixX3d& V, const MatrixX3i& F, const M
                                  int vertex, CeresArapOptions::ReducedModel model) {
   RingModelCheck out;
   const ArapEnergy energy(V, F);
-  const MeshTopology& t = energy.topology();
-  std::vector<int> slots;
-  MatrixX3d Y = X;  // row-major: vertex i at Y.data() + 3i
-  std::vector<const double*> params = {Y.data() + 3 * vertex};
-  for (int k = t.ring_offsets[vertex]; k < t.ring_offsets[vertex + 1]; ++k)
-    if (energy.slot_weight()[k] != 0.0) {
-      slots.push_back(k);
-      params.push_back(Y.data() + 3 * t.ring[k]);
-    }
-  if (slots.empty()) return out;
-  static const double one = 1.0;
-  const ArapRingCost exact(energy, slots, &one);
-  const ArapRingCost tested(energy, slots, &one, false,
+  RingProbe probe(energy, X, vertex);  // not const: the probes perturb its pose
+  if (probe.slots.empty()) return out;
+  const std::vector<const double*>& params = probe.params;
+  const ArapRingCost exact(energy, probe.slots, &RingProbe::kUnitScale);
+  const ArapRingCost tested(energy, probe.slots, &RingProbe::kUnitScale, false,
                             model == CeresArapOptions::ReducedModel::kProjectedHessian);
   const int nr = exact.num_residuals(), nb = static_cast<int>(params.size()), n = 3 * nb;
   // r and the dense Jacobian (nr × n) of a cost at the current parameters.
@@ -619,7 +627,7 @@ RingModelCheck EvaluateRingModel(const MatrixX3d& V, const MatrixX3i& F, const M
   if (!evaluate(tested, &r, &J)) return out;
   const Eigen::VectorXd model_gradient = J.transpose() * r;
   const Eigen::MatrixXd model_hessian = J.transpose() * J;
-  Eigen::VectorXd g(n), rp, rm, gp, gm;
+  Eigen::VectorXd g(n), rp, rm;
   Eigen::MatrixXd H(n, n), Jp, Jm;
   const double h = 1e-5;
   for (int c = 0; c < n; ++c) {
