@@ -537,7 +537,7 @@ namespace {
 // pointers into `pose`, a copy of X that the probes perturb in place.
 struct RingProbe {
   static constexpr double kUnitScale = 1.0;  // the residuals' scale s
-  MatrixX3d pose;  // row-major: vertex i at pose.data() + 3i
+  MatrixX3d pose;                            // row-major: vertex i at pose.data() + 3i
   std::vector<int> slots;
   std::vector<const double*> params;
   RingProbe(const ArapEnergy& energy, const MatrixX3d& X, int vertex) : pose(X) {
