@@ -152,8 +152,8 @@ TEST(CeresArap, ReducedFormulationReachesTheNewtonMinimumFromThePlainStartWithEi
     EXPECT_EQ(capped.status.code(), StatusCode::kNoConvergence);
     EXPECT_GT(capped.relative_gradient(), 1e-8);
   }
-  std::cerr << "LM iterations " << iterations[0] << " " << iterations[1] << "\n";
-  EXPECT_LT(iterations[1], iterations[0]);
+  EXPECT_LT(iterations[1], iterations[0])
+      << "LM iterations: projected " << iterations[1] << ", Gauss-Newton " << iterations[0];
 }
 
 TEST(CeresArap, InnerIterationsRefitTheRotationsAndReachTheNewtonMinimum) {
