@@ -129,6 +129,7 @@ class ArapRingCost : public ceres::CostFunction {
         projected_(projected_hessian) {
     set_num_residuals(3 * static_cast<int>(slots_.size()));
     mutable_parameter_block_sizes()->assign(slots_.size() + 1, 3);
+    if (projected_) RestGramRoots();
   }
 
   bool Evaluate(double const* const* p, double* r, double** J) const override {
@@ -205,6 +206,18 @@ class ArapRingCost : public ceres::CostFunction {
   // positive semidefinite (its eigenvalues clamped at 0 elsewhere) and Jᵀr = Aᵀr is the exact
   // gradient/2, where Gauss–Newton's AᵀS²A has (I − K)² in place of I − K.
   Eigen::Matrix3d ProjectedRotationGain(const Eigen::Matrix3d& Kinv) const {
+    const Eigen::Matrix3d Khat = gram_half_ * Kinv * gram_half_;
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ke;
+    ke.computeDirect(Eigen::Matrix3d::Identity() - 0.5 * (Khat + Khat.transpose()));
+    const Eigen::Vector3d f = ke.eigenvalues().cwiseMax(0.0).cwiseSqrt();
+    const Eigen::Matrix3d ImF = ke.eigenvectors() * (Eigen::Vector3d::Ones() - f).asDiagonal() *
+                                ke.eigenvectors().transpose();
+    return gram_inv_half_ * ImF * gram_inv_half_;
+  }
+
+  // Gʷ^{1/2} and Gʷ^{-1/2} (eigenvalues floored at 1e-12 of the largest): they depend on the
+  // rest ring alone, so they are computed once, not per evaluation.
+  void RestGramRoots() {
     const auto& w = energy_.slot_weight();
     const MatrixX3d& v = energy_.slot_rest();
     Eigen::Matrix3d G = Eigen::Matrix3d::Zero();
@@ -216,17 +229,9 @@ class ArapRingCost : public ceres::CostFunction {
     ge.computeDirect(G);
     const double gfloor = 1e-12 * std::max(ge.eigenvalues().maxCoeff(), 1e-300);
     const Eigen::Vector3d gl = ge.eigenvalues().cwiseMax(gfloor);
-    const Eigen::Matrix3d Gh =
-        ge.eigenvectors() * gl.cwiseSqrt().asDiagonal() * ge.eigenvectors().transpose();
-    const Eigen::Matrix3d Gih = ge.eigenvectors() * gl.cwiseSqrt().cwiseInverse().asDiagonal() *
-                                ge.eigenvectors().transpose();
-    const Eigen::Matrix3d Khat = Gh * Kinv * Gh;
-    Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> ke;
-    ke.computeDirect(Eigen::Matrix3d::Identity() - 0.5 * (Khat + Khat.transpose()));
-    const Eigen::Vector3d f = ke.eigenvalues().cwiseMax(0.0).cwiseSqrt();
-    const Eigen::Matrix3d ImF = ke.eigenvectors() * (Eigen::Vector3d::Ones() - f).asDiagonal() *
-                                ke.eigenvectors().transpose();
-    return Gih * ImF * Gih;
+    gram_half_ = ge.eigenvectors() * gl.cwiseSqrt().asDiagonal() * ge.eigenvectors().transpose();
+    gram_inv_half_ = ge.eigenvectors() * gl.cwiseSqrt().cwiseInverse().asDiagonal() *
+                     ge.eigenvectors().transpose();
   }
 
   const ArapEnergy& energy_;
@@ -234,6 +239,7 @@ class ArapRingCost : public ceres::CostFunction {
   const double* scale_;
   bool drop_;
   bool projected_;
+  Eigen::Matrix3d gram_half_, gram_inv_half_;  // projected_ only (RestGramRoots)
 };
 
 // Ends LM once the exact gradient is below the tolerance (convergence.h): with the rotations
