@@ -3,10 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/QR>
+#include <algorithm>
 #include <random>
 
 #include "augment/explore.h"
+#include "eval/metrics.h"
 #include "io/normalization.h"
 #include "solvers/arap_energy.h"
 #include "test_util.h"
@@ -181,14 +184,17 @@ MatrixX3d Shape(std::initializer_list<double> xyz) {
   return X;
 }
 
+// A rows×3 shape of standard normal coordinates from `rng`.
+MatrixX3d RandomShape(int rows, std::mt19937* rng) {
+  std::normal_distribution<double> n;
+  MatrixX3d X(rows, 3);
+  for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = n(*rng);
+  return X;
+}
+
 TEST(CosineSet, MaxCosineMatchesBruteForceAcrossGrowth) {
   std::mt19937 rng(17);
-  std::normal_distribution<double> n;
-  auto random_shape = [&] {
-    MatrixX3d X(5, 3);
-    for (Eigen::Index i = 0; i < X.size(); ++i) X.data()[i] = n(rng);
-    return X;
-  };
+  auto random_shape = [&] { return RandomShape(5, &rng); };
   CosineSet set(5);
   std::vector<MatrixX3d> members;
   EXPECT_EQ(set.MaxCosine({random_shape()})(0), -1.0);  // empty set
@@ -431,6 +437,96 @@ TEST(ExploreSeed, ResidualCandidatesCancelTheReconstructionError) {
   EXPECT_EQ(decoded.code, residual.code);  // same steps, only the candidate differs
 }
 
+TEST(ExploreSeed, FarthestSelectionProjectsEveryCandidateAndKeepsTheMmrWinnerFirst) {
+  const TrainedModel& m = Model();
+  const CosineSet set = TrainingSet(m);
+  AugmentOptions o = SmallOptions();
+  o.delta = 1e-5;
+  o.samples = 4;
+  const SeedResult mmr = ExploreSeed(m.vae, m.poses[1], set, o, MixSeed(1, 1));
+  ASSERT_TRUE(mmr.accepted) << mmr.status.message();
+  EXPECT_TRUE(mmr.alternatives.empty());  // mmr projects only its winner
+  o.selection = CandidateSelection::kFarthest;
+  const SeedResult r = ExploreSeed(m.vae, m.poses[1], set, o, MixSeed(1, 1));
+  // The same draws: the MMR winner is the result itself, the other accepted candidates follow.
+  EXPECT_EQ(r.shape, mmr.shape);
+  EXPECT_EQ(r.winner, mmr.winner);
+  EXPECT_EQ(r.alternatives.size(), 3u);
+  const ArapEnergy e(m.poses[1], m.F);
+  std::vector<int> seen = {r.winner};
+  for (const SeedResult& a : r.alternatives) {
+    ASSERT_TRUE(a.accepted);
+    EXPECT_TRUE(a.alternatives.empty());
+    EXPECT_LE(e.RelativeValue(a.shape), o.tolerance * (1 + 1e-9));
+    EXPECT_NEAR(e.RelativeValue(a.shape), a.energy_after, 1e-12);
+    EXPECT_GT((a.shape - r.shape).norm(), 0.0);  // another candidate, not a copy
+    EXPECT_EQ(a.eigenvalues, r.eigenvalues);
+    seen.push_back(a.winner);
+  }
+  std::sort(seen.begin(), seen.end());
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3}));
+}
+
+// A result of candidate `index` whose shape is X (accepted) or none (rejected).
+SeedResult CandidateAt(int index, const MatrixX3d& X, bool accepted = true) {
+  SeedResult r;
+  r.winner = index;
+  r.accepted = accepted;
+  r.outcome = accepted ? ProjectionOutcome::kProjected : ProjectionOutcome::kRejected;
+  if (accepted) r.shape = X;
+  r.code = Eigen::VectorXd::Constant(2, index);
+  return r;
+}
+
+TEST(FarthestCandidate, PicksTheAcceptedCandidateFarthestFromTheSetInItsBestOrientation) {
+  std::mt19937 rng(3);
+  auto random_shape = [&] { return RandomShape(30, &rng); };
+  const MatrixX3d A = random_shape(), B = random_shape(), C = random_shape();
+  // The set holds A and a slightly moved B: C is the novel one.
+  const std::vector<MatrixX3d> set = NormalizeEach({A, MatrixX3d(B + 0.01 * random_shape())});
+  SeedResult r = CandidateAt(1, A);  // the MMR winner, here a copy of the set's first shape
+  r.timings.projection = 0.5;
+  r.alternatives = {CandidateAt(0, B), CandidateAt(2, C)};
+  Oriented o;
+  const SeedResult chosen = FarthestCandidate(r, {}, set, &o);
+  EXPECT_EQ(chosen.winner, 2);
+  EXPECT_EQ(chosen.shape, C);  // as explored: the pose is in `o`
+  EXPECT_EQ(chosen.code, r.alternatives[1].code);
+  EXPECT_TRUE(chosen.alternatives.empty());
+  EXPECT_EQ(chosen.timings.projection, 0.5);  // the seed's timings
+  EXPECT_EQ(o.landmark, -1);
+  EXPECT_EQ(o.shape, C);
+  const std::vector<double> d = NearestDistances(NormalizeEach({A, B, C}), set);
+  EXPECT_DOUBLE_EQ(o.distance, d[2]);
+  EXPECT_GT(d[2], d[1]);
+  // A rejected candidate never joins, however far it would be.
+  r.alternatives[1] = CandidateAt(2, C, false);
+  EXPECT_EQ(FarthestCandidate(r, {}, set, &o).winner, 0);
+  // Nothing accepted: the seed's own result, rejected.
+  SeedResult none = CandidateAt(1, A, false);
+  none.alternatives = {CandidateAt(0, B, false)};
+  const SeedResult left = FarthestCandidate(none, {}, set, &o);
+  EXPECT_FALSE(left.accepted);
+  EXPECT_EQ(left.winner, 1);
+  EXPECT_TRUE(left.alternatives.empty());
+  // Equal distances: the lower candidate index.
+  SeedResult tie = CandidateAt(3, C);
+  tie.alternatives = {CandidateAt(1, C)};
+  EXPECT_EQ(FarthestCandidate(tie, {}, set, &o).winner, 1);
+  // With landmarks, each candidate counts in its farthest orientation: B turned onto a landmark
+  // far from the set's orientations beats C as it is.
+  const Eigen::Matrix3d Q = Eigen::AngleAxisd(2.5, Eigen::Vector3d(0, 0, 1)).toRotationMatrix();
+  const MatrixX3d L = C * Q.transpose() * 3.0;
+  SeedResult turn = CandidateAt(0, B);
+  turn.alternatives = {CandidateAt(1, C)};
+  const std::vector<MatrixX3d> with_c = NormalizeEach({A, B, C});
+  const SeedResult picked = FarthestCandidate(turn, {L}, with_c, &o);
+  const Oriented b = OrientFarthest(B, {L}, with_c), c = OrientFarthest(C, {L}, with_c);
+  EXPECT_EQ(picked.winner, b.distance >= c.distance ? 0 : 1);
+  EXPECT_DOUBLE_EQ(o.distance, std::max(b.distance, c.distance));
+  EXPECT_GT(o.distance, 0.0);
+}
+
 }  // namespace
 }  // namespace glass
 
@@ -453,6 +549,10 @@ TEST(SeedResultBytes, RoundTripBitForBitAndRefuseBadMessages) {
   r.energy_after = 1e-3;
   r.winner = 5;
   r.timings.projection = 0.25;
+  SeedResult other = r;
+  other.shape = MatrixX3d::Random(7, 3);
+  other.winner = 2;
+  r.alternatives = {other};
   ByteWriter w;
   WriteSeedResult(r, &w);
   const std::string bytes = w.Take();
@@ -472,6 +572,9 @@ TEST(SeedResultBytes, RoundTripBitForBitAndRefuseBadMessages) {
   EXPECT_EQ(b.halvings, 3);
   EXPECT_EQ(b.winner, 5);
   EXPECT_EQ(b.timings.projection, 0.25);
+  ASSERT_EQ(b.alternatives.size(), 1u);
+  EXPECT_EQ(b.alternatives[0].shape, other.shape);
+  EXPECT_EQ(b.alternatives[0].winner, 2);
   for (size_t cut : {size_t{0}, size_t{5}, bytes.size() / 2, bytes.size() - 1}) {
     const std::string part = bytes.substr(0, cut);
     ByteReader t(part);

@@ -533,10 +533,9 @@ TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
 // turned onto a landmark, and some are turned; every shape stays within τ of its parent.
 // A run with `mode` stopped inside round 1 (at shape 7) and resumed writes the uninterrupted
 // run's files, the loop's copies (output) included.
-void ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode mode) {
+void ExpectStoppedInRoundOneResumesToTheUninterruptedRun(RunConfig c) {
+  const OrientationMode mode = c.augment.orientations;
   const std::string base = test::TempDir();
-  RunConfig c = Tiny();
-  c.augment.orientations = mode;
   ASSERT_TRUE(CreateAugmentRun(base + "/a", Tentacle(), "tentacle", c, false).ok());
   ASSERT_TRUE(RunIn(base + "/a").ok());
   ASSERT_TRUE(CreateAugmentRun(base + "/b", Tentacle(), "tentacle", c, false).ok());
@@ -552,6 +551,12 @@ void ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode mode) {
   ExpectSameRun(base + "/b", base + "/a");
   ExpectSameShapes(base + "/b", base + "/a", 14);
   if (mode == OrientationMode::kOutput) ExpectSameLoopShapes(base + "/b", base + "/a", 14);
+}
+
+void ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode mode) {
+  RunConfig c = Tiny();
+  c.augment.orientations = mode;
+  ExpectStoppedInRoundOneResumesToTheUninterruptedRun(c);
 }
 
 TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
@@ -740,6 +745,22 @@ TEST(AugmentRun, SeedOrderReadsAsIdWhenAbsent) {
   }
 }
 
+TEST(AugmentRun, SelectionReadsAsMmrWhenAbsentAndRefusesAnUnknownName) {
+  for (const bool written : {true, false}) {
+    EXPECT_EQ(ReadAugmentSection("\"target\": 50", written).selection, CandidateSelection::kMmr);
+    EXPECT_EQ(ReadAugmentSection("\"selection\": \"farthest\"", written).selection,
+              CandidateSelection::kFarthest);
+  }
+  Result<ConfigNode> root =
+      ConfigNode::Parse("{\"augment\": {\"selection\": \"far\"}}", "config.json");
+  ASSERT_TRUE(root.ok());
+  RunConfig c;
+  const Status s = ReadRunConfig(*root, &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("selection"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("farthest"), std::string::npos) << s.message();
+}
+
 // RoundSeedOrder: a permutation of [begin, end); spread's prefixes are even samples of it (for a
 // power of two exactly the multiples of a stride), id's are its oldest seeds.
 TEST(AugmentRun, SpreadSeedOrderIsAPermutationWhosePrefixesSampleEveryPartOfTheRound) {
@@ -816,6 +837,70 @@ TEST(AugmentRun, TheRoundCutAtTheTargetGrowsAnEvenSampleOfTheSetUnderSpread) {
 
 TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {
   ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode::kLandmarks);
+}
+
+// selection = farthest, checked against an mmr run of the same config: round 1 explores with the
+// same round-0 model and draws, so for each seed the mmr run's shape is the MMR winner among the
+// candidates the farthest run chose from. The farthest run's shape is then at least as far from
+// the set before it (its own files) as that winner, the same shape when it is the winner, and
+// farther for some seed; every shape stays within τ of its parent.
+TEST(AugmentRun, FarthestSelectionKeepsTheCandidateFarthestFromTheGrowingSet) {
+  const std::string base = test::TempDir();
+  RunConfig mmr = Tiny(), far = Tiny();
+  mmr.augment.orientations = far.augment.orientations = OrientationMode::kKeep;
+  far.augment.selection = CandidateSelection::kFarthest;
+  ASSERT_TRUE(CreateAugmentRun(base + "/mmr", Tentacle(), "tentacle", mmr, false).ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/far", Tentacle(), "tentacle", far, false).ok());
+  ASSERT_TRUE(RunIn(base + "/mmr").ok());
+  ASSERT_TRUE(RunIn(base + "/far").ok());
+  Result<Dataset> a = LoadDataset(base + "/mmr/shapes"), b = LoadDataset(base + "/far/shapes");
+  ASSERT_TRUE(a.ok() && b.ok());
+  Result<std::vector<AttemptRow>> ma = RunFolder(base + "/mmr").ReadAttempts(),
+                                  fa = RunFolder(base + "/far").ReadAttempts();
+  ASSERT_TRUE(ma.ok() && fa.ok());
+  std::map<int, AttemptRow> mmr_round1;  // by seed
+  for (const AttemptRow& row : *ma)
+    if (row.round == 1) mmr_round1[row.seed] = row;
+  const std::vector<MatrixX3d> normalized = NormalizeEach(b->poses);
+  int compared = 0, farther = 0;
+  for (const AttemptRow& row : *fa) {
+    if (row.round != 1 || row.id < 0 || !mmr_round1.count(row.seed)) continue;
+    const AttemptRow& m = mmr_round1[row.seed];
+    if (m.id < 0) continue;
+    const std::vector<MatrixX3d> before(normalized.begin(), normalized.begin() + row.id);
+    const std::vector<double> d =
+        NearestDistances(NormalizeEach({b->poses[row.id], a->poses[m.id]}), before);
+    ++compared;
+    if (row.winner == m.winner) {
+      EXPECT_EQ((b->poses[row.id] - a->poses[m.id]).cwiseAbs().maxCoeff(), 0.0) << row.id;
+    } else {
+      EXPECT_GT(d[0], d[1]) << "shape " << row.id;
+      ++farther;
+    }
+  }
+  EXPECT_GE(compared, 4);
+  EXPECT_GT(farther, 0);
+  Result<std::vector<ManifestRow>> rows =
+      RunFolder(base + "/far")
+          .ReadManifest(far.augment.eigen_directions, static_cast<int>(far.vae.latent_dim));
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  for (size_t id = 5; id < rows->size(); ++id) {
+    const MatrixX3d& W = b->poses[(*rows)[id].parent];
+    EXPECT_LE(ArapEnergy(W, b->F).RelativeValue(b->poses[id]),
+              InRelativeUnits(far.augment, W, b->F).tolerance * (1 + 1e-9))
+        << "shape " << id;
+  }
+}
+
+// Each choice depends on the set committed before it: a run stopped mid-round resumes to the
+// uninterrupted run, and 2 ranks (the alternatives travel to rank 0) write the same folder.
+TEST(AugmentRun, StoppedOrDistributedFarthestSelectionRunsMatchTheUninterruptedOne) {
+  RunConfig c = Tiny();
+  c.augment.selection = CandidateSelection::kFarthest;
+  ASSERT_NO_FATAL_FAILURE(ExpectStoppedInRoundOneResumesToTheUninterruptedRun(c));
+  const std::string base = test::TempDir();
+  ASSERT_NO_FATAL_FAILURE(
+      ExpectRanksWriteTheSingleProcessFolder(c, 2, base + "/one", base + "/ranks2"));
 }
 
 // A chain run stopped inside its chain round (and inside the training after it) resumes to the

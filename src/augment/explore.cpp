@@ -1,6 +1,7 @@
 #include "augment/explore.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstring>
@@ -132,6 +133,30 @@ uint64_t MixSeed(uint64_t seed, uint64_t a, uint64_t b) {
   return mix(mix(mix(seed) ^ a) ^ b);
 }
 
+SeedResult FarthestCandidate(SeedResult r, const std::vector<MatrixX3d>& landmarks,
+                             const std::vector<MatrixX3d>& set_normalized, Oriented* oriented) {
+  const SeedTimings timings = r.timings;  // the seed's: they cover every candidate's projection
+  std::vector<SeedResult> pool;
+  for (SeedResult& a : r.alternatives)
+    if (a.accepted) pool.push_back(std::move(a));
+  r.alternatives.clear();
+  if (r.accepted) pool.push_back(std::move(r));
+  if (pool.empty()) return r;
+  std::stable_sort(pool.begin(), pool.end(),
+                   [](const SeedResult& a, const SeedResult& b) { return a.winner < b.winner; });
+  int best = -1;
+  for (int i = 0; i < static_cast<int>(pool.size()); ++i) {
+    Oriented o = OrientFarthest(pool[i].shape, landmarks, set_normalized);
+    if (best < 0 || o.distance > oriented->distance) {
+      best = i;
+      *oriented = std::move(o);
+    }
+  }
+  SeedResult chosen = std::move(pool[best]);
+  chosen.timings = timings;
+  return chosen;
+}
+
 void WriteSeedResult(const SeedResult& r, ByteWriter* out) {
   out->Put<char>(r.accepted);
   out->Put<char>(r.projected);
@@ -145,6 +170,8 @@ void WriteSeedResult(const SeedResult& r, ByteWriter* out) {
   out->Put<int32_t>(r.winner);
   const SeedTimings& t = r.timings;
   for (double v : {t.encode, t.hessian, t.eigen, t.decode, t.mmr, t.projection}) out->Put(v);
+  out->Put<int32_t>(static_cast<int32_t>(r.alternatives.size()));
+  for (const SeedResult& a : r.alternatives) WriteSeedResult(a, out);
 }
 
 bool ReadSeedResult(ByteReader* in, SeedResult* r) {
@@ -166,6 +193,13 @@ bool ReadSeedResult(ByteReader* in, SeedResult* r) {
   r->outcome = static_cast<ProjectionOutcome>(outcome);
   r->halvings = halvings;
   r->winner = winner;
+  int32_t alternatives = 0;
+  // A seed has at most s − 1 alternatives, and they have none of their own.
+  if (!in->Get(&alternatives) || alternatives < 0 || alternatives > AugmentOptions::kMaxSamples)
+    return false;
+  r->alternatives.resize(alternatives);
+  for (SeedResult& a : r->alternatives)
+    if (!ReadSeedResult(in, &a) || !a.alternatives.empty()) return false;
   return true;
 }
 
@@ -326,35 +360,49 @@ SeedResult ExploreSeed(const ShapeVae& vae, const MatrixX3d& W, const CosineSet&
   // (ii) MMR against the current set, in the model's space.
   t = Clock::now();
   r.winner = MmrSelect(candidates, seed, set, options.mmr_gamma);
-  r.code = Z.row(r.winner).transpose();
-  r.alpha = steps[r.winner].alpha;
-  r.halvings = halvings[r.winner];
-  r.predicted_energy = steps[r.winner].predicted_energy;
   r.timings.mmr = Since(t);
 
-  // (iii) projection onto E_rel(· | W) ≤ τ.
+  // (iii) projection onto E_rel(· | W) ≤ τ of candidate j into `out` (its step's fields too).
   t = Clock::now();
   Result<ProjectionOptions> popts = ProjectionOptionsFor(options);
   if (!popts.ok()) return fail(popts.status());
-  const MatrixX3d candidate = norm.Inverse(candidates[r.winner]);
-  if (!options.project) {  // the paper's "+perturb" ablations: the candidate as it is
-    r.projected = false;
-    r.shape = candidate;
-    r.energy_before = r.energy_after = ArapEnergy(W, vae.faces()).RelativeValue(candidate);
-    r.accepted = std::isfinite(r.energy_before);
-    r.outcome = r.accepted ? ProjectionOutcome::kAlreadyFeasible : ProjectionOutcome::kFailed;
-    r.timings.projection = Since(t);
-    return r;
+  auto project = [&](int j, SeedResult* out) {
+    out->winner = j;
+    out->code = Z.row(j).transpose();
+    out->alpha = steps[j].alpha;
+    out->halvings = halvings[j];
+    out->predicted_energy = steps[j].predicted_energy;
+    const MatrixX3d candidate = norm.Inverse(candidates[j]);
+    if (!options.project) {  // the paper's "+perturb" ablations: the candidate as it is
+      out->projected = false;
+      out->shape = candidate;
+      out->energy_before = out->energy_after = ArapEnergy(W, vae.faces()).RelativeValue(candidate);
+      out->accepted = std::isfinite(out->energy_before);
+      out->outcome =
+          out->accepted ? ProjectionOutcome::kAlreadyFeasible : ProjectionOutcome::kFailed;
+      return;
+    }
+    ProjectionReport p = ProjectShape(W, vae.faces(), candidate, &out->shape, *popts);
+    out->outcome = p.outcome;
+    out->status = p.status;
+    out->energy_before = p.energy_before;
+    out->energy_after = p.energy_after;
+    out->accepted = p.outcome == ProjectionOutcome::kProjected ||
+                    p.outcome == ProjectionOutcome::kAlreadyFeasible;
+    if (!out->accepted) out->shape.resize(0, 3);
+  };
+  project(r.winner, &r);
+  if (options.selection == CandidateSelection::kFarthest) {
+    // The committer chooses among every accepted candidate (CandidateSelection::kFarthest).
+    for (int j = 0; j < s; ++j) {
+      if (j == r.winner) continue;
+      SeedResult other;
+      other.eigenvalues = r.eigenvalues;
+      project(j, &other);
+      if (other.accepted) r.alternatives.push_back(std::move(other));
+    }
   }
-  ProjectionReport p = ProjectShape(W, vae.faces(), candidate, &r.shape, *popts);
   r.timings.projection = Since(t);
-  r.outcome = p.outcome;
-  r.status = p.status;
-  r.energy_before = p.energy_before;
-  r.energy_after = p.energy_after;
-  r.accepted = p.outcome == ProjectionOutcome::kProjected ||
-               p.outcome == ProjectionOutcome::kAlreadyFeasible;
-  if (!r.accepted) r.shape.resize(0, 3);
   return r;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "augment/options.h"
+#include "augment/orientation.h"
 #include "common/comm.h"
 #include "common/mesh.h"
 #include "common/status.h"
@@ -96,7 +97,18 @@ struct SeedResult {
   double energy_after = 0.0;    // E_rel(shape | W) (accepted only; else = energy_before)
   int winner = 0;               // index among the s candidates
   SeedTimings timings;
+  // selection = farthest only: the other accepted candidates, each as its own result (no
+  // alternatives of their own), in candidate order; the committer picks among them and this one.
+  std::vector<SeedResult> alternatives;
 };
+
+// selection = farthest (CandidateSelection::kFarthest): of r and its alternatives, the accepted
+// candidate whose OrientFarthest pose (turned onto one of `landmarks`, each #V×3, or, with none
+// or when farther, as it is) is farthest from `set_normalized` (the set so far, NormalizeEach'd);
+// ties keep the lower candidate index. Returns it as explored (shape unturned, alternatives
+// dropped) and its pose in `oriented`; r without alternatives when none is accepted.
+SeedResult FarthestCandidate(SeedResult r, const std::vector<MatrixX3d>& landmarks,
+                             const std::vector<MatrixX3d>& set_normalized, Oriented* oriented);
 
 // A seed's result as bytes and back (every field, the shape's coordinates bit for bit): how the
 // ranks of an MPI job hand their seeds to rank 0. Read returns false on a short or bad message.

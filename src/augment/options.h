@@ -95,6 +95,24 @@ inline const EnumNames<SeedOrder>& SeedOrderNames() {
   return names;
 }
 
+// Which of a seed's s candidates joins the set (issue 14, session 22).
+enum class CandidateSelection {
+  // The paper's: MMR (mmr_gamma) against the set as the round began picks one candidate in the
+  // worker, and only it is projected. Every seed of a round is then independent of the others.
+  kMmr,
+  // Every candidate is projected, and at commit (in seed order) the accepted one farthest from
+  // the set so far joins, in the coverage metric (NormalizeEach, mean vertex distance to the
+  // nearest shape), in the orientation OrientFarthest gives it: greedy farthest-point selection
+  // against the growing set, the round's earlier shapes included. s projections per seed.
+  kFarthest,
+};
+
+inline const EnumNames<CandidateSelection>& CandidateSelectionNames() {
+  static const EnumNames<CandidateSelection> names = {{"mmr", CandidateSelection::kMmr},
+                                                      {"farthest", CandidateSelection::kFarthest}};
+  return names;
+}
+
 // The seeds [begin, end) of a round in `order`: a permutation of them.
 std::vector<int> RoundSeedOrder(SeedOrder order, int begin, int end);
 
@@ -107,6 +125,7 @@ struct AugmentOptions {
   static constexpr int kMinVertices = 20;
   int eigen_directions = 4;  // k: smallest eigenvalues of the latent Hessian explored
   int samples = 3;           // s: candidate steps per seed, MMR keeps one
+  static constexpr int kMaxSamples = 1000;
   // δ: second-order energy change of a step, on the relative energy E(·|D(l))/Σw‖e‖². The paper's
   // 1e-3 gives candidates far above the reject threshold; 5e-6 was measured to accept all
   // candidates at energies ~30τ with the largest moves (README, "Choosing δ").
@@ -131,6 +150,9 @@ struct AugmentOptions {
   double max_step_energy = 5e-4;
   int max_halvings = 8;
   double mmr_gamma = 0.1;  // γ: weight of similarity to the seed against the set's max
+  // Which candidate of a seed joins the set: MMR against the round's starting set (the paper's)
+  // or the farthest accepted one from the growing set (README, "Candidate selection").
+  CandidateSelection selection = CandidateSelection::kMmr;
   // Project candidates (step 4); off keeps every finite candidate as it is (the paper's
   // "+perturb" ablations without "+project").
   bool project = true;
@@ -223,6 +245,9 @@ struct AugmentOptions {
     v.Field("max_step_energy", max_step_energy, "halve steps above this energy (0 = off)");
     v.Field("max_halvings", max_halvings, "halvings of a step at most");
     v.Field("mmr_gamma", mmr_gamma, "MMR weight of similarity to the seed");
+    v.Enum("selection", selection, CandidateSelectionNames(),
+           "which candidate joins: mmr = MMR against the round's starting set (paper); farthest = "
+           "every candidate projected, the accepted one farthest from the growing set");
     v.Field("project", project, "project candidates (off: keep them as they are)");
     v.Field("tolerance", tolerance, "projection tolerance (relative energy)");
     v.Field("reject", reject, "reject candidates above this relative energy");

@@ -178,8 +178,8 @@ struct Runner {
   std::vector<MatrixX3d> loop;
   std::vector<int> root;          // root landmark of each shape
   std::vector<int> shape_round;   // the round that added each shape (landmarks: 0)
-  // NormalizeEach of the set's first shapes, for augment.orientations landmarks / output (built on
-  // first use, then one pose per commit).
+  // NormalizeEach of the set's first shapes, for augment.orientations landmarks / output and
+  // selection farthest (built on first use, then one pose per commit).
   std::vector<MatrixX3d> normalized;
   RunAppender log;
   Clock::time_point start = Clock::now();
@@ -517,9 +517,11 @@ Status Runner::ExplorePhase() {
   // augment.orientations = landmarks / output: accepted shapes turned onto a landmark
   // (orientation.h), in the loop too / in the set written only.
   const bool orient = config.augment.orientations != OrientationMode::kKeep;
-  std::vector<MatrixX3d> landmarks;
-  if (orient) {
-    landmarks.assign(shapes.begin(), shapes.begin() + info.landmarks);
+  // augment.selection = farthest: of a seed's accepted candidates, the farthest from the set.
+  const bool farthest = config.augment.selection == CandidateSelection::kFarthest;
+  std::vector<MatrixX3d> landmarks;  // the turns' targets (none: OrientFarthest keeps the shape)
+  if (orient) landmarks.assign(shapes.begin(), shapes.begin() + info.landmarks);
+  if (orient || farthest) {
     const std::vector<MatrixX3d> added =
         NormalizeEach(std::vector<MatrixX3d>(shapes.begin() + normalized.size(), shapes.end()));
     normalized.insert(normalized.end(), added.begin(), added.end());
@@ -569,10 +571,12 @@ Status Runner::ExplorePhase() {
   auto commit = [&](int i, SeedResult res) -> Status {
     const int id = res.accepted ? count() : -1;
     MatrixX3d projected;  // output: the loop's copy
+    // In seed order on rank 0, so the choices depend only on the set before it.
+    Oriented o;
+    if (farthest) res = FarthestCandidate(std::move(res), landmarks, normalized, &o);
     if (res.accepted && TurnsOutputOnly()) projected = res.shape;
-    if (res.accepted && orient) {
-      // In seed order on rank 0, so the choice depends only on the set before it.
-      Oriented o = OrientFarthest(res.shape, landmarks, normalized);
+    if (res.accepted && (orient || farthest)) {
+      if (!farthest) o = OrientFarthest(res.shape, landmarks, normalized);
       res.shape = std::move(o.shape);
       normalized.push_back(std::move(o.normalized));
       turned += o.landmark >= 0;

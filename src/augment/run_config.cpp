@@ -1,6 +1,7 @@
 #include "augment/run_config.h"
 
 #include <algorithm>
+#include <string>
 
 namespace glass {
 
@@ -32,7 +33,8 @@ Status AugmentOptions::Validate() const {
     return bad("vertices = " + std::to_string(vertices) +
                ": too few vertices to decimate to (at least " + std::to_string(kMinVertices) + ")");
   if (eigen_directions < 1) return bad("eigen_directions must be ≥ 1");
-  if (samples < 1 || samples > 1000) return bad("samples must be in [1, 1000]");
+  if (samples < 1 || samples > kMaxSamples)
+    return bad("samples must be in [1, " + std::to_string(kMaxSamples) + "]");
   if (!(delta > 0)) return bad("delta must be > 0");
   if (!(alpha_max > 0)) return bad("alpha_max must be > 0");
   if (!(jacobian_step >= 0 && jacobian_step <= 100))
