@@ -564,6 +564,9 @@ TEST(AugmentRun, LandmarkOrientationsTurnTheKeptShapesAndStayWithinTau) {
   RunConfig keep = Tiny(), turn = Tiny();
   keep.augment.orientations = OrientationMode::kKeep;
   turn.augment.orientations = OrientationMode::kLandmarks;
+  // MMR picks the same candidate in both runs, so round 1 differs only by the turns (under
+  // selection farthest the turns also decide the candidate: FarthestCandidate's tests).
+  keep.augment.selection = turn.augment.selection = CandidateSelection::kMmr;
   ASSERT_TRUE(CreateAugmentRun(base + "/keep", Tentacle(), "tentacle", keep, false).ok());
   ASSERT_TRUE(CreateAugmentRun(base + "/turn", Tentacle(), "tentacle", turn, false).ok());
   ASSERT_TRUE(RunIn(base + "/keep").ok());
@@ -610,6 +613,9 @@ TEST(AugmentRun, OutputOrientationsTurnOnlyTheWrittenSetOfTheKeepLoop) {
   RunConfig keep = Tiny(), output = Tiny();
   keep.augment.orientations = OrientationMode::kKeep;
   output.augment.orientations = OrientationMode::kOutput;
+  // Under selection farthest the candidate is chosen against the written set: the loop is keep's
+  // only when MMR chooses it.
+  keep.augment.selection = output.augment.selection = CandidateSelection::kMmr;
   ASSERT_TRUE(CreateAugmentRun(base + "/keep", Tentacle(), "tentacle", keep, false).ok());
   ASSERT_TRUE(CreateAugmentRun(base + "/out", Tentacle(), "tentacle", output, false).ok());
   ASSERT_TRUE(RunIn(base + "/keep").ok());
@@ -745,11 +751,16 @@ TEST(AugmentRun, SeedOrderReadsAsIdWhenAbsent) {
   }
 }
 
-TEST(AugmentRun, SelectionReadsAsMmrWhenAbsentAndRefusesAnUnknownName) {
+// A run or compare glass wrote before session 22 resumes with MMR, as it began; a user's config
+// without the key gets the default.
+TEST(AugmentRun, SelectionReadsAsMmrWhenAbsentFromAWrittenConfigAndRefusesAnUnknownName) {
+  EXPECT_EQ(ReadAugmentSection("\"target\": 50", true).selection, CandidateSelection::kMmr);
+  EXPECT_EQ(ReadAugmentSection("\"target\": 50", false).selection, CandidateSelection::kFarthest);
   for (const bool written : {true, false}) {
-    EXPECT_EQ(ReadAugmentSection("\"target\": 50", written).selection, CandidateSelection::kMmr);
     EXPECT_EQ(ReadAugmentSection("\"selection\": \"farthest\"", written).selection,
               CandidateSelection::kFarthest);
+    EXPECT_EQ(ReadAugmentSection("\"selection\": \"mmr\"", written).selection,
+              CandidateSelection::kMmr);
   }
   Result<ConfigNode> root =
       ConfigNode::Parse("{\"augment\": {\"selection\": \"far\"}}", "config.json");
@@ -848,6 +859,7 @@ TEST(AugmentRun, FarthestSelectionKeepsTheCandidateFarthestFromTheGrowingSet) {
   const std::string base = test::TempDir();
   RunConfig mmr = Tiny(), far = Tiny();
   mmr.augment.orientations = far.augment.orientations = OrientationMode::kKeep;
+  mmr.augment.selection = CandidateSelection::kMmr;
   far.augment.selection = CandidateSelection::kFarthest;
   ASSERT_TRUE(CreateAugmentRun(base + "/mmr", Tentacle(), "tentacle", mmr, false).ok());
   ASSERT_TRUE(CreateAugmentRun(base + "/far", Tentacle(), "tentacle", far, false).ok());

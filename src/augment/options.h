@@ -99,11 +99,13 @@ inline const EnumNames<SeedOrder>& SeedOrderNames() {
 enum class CandidateSelection {
   // The paper's: MMR (mmr_gamma) against the set as the round began picks one candidate in the
   // worker, and only it is projected. Every seed of a round is then independent of the others.
+  // Every run before session 22.
   kMmr,
   // Every candidate is projected, and at commit (in seed order) the accepted one farthest from
   // the set so far joins, in the coverage metric (NormalizeEach, mean vertex distance to the
   // nearest shape), in the orientation OrientFarthest gives it: greedy farthest-point selection
-  // against the growing set, the round's earlier shapes included. s projections per seed.
+  // against the growing set, the round's earlier shapes included. s projections per seed. The
+  // default.
   kFarthest,
 };
 
@@ -151,8 +153,10 @@ struct AugmentOptions {
   int max_halvings = 8;
   double mmr_gamma = 0.1;  // γ: weight of similarity to the seed against the set's max
   // Which candidate of a seed joins the set: MMR against the round's starting set (the paper's)
-  // or the farthest accepted one from the growing set (README, "Candidate selection").
-  CandidateSelection selection = CandidateSelection::kMmr;
+  // or the farthest accepted one from the growing set, measured to cover Cats-5 and Lions-5
+  // 1.6–2.8 points further below the landmarks and the horse splits as well (README, "Candidate
+  // selection"); the built-in tentacle keeps mmr (commands_augment.cpp).
+  CandidateSelection selection = CandidateSelection::kFarthest;
   // Project candidates (step 4); off keeps every finite candidate as it is (the paper's
   // "+perturb" ablations without "+project").
   bool project = true;

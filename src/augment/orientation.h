@@ -22,8 +22,9 @@ enum class OrientationMode {
   // turned shape is the loop's too (the VAE trains on it, later rounds explore from it).
   kLandmarks,
   // The set written is kLandmarks' choice against the written set, but the loop (training, seeds,
-  // codes) keeps every shape as projected: the loop is kKeep's, shape for shape, and only the
-  // written copy turns.
+  // codes) keeps every shape as projected: under selection mmr the loop is kKeep's, shape for
+  // shape, and only the written copy turns (under farthest the written set also decides which
+  // candidate joins).
   kOutput,
 };
 

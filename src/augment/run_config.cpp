@@ -81,7 +81,9 @@ Status ReadRunConfig(ConfigNode& root, RunConfig* c) {
 }
 
 Status ReadWrittenRunConfig(ConfigNode& root, RunConfig* c) {
-  c->augment.orientations = OrientationMode::kKeep;  // absent: written before the key existed
+  // Absent keys: written before the key existed, so the run resumes as it began.
+  c->augment.orientations = OrientationMode::kKeep;
+  c->augment.selection = CandidateSelection::kMmr;
   return ReadRunConfig(root, c);
 }
 

@@ -24,7 +24,7 @@ Status ReadRunConfig(ConfigNode& root, RunConfig* config);
 // ReadRunConfig for a file glass wrote itself (a run's config.json, a compare's compare.json),
 // which lists every key its version knew: a key added since takes the value that version ran
 // with, so an older run or compare resumes as it began (augment.orientations: keep, before
-// session 17).
+// session 17; augment.selection: mmr, before session 22).
 Status ReadWrittenRunConfig(ConfigNode& root, RunConfig* config);
 // The three sections into `root`.
 void WriteRunConfig(const RunConfig& config, ConfigNode* root);

@@ -29,6 +29,10 @@ GlassConfig BuiltinPreset() {
   // turned shapes cover the poses between the landmarks 14% better than the landmarks alone,
   // kept ones 29% (README, "Orientations").
   c.augment.orientations = OrientationMode::kKeep;
+  // MMR as in the sweep above: the farthest candidate against the growing set covered the poses
+  // between 27.9% below the landmarks against 29.0% (seed 0), in more time (README, "Candidate
+  // selection").
+  c.augment.selection = CandidateSelection::kMmr;
   return c;
 }
 
