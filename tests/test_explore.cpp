@@ -255,7 +255,7 @@ CosineSet TrainingSet(const TrainedModel& m) {
   return set;
 }
 
-// The paper's rule (quadratic α, Hessian eigenvectors) in relative units; tests of the energy
+// The paper's rule (quadratic α, Hessian eigenvectors, MMR) in relative units; tests of the energy
 // rule, metric directions and paper units set those explicitly.
 AugmentOptions SmallOptions() {
   AugmentOptions o;
@@ -263,6 +263,7 @@ AugmentOptions SmallOptions() {
   o.threshold_units = ThresholdUnits::kRelative;
   o.step_rule = StepRule::kQuadratic;
   o.directions = DirectionMode::kHessian;
+  o.selection = CandidateSelection::kMmr;
   o.tolerance = 1e-5;
   o.reject = 1e-3;
   return o;
