@@ -153,9 +153,9 @@ struct AugmentOptions {
   int max_halvings = 8;
   double mmr_gamma = 0.1;  // γ: weight of similarity to the seed against the set's max
   // Which candidate of a seed joins the set: MMR against the round's starting set (the paper's)
-  // or the farthest accepted one from the growing set, measured to cover Cats-5 and Lions-5
-  // 1.6–2.8 points further below the landmarks and the horse splits as well (README, "Candidate
-  // selection"); the built-in tentacle keeps mmr (commands_augment.cpp).
+  // or the farthest accepted one from the growing set, measured to cover Cats-5, Lions-5 and
+  // Horses-10 1.6–2.9 points further below the landmarks and Horses-3/5 as before (README,
+  // "Candidate selection"); the built-in tentacle keeps mmr (commands_augment.cpp).
   CandidateSelection selection = CandidateSelection::kFarthest;
   // Project candidates (step 4); off keeps every finite candidate as it is (the paper's
   // "+perturb" ablations without "+project").
