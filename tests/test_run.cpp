@@ -904,6 +904,58 @@ TEST(AugmentRun, FarthestSelectionKeepsTheCandidateFarthestFromTheGrowingSet) {
   }
 }
 
+// With a reject threshold inside the step budget some candidates are dropped: a seed whose MMR
+// winner is rejected still grows when another of its candidates is accepted, and that shape gets
+// its id, file and manifest row like any other (every accepted attempt names its shape).
+TEST(AugmentRun, FarthestSelectionKeepsASeedWhoseMmrWinnerWasRejected) {
+  const std::string base = test::TempDir();
+  RunConfig mmr = Tiny(), far = Tiny();
+  for (RunConfig* c : {&mmr, &far}) {
+    // The paper's quadratic rule: here candidates land at 0.75–0.9 δ, so a reject threshold at
+    // 0.8 δ drops about half of them.
+    AugmentOptions& a = c->augment;
+    a.orientations = OrientationMode::kKeep;
+    a.threshold_units = ThresholdUnits::kRelative;
+    a.step_rule = StepRule::kQuadratic;
+    a.max_step_energy = 0;
+    a.tolerance = 0.5 * a.delta;
+    a.reject = 0.8 * a.delta;
+  }
+  mmr.augment.selection = CandidateSelection::kMmr;
+  far.augment.selection = CandidateSelection::kFarthest;
+  ASSERT_TRUE(CreateAugmentRun(base + "/mmr", Tentacle(), "tentacle", mmr, false).ok());
+  ASSERT_TRUE(CreateAugmentRun(base + "/far", Tentacle(), "tentacle", far, false).ok());
+  ASSERT_TRUE(RunIn(base + "/mmr").ok());
+  ASSERT_TRUE(RunIn(base + "/far").ok());
+  Result<std::vector<AttemptRow>> ma = RunFolder(base + "/mmr").ReadAttempts(),
+                                  fa = RunFolder(base + "/far").ReadAttempts();
+  ASSERT_TRUE(ma.ok() && fa.ok());
+  std::map<int, AttemptRow> mmr_round1;  // by seed
+  for (const AttemptRow& row : *ma)
+    if (row.round == 1) mmr_round1[row.seed] = row;
+  const RunFolder folder(base + "/far");
+  Result<std::vector<ManifestRow>> rows =
+      folder.ReadManifest(far.augment.eigen_directions, static_cast<int>(far.vae.latent_dim));
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  int rescued = 0, rejected = 0;
+  for (const AttemptRow& row : *fa) {
+    const bool accepted =
+        row.outcome == ShapeOutcome::kProjected || row.outcome == ShapeOutcome::kAlreadyFeasible;
+    rejected += row.outcome == ShapeOutcome::kRejected;
+    if (!accepted) {
+      EXPECT_EQ(row.id, -1);
+      continue;
+    }
+    ASSERT_GE(row.id, 0) << "round " << row.round << ", seed " << row.seed;
+    ASSERT_LT(row.id, static_cast<int>(rows->size()));
+    EXPECT_EQ((*rows)[row.id].round, row.round);
+    EXPECT_TRUE(fs::exists(folder.shape(row.id)));
+    if (row.round == 1 && mmr_round1.count(row.seed) && mmr_round1[row.seed].id < 0) ++rescued;
+  }
+  EXPECT_GT(rejected, 0);  // the threshold drops whole seeds too
+  EXPECT_GT(rescued, 0);   // and rejects MMR winners whose seed another candidate keeps
+}
+
 // Each choice depends on the set committed before it: a run stopped mid-round resumes to the
 // uninterrupted run, and 2 ranks (the alternatives travel to rank 0) write the same folder.
 TEST(AugmentRun, StoppedOrDistributedFarthestSelectionRunsMatchTheUninterruptedOne) {

@@ -102,7 +102,8 @@ struct SeedResult {
   std::vector<SeedResult> alternatives;
 };
 
-// selection = farthest (CandidateSelection::kFarthest): of r and its alternatives, the accepted
+// The committer's choice (selection = farthest, CandidateSelection::kFarthest; under mmr r has no
+// alternatives and this is OrientFarthest of r alone): of r and its alternatives, the accepted
 // candidate whose OrientFarthest pose (turned onto one of `landmarks`, each #V×3, or, with none
 // or when farther, as it is) is farthest from `set_normalized` (the set so far, NormalizeEach'd);
 // ties keep the lower candidate index. Returns it as explored (shape unturned, alternatives

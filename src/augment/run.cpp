@@ -569,14 +569,15 @@ Status Runner::ExplorePhase() {
   // Commits seed i's result: its attempt line, and when accepted its shape file, then its
   // manifest line (a manifest line always names a complete shape).
   auto commit = [&](int i, SeedResult res) -> Status {
+    // In seed order on rank 0, so the choices depend only on the set before it: which candidate
+    // (selection farthest; under mmr the result carries only its winner) and its orientation.
+    Oriented o;
+    if (orient || farthest) res = FarthestCandidate(std::move(res), landmarks, normalized, &o);
+    // After the choice: under farthest an alternative may be accepted where MMR's winner was not.
     const int id = res.accepted ? count() : -1;
     MatrixX3d projected;  // output: the loop's copy
-    // In seed order on rank 0, so the choices depend only on the set before it.
-    Oriented o;
-    if (farthest) res = FarthestCandidate(std::move(res), landmarks, normalized, &o);
     if (res.accepted && TurnsOutputOnly()) projected = res.shape;
     if (res.accepted && (orient || farthest)) {
-      if (!farthest) o = OrientFarthest(res.shape, landmarks, normalized);
       res.shape = std::move(o.shape);
       normalized.push_back(std::move(o.normalized));
       turned += o.landmark >= 0;
