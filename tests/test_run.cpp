@@ -850,6 +850,31 @@ TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {
   ExpectStoppedInRoundOneResumesToTheUninterruptedRun(OrientationMode::kLandmarks);
 }
 
+// Runs `c` (orientations keep) in base/mmr with selection mmr and in base/far with farthest, and
+// returns the farthest run's attempts and the mmr run's round-1 attempts by seed: round 1
+// explores with the same round-0 model and draws in both.
+struct SelectionPair {
+  std::vector<AttemptRow> far;
+  std::map<int, AttemptRow> mmr_round1;
+};
+SelectionPair RunBothSelections(RunConfig c, const std::string& base) {
+  SelectionPair out;
+  c.augment.orientations = OrientationMode::kKeep;
+  for (const CandidateSelection s : {CandidateSelection::kMmr, CandidateSelection::kFarthest}) {
+    c.augment.selection = s;
+    const std::string dir = base + (s == CandidateSelection::kMmr ? "/mmr" : "/far");
+    EXPECT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
+    EXPECT_TRUE(RunIn(dir).ok());
+    Result<std::vector<AttemptRow>> attempts = RunFolder(dir).ReadAttempts();
+    EXPECT_TRUE(attempts.ok()) << attempts.status().message();
+    if (!attempts.ok()) continue;
+    if (s == CandidateSelection::kFarthest) out.far = std::move(*attempts);
+    for (const AttemptRow& row : *attempts)
+      if (s == CandidateSelection::kMmr && row.round == 1) out.mmr_round1[row.seed] = row;
+  }
+  return out;
+}
+
 // selection = farthest, checked against an mmr run of the same config: round 1 explores with the
 // same round-0 model and draws, so for each seed the mmr run's shape is the MMR winner among the
 // candidates the farthest run chose from. The farthest run's shape is then at least as far from
@@ -857,25 +882,15 @@ TEST(AugmentRun, StoppedRunWithLandmarkOrientationsMatchesAnUninterruptedOne) {
 // farther for some seed; every shape stays within τ of its parent.
 TEST(AugmentRun, FarthestSelectionKeepsTheCandidateFarthestFromTheGrowingSet) {
   const std::string base = test::TempDir();
-  RunConfig mmr = Tiny(), far = Tiny();
-  mmr.augment.orientations = far.augment.orientations = OrientationMode::kKeep;
-  mmr.augment.selection = CandidateSelection::kMmr;
-  far.augment.selection = CandidateSelection::kFarthest;
-  ASSERT_TRUE(CreateAugmentRun(base + "/mmr", Tentacle(), "tentacle", mmr, false).ok());
-  ASSERT_TRUE(CreateAugmentRun(base + "/far", Tentacle(), "tentacle", far, false).ok());
-  ASSERT_TRUE(RunIn(base + "/mmr").ok());
-  ASSERT_TRUE(RunIn(base + "/far").ok());
+  const RunConfig far = Tiny();
+  SelectionPair runs = RunBothSelections(far, base);
+  ASSERT_FALSE(testing::Test::HasFailure());
+  std::map<int, AttemptRow>& mmr_round1 = runs.mmr_round1;
   Result<Dataset> a = LoadDataset(base + "/mmr/shapes"), b = LoadDataset(base + "/far/shapes");
   ASSERT_TRUE(a.ok() && b.ok());
-  Result<std::vector<AttemptRow>> ma = RunFolder(base + "/mmr").ReadAttempts(),
-                                  fa = RunFolder(base + "/far").ReadAttempts();
-  ASSERT_TRUE(ma.ok() && fa.ok());
-  std::map<int, AttemptRow> mmr_round1;  // by seed
-  for (const AttemptRow& row : *ma)
-    if (row.round == 1) mmr_round1[row.seed] = row;
   const std::vector<MatrixX3d> normalized = NormalizeEach(b->poses);
   int compared = 0, farther = 0;
-  for (const AttemptRow& row : *fa) {
+  for (const AttemptRow& row : runs.far) {
     if (row.round != 1 || row.id < 0 || !mmr_round1.count(row.seed)) continue;
     const AttemptRow& m = mmr_round1[row.seed];
     if (m.id < 0) continue;
@@ -909,36 +924,24 @@ TEST(AugmentRun, FarthestSelectionKeepsTheCandidateFarthestFromTheGrowingSet) {
 // its id, file and manifest row like any other (every accepted attempt names its shape).
 TEST(AugmentRun, FarthestSelectionKeepsASeedWhoseMmrWinnerWasRejected) {
   const std::string base = test::TempDir();
-  RunConfig mmr = Tiny(), far = Tiny();
-  for (RunConfig* c : {&mmr, &far}) {
-    // The paper's quadratic rule: here candidates land at 0.75–0.9 δ, so a reject threshold at
-    // 0.8 δ drops about half of them.
-    AugmentOptions& a = c->augment;
-    a.orientations = OrientationMode::kKeep;
-    a.threshold_units = ThresholdUnits::kRelative;
-    a.step_rule = StepRule::kQuadratic;
-    a.max_step_energy = 0;
-    a.tolerance = 0.5 * a.delta;
-    a.reject = 0.8 * a.delta;
-  }
-  mmr.augment.selection = CandidateSelection::kMmr;
-  far.augment.selection = CandidateSelection::kFarthest;
-  ASSERT_TRUE(CreateAugmentRun(base + "/mmr", Tentacle(), "tentacle", mmr, false).ok());
-  ASSERT_TRUE(CreateAugmentRun(base + "/far", Tentacle(), "tentacle", far, false).ok());
-  ASSERT_TRUE(RunIn(base + "/mmr").ok());
-  ASSERT_TRUE(RunIn(base + "/far").ok());
-  Result<std::vector<AttemptRow>> ma = RunFolder(base + "/mmr").ReadAttempts(),
-                                  fa = RunFolder(base + "/far").ReadAttempts();
-  ASSERT_TRUE(ma.ok() && fa.ok());
-  std::map<int, AttemptRow> mmr_round1;  // by seed
-  for (const AttemptRow& row : *ma)
-    if (row.round == 1) mmr_round1[row.seed] = row;
+  RunConfig far = Tiny();
+  // The paper's quadratic rule: here candidates land at 0.75–0.9 δ, so a reject threshold at
+  // 0.8 δ drops about half of them.
+  AugmentOptions& a = far.augment;
+  a.threshold_units = ThresholdUnits::kRelative;
+  a.step_rule = StepRule::kQuadratic;
+  a.max_step_energy = 0;
+  a.tolerance = 0.5 * a.delta;
+  a.reject = 0.8 * a.delta;
+  SelectionPair runs = RunBothSelections(far, base);
+  ASSERT_FALSE(testing::Test::HasFailure());
+  std::map<int, AttemptRow>& mmr_round1 = runs.mmr_round1;
   const RunFolder folder(base + "/far");
   Result<std::vector<ManifestRow>> rows =
       folder.ReadManifest(far.augment.eigen_directions, static_cast<int>(far.vae.latent_dim));
   ASSERT_TRUE(rows.ok()) << rows.status().message();
   int rescued = 0, rejected = 0;
-  for (const AttemptRow& row : *fa) {
+  for (const AttemptRow& row : runs.far) {
     const bool accepted =
         row.outcome == ShapeOutcome::kProjected || row.outcome == ShapeOutcome::kAlreadyFeasible;
     rejected += row.outcome == ShapeOutcome::kRejected;
