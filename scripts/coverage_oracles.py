@@ -14,6 +14,9 @@ look at the holdout:
   landmarks turned     the landmarks and every landmark turned onto every other one (the
                        least-squares rotation about its centroid, augment/orientation.h): each
                        articulation in each landmark's orientation, at zero ARAP energy
+  turned halfway       those, and each landmark also turned halfway between every two of its
+                       turns (the rotation Q_j (Q_jᵀQ_k)^½, Q_i = I for its own orientation):
+                       orientations between the landmarks' (issue 14, session 23)
 
 Usage: scripts/coverage_oracles.py out/compare/Horses-5 [more compare folders]
 Needs Debian's python3-numpy (scripts/install-deps.sh).
@@ -38,13 +41,43 @@ def distance(a, b):
     return np.linalg.norm(a - b, axis=1).mean()
 
 
+def rotation_onto(X, T):
+    """The proper rotation Q (det +1) minimising Σ‖(t − t̄) − Q(x − x̄)‖² (Kabsch)."""
+    Xc, Tc = X - X.mean(0), T - T.mean(0)
+    U, _, Vt = np.linalg.svd(Tc.T @ Xc)
+    return U @ np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+
+
 def rotate_onto(X, T):
     """X turned about its centroid by the rotation that best maps it onto T (proper, det +1)."""
     c = X.mean(0)
-    Xc, Tc = X - c, T - T.mean(0)
-    U, _, Vt = np.linalg.svd(Tc.T @ Xc)
-    Q = U @ np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt))]) @ Vt
-    return Xc @ Q.T + c
+    return (X - c) @ rotation_onto(X, T).T + c
+
+
+def half_rotation(R):
+    """The rotation S with S·S = R about R's own axis (the half angle, 0 ≤ θ/2 ≤ π/2)."""
+    angle = np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0))
+    w, v = np.linalg.eig(R)
+    axis = np.real(v[:, np.argmin(np.abs(w - 1))])  # the eigenvector of eigenvalue 1
+    skew = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if skew @ axis < 0:  # the axis about which R turns by +angle (either sign at angle = π)
+        axis = -axis
+    K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+    h = angle / 2
+    return np.eye(3) + np.sin(h) * K + (1 - np.cos(h)) * K @ K
+
+
+def turned_halfway(raw):
+    """turned(raw), and each raw landmark turned halfway between every two of its turns."""
+    out = turned(raw)
+    for i, a in enumerate(raw):
+        c = a.mean(0)
+        Q = [np.eye(3) if i == j else rotation_onto(a, b) for j, b in enumerate(raw)]
+        for j in range(len(raw)):
+            for k in range(j + 1, len(raw)):
+                S = Q[j] @ half_rotation(Q[j].T @ Q[k])
+                out.append(normalize((a - c) @ S.T + c))
+    return out
 
 
 def turned(raw):
@@ -73,20 +106,22 @@ def oracles(folder):
     for h in H:
         w = np.linalg.lstsq(A, (h - L[0]).ravel(), rcond=None)[0]
         span.append(distance(h, L[0] + (A @ w).reshape(-1, 3)))
-    return landmarks, pairwise, np.mean(span), coverage(turned(raw), H)
+    return (landmarks, pairwise, np.mean(span), coverage(turned(raw), H),
+            coverage(turned_halfway(raw), H))
 
 
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     print("| split | landmarks | pairwise interpolation | affine span | 15% below landmarks | "
-          "landmarks turned |")
-    print("|---|---|---|---|---|---|")
+          "landmarks turned | turned halfway |")
+    print("|---|---|---|---|---|---|---|")
     for folder in sys.argv[1:]:
-        lm, pair, span, turn = oracles(folder.rstrip("/"))
+        lm, pair, span, turn, half = oracles(folder.rstrip("/"))
         name = folder.rstrip("/").split("/")[-1]
         print(f"| {name} | {lm:.5f} | {pair:.5f} | {span:.5f} | {0.85 * lm:.5f} | {turn:.5f} "
-              f"({100 * (1 - turn / lm):.1f}% below) |")
+              f"({100 * (1 - turn / lm):.1f}% below) | {half:.5f} "
+              f"({100 * (1 - half / lm):.1f}% below) |")
 
 
 if __name__ == "__main__":

@@ -5,7 +5,7 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "..", "scripts"))
-from coverage_oracles import oracles, rotate_onto  # noqa: E402
+from coverage_oracles import half_rotation, oracles, rotate_onto, rotation_onto  # noqa: E402
 
 
 def turn(X, angle):
@@ -40,6 +40,36 @@ def test_turned_landmarks_cover_an_articulation_in_the_other_landmarks_orientati
     write_obj(tmp_path / "landmarks" / "0.obj", A)
     write_obj(tmp_path / "landmarks" / "1.obj", B)
     write_obj(tmp_path / "holdout" / "0.obj", rotate_onto(A, B))  # A's pose, B's orientation
-    landmarks, _, _, turned = oracles(str(tmp_path))
+    landmarks, _, _, turned, _ = oracles(str(tmp_path))
     assert turned < 1e-9  # the holdout is one of the turned landmarks
     assert landmarks > 0.05
+
+
+def test_half_rotation_squares_to_the_rotation_even_at_a_half_turn():
+    rng = np.random.default_rng(3)
+    for angle in (0.0, 0.7, 2.5, np.pi):
+        axis = rng.normal(size=3)
+        axis /= np.linalg.norm(axis)
+        K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        R = np.eye(3) + np.sin(angle) * K + (1 - np.cos(angle)) * K @ K
+        S = half_rotation(R)
+        assert np.allclose(S @ S, R, atol=1e-9), angle
+        assert np.allclose(S.T @ S, np.eye(3), atol=1e-12)
+        assert np.isclose(np.trace(S), 1 + 2 * np.cos(angle / 2), atol=1e-9)
+
+
+def test_turned_halfway_covers_an_orientation_between_two_landmarks(tmp_path):
+    rng = np.random.default_rng(4)
+    A = rng.normal(size=(40, 3))
+    B = turn(A + 0.3 * rng.normal(size=(40, 3)), 1.2)  # another articulation and orientation
+    os.makedirs(tmp_path / "landmarks")
+    os.makedirs(tmp_path / "holdout")
+    write_obj(tmp_path / "landmarks" / "0.obj", A)
+    write_obj(tmp_path / "landmarks" / "1.obj", B)
+    # A's pose halfway between its own orientation and B's.
+    Q = rotation_onto(A, B)
+    c = A.mean(0)
+    write_obj(tmp_path / "holdout" / "0.obj", (A - c) @ half_rotation(Q).T + c)
+    _, _, _, turned, halfway = oracles(str(tmp_path))
+    assert halfway < 1e-9  # the holdout is one of the halfway turns
+    assert turned > 0.05  # and none of the landmarks' own orientations
