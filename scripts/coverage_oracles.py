@@ -67,9 +67,10 @@ def half_rotation(R):
     return np.eye(3) + np.sin(h) * K + (1 - np.cos(h)) * K @ K
 
 
-def turned_halfway(raw):
-    """turned(raw), and each raw landmark turned halfway between every two of its turns."""
-    out = turned(raw)
+def halfway_turns(raw):
+    """Each raw landmark turned halfway between every two of its orientations (its own and its
+    turns onto the others), normalised: what the "turned halfway" set adds to turned(raw)."""
+    out = []
     for i, a in enumerate(raw):
         c = a.mean(0)
         Q = [np.eye(3) if i == j else rotation_onto(a, b) for j, b in enumerate(raw)]
@@ -106,8 +107,8 @@ def oracles(folder):
     for h in H:
         w = np.linalg.lstsq(A, (h - L[0]).ravel(), rcond=None)[0]
         span.append(distance(h, L[0] + (A @ w).reshape(-1, 3)))
-    return (landmarks, pairwise, np.mean(span), coverage(turned(raw), H),
-            coverage(turned_halfway(raw), H))
+    T = turned(raw)
+    return landmarks, pairwise, np.mean(span), coverage(T, H), coverage(T + halfway_turns(raw), H)
 
 
 def main():
