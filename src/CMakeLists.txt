@@ -56,7 +56,7 @@ add_library(glass_vae vae/adam.cpp vae/arap_hessian_torch.cpp vae/model.cpp vae/
 target_link_libraries(glass_vae PUBLIC glass_core torch)
 
 # glass_augment: the augmentation loop (paper Algorithm 1) and its resumable runs.
-add_library(glass_augment augment/explore.cpp augment/orientation.cpp augment/run.cpp augment/run_config.cpp
+add_library(glass_augment augment/explore.cpp augment/orientation.cpp augment/symmetry.cpp augment/run.cpp augment/run_config.cpp
                           augment/run_folder.cpp)
 target_link_libraries(glass_augment PUBLIC glass_vae glass_eval)
 

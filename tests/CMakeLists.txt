@@ -75,6 +75,7 @@ add_dependencies(test_cli_vae glass)
 set(GLASS_AUGMENT_TESTS
   test_explore
   test_orientation
+  test_symmetry
   test_run
   test_run_folder
   test_readers_fuzz

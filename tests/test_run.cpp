@@ -772,6 +772,79 @@ TEST(AugmentRun, SelectionReadsAsMmrWhenAbsentFromAWrittenConfigAndRefusesAnUnkn
   EXPECT_NE(s.message().find("farthest"), std::string::npos) << s.message();
 }
 
+// augment.symmetry: none when absent (every run before session 24 began without mirror images),
+// both names read, an unknown one refused with the choices.
+TEST(AugmentRun, SymmetryReadsAsNoneWhenAbsentAndRefusesAnUnknownName) {
+  for (const bool written : {true, false}) {
+    EXPECT_EQ(ReadAugmentSection("\"target\": 50", written).symmetry, SymmetryMode::kNone);
+    EXPECT_EQ(ReadAugmentSection("\"symmetry\": \"mirror\"", written).symmetry,
+              SymmetryMode::kMirror);
+    EXPECT_EQ(ReadAugmentSection("\"symmetry\": \"none\"", written).symmetry, SymmetryMode::kNone);
+  }
+  Result<ConfigNode> root =
+      ConfigNode::Parse("{\"augment\": {\"symmetry\": \"mirrored\"}}", "config.json");
+  ASSERT_TRUE(root.ok());
+  RunConfig c;
+  const Status s = ReadRunConfig(*root, &c);
+  ASSERT_FALSE(s.ok());
+  EXPECT_NE(s.message().find("symmetry"), std::string::npos) << s.message();
+  EXPECT_NE(s.message().find("mirror"), std::string::npos) << s.message();
+}
+
+// augment.symmetry = mirror: the run's landmarks are the poses and then their mirror images, as
+// FindMirrorMap and Mirror make them from the input; every later shape still lies within τ of its
+// parent, and a target below the doubled landmark count is refused, naming the mirror images.
+TEST(AugmentRun, MirrorSymmetryAddsEachLandmarksMirrorImageAsALandmark) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.symmetry = SymmetryMode::kMirror;
+  c.augment.target = 9;
+  const Dataset data = Tentacle();
+  const Status small = CreateAugmentRun(out, data, "tentacle", c, false);
+  ASSERT_FALSE(small.ok());
+  EXPECT_NE(small.message().find("10 landmarks of tentacle with their mirror images"),
+            std::string::npos)
+      << small.message();
+  c.augment.target = 14;
+  ASSERT_TRUE(CreateAugmentRun(out, data, "tentacle", c, false).ok());
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  EXPECT_EQ(s->landmarks, 10);
+  Result<MirrorMap> map = FindMirrorMap(data.poses, data.F);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  Result<Dataset> shapes = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(shapes.ok()) << shapes.status().message();
+  ASSERT_EQ(shapes->num_poses(), 14);
+  const std::string listing = Read(out + "/landmarks.txt");
+  for (int k = 0; k < 5; ++k) {
+    // The OBJ files keep 10 significant digits.
+    EXPECT_LT((shapes->poses[k] - data.poses[k]).cwiseAbs().maxCoeff(), 1e-8) << k;
+    EXPECT_LT((shapes->poses[5 + k] - Mirror(data.poses[k], data.F, *map)).cwiseAbs().maxCoeff(),
+              1e-8)
+        << k;
+    EXPECT_NE(listing.find(std::to_string(5 + k) + " mirror of " + data.files[k]),
+              std::string::npos)
+        << listing;
+  }
+  EXPECT_EQ(Read(out + "/log.txt").rfind("mirror images: landmarks 5–9 mirror 0–4", 0), 0u);
+  const RunFolder folder(out);
+  Result<std::vector<ManifestRow>> m =
+      folder.ReadManifest(c.augment.eigen_directions, static_cast<int>(c.vae.latent_dim));
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  for (int id = 0; id < 14; ++id) {
+    const ManifestRow& row = (*m)[id];
+    if (id < 10) {
+      EXPECT_EQ(row.outcome, ShapeOutcome::kLandmark) << id;
+      continue;
+    }
+    const double tolerance =
+        InRelativeUnits(c.augment, shapes->poses[row.parent], shapes->F).tolerance;
+    EXPECT_LE(ArapEnergy(shapes->poses[row.parent], shapes->F).RelativeValue(shapes->poses[id]),
+              tolerance * (1 + 1e-9))
+        << "shape " << id;
+  }
+}
+
 // RoundSeedOrder: a permutation of [begin, end); spread's prefixes are even samples of it (for a
 // power of two exactly the multiples of a stride), id's are its oldest seeds.
 TEST(AugmentRun, SpreadSeedOrderIsAPermutationWhosePrefixesSampleEveryPartOfTheRound) {

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "augment/orientation.h"
+#include "augment/symmetry.h"
 #include "common/status.h"
 #include "io/config.h"
 #include "solvers/projection.h"
@@ -174,6 +175,12 @@ struct AugmentOptions {
   // splits of ../shared/data best, output Horses-10 (README, "Orientations"); the built-in
   // tentacle, whose poses share one fixed base, keeps (commands_augment.cpp).
   OrientationMode orientations = OrientationMode::kLandmarks;
+  // Mirror images (augment/symmetry.h): mirror adds each landmark's mirror image, its left and
+  // right sides exchanged across the template's symmetry plane, as one more landmark when the run
+  // is created, for subjects the user knows to be bilaterally symmetric (animals, people, faces);
+  // none keeps the landmarks as given (the paper). mirror covers every paper-size split of
+  // ../shared/data better (README, "Mirror images").
+  SymmetryMode symmetry = SymmetryMode::kNone;
   // The order a round's seeds are explored and committed in (it matters in the last round, cut at
   // the target): id grows the set's oldest shapes there, spread an even sample of it (README,
   // "Seed order": spread covers no better over the five paper-size splits).
@@ -260,6 +267,9 @@ struct AugmentOptions {
     v.Enum("orientations", orientations, OrientationModeNames(),
            "keep = as projected (paper); landmarks = or turned onto a landmark, farthest from the "
            "set; output = turned so in the set written only, the loop keeps them as projected");
+    v.Enum("symmetry", symmetry, SymmetryModeNames(),
+           "none = the landmarks as given (paper); mirror = and each one's mirror image (a "
+           "bilaterally symmetric subject)");
     v.Enum("seed_order", seed_order, SeedOrderNames(),
            "order of a round's seeds: id = oldest first; spread = an even sample first (the round "
            "cut at the target grows one)");

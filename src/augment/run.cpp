@@ -12,6 +12,7 @@
 #include "augment/explore.h"
 #include "augment/orientation.h"
 #include "augment/run_folder.h"
+#include "augment/symmetry.h"
 #include "common/format.h"
 #include "eval/metrics.h"
 #include "io/atomic_file.h"
@@ -21,6 +22,7 @@
 #include "io/text_arrays.h"
 #include "resolution/decimate.h"
 #include "resolution/transfer.h"
+#include "solvers/geometry.h"
 #include "vae/shape_vae.h"
 
 namespace glass {
@@ -900,21 +902,50 @@ Status GrowAugmentRun(const std::string& out, int target) {
   return folder.WriteState({RunPhase::kExplore, state.round, state.round_start, false});
 }
 
-Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
+Status CreateAugmentRun(const std::string& out, const Dataset& input, const std::string& source,
                         const RunConfig& config_in, bool force) {
   RunConfig config = config_in;
   GLASS_RETURN_IF_ERROR(config.train.Validate());
   GLASS_RETURN_IF_ERROR(config.augment.Validate());
   GLASS_RETURN_IF_ERROR(ProjectionOptionsFor(config.augment).status());
-  if (data.num_poses() == 0) return InvalidArgument(source + ": no poses");
-  if (data.num_vertices() < AugmentOptions::kMinVertices)
-    return InvalidArgument(source + ": poses of " + std::to_string(data.num_vertices()) +
+  if (input.num_poses() == 0) return InvalidArgument(source + ": no poses");
+  if (input.num_vertices() < AugmentOptions::kMinVertices)
+    return InvalidArgument(source + ": poses of " + std::to_string(input.num_vertices()) +
                            " vertices; glass augment needs at least " +
                            std::to_string(AugmentOptions::kMinVertices));
-  if (config.augment.target < data.num_poses())
+  const bool mirror = config.augment.symmetry == SymmetryMode::kMirror;
+  const int landmarks = input.num_poses() * (mirror ? 2 : 1);
+  if (config.augment.target < landmarks)
     return InvalidArgument("augment.target = " + std::to_string(config.augment.target) +
-                           " is smaller than the " + std::to_string(data.num_poses()) +
-                           " landmarks of " + source);
+                           " is smaller than the " + std::to_string(landmarks) + " landmarks of " +
+                           source + (mirror ? " with their mirror images" : ""));
+  // augment.symmetry = mirror: the mirror images join the landmarks here, at the input's
+  // resolution, so that they are landmarks in every respect (decimated, kept at high resolution).
+  Dataset data = input;
+  std::string log_start;
+  if (mirror) {
+    Result<MirrorMap> m = FindMirrorMap(input.poses, input.F);
+    if (!m.ok())
+      return Status(m.status().code(),
+                    source + ": augment.symmetry = mirror: " + m.status().message());
+    for (int k = 0; k < input.num_poses(); ++k) {
+      data.poses.push_back(Mirror(input.poses[k], input.F, *m));
+      data.files.push_back("mirror of " + input.files[k]);
+      // Where the map folds, two vertices land on one point: such a rest has no ARAP energy.
+      if (Status ok = CheckRestMesh(data.poses.back(), input.F, source + ": " + data.files.back());
+          !ok.ok())
+        return Status(ok.code(), ok.message() +
+                                     " (the symmetry map folds there: run without "
+                                     "augment.symmetry = mirror)");
+    }
+    log_start = "mirror images: landmarks " + std::to_string(input.num_poses()) + "–" +
+                std::to_string(landmarks - 1) + " mirror 0–" +
+                std::to_string(input.num_poses() - 1) + " (symmetry map on landmark " +
+                std::to_string(m->reference) + ": reflection residual " +
+                FormatShort(m->reflection_residual) + ", fit residual " +
+                FormatShort(m->fit_residual) + " of the diagonal, median edge change " +
+                FormatShort(m->edge_change) + ", " + FormatDuration(m->seconds) + ")\n";
+  }
   if (config.augment.eigen_directions > config.vae.latent_dim)
     return InvalidArgument(
         "augment.eigen_directions = " + std::to_string(config.augment.eigen_directions) +
@@ -974,7 +1005,7 @@ Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::
     GLASS_RETURN_IF_ERROR(tmp.WriteManifest({}, config.augment.eigen_directions,
                                             static_cast<int>(config.vae.latent_dim)));
     GLASS_RETURN_IF_ERROR(tmp.WriteAttempts({}));
-    return WriteFileAtomic(tmp.log(), "");
+    return WriteFileAtomic(tmp.log(), log_start);
   });
 }
 

@@ -60,7 +60,9 @@ struct AugmentSummary {
 // in config.json) and validates everything before any work: the config, the target (≥ the
 // landmark count), the working resolution (decimation happens here, at most `vertices`). An
 // existing folder: a finished or unfinished glass run is replaced only with `force`; any other
-// non-empty folder is an error.
+// non-empty folder is an error. With augment.symmetry = mirror the mirror images of the poses
+// (augment/symmetry.h) are landmarks L…2L−1, listed in landmarks.txt as "mirror of FILE", and
+// log.txt starts with the symmetry map's residuals.
 Status CreateAugmentRun(const std::string& out, const Dataset& data, const std::string& source,
                         const RunConfig& config, bool force);
 

@@ -70,6 +70,8 @@ struct ArapProjector::Impl {
     double e = 0;
     Eigen::MatrixXd u = *X;
     double f = Objective(*X, C, mu, &R, false, &e);
+    if (f == 0)
+      return Status::Ok();  // X = C, a rest copy: the minimum (no relative change to test)
     auto objective = [&](const Eigen::MatrixXd& next, bool) {
       *X = next;
       return Objective(*X, C, mu, &R, true, &e);
@@ -90,7 +92,7 @@ struct ArapProjector::Impl {
     // The projection's outer loop decides (E ≤ τ); each inner solve only needs to be done.
     o.stop = StopRule::kRelativeChange;
     o.tolerance = 1e-12;
-    o.max_iterations = 5000;
+    o.max_iterations = options.inner_max_iterations;
     SolveReport rep;
     const bool converged = RunLocalGlobalLoop(objective, global, {}, 0.0, o, &u, &f, &rep);
     *X = u;
@@ -140,6 +142,8 @@ Result<ArapProjector> ArapProjector::Create(const MatrixX3d& W, const MatrixX3i&
     return InvalidArgument("projection: face index out of range for the seed's vertices");
   if (!(options.tolerance > 0) || !(options.reject_threshold >= options.tolerance))
     return InvalidArgument("projection: need 0 < tolerance <= reject threshold");
+  if (options.inner_max_iterations < 1)
+    return InvalidArgument("projection: inner_max_iterations must be at least 1");
   ArapProjector p;
   Impl& s = *p.impl_;
   s.options = options;

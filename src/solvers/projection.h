@@ -41,6 +41,9 @@ struct ProjectionOptions {
   bool ceres_autodiff = false;  // kCeres: autodiff instead of analytic edge Jacobians
   WeightType weights = WeightType::kCotangentClamped;
   int max_search_steps = 60;  // μ evaluations (bracketing + secant)
+  // kLocalGlobal: iterations of one inner solve (SolveForWeight) at most; its stop is a relative
+  // change of 1e-12, so a cap below the default leaves kNoConvergence with the best iterate.
+  int inner_max_iterations = 5000;
 };
 
 enum class ProjectionOutcome {

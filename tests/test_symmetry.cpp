@@ -1,0 +1,143 @@
+// Mirror images (augment/symmetry.h): the closest point on a triangle, the symmetry map of a
+// mirror-symmetric template found in any placement, the mirror image of a pose it was not built
+// on, and the negative control, a lopsided blob with no mirror plane.
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <random>
+
+#include "augment/symmetry.h"
+#include "shapes/primitives.h"
+#include "test_util.h"
+
+namespace glass {
+namespace {
+
+double Diagonal(const MatrixX3d& X) {
+  return (X.colwise().maxCoeff() - X.colwise().minCoeff()).norm();
+}
+
+MatrixX3d Centred(const MatrixX3d& X) { return X.rowwise() - X.colwise().mean(); }
+
+// An egg sheared in x–z: 2 × 1 × 0.6, x += 0.3 z. Its one mirror plane is y = 0 (the shear
+// leaves y alone); the cube-sphere's vertex set is symmetric under y → −y, its diagonals are not.
+MatrixX3d Egg(const MatrixX3d& sphere) {
+  MatrixX3d X(sphere.rows(), 3);
+  for (Eigen::Index i = 0; i < sphere.rows(); ++i) {
+    const double x = 2.0 * sphere(i, 0), y = sphere(i, 1), z = 0.6 * sphere(i, 2);
+    X.row(i) << x + 0.3 * z, y, z;
+  }
+  return X;
+}
+
+// The egg's front bent sideways by b: y += b·(x + 2)²/4, a pose without the mirror plane; b and
+// −b are each other's mirror images.
+MatrixX3d Bent(const MatrixX3d& egg, double b) {
+  MatrixX3d X = egg;
+  for (Eigen::Index i = 0; i < X.rows(); ++i) X(i, 1) += b * (X(i, 0) + 2.0) * (X(i, 0) + 2.0) / 4;
+  return X;
+}
+
+MatrixX3d Placed(const MatrixX3d& X, const Eigen::Matrix3d& Q, const Eigen::RowVector3d& t) {
+  return (X * Q.transpose()).rowwise() + t;
+}
+
+TEST(ClosestPointOnTriangle, MatchesADenseSearchOverTheTriangle) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> g;
+  auto random_point = [&]() { return Eigen::RowVector3d(g(rng), g(rng), g(rng)); };
+  for (int trial = 0; trial < 200; ++trial) {
+    const Eigen::RowVector3d a = random_point(), b = random_point(), c = random_point();
+    const Eigen::RowVector3d p = 1.5 * random_point();
+    const SurfacePoint q = ClosestPointOnTriangle(p, a, b, c);
+    EXPECT_NEAR(q.barycentric.sum(), 1.0, 1e-12);
+    EXPECT_GE(q.barycentric.minCoeff(), -1e-12);
+    EXPECT_LT((q.barycentric(0) * a + q.barycentric(1) * b + q.barycentric(2) * c - q.point).norm(),
+              1e-12);
+    double best = std::numeric_limits<double>::infinity();
+    constexpr int kSteps = 300;
+    for (int i = 0; i <= kSteps; ++i)
+      for (int j = 0; i + j <= kSteps; ++j) {
+        const double u = double(i) / kSteps, v = double(j) / kSteps;
+        best = std::min(best, (a + u * (b - a) + v * (c - a) - p).norm());
+      }
+    const double d = (q.point - p).norm();
+    EXPECT_LE(d, best + 1e-12) << trial;  // never farther than any sampled point
+    // and within the sampling's resolution of the best one
+    EXPECT_GT(d, best - 2.0 * ((b - a).norm() + (c - a).norm()) / kSteps) << trial;
+  }
+}
+
+TEST(MirrorMap, FindsTheMirrorPlaneOfAPlacedEggAndMirrorsItsBentPose) {
+  const Mesh sphere = CubeSphereMesh(8);
+  const MatrixX3d egg = Egg(sphere.V);
+  std::mt19937 rng(3);
+  const Eigen::Matrix3d Q = test::RandomRotation(rng);
+  const Eigen::RowVector3d t(0.4, -1.2, 2.5);
+  // The bent pose first: the map must pick the straight egg as its reference.
+  const std::vector<MatrixX3d> poses = {Placed(Bent(egg, 0.5), Q, t), Placed(egg, Q, t)};
+  Result<MirrorMap> map = FindMirrorMap(poses, sphere.F);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  EXPECT_EQ(map->reference, 1);
+  EXPECT_NEAR(map->reflection.determinant(), -1.0, 1e-12);
+  EXPECT_LT((map->reflection.transpose() * map->reflection - Eigen::Matrix3d::Identity()).norm(),
+            1e-12);
+  // The plane is the egg's y = 0, placed: S = Q diag(1, −1, 1) Qᵀ.
+  const Eigen::Matrix3d expected = Q * Eigen::Vector3d(1, -1, 1).asDiagonal() * Q.transpose();
+  EXPECT_LT((map->reflection - expected).norm(), 1e-9);
+  EXPECT_LT(map->edge_change, 1e-9);
+  EXPECT_LT(map->fit_residual, 1e-9);
+  const double scale = Diagonal(poses[1]);
+  // The straight egg is its own mirror image, and mirroring twice gives the pose back.
+  const MatrixX3d M = Mirror(poses[1], sphere.F, *map);
+  EXPECT_LT((M - poses[1]).cwiseAbs().maxCoeff(), 1e-9 * scale);
+  const MatrixX3d back = Mirror(Mirror(poses[0], sphere.F, *map), sphere.F, *map);
+  EXPECT_LT((back - poses[0]).cwiseAbs().maxCoeff(), 1e-9 * scale);
+  // The pose bent by +b mirrors to the one bent by −b (up to where the plane passes: through
+  // each pose's own centroid).
+  const MatrixX3d mirrored = Mirror(poses[0], sphere.F, *map);
+  const MatrixX3d other = Placed(Bent(egg, -0.5), Q, t);
+  EXPECT_LT((Centred(mirrored) - Centred(other)).cwiseAbs().maxCoeff(), 1e-9 * scale);
+  // ... which is not the pose itself.
+  EXPECT_GT((Centred(mirrored) - Centred(poses[0])).cwiseAbs().maxCoeff(), 0.05 * scale);
+}
+
+TEST(MirrorMap, ALopsidedBlobIsNotItsOwnMirrorImage) {
+  // The negative control of the egg's: a sphere with five random bumps has no mirror plane, so
+  // the best reflection leaves a residual and the blob's mirror image is another shape. (The map
+  // itself stays close to an isometry: the ARAP fit bends onto the reflected blob, so
+  // edge_change cannot tell the two apart, and glass leaves symmetry to the user.)
+  const Mesh sphere = CubeSphereMesh(8);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> g;
+  std::vector<Eigen::RowVector3d> centres;
+  for (int k = 0; k < 5; ++k)
+    centres.push_back(Eigen::RowVector3d(g(rng), g(rng), g(rng)).normalized());
+  MatrixX3d blob = sphere.V;
+  for (Eigen::Index i = 0; i < blob.rows(); ++i) {
+    double r = 1.0;
+    for (int k = 0; k < 5; ++k)
+      r += (0.3 + 0.15 * k) * std::exp(-(sphere.V.row(i) - centres[k]).squaredNorm() / 0.2);
+    blob.row(i) *= r;
+  }
+  Result<MirrorMap> map = FindMirrorMap({blob}, sphere.F);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  EXPECT_GT(map->reflection_residual, 0.01);
+  const MatrixX3d M = Mirror(blob, sphere.F, *map);
+  EXPECT_GT((M - blob).rowwise().norm().mean(), 0.01 * Diagonal(blob));
+}
+
+TEST(MirrorMap, RejectsAnEmptyPoseListAndATooSmallMesh) {
+  const Mesh sphere = CubeSphereMesh(2);
+  Result<MirrorMap> none = FindMirrorMap({}, sphere.F);
+  EXPECT_FALSE(none.ok());
+  EXPECT_NE(none.status().message().find("no poses"), std::string::npos);
+  MatrixX3i F(1, 3);
+  F << 0, 1, 2;
+  Result<MirrorMap> tiny = FindMirrorMap({MatrixX3d::Identity(3, 3)}, F);
+  EXPECT_FALSE(tiny.ok());
+  EXPECT_NE(tiny.status().message().find("at least 4 vertices"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace glass
