@@ -3,6 +3,9 @@
 # (Horses-3/5/10 against the 48 horse-gallop frames; cat and lion, poses 1-5 against the rest).
 # The seven methods of Tables 1-2 on every split; the ablations (deform, perturb,
 # deform-perturb, perturb-project) on Horses-10 only, as the paper ablates on Horses-8.
+# Every split's subject is bilaterally symmetric, so the augmenting methods (GLASS and the
+# ablations) run with --symmetry mirror: the landmarks' mirror images join them (README,
+# "Mirror images"; session 24). The baselines do not read it.
 # Usage: scripts/compare_paper.sh [OUT [extra glass compare flags…]]   (default OUT: out/compare)
 # Run again to resume: finished splits and methods are kept. Needs a build (scripts/build.sh).
 set -eu
@@ -38,7 +41,7 @@ run() {
     "$GLASS" compare --out "$OUT/$name" --resume
   else
     "$GLASS" compare --data "$OUT/splits/$name.txt" --holdout "$holdout" --out "$OUT/$name" \
-      --name "$name" "$@"
+      --name "$name" --symmetry mirror "$@"
   fi
 }
 EXTRA="$*"

@@ -17,6 +17,11 @@ look at the holdout:
   turned halfway       those, and each landmark also turned halfway between every two of its
                        turns (the rotation Q_j (Q_jᵀQ_k)^½, Q_i = I for its own orientation):
                        orientations between the landmarks' (issue 14, session 23)
+  turned + mirrors     those of "landmarks turned", and the landmarks' mirror images
+                       (augment.symmetry = mirror, read from the compare's GLASS run: its
+                       landmarks after the given ones, listed as "mirror of" in landmarks.txt),
+                       each also turned onto every landmark (issue 14, session 24); "–" when the
+                       compare's GLASS run has none
 
 Usage: scripts/coverage_oracles.py out/compare/Horses-5 [more compare folders]
 Needs Debian's python3-numpy (scripts/install-deps.sh).
@@ -87,6 +92,21 @@ def turned(raw):
             for i, a in enumerate(raw) for j, b in enumerate(raw)]
 
 
+def mirror_images(folder, count):
+    """The raw mirror images of the `count` landmarks that the compare's GLASS run added
+    (augment.symmetry = mirror), or [] when it added none."""
+    run = folder + "/methods/glass/run"
+    try:
+        listing = open(run + "/landmarks.txt").read().splitlines()
+    except OSError:
+        return []
+    ids = [int(line.split()[0]) for line in listing
+           if line and not line.startswith("#") and " mirror of " in line]
+    if sorted(ids) != list(range(count, 2 * count)):
+        return []
+    return [read_obj(f"{run}/shapes/{i:06d}.obj") for i in ids]
+
+
 def coverage(G, H):
     return np.mean([min(distance(h, g) for g in G) for h in H])
 
@@ -108,21 +128,27 @@ def oracles(folder):
         w = np.linalg.lstsq(A, (h - L[0]).ravel(), rcond=None)[0]
         span.append(distance(h, L[0] + (A @ w).reshape(-1, 3)))
     T = turned(raw)
-    return landmarks, pairwise, np.mean(span), coverage(T, H), coverage(T + halfway_turns(raw), H)
+    M = mirror_images(folder, n)
+    mirrored = (coverage(T + [normalize(m) for m in M] +
+                         [normalize(rotate_onto(m, b)) for m in M for b in raw], H)
+                if M else None)
+    return (landmarks, pairwise, np.mean(span), coverage(T, H), coverage(T + halfway_turns(raw), H),
+            mirrored)
 
 
 def main():
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     print("| split | landmarks | pairwise interpolation | affine span | 15% below landmarks | "
-          "landmarks turned | turned halfway |")
-    print("|---|---|---|---|---|---|---|")
+          "landmarks turned | turned halfway | turned + mirrors |")
+    print("|---|---|---|---|---|---|---|---|")
     for folder in sys.argv[1:]:
-        lm, pair, span, turn, half = oracles(folder.rstrip("/"))
+        lm, pair, span, turn, half, mir = oracles(folder.rstrip("/"))
         name = folder.rstrip("/").split("/")[-1]
+        mirrored = "–" if mir is None else f"{mir:.5f} ({100 * (1 - mir / lm):.1f}% below)"
         print(f"| {name} | {lm:.5f} | {pair:.5f} | {span:.5f} | {0.85 * lm:.5f} | {turn:.5f} "
               f"({100 * (1 - turn / lm):.1f}% below) | {half:.5f} "
-              f"({100 * (1 - half / lm):.1f}% below) |")
+              f"({100 * (1 - half / lm):.1f}% below) | {mirrored} |")
 
 
 if __name__ == "__main__":

@@ -40,7 +40,8 @@ def test_turned_landmarks_cover_an_articulation_in_the_other_landmarks_orientati
     write_obj(tmp_path / "landmarks" / "0.obj", A)
     write_obj(tmp_path / "landmarks" / "1.obj", B)
     write_obj(tmp_path / "holdout" / "0.obj", rotate_onto(A, B))  # A's pose, B's orientation
-    landmarks, _, _, turned, _ = oracles(str(tmp_path))
+    landmarks, _, _, turned, _, mirrored = oracles(str(tmp_path))
+    assert mirrored is None  # no GLASS run with mirror images
     assert turned < 1e-9  # the holdout is one of the turned landmarks
     assert landmarks > 0.05
 
@@ -70,6 +71,28 @@ def test_turned_halfway_covers_an_orientation_between_two_landmarks(tmp_path):
     Q = rotation_onto(A, B)
     c = A.mean(0)
     write_obj(tmp_path / "holdout" / "0.obj", (A - c) @ half_rotation(Q).T + c)
-    _, _, _, turned, halfway = oracles(str(tmp_path))
+    _, _, _, turned, halfway, _ = oracles(str(tmp_path))
     assert halfway < 1e-9  # the holdout is one of the halfway turns
     assert turned > 0.05  # and none of the landmarks' own orientations
+
+
+def test_turned_mirrors_cover_a_mirrored_pose_in_another_landmarks_orientation(tmp_path):
+    rng = np.random.default_rng(5)
+    A = rng.normal(size=(40, 3))
+    B = turn(A + 0.3 * rng.normal(size=(40, 3)), 1.2)
+    mirror = A * [1, -1, 1]  # stands in for the run's mirror image of A
+    for d in ("landmarks", "holdout", "methods/glass/run/shapes"):
+        os.makedirs(tmp_path / d)
+    write_obj(tmp_path / "landmarks" / "0.obj", A)
+    write_obj(tmp_path / "landmarks" / "1.obj", B)
+    run = tmp_path / "methods" / "glass" / "run"
+    for i, X in enumerate([A, B, mirror, B * [1, -1, 1]]):
+        write_obj(run / "shapes" / ("%06d.obj" % i), X)
+    write_obj(tmp_path / "holdout" / "0.obj", rotate_onto(mirror, B))  # in B's orientation
+    # Without the listing the run's extra landmarks are not mirror images.
+    assert oracles(str(tmp_path))[5] is None
+    (run / "landmarks.txt").write_text(
+        "# landmark id, source file\n0 a.obj\n1 b.obj\n2 mirror of a.obj\n3 mirror of b.obj\n")
+    _, _, _, turned, _, mirrored = oracles(str(tmp_path))
+    assert mirrored < 1e-9  # the holdout is A's mirror image turned onto B
+    assert turned > 0.05
