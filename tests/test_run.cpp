@@ -845,6 +845,37 @@ TEST(AugmentRun, MirrorSymmetryAddsEachLandmarksMirrorImageAsALandmark) {
   }
 }
 
+// With decimated input the mirror images are made at the working resolution, from the
+// decimated landmarks, and carried back to the input's like every shape: their high-resolution
+// copies hold the low-resolution ones at the kept vertices.
+TEST(AugmentRun, MirrorImagesOfDecimatedInputAreMadeAtTheWorkingResolutionAndTransferredBack) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.vertices = 60;
+  c.augment.target = 12;
+  c.augment.symmetry = SymmetryMode::kMirror;
+  const Dataset data = Tentacle(17, 8);  // 138 vertices
+  ASSERT_TRUE(CreateAugmentRun(out, data, "tentacle", c, false).ok());
+  Result<std::vector<int>> map = ReadIndexMap(out + "/map.txt");
+  ASSERT_TRUE(map.ok());
+  Result<Dataset> low = LoadDataset(out + "/shapes");
+  ASSERT_TRUE(low.ok()) << low.status().message();
+  ASSERT_EQ(low->num_poses(), 10);
+  std::vector<MatrixX3d> decimated;
+  for (int k = 0; k < 5; ++k) decimated.push_back(RestrictToSubset(data.poses[k], *map));
+  Result<MirrorMap> m = FindMirrorMap(decimated, low->F);
+  ASSERT_TRUE(m.ok()) << m.status().message();
+  for (int k = 0; k < 5; ++k) {
+    EXPECT_LT((low->poses[5 + k] - Mirror(decimated[k], low->F, *m)).cwiseAbs().maxCoeff(), 1e-8)
+        << k;
+    Result<Mesh> high = ReadMesh(RunFolder(out).landmark_highres(5 + k));
+    ASSERT_TRUE(high.ok()) << high.status().message();
+    EXPECT_EQ(high->V.rows(), 138);
+    EXPECT_LT((RestrictToSubset(high->V, *map) - low->poses[5 + k]).cwiseAbs().maxCoeff(), 1e-8)
+        << k;
+  }
+}
+
 // RoundSeedOrder: a permutation of [begin, end); spread's prefixes are even samples of it (for a
 // power of two exactly the multiples of a stride), id's are its oldest seeds.
 TEST(AugmentRun, SpreadSeedOrderIsAPermutationWhosePrefixesSampleEveryPartOfTheRound) {

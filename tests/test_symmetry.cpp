@@ -3,6 +3,7 @@
 // on, and the negative control, a lopsided blob with no mirror plane.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <random>
 
@@ -125,6 +126,17 @@ TEST(MirrorMap, ALopsidedBlobIsNotItsOwnMirrorImage) {
   EXPECT_GT(map->reflection_residual, 0.01);
   const MatrixX3d M = Mirror(blob, sphere.F, *map);
   EXPECT_GT((M - blob).rowwise().norm().mean(), 0.01 * Diagonal(blob));
+  // The fit moved here, and the mirror image keeps the blob's triangles: none folds or collapses
+  // (snapping the partners onto the surface did: several vertices on one edge).
+  auto area = [&](const MatrixX3d& X, int f) {
+    return (X.row(sphere.F(f, 1)) - X.row(sphere.F(f, 0)))
+        .cross(X.row(sphere.F(f, 2)) - X.row(sphere.F(f, 0)))
+        .norm();
+  };
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int f = 0; f < sphere.F.rows(); ++f)
+    smallest = std::min(smallest, area(M, f) / area(blob, f));
+  EXPECT_GT(smallest, 0.2);
 }
 
 TEST(MirrorMap, RejectsAnEmptyPoseListAndATooSmallMesh) {

@@ -919,37 +919,7 @@ Status CreateAugmentRun(const std::string& out, const Dataset& input, const std:
     return InvalidArgument("augment.target = " + std::to_string(config.augment.target) +
                            " is smaller than the " + std::to_string(landmarks) + " landmarks of " +
                            source + (mirror ? " with their mirror images" : ""));
-  // augment.symmetry = mirror: the mirror images join the landmarks here, at the input's
-  // resolution, so that they are landmarks in every respect (decimated, kept at high resolution).
   Dataset data = input;
-  std::string log_start;
-  if (mirror) {
-    Result<MirrorMap> m = FindMirrorMap(input.poses, input.F);
-    if (!m.ok())
-      return Status(m.status().code(),
-                    source + ": augment.symmetry = mirror: " + m.status().message());
-    for (int k = 0; k < input.num_poses(); ++k) {
-      data.poses.push_back(Mirror(input.poses[k], input.F, *m));
-      data.files.push_back("mirror of " + input.files[k]);
-      // Where the map folds, two vertices land on one point: such a rest has no ARAP energy.
-      if (Status ok = CheckRestMesh(data.poses.back(), input.F, source + ": " + data.files.back());
-          !ok.ok())
-        return Status(ok.code(), ok.message() +
-                                     " (the symmetry map folds there: run without "
-                                     "augment.symmetry = mirror)");
-    }
-    log_start = "mirror images: landmarks " + std::to_string(input.num_poses()) + "–" +
-                std::to_string(landmarks - 1) + " mirror 0–" +
-                std::to_string(input.num_poses() - 1) + " (symmetry map on landmark " +
-                std::to_string(m->reference) + ": reflection residual " +
-                FormatShort(m->reflection_residual) + ", fit residual " +
-                FormatShort(m->fit_residual) + " of the diagonal, median edge change " +
-                FormatShort(m->edge_change) + ", " + FormatDuration(m->seconds) + ")\n";
-  }
-  if (config.augment.eigen_directions > config.vae.latent_dim)
-    return InvalidArgument(
-        "augment.eigen_directions = " + std::to_string(config.augment.eigen_directions) +
-        " exceeds vae.latent_dim = " + std::to_string(config.vae.latent_dim));
   // Before the decimation: a folder that may not be replaced is an error at once.
   GLASS_RETURN_IF_ERROR(CheckCreatable(out, AugmentRunKind(), force));
   RunInfo info;
@@ -971,6 +941,46 @@ Status CreateAugmentRun(const std::string& out, const Dataset& input, const std:
     map = dec->to_original;
     for (MatrixX3d& P : low) P = RestrictToSubset(P, map);
     info.decimated = true;
+  }
+  // augment.symmetry = mirror: the mirror images join the landmarks here, made at the working
+  // resolution (where the run's shapes live) and carried to the input's like every shape
+  // (HighResTransfer with the landmark as the rest), so that they are landmarks in every respect.
+  std::string log_start;
+  if (mirror) {
+    const int L = input.num_poses();
+    Result<MirrorMap> m = FindMirrorMap(low, F);
+    if (!m.ok())
+      return Status(m.status().code(),
+                    source + ": augment.symmetry = mirror: " + m.status().message());
+    for (int k = 0; k < L; ++k) {
+      low.push_back(Mirror(low[k], F, *m));
+      data.files.push_back("mirror of " + input.files[k]);
+      // Where the map folds, two vertices land on one point: such a rest has no ARAP energy.
+      if (Status ok = CheckRestMesh(low.back(), F, source + ": " + data.files.back()); !ok.ok())
+        return Status(ok.code(), ok.message() +
+                                     " (the symmetry map folds there: run without "
+                                     "augment.symmetry = mirror)");
+      if (!info.decimated) {
+        data.poses.push_back(low.back());
+        continue;
+      }
+      Result<HighResTransfer> t = HighResTransfer::Create(input.mesh(k), map, F);
+      if (!t.ok()) return t.status();
+      MatrixX3d high;
+      const SolveReport rep = t->Transfer(low.back(), &high);
+      if (!rep.status.ok() && rep.status.code() != StatusCode::kNoConvergence)
+        return Status(rep.status.code(),
+                      source + ": " + data.files.back() +
+                          ": the high-res transfer failed: " + rep.status.message());
+      data.poses.push_back(std::move(high));
+    }
+    info.landmarks = 2 * L;
+    log_start = "mirror images: landmarks " + std::to_string(L) + "–" + std::to_string(2 * L - 1) +
+                " mirror 0–" + std::to_string(L - 1) + " (symmetry map on landmark " +
+                std::to_string(m->reference) + ": reflection residual " +
+                FormatShort(m->reflection_residual) + ", fit residual " +
+                FormatShort(m->fit_residual) + " of the diagonal, median edge change " +
+                FormatShort(m->edge_change) + ", " + FormatDuration(m->seconds) + ")\n";
   }
   info.vertices = static_cast<int>(low[0].rows());
   config.vae.num_vertices = info.vertices;

@@ -250,17 +250,35 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
     }
   }
 
-  // 3. σ(i): the closest point of Y_i on B, read on X.
-  const std::vector<SurfacePoint> sigma = on_b.Closest(Y);
+  // 3. σ(i): Y_i reflected back, in the frame of X's closest face.
+  const std::vector<SurfacePoint> on = on_b.Closest(Y);
+  double residual = 0;
+  for (Eigen::Index i = 0; i < n; ++i) residual += (on[i].point - Y.row(i)).norm();
+  map.fit_residual = residual / static_cast<double>(n) / diagonal;
+  const MatrixX3d partners = ((Y.rowwise() - c) * map.reflection).rowwise() + c;
+  const std::vector<SurfacePoint> feet = SurfaceSearch(X, F).Closest(partners);
   map.face.resize(n);
   map.barycentric.resize(n, 3);
-  double residual = 0;
+  map.offset.resize(n);
   for (Eigen::Index i = 0; i < n; ++i) {
-    map.face[i] = sigma[i].face;
-    map.barycentric.row(i) = sigma[i].barycentric.transpose();
-    residual += (sigma[i].point - Y.row(i)).norm();
+    const int f = feet[i].face;
+    const Eigen::RowVector3d a = X.row(F(f, 0)), e1 = X.row(F(f, 1)) - a, e2 = X.row(F(f, 2)) - a;
+    const Eigen::RowVector3d normal = e1.cross(e2);
+    map.face[i] = f;
+    if (!(normal.norm() > 0)) {  // a degenerate face: its closest point, no offset
+      map.barycentric.row(i) = feet[i].barycentric.transpose();
+      map.offset(i) = 0;
+      continue;
+    }
+    const Eigen::RowVector3d unit = normal.normalized();
+    const Eigen::RowVector3d d = partners.row(i) - a;
+    map.offset(i) = d.dot(unit);
+    // The foot d − offset·n in the basis (e1, e2): the 2×2 normal equations.
+    Eigen::Matrix2d G;
+    G << e1.dot(e1), e1.dot(e2), e1.dot(e2), e2.dot(e2);
+    const Eigen::Vector2d vw = G.ldlt().solve(Eigen::Vector2d(d.dot(e1), d.dot(e2)));
+    map.barycentric.row(i) << 1 - vw(0) - vw(1), vw(0), vw(1);
   }
-  map.fit_residual = residual / static_cast<double>(n) / diagonal;
 
   const MatrixX3d M = Mirror(X, F, map);
   const MeshTopology topo = BuildTopology(static_cast<int>(n), F);
@@ -281,8 +299,10 @@ MatrixX3d Mirror(const MatrixX3d& Z, const MatrixX3i& F, const MirrorMap& map) {
   MatrixX3d P(Z.rows(), 3);
   for (Eigen::Index i = 0; i < Z.rows(); ++i) {
     const int f = map.face[i];
-    P.row(i) = map.barycentric(i, 0) * Z.row(F(f, 0)) + map.barycentric(i, 1) * Z.row(F(f, 1)) +
-               map.barycentric(i, 2) * Z.row(F(f, 2));
+    const Eigen::RowVector3d a = Z.row(F(f, 0)), b = Z.row(F(f, 1)), c = Z.row(F(f, 2));
+    P.row(i) = map.barycentric(i, 0) * a + map.barycentric(i, 1) * b + map.barycentric(i, 2) * c;
+    const Eigen::RowVector3d normal = (b - a).cross(c - a);
+    if (map.offset(i) != 0 && normal.norm() > 0) P.row(i) += map.offset(i) * normal.normalized();
   }
   const Eigen::RowVector3d c = Z.colwise().mean();
   return ((P.rowwise() - c) * map.reflection.transpose()).rowwise() + c;

@@ -7,20 +7,23 @@
 // steps never reach it: a cat curling to the left does not become one curling to the right. With
 // augment.symmetry, each landmark's mirror image joins the landmarks before round 0.
 //
-// The mirror of a pose Z needs the template's symmetry map σ: for each vertex i, the surface point
-// σ(i) of the vertex's mirror partner. FindMirrorMap builds it on the most symmetric landmark X
-// (the triangulation need not be symmetric, nor the pose exactly):
+// The mirror of a pose Z needs the template's symmetry map σ: for each vertex i, where its mirror
+// partner lies. FindMirrorMap builds it on the most symmetric landmark X (the triangulation need
+// not be symmetric, nor the pose exactly):
 //   1. the reflection S (orthogonal, det −1, about X's centroid c) mapping X closest onto itself,
 //      by iterative closest points from the three planes normal to X's principal axes;
 //   2. the reflected copy B = c + (X − c)Sᵀ, and a copy Y of X fitted onto B's surface by ARAP
 //      (ArapProjector's proximal problem ‖Y − T‖² + μE(Y | X) with T the closest points of Y on
-//      B, re-found after each solve, μ rising): Y keeps X's edge geometry, so the map it defines
-//      is close to an isometry even where the pose is not symmetric;
-//   3. σ(i) = the point of X's surface under the closest point of Y_i on B (same face, same
-//      barycentric coordinates: B is X reflected).
-// Then Mirror(Z)_i = c_Z + (Z(σ(i)) − c_Z)Sᵀ: Z's partner points reflected across S's plane
-// through Z's centroid. The landmarks share one world frame, so S is the subject's sagittal
-// plane for every pose: a pose turned to the left has its mirror turned to the right.
+//      B, re-found after each solve, μ rising): Y keeps X's edge geometry, so it is X's mirror
+//      image with X's own triangles, even where the pose is not symmetric;
+//   3. σ(i) = Y_i reflected back, c + (Y_i − c)S, near X's surface, in the frame of the closest
+//      face of X: barycentric coordinates in the face's plane and an offset along its normal.
+//      (Snapping σ(i) onto the surface instead folds triangles where several vertices snap onto
+//      one edge: the mirror images then have degenerate faces.)
+// Then Mirror(Z)_i = c_Z + (Z(σ(i)) − c_Z)Sᵀ, Z(σ(i)) the same frame on Z's face: Z's partner
+// points reflected across S's plane through Z's centroid, and Mirror(X) = Y exactly. The
+// landmarks share one world frame, so S is the subject's sagittal plane in every pose: a pose
+// turned to the left has its mirror image turned to the right.
 #pragma once
 
 #include <Eigen/Core>
@@ -60,8 +63,10 @@ struct MirrorMapOptions {
 struct MirrorMap {
   int reference = 0;             // the pose the map was built on (the most symmetric)
   Eigen::Matrix3d reflection;    // S: orthogonal, det −1, acting on centred row vectors (x Sᵀ)
-  std::vector<int> face;         // #V: the face of vertex i's mirror partner σ(i)
-  Eigen::MatrixX3d barycentric;  // #V×3: σ(i)'s barycentric coordinates in face[i]
+  std::vector<int> face;         // #V: the face whose frame holds vertex i's mirror partner σ(i)
+  Eigen::MatrixX3d barycentric;  // #V×3: σ(i)'s foot in face[i]'s plane (summing to 1; slightly
+                                 // outside [0, 1] where σ(i) lies beyond the face)
+  Eigen::VectorXd offset;        // #V: σ(i)'s distance from that plane along the unit normal
   double reflection_residual = 0;  // mean distance of the reflected reference to itself ÷ its
                                    // bounding-box diagonal (ICP, step 1)
   double fit_residual = 0;         // mean distance of the fitted copy Y to B's surface ÷ diagonal
@@ -76,8 +81,9 @@ struct MirrorMap {
 Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const MatrixX3i& F,
                                 const MirrorMapOptions& options = {});
 
-// The mirror image of Z (#V×3, triangulation F): Z's partner points σ(i) reflected by the map's
-// S across the plane through Z's centroid.
+// The mirror image of Z (#V×3, triangulation F): Z's partner points σ(i) (each face's frame
+// on Z: its corners' barycentric blend plus the offset along its unit normal) reflected by the
+// map's S across the plane through Z's centroid.
 MatrixX3d Mirror(const MatrixX3d& Z, const MatrixX3i& F, const MirrorMap& map);
 
 // The point of triangle (a, b, c) closest to p (Ericson's region test: exact on faces, edges and
