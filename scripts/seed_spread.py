@@ -9,7 +9,10 @@ the split's Vanilla VAE, and GLASS's seed-0 set where SWEEP has none); SWEEP a
 for seed 0) are the other seeds' sets. Prints one row per split: each seed's coverage and its gain
 over the landmarks alone, their mean and standard deviation, the mean coverage and generation
 smoothness ÷ the seed-0 Vanilla VAE's, and how many seeds meet each target (coverage ≤ 0.85 of
-Vanilla, ≥ 15% below the landmarks, smoothness ≤ 0.75 of Vanilla). Python 3 standard library only.
+Vanilla, ≥ 15% below the landmarks, smoothness ≤ 0.75 of Vanilla). "The landmarks" are the given
+ones: COMPARE/SPLIT/methods/landmarks/metrics.json's coverage where the compare has that row (a
+run with augment.symmetry = mirror counts its mirror images among its own landmarks), else each
+run's landmarks_coverage. Python 3 standard library only.
 """
 import argparse
 import json
@@ -47,8 +50,10 @@ def mean_sd(values):
 def split_row(compare, sweep, split, seeds, tag):
     vanilla = load(os.path.join(compare, split, "methods", "vanilla", "metrics.json"))
     runs = [seed_metrics(compare, sweep, split, s, tag) for s in seeds]
+    given = os.path.join(compare, split, "methods", "landmarks", "metrics.json")
+    alone = load(given)["coverage"] if os.path.exists(given) else None
     cov = [r["coverage"] for r in runs]
-    gain = [1 - r["coverage"] / r["landmarks_coverage"] for r in runs]
+    gain = [1 - r["coverage"] / (alone or r["landmarks_coverage"]) for r in runs]
     ratio = [c / vanilla["coverage"] for c in cov]
     smooth = [r["generation_smoothness"] / vanilla["generation_smoothness"] for r in runs]
     return {

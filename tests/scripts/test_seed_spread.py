@@ -47,6 +47,15 @@ def test_the_sweeps_seed_zero_run_is_preferred_to_the_compares(tmp_path):
     assert seed_spread.split_row(compare, sweep, "Horses-3", [0], "t")["coverage"] == [0.05]
 
 
+def test_the_given_landmarks_row_of_the_compare_is_the_basis_of_the_gain(tmp_path):
+    # A mirror run's own landmarks_coverage counts its mirror images; the compare's landmarks
+    # row is the given landmarks alone.
+    compare, sweep = folders(tmp_path)
+    write(f"{compare}/Horses-3/methods/landmarks/metrics.json", {"coverage": 0.125})
+    r = seed_spread.split_row(compare, sweep, "Horses-3", [0, 1, 2], "t")
+    assert [round(g, 12) for g in r["below_landmarks"]] == [0.36, 0.28, 0.44]
+
+
 def test_a_missing_seed_is_an_error_naming_the_file(tmp_path, capsys):
     compare, sweep = folders(tmp_path)
     assert seed_spread.main([compare, sweep, "--tag", "t", "--seeds", "0", "3",
