@@ -5,6 +5,7 @@
 
 #include <Eigen/Geometry>
 #include <Eigen/LU>
+#include <algorithm>
 #include <random>
 
 #include "augment/symmetry.h"
@@ -31,11 +32,18 @@ MatrixX3d Egg(const MatrixX3d& sphere) {
   return X;
 }
 
-// The egg's front bent sideways by b: y += b·(x + 2)²/4, a pose without the mirror plane; b and
-// −b are each other's mirror images.
+// The egg's front turned sideways by b about the z axis, gradually over −1 ≤ x ≤ 1 (each point
+// by b·smoothstep(x)): a near-isometric pose without the mirror plane; b and −b are each other's
+// mirror images.
 MatrixX3d Bent(const MatrixX3d& egg, double b) {
   MatrixX3d X = egg;
-  for (Eigen::Index i = 0; i < X.rows(); ++i) X(i, 1) += b * (X(i, 0) + 2.0) * (X(i, 0) + 2.0) / 4;
+  for (Eigen::Index i = 0; i < X.rows(); ++i) {
+    const double t = std::clamp((egg(i, 0) + 1.0) / 2.0, 0.0, 1.0);
+    const double angle = b * t * t * (3 - 2 * t);
+    const double c = std::cos(angle), s = std::sin(angle);
+    X(i, 0) = c * egg(i, 0) - s * egg(i, 1);
+    X(i, 1) = s * egg(i, 0) + c * egg(i, 1);
+  }
   return X;
 }
 
