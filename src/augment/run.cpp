@@ -919,6 +919,10 @@ Status CreateAugmentRun(const std::string& out, const Dataset& input, const std:
     return InvalidArgument("augment.target = " + std::to_string(config.augment.target) +
                            " is smaller than the " + std::to_string(landmarks) + " landmarks of " +
                            source + (mirror ? " with their mirror images" : ""));
+  if (config.augment.eigen_directions > config.vae.latent_dim)
+    return InvalidArgument(
+        "augment.eigen_directions = " + std::to_string(config.augment.eigen_directions) +
+        " exceeds vae.latent_dim = " + std::to_string(config.vae.latent_dim));
   Dataset data = input;
   // Before the decimation: a folder that may not be replaced is an error at once.
   GLASS_RETURN_IF_ERROR(CheckCreatable(out, AugmentRunKind(), force));
