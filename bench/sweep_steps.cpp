@@ -45,7 +45,7 @@ int main(int argc, char** argv) {
           before += s.energy_before;
           if (!s.accepted) continue;
           ++accepted;
-          const double diag = (W.colwise().maxCoeff() - W.colwise().minCoeff()).norm();
+          const double diag = BoundingBoxDiagonal(W);
           move += (s.shape - W).rowwise().norm().mean() / diag;
         }
       std::printf("%-8s delta %.0e  accepted %3d/%d  alpha %.3f  E_before %.2e  move/diag %.2e\n",

@@ -13,6 +13,7 @@ target_link_libraries(glass_test_vae PUBLIC glass_test_util glass_vae)
 
 set(GLASS_TESTS
   test_comm
+  test_mesh
   test_mesh_io
   test_dataset
   test_normalization

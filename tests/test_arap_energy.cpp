@@ -105,7 +105,7 @@ TEST(ArapEnergy, DerivativesMatchFiniteDifferencesOnRealMesh) {
   Result<Mesh> m = ReadMesh(test::CgalMesh("elephant.off"));
   ASSERT_TRUE(m.ok()) << m.status().message();
   const ArapEnergy E(m->V, m->F);
-  const double scale = (m->V.colwise().maxCoeff() - m->V.colwise().minCoeff()).norm();
+  const double scale = BoundingBoxDiagonal(m->V);
   const MatrixX3d X = test::Perturb(m->V, 0.002 * scale, 5);
   CheckDerivatives(E, X, 1e-6 * scale, 1e-6, 1e-5, false, "elephant");
 }

@@ -47,7 +47,7 @@ TEST(LandmarkReconstruction, IsTheMeanVertexErrorOverTheDiagonal) {
   const std::vector<MatrixX3d> decoded = m.vae.Decode(*m.vae.Encode(poses));
   for (int k = 0; k < 2; ++k) {
     const MatrixX3d& P = poses[k];
-    const double diag = (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();
+    const double diag = BoundingBoxDiagonal(P);
     double sum = 0;
     for (Eigen::Index i = 0; i < P.rows(); ++i) sum += (decoded[k].row(i) - P.row(i)).norm();
     EXPECT_NEAR((*r)[k], sum / P.rows() / diag, 1e-12);

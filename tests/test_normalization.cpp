@@ -15,7 +15,7 @@ TEST(Normalization, UnitDiagonalCentredBox) {
   EXPECT_DOUBLE_EQ(n->scale, 0.2);
   EXPECT_EQ(n->center, Eigen::RowVector3d(2.5, 4, 3));
   const MatrixX3d W = n->Apply(V);
-  EXPECT_NEAR((W.colwise().maxCoeff() - W.colwise().minCoeff()).norm(), 1.0, 1e-15);
+  EXPECT_NEAR(BoundingBoxDiagonal(W), 1.0, 1e-15);
   EXPECT_NEAR((0.5 * (W.colwise().maxCoeff() + W.colwise().minCoeff())).norm(), 0.0, 1e-15);
 }
 

@@ -44,7 +44,7 @@ void CheckProjection(const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& C,
     EXPECT_GT(r.energy_before, 1e-5);
     results.push_back(X);
   }
-  const double diag = (W.colwise().maxCoeff() - W.colwise().minCoeff()).norm();
+  const double diag = BoundingBoxDiagonal(W);
   for (size_t k = 1; k < results.size(); ++k)
     EXPECT_LT((results[k] - results[0]).rowwise().norm().maxCoeff(), 1e-4 * diag) << "solver " << k;
 }

@@ -15,10 +15,6 @@
 namespace glass {
 namespace {
 
-double Diagonal(const MatrixX3d& X) {
-  return (X.colwise().maxCoeff() - X.colwise().minCoeff()).norm();
-}
-
 MatrixX3d Centred(const MatrixX3d& X) { return X.rowwise() - X.colwise().mean(); }
 
 // An egg sheared in x–z: 2 × 1 × 0.6, x += 0.3 z. Its one mirror plane is y = 0 (the shear
@@ -96,7 +92,7 @@ TEST(MirrorMap, FindsTheMirrorPlaneOfAPlacedEggAndMirrorsItsBentPose) {
   EXPECT_LT((map->reflection - expected).norm(), 1e-9);
   EXPECT_LT(map->edge_change, 1e-9);
   EXPECT_LT(map->fit_residual, 1e-9);
-  const double scale = Diagonal(poses[1]);
+  const double scale = BoundingBoxDiagonal(poses[1]);
   // The straight egg is its own mirror image, and mirroring twice gives the pose back.
   const MatrixX3d M = Mirror(poses[1], sphere.F, *map);
   EXPECT_LT((M - poses[1]).cwiseAbs().maxCoeff(), 1e-9 * scale);
@@ -133,7 +129,7 @@ TEST(MirrorMap, ALopsidedBlobIsNotItsOwnMirrorImage) {
   ASSERT_TRUE(map.ok()) << map.status().message();
   EXPECT_GT(map->reflection_residual, 0.01);
   const MatrixX3d M = Mirror(blob, sphere.F, *map);
-  EXPECT_GT((M - blob).rowwise().norm().mean(), 0.01 * Diagonal(blob));
+  EXPECT_GT((M - blob).rowwise().norm().mean(), 0.01 * BoundingBoxDiagonal(blob));
   // The fit moved here, and the mirror image keeps the blob's triangles: none folds or collapses
   // (snapping the partners onto the surface did: several vertices on one edge).
   auto area = [&](const MatrixX3d& X, int f) {

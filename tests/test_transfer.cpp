@@ -26,7 +26,7 @@ double TransferError(const MatrixX3d& A, const MatrixX3d& B, const MatrixX3i& F,
   EXPECT_TRUE(r.status.ok()) << r.status.message();
   for (size_t k = 0; k < d->to_original.size(); ++k)
     EXPECT_EQ(high.row(d->to_original[k]), B.row(d->to_original[k]));
-  const double diag = (B.colwise().maxCoeff() - B.colwise().minCoeff()).norm();
+  const double diag = BoundingBoxDiagonal(B);
   return (high - B).rowwise().norm().mean() / diag;
 }
 

@@ -14,10 +14,6 @@ namespace glass {
 
 namespace {
 
-double Diagonal(const MatrixX3d& X) {
-  return (X.colwise().maxCoeff() - X.colwise().minCoeff()).norm();
-}
-
 // For each row of Q, the index of its nearest row of P (brute force, blocks of queries through
 // one matrix product each) and, if asked, the distance.
 std::vector<int> NearestRows(const MatrixX3d& Q, const MatrixX3d& P,
@@ -99,24 +95,34 @@ Reflection BestReflection(const MatrixX3d& X, int samples, int iterations) {
   return best;
 }
 
+// The triangulation's one-rings and each vertex's faces, built once per map: the same for every
+// pose of F.
+struct Adjacency {
+  Adjacency(int num_vertices, const MatrixX3i& F)
+      : topo(BuildTopology(num_vertices, F)), faces_of(num_vertices) {
+    for (int f = 0; f < F.rows(); ++f)
+      for (int k = 0; k < 3; ++k) faces_of[F(f, k)].push_back(f);
+  }
+  MeshTopology topo;
+  std::vector<std::vector<int>> faces_of;  // #V: the faces around each vertex
+};
+
 // Closest points of the rows of P on the surface (V, F), each searched among the faces around
 // its nearest vertex of V and that vertex's neighbours.
 class SurfaceSearch {
  public:
-  SurfaceSearch(const MatrixX3d& V, const MatrixX3i& F)
-      : V_(V), F_(F), topo_(BuildTopology(static_cast<int>(V.rows()), F)), faces_of_(V.rows()) {
-    for (int f = 0; f < F.rows(); ++f)
-      for (int k = 0; k < 3; ++k) faces_of_[F(f, k)].push_back(f);
-  }
+  SurfaceSearch(const MatrixX3d& V, const MatrixX3i& F, const Adjacency& adjacency)
+      : V_(V), F_(F), adjacency_(adjacency) {}
 
   std::vector<SurfacePoint> Closest(const MatrixX3d& P) const {
     const std::vector<int> near = NearestRows(P, V_);
+    const MeshTopology& topo = adjacency_.topo;
     std::vector<SurfacePoint> out(P.rows());
     std::vector<int> candidates;
     for (Eigen::Index i = 0; i < P.rows(); ++i) {
-      candidates = faces_of_[near[i]];
-      for (int s = topo_.ring_offsets[near[i]]; s < topo_.ring_offsets[near[i] + 1]; ++s) {
-        const std::vector<int>& f = faces_of_[topo_.ring[s]];
+      candidates = adjacency_.faces_of[near[i]];
+      for (int s = topo.ring_offsets[near[i]]; s < topo.ring_offsets[near[i] + 1]; ++s) {
+        const std::vector<int>& f = adjacency_.faces_of[topo.ring[s]];
         candidates.insert(candidates.end(), f.begin(), f.end());
       }
       double best = std::numeric_limits<double>::infinity();
@@ -137,8 +143,7 @@ class SurfaceSearch {
  private:
   const MatrixX3d& V_;
   const MatrixX3i& F_;
-  MeshTopology topo_;
-  std::vector<std::vector<int>> faces_of_;
+  const Adjacency& adjacency_;
 };
 
 MatrixX3d Points(const std::vector<SurfacePoint>& s) {
@@ -206,14 +211,14 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
   Reflection best;
   for (size_t k = 0; k < poses.size(); ++k) {
     const Reflection r = BestReflection(poses[k], options.icp_samples, options.icp_iterations);
-    const double rel = r.residual / Diagonal(poses[k]);
+    const double rel = r.residual / BoundingBoxDiagonal(poses[k]);
     if (rel < best.residual) {
       best = {r.S, rel};
       map.reference = static_cast<int>(k);
     }
   }
   const MatrixX3d& X = poses[map.reference];
-  const double diagonal = Diagonal(X);
+  const double diagonal = BoundingBoxDiagonal(X);
   const Eigen::RowVector3d c = X.colwise().mean();
   const MatrixX3d Xc = X.rowwise() - c;
   // Refined against every vertex.
@@ -224,7 +229,8 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
 
   // 2. Y: X fitted by ARAP onto the surface of its reflected copy B.
   const MatrixX3d B = (Xc * map.reflection.transpose()).rowwise() + c;
-  const SurfaceSearch on_b(B, F);
+  const Adjacency adjacency(static_cast<int>(n), F);
+  const SurfaceSearch on_b(B, F, adjacency);
   ProjectionOptions fit_options;
   fit_options.inner_max_iterations = options.fit_solver_iterations;
   Result<ArapProjector> fit = ArapProjector::Create(X, F, fit_options);
@@ -256,7 +262,7 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
   for (Eigen::Index i = 0; i < n; ++i) residual += (on[i].point - Y.row(i)).norm();
   map.fit_residual = residual / static_cast<double>(n) / diagonal;
   const MatrixX3d partners = ((Y.rowwise() - c) * map.reflection).rowwise() + c;
-  const std::vector<SurfacePoint> feet = SurfaceSearch(X, F).Closest(partners);
+  const std::vector<SurfacePoint> feet = SurfaceSearch(X, F, adjacency).Closest(partners);
   map.face.resize(n);
   map.barycentric.resize(n, 3);
   map.offset.resize(n);
@@ -281,7 +287,7 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
   }
 
   const MatrixX3d M = Mirror(X, F, map);
-  const MeshTopology topo = BuildTopology(static_cast<int>(n), F);
+  const MeshTopology& topo = adjacency.topo;
   std::vector<double> change;
   for (int e = 0; e < topo.num_edges(); ++e) {
     const int i = topo.edges(e, 0), j = topo.edges(e, 1);

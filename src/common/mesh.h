@@ -15,4 +15,11 @@ struct Mesh {
   MatrixX3i F;  // #F×3 triangles, 0-based indices into V, counter-clockwise seen from outside
 };
 
+// The length of the diagonal of the axis-aligned bounding box of V (#V×3, at least one row): the
+// scale that the paper's per-shape normalisation divides by, and the project's unit for relative
+// distances.
+inline double BoundingBoxDiagonal(const MatrixX3d& V) {
+  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+}
+
 }  // namespace glass

@@ -97,7 +97,7 @@ Result<SequenceMetrics> SequenceScores(const ShapeVae& model,
   if (!Z.ok()) return Z.status();
   SequenceMetrics m;
   auto relative_error = [](const MatrixX3d& X, const MatrixX3d& truth) {
-    const double diag = (truth.colwise().maxCoeff() - truth.colwise().minCoeff()).norm();
+    const double diag = BoundingBoxDiagonal(truth);
     return MeanVertexDistance(X, truth) / diag;
   };
   for (size_t k = 0; k + 1 < keyframes.size(); ++k) {

@@ -245,22 +245,14 @@ double ArapEnergyValue(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& 
   return e;
 }
 
-namespace {
-
-double BoxDiagonal(const MatrixX3d& V) {
-  return (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
-}
-
-}  // namespace
-
 double PaperArapEnergy(const MatrixX3d& V, const MatrixX3i& F, const MatrixX3d& X) {
-  const double s = 1.0 / BoxDiagonal(V);
+  const double s = 1.0 / BoundingBoxDiagonal(V);
   const ArapEnergy energy(s * V, F, WeightType::kMeanValue);
   return energy.Value(s * X) / static_cast<double>(V.rows());
 }
 
 double PaperEnergyScale(const MatrixX3d& V, const MatrixX3i& F) {
-  const double s = 1.0 / BoxDiagonal(V);
+  const double s = 1.0 / BoundingBoxDiagonal(V);
   return ArapEnergy(s * V, F, WeightType::kMeanValue).rest_norm() / static_cast<double>(V.rows());
 }
 

@@ -29,7 +29,7 @@ Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& 
   if (F.rows() == 0)
     return InvalidArgument(name + ": the mesh has no faces (ARAP needs triangles)");
   if (V.rows() == 0) return InvalidArgument(name + ": the mesh has no vertices");
-  const double diag = (V.colwise().maxCoeff() - V.colwise().minCoeff()).norm();
+  const double diag = BoundingBoxDiagonal(V);
   if (!(diag > 0) || !std::isfinite(diag))
     return InvalidArgument(name + ": the mesh has no extent (all vertices coincide)");
   // Twice the area against the squared diagonal: below 1e-12 a triangle's angles are lost to

@@ -272,7 +272,7 @@ Result<std::vector<double>> ShapeVae::ReconstructionErrors(
   std::vector<double> out;
   for (size_t k = 0; k < poses.size(); ++k) {
     const MatrixX3d& P = poses[k];
-    const double diagonal = (P.colwise().maxCoeff() - P.colwise().minCoeff()).norm();
+    const double diagonal = BoundingBoxDiagonal(P);
     if (!(diagonal > 0)) return InvalidArgument("pose " + std::to_string(k) + " has zero size");
     out.push_back((decoded[k] - P).rowwise().norm().mean() / diagonal);
   }
