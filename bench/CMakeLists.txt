@@ -22,3 +22,5 @@ target_compile_definitions(arapreg_estimators PRIVATE GLASS_SOURCE_DIR="${PROJEC
 add_executable(bench_mpi bench_mpi.cpp)
 target_link_libraries(bench_mpi PRIVATE glass_augment benchmark::benchmark)
 target_compile_definitions(bench_mpi PRIVATE GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+add_executable(sweep_mirror sweep_mirror.cpp)
+target_link_libraries(sweep_mirror PRIVATE glass_augment)
