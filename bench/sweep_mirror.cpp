@@ -15,16 +15,17 @@
 //     correspondence noise, but its own error on Z itself ("self") is the smoothing.
 // With HIGH (the same poses at the input resolution) and MAP (the decimation map, e.g. a
 // compare folder's map.txt), also the mirror made at the input resolution and restricted to the
-// working one.
+// working one. With --egg, the constructions against a known mirror image instead: a
+// mirror-symmetric egg on an asymmetric triangulation, bent sideways by ±b.
 //
 //   build/bench/sweep_mirror LOW [HIGH MAP]
+//   build/bench/sweep_mirror --egg
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <cstdlib>
 #include <limits>
 #include <string>
 #include <tuple>
@@ -33,7 +34,6 @@
 #include "augment/symmetry.h"
 #include "eval/metrics.h"
 #include "io/dataset.h"
-#include "io/mesh_io.h"
 #include "resolution/decimate.h"
 #include "shapes/primitives.h"
 #include "solvers/geometry.h"
@@ -178,33 +178,19 @@ MatrixX3d Transfer(const MatrixX3d& Z, const MatrixX3d& X, const MatrixX3d& Y, c
   return out.rowwise() + (centre - out.colwise().mean());
 }
 
-// An egg (2 × 1 × 0.6, wider at +x, sheared x += 0.3 z; its one mirror plane y = 0) on a
-// cube-sphere turned 20° about x first, so that its triangulation is not mirror symmetric, and its
-// front turned by b about z (b·smoothstep over −1 ≤ x ≤ 1): Bent(b) and Bent(−b) are each other's
-// mirror images vertex by vertex, a ground truth for every construction.
-MatrixX3d EggBent(const MatrixX3d& sphere, double b) {
-  const double a = 20.0 * M_PI / 180.0;
-  MatrixX3d X(sphere.rows(), 3);
-  for (Eigen::Index i = 0; i < sphere.rows(); ++i) {
-    const double sx = sphere(i, 0), sy = std::cos(a) * sphere(i, 1) - std::sin(a) * sphere(i, 2),
-                 sz = std::sin(a) * sphere(i, 1) + std::cos(a) * sphere(i, 2);
-    const double w = 1.0 + 0.25 * sx;  // wider at the back: no central symmetry
-    const double x = 2.0 * sx + 0.18 * sz, y = w * sy, z = 0.6 * w * sz;
-    const double t = std::clamp((2.0 * sx + 1.0) / 2.0, 0.0, 1.0);
-    const double angle = b * t * t * (3 - 2 * t), c = std::cos(angle), s = std::sin(angle);
-    X.row(i) << c * x - s * y, s * x + c * y, z;
-  }
-  return X;
-}
-
-void Egg() {
-  const Mesh sphere = CubeSphereMesh(16);
+int Egg() {
+  // EggMesh turned 20° and tapered: a mirror-symmetric surface on an asymmetric triangulation,
+  // whose pose bent by b has the one bent by −b as its true mirror image, vertex by vertex.
+  const Mesh sphere = EggMesh(16, 0.0, 20.0, 0.25);
   const std::vector<double> bends = {0.0, 0.4, 0.8, -1.2};
   std::vector<MatrixX3d> poses;
-  for (double b : bends) poses.push_back(EggBent(sphere.V, b));
+  for (double b : bends) poses.push_back(EggMesh(16, b, 20.0, 0.25).V);
   const MatrixX3i& F = sphere.F;
   Result<MirrorMap> map = FindMirrorMap(poses, F);
-  if (!map.ok()) return;
+  if (!map.ok()) {
+    std::fprintf(stderr, "egg: %s\n", map.status().message().c_str());
+    return 1;
+  }
   const MatrixX3d& X = poses[map->reference];
   const MatrixX3d Y = Mirror(X, F, *map);
   const Correspondence mirror = FromMap(*map, X, Y, F);
@@ -212,40 +198,29 @@ void Egg() {
       "egg (%lld vertices, an asymmetric triangulation), map on pose %d: against the "
       "true mirror image, smoothness ÷ its / distance ÷ diagonal\n",
       static_cast<long long>(X.rows()), map->reference);
-  std::printf("%6s | %-16s | %-16s | %-16s | %-16s\n", "bend", "frames (Mirror)", "transfer",
-              "smoothed", "refit");
+  std::printf("%6s | %-16s | %-16s | %-16s\n", "bend", "frames (Mirror)", "transfer",
+              "smoothed transfer");
   for (size_t k = 0; k < bends.size(); ++k) {
     // Each construction reflects across the plane through the pose's centroid, the truth
     // across y = 0: the same up to a translation.
     const MatrixX3d a = Mirror(poses[k], F, *map);
-    MatrixX3d truth = EggBent(sphere.V, -bends[k]);
+    MatrixX3d truth = EggMesh(16, -bends[k], 20.0, 0.25).V;
     truth = truth.rowwise() + (a.colwise().mean() - truth.colwise().mean());
     const Eigen::RowVector3d centre = a.colwise().mean();
-    const MatrixX3d v[4] = {a, Transfer(poses[k], X, Y, F, mirror, false, centre),
-                            Transfer(poses[k], X, Y, F, mirror, true, centre),
-                            *MirrorByFit(poses[k], X, F, *map)};
-    if (std::getenv("EGG_DUMP")) {
-      WriteMesh(std::string(std::getenv("EGG_DUMP")) + "/pose" + std::to_string(k) + ".obj",
-                {poses[k], F});
-      WriteMesh(std::string(std::getenv("EGG_DUMP")) + "/mirror" + std::to_string(k) + ".obj",
-                {a, F});
-      WriteMesh(std::string(std::getenv("EGG_DUMP")) + "/truth" + std::to_string(k) + ".obj",
-                {truth, F});
-    }
+    const MatrixX3d v[3] = {a, Transfer(poses[k], X, Y, F, mirror, false, centre),
+                            Transfer(poses[k], X, Y, F, mirror, true, centre)};
     std::printf("%6.2f", bends[k]);
     for (const MatrixX3d& m : v)
       std::printf(" | %5.3f / %.1e", Smoothness(m, F) / Smoothness(truth, F), Distance(m, truth));
     std::printf("\n");
   }
+  return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc == 2 && std::string(argv[1]) == "--egg") {
-    Egg();
-    return 0;
-  }
+  if (argc == 2 && std::string(argv[1]) == "--egg") return Egg();
   if (argc != 2 && argc != 4) {
     std::fprintf(stderr, "usage: sweep_mirror LOW [HIGH MAP]\n");
     return 2;
@@ -276,9 +251,8 @@ int main(int argc, char** argv) {
     const MatrixX3d& Z = low->poses[k];
     const MatrixX3d a = Mirror(Z, F, *map);
     const Eigen::RowVector3d centre = a.colwise().mean();
-    const MatrixX3d v[5] = {a, Mirror(Z, F, flat), Transfer(Z, X, Y, F, mirror, false, centre),
-                            Transfer(Z, X, Y, F, mirror, true, centre),
-                            *MirrorByFit(Z, X, F, *map)};
+    const MatrixX3d v[4] = {a, Mirror(Z, F, flat), Transfer(Z, X, Y, F, mirror, false, centre),
+                            Transfer(Z, X, Y, F, mirror, true, centre)};
     const double s = Smoothness(Z, F), sf = ScaleFree(Z, F);
     std::printf("%4d", k);
     for (const MatrixX3d& m : v)

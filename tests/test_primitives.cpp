@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
+#include <algorithm>
 
 #include "shapes/primitives.h"
 #include "solvers/geometry.h"
@@ -26,6 +27,36 @@ TEST(Primitives, CubeSphereCountsOrientationAndRadius) {
     const MeshTopology t = BuildTopology(static_cast<int>(m.V.rows()), m.F);
     EXPECT_EQ(t.num_edges(), m.V.rows() + m.F.rows() - 2);  // closed genus 0
   }
+}
+
+// On the untilted cube-sphere the vertex set is symmetric under y → −y, so the egg bent by b,
+// reflected, is the egg bent by −b with its vertices permuted: for every vertex of one, the other
+// has a vertex at its reflection (each to rounding). The tapered egg keeps the plane; the volume
+// stays positive (outward) and the bend keeps it (near-isometric).
+TEST(Primitives, EggBentByMinusBIsTheMirrorImageOfTheEggBentByB) {
+  for (double taper : {0.0, 0.25}) {
+    const Mesh a = EggMesh(6, 0.7, 0.0, taper), b = EggMesh(6, -0.7, 0.0, taper);
+    EXPECT_EQ(a.V.rows(), CubeSphereMesh(6).V.rows());
+    const MatrixX3d reflected = a.V * Eigen::Vector3d(1, -1, 1).asDiagonal();
+    for (Eigen::Index i = 0; i < reflected.rows(); ++i)
+      EXPECT_LT((b.V.rowwise() - reflected.row(i)).rowwise().norm().minCoeff(), 1e-12) << i;
+    // and the bend is not a symmetry: the egg bent by b is not its own mirror image
+    double farthest = 0;
+    for (Eigen::Index i = 0; i < reflected.rows(); ++i)
+      farthest = std::max(farthest, (a.V.rowwise() - reflected.row(i)).rowwise().norm().minCoeff());
+    EXPECT_GT(farthest, 0.1);
+    const double straight = Volume(EggMesh(6, 0.0, 0.0, taper));
+    EXPECT_GT(straight, 0.0);
+    EXPECT_NEAR(Volume(a) / straight, 1.0, 0.02);
+  }
+  // Turned 20° about x, the triangulation loses the symmetry: some reflected vertex is far from
+  // every vertex (the surface keeps it).
+  const Mesh t = EggMesh(6, 0.0, 20.0, 0.25);
+  const MatrixX3d r = t.V * Eigen::Vector3d(1, -1, 1).asDiagonal();
+  double farthest = 0;
+  for (Eigen::Index i = 0; i < r.rows(); ++i)
+    farthest = std::max(farthest, (t.V.rowwise() - r.row(i)).rowwise().norm().minCoeff());
+  EXPECT_GT(farthest, 0.05);
 }
 
 TEST(Primitives, BentTubeMatchesTheIssueSpecification) {

@@ -6,9 +6,11 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "augment/symmetry.h"
+#include "eval/metrics.h"
 #include "shapes/primitives.h"
 #include "test_util.h"
 
@@ -16,32 +18,6 @@ namespace glass {
 namespace {
 
 MatrixX3d Centred(const MatrixX3d& X) { return X.rowwise() - X.colwise().mean(); }
-
-// An egg sheared in x–z: 2 × 1 × 0.6, x += 0.3 z. Its one mirror plane is y = 0 (the shear
-// leaves y alone); the cube-sphere's vertex set is symmetric under y → −y, its diagonals are not.
-MatrixX3d Egg(const MatrixX3d& sphere) {
-  MatrixX3d X(sphere.rows(), 3);
-  for (Eigen::Index i = 0; i < sphere.rows(); ++i) {
-    const double x = 2.0 * sphere(i, 0), y = sphere(i, 1), z = 0.6 * sphere(i, 2);
-    X.row(i) << x + 0.3 * z, y, z;
-  }
-  return X;
-}
-
-// The egg's front turned sideways by b about the z axis, gradually over −1 ≤ x ≤ 1 (each point
-// by b·smoothstep(x)): a near-isometric pose without the mirror plane; b and −b are each other's
-// mirror images.
-MatrixX3d Bent(const MatrixX3d& egg, double b) {
-  MatrixX3d X = egg;
-  for (Eigen::Index i = 0; i < X.rows(); ++i) {
-    const double t = std::clamp((egg(i, 0) + 1.0) / 2.0, 0.0, 1.0);
-    const double angle = b * t * t * (3 - 2 * t);
-    const double c = std::cos(angle), s = std::sin(angle);
-    X(i, 0) = c * egg(i, 0) - s * egg(i, 1);
-    X(i, 1) = s * egg(i, 0) + c * egg(i, 1);
-  }
-  return X;
-}
 
 MatrixX3d Placed(const MatrixX3d& X, const Eigen::Matrix3d& Q, const Eigen::RowVector3d& t) {
   return (X * Q.transpose()).rowwise() + t;
@@ -74,13 +50,14 @@ TEST(ClosestPointOnTriangle, MatchesADenseSearchOverTheTriangle) {
 }
 
 TEST(MirrorMap, FindsTheMirrorPlaneOfAPlacedEggAndMirrorsItsBentPose) {
-  const Mesh sphere = CubeSphereMesh(8);
-  const MatrixX3d egg = Egg(sphere.V);
+  // EggMesh(8): the cube-sphere's vertex set is symmetric under y → −y, its diagonals are not.
+  const Mesh sphere = EggMesh(8);
+  const MatrixX3d& egg = sphere.V;
   std::mt19937 rng(3);
   const Eigen::Matrix3d Q = test::RandomRotation(rng);
   const Eigen::RowVector3d t(0.4, -1.2, 2.5);
   // The bent pose first: the map must pick the straight egg as its reference.
-  const std::vector<MatrixX3d> poses = {Placed(Bent(egg, 0.5), Q, t), Placed(egg, Q, t)};
+  const std::vector<MatrixX3d> poses = {Placed(EggMesh(8, 0.5).V, Q, t), Placed(egg, Q, t)};
   Result<MirrorMap> map = FindMirrorMap(poses, sphere.F);
   ASSERT_TRUE(map.ok()) << map.status().message();
   EXPECT_EQ(map->reference, 1);
@@ -101,10 +78,38 @@ TEST(MirrorMap, FindsTheMirrorPlaneOfAPlacedEggAndMirrorsItsBentPose) {
   // The pose bent by +b mirrors to the one bent by −b (up to where the plane passes: through
   // each pose's own centroid).
   const MatrixX3d mirrored = Mirror(poses[0], sphere.F, *map);
-  const MatrixX3d other = Placed(Bent(egg, -0.5), Q, t);
+  const MatrixX3d other = Placed(EggMesh(8, -0.5).V, Q, t);
   EXPECT_LT((Centred(mirrored) - Centred(other)).cwiseAbs().maxCoeff(), 1e-9 * scale);
   // ... which is not the pose itself.
   EXPECT_GT((Centred(mirrored) - Centred(poses[0])).cwiseAbs().maxCoeff(), 0.05 * scale);
+}
+
+// EggMesh on a triangulation without the mirror symmetry (turned 20°, tapered: no central
+// symmetry either). Its mirror images are no longer vertex permutations, so σ(i) lies inside
+// faces and Mirror samples the bent pose's piecewise-linear surface: exact up to that surface's
+// departure from the smooth one (bench/sweep_mirror --egg: 1.1e-3 of the diagonal at b = 0.8,
+// smoothness within 0.3% of the true mirror image's).
+TEST(MirrorMap, MirrorsABentEggOnAnAsymmetricTriangulationToItsTrueMirrorImage) {
+  const Mesh egg = EggMesh(16, 0.0, 20.0, 0.25);
+  const std::vector<MatrixX3d> poses = {egg.V, EggMesh(16, 0.8, 20.0, 0.25).V};
+  Result<MirrorMap> map = FindMirrorMap(poses, egg.F);
+  ASSERT_TRUE(map.ok()) << map.status().message();
+  EXPECT_EQ(map->reference, 0);
+  const Eigen::Matrix3d y_plane = Eigen::Vector3d(1, -1, 1).asDiagonal();
+  // ICP matches vertices, not surfaces: on vertices that are not symmetric the plane tilts a
+  // little (measured 0.012, 0.7°), and the ARAP fit and the face frames absorb it.
+  EXPECT_LT((map->reflection - y_plane).norm(), 0.03);
+  const MatrixX3d truth = EggMesh(16, -0.8, 20.0, 0.25).V;
+  const MatrixX3d M = Mirror(poses[1], egg.F, *map);
+  const double diag = BoundingBoxDiagonal(truth);
+  const double error = (Centred(M) - Centred(truth)).rowwise().norm().mean() / diag;
+  EXPECT_LT(error, 3e-3);
+  // The pose itself is 20 times farther from the truth: the check can tell a mirror image.
+  EXPECT_GT((Centred(poses[1]) - Centred(truth)).rowwise().norm().mean() / diag, 20 * error);
+  // As smooth as the true mirror image (the paper's metric at unit diagonal).
+  EXPECT_NEAR(
+      MeshSmoothness(M / BoundingBoxDiagonal(M), egg.F) / MeshSmoothness(truth / diag, egg.F), 1.0,
+      0.01);
 }
 
 TEST(MirrorMap, ALopsidedBlobIsNotItsOwnMirrorImage) {

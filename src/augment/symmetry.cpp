@@ -314,27 +314,4 @@ MatrixX3d Mirror(const MatrixX3d& Z, const MatrixX3i& F, const MirrorMap& map) {
   return ((P.rowwise() - c) * map.reflection.transpose()).rowwise() + c;
 }
 
-Result<MatrixX3d> MirrorByFit(const MatrixX3d& Z, const MatrixX3d& X, const MatrixX3i& F,
-                              const MirrorMap& map, const MirrorMapOptions& options) {
-  const Eigen::Index n = Z.rows();
-  const Eigen::RowVector3d c = Z.colwise().mean();
-  const MatrixX3d B = ((Z.rowwise() - c) * map.reflection.transpose()).rowwise() + c;
-  const Adjacency adjacency(static_cast<int>(n), F);
-  const SurfaceSearch on_b(B, F, adjacency);
-  ProjectionOptions fit_options;
-  fit_options.inner_max_iterations = options.fit_solver_iterations;
-  Result<ArapProjector> fit = ArapProjector::Create(X, F, fit_options);
-  if (!fit.ok()) return fit.status();
-  MatrixX3d Y = Mirror(Z, F, map);
-  for (double w : options.fit_weights) {
-    const double mu = w * static_cast<double>(n) / 1000.0;
-    for (int it = 0; it < options.fit_iterations; ++it) {
-      const MatrixX3d T = Points(on_b.Closest(Y));
-      Result<double> e = fit->SolveForWeight(T, mu, &Y);
-      if (!e.ok() && e.status().code() != StatusCode::kNoConvergence) return e.status();
-    }
-  }
-  return Y;
-}
-
 }  // namespace glass

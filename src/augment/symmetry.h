@@ -86,9 +86,6 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
 // map's S across the plane through Z's centroid.
 MatrixX3d Mirror(const MatrixX3d& Z, const MatrixX3i& F, const MirrorMap& map);
 
-Result<MatrixX3d> MirrorByFit(const MatrixX3d& Z, const MatrixX3d& X, const MatrixX3i& F,
-                              const MirrorMap& map, const MirrorMapOptions& options = {});
-
 // The point of triangle (a, b, c) closest to p (Ericson's region test: exact on faces, edges and
 // corners): its barycentric coordinates (summing to 1, each in [0, 1]) and position.
 struct SurfacePoint {

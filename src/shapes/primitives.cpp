@@ -1,6 +1,7 @@
 #include "shapes/primitives.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <tuple>
@@ -25,6 +26,20 @@ Mesh GridMesh(int nx, int ny, double width, double height) {
         m.F.row(f++) << b, d, c;
       }
     }
+  return m;
+}
+
+Mesh EggMesh(int n, double bend, double turn, double taper) {
+  Mesh m = CubeSphereMesh(n);
+  const double a = turn * M_PI / 180.0, ca = std::cos(a), sa = std::sin(a);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) {
+    const double sx = m.V(i, 0), sy = ca * m.V(i, 1) - sa * m.V(i, 2),
+                 sz = sa * m.V(i, 1) + ca * m.V(i, 2);
+    const double w = 1.0 + taper * sx, z = 0.6 * w * sz, x = 2.0 * sx + 0.3 * z, y = w * sy;
+    const double t = std::clamp((x + 1.0) / 2.0, 0.0, 1.0);
+    const double angle = bend * t * t * (3 - 2 * t), c = std::cos(angle), s = std::sin(angle);
+    m.V.row(i) << c * x - s * y, s * x + c * y, z;
+  }
   return m;
 }
 

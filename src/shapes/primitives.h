@@ -17,6 +17,16 @@ Mesh GridMesh(int nx, int ny, double width = 1.0, double height = 1.0);
 // 25k and 100k vertices.
 Mesh CubeSphereMesh(int n, double radius = 1.0);
 
+// A mirror-symmetric egg with a known mirror image for every pose (the mirror-image tests and
+// bench/sweep_mirror). On CubeSphereMesh(n) turned by `turn` degrees about x (0: a vertex set
+// symmetric under y → −y, whose triangle diagonals are not; otherwise no symmetric vertex set),
+// the point s maps to (2 s_x + 0.3 z, w s_y, 0.6 w s_z), z = 0.6 w s_z, w = 1 + taper·s_x: an
+// egg 4 × 2 × 1.2 sheared in x–z, wider at +x by the taper, whose one mirror plane is y = 0. Its
+// front is then turned by `bend` radians about the z axis, gradually over −1 ≤ x ≤ 1 (each point
+// by bend·smoothstep((x + 1)/2), x before the turn): a near-isometric pose without the mirror
+// plane, whose mirror image is the egg bent by −bend.
+Mesh EggMesh(int n, double bend = 0.0, double turn = 0.0, double taper = 0.0);
+
 // Open tube along +z: `rings` rings of `per_ring` vertices, radius r, length `length`; ring k at
 // z = length·k/(rings−1), vertex j of ring k at angle 2π(j + ½(k mod 2))/per_ring. Vertex index
 // k·per_ring + j. Outward-oriented.
