@@ -28,7 +28,6 @@
 #include <cstdio>
 #include <limits>
 #include <string>
-#include <tuple>
 #include <vector>
 
 #include "augment/symmetry.h"
@@ -53,7 +52,7 @@ double ScaleFree(const MatrixX3d& P, const MatrixX3i& F) {
 }
 
 double Distance(const MatrixX3d& A, const MatrixX3d& B) {
-  return (A - B).rowwise().norm().mean() / BoundingBoxDiagonal(B);
+  return MeanVertexDistance(A, B) / BoundingBoxDiagonal(B);
 }
 
 // Sumner and Popović's triangle frame: two edges and the normal scaled by the square root of
@@ -150,8 +149,8 @@ MatrixX3d Transfer(const MatrixX3d& Z, const MatrixX3d& X, const MatrixX3d& Y, c
                     ((Um[F(f, 0)] + Um[F(f, 1)] + Um[F(f, 2)]) / 3.0);
   }
   // min Σ_f Σ_edges ½cot θ ‖(p_i − p_j) − M_f (y_i − y_j)‖²: each face's term is its Dirichlet
-  // energy (PSD at any angles); vertex 0 held at the origin, then the whole translated.
-  std::vector<Eigen::Triplet<double>> t;
+  // energy (PSD at any angles), so the normal equations' matrix is Y's raw cotangent Laplacian;
+  // vertex 0 held at the origin (its row and column the identity's), then the whole translated.
   Eigen::MatrixXd b = Eigen::MatrixXd::Zero(n, 3);
   for (Eigen::Index f = 0; f < F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
@@ -162,14 +161,13 @@ MatrixX3d Transfer(const MatrixX3d& Z, const MatrixX3d& X, const MatrixX3d& Y, c
       const double w = 0.5 * u.dot(v) / u.cross(v).norm();
       const Eigen::RowVector3d r =
           w * (face_map[f] * (Y.row(i) - Y.row(j)).transpose()).transpose();
-      if (i != 0) b.row(i) += r;
-      if (j != 0) b.row(j) -= r;
-      for (auto [p, q, s] : {std::tuple{i, i, w}, {j, j, w}, {i, j, -w}, {j, i, -w}})
-        if (p != 0 && q != 0) t.emplace_back(p, q, s);
+      b.row(i) += r;
+      b.row(j) -= r;
     }
-  t.emplace_back(0, 0, 1.0);
-  Eigen::SparseMatrix<double> L(n, n);
-  L.setFromTriplets(t.begin(), t.end());
+  b.row(0).setZero();
+  Eigen::SparseMatrix<double> L = CotangentLaplacian(Y, F);
+  L.prune([](Eigen::Index i, Eigen::Index j, double) { return i != 0 && j != 0; });
+  L.coeffRef(0, 0) = 1.0;
   SparseCholesky chol;
   Eigen::MatrixXd P;
   if (!chol.Factorize(L).ok() || !chol.Solve(b, &P).ok())

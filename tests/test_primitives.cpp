@@ -29,22 +29,27 @@ TEST(Primitives, CubeSphereCountsOrientationAndRadius) {
   }
 }
 
+// The distance from each row of P to the nearest row of V, at its largest over P.
+double FarthestFromVertices(const MatrixX3d& P, const MatrixX3d& V) {
+  double farthest = 0;
+  for (Eigen::Index i = 0; i < P.rows(); ++i)
+    farthest = std::max(farthest, (V.rowwise() - P.row(i)).rowwise().norm().minCoeff());
+  return farthest;
+}
+
 // On the untilted cube-sphere the vertex set is symmetric under y → −y, so the egg bent by b,
 // reflected, is the egg bent by −b with its vertices permuted: for every vertex of one, the other
-// has a vertex at its reflection (each to rounding). The tapered egg keeps the plane; the volume
+// has a vertex at its reflection (to rounding). The tapered egg keeps the plane; the volume
 // stays positive (outward) and the bend keeps it (near-isometric).
 TEST(Primitives, EggBentByMinusBIsTheMirrorImageOfTheEggBentByB) {
+  const Eigen::Matrix3d y_mirror = Eigen::Vector3d(1, -1, 1).asDiagonal();
   for (double taper : {0.0, 0.25}) {
     const Mesh a = EggMesh(6, 0.7, 0.0, taper), b = EggMesh(6, -0.7, 0.0, taper);
     EXPECT_EQ(a.V.rows(), CubeSphereMesh(6).V.rows());
-    const MatrixX3d reflected = a.V * Eigen::Vector3d(1, -1, 1).asDiagonal();
-    for (Eigen::Index i = 0; i < reflected.rows(); ++i)
-      EXPECT_LT((b.V.rowwise() - reflected.row(i)).rowwise().norm().minCoeff(), 1e-12) << i;
+    const MatrixX3d reflected = a.V * y_mirror;
+    EXPECT_LT(FarthestFromVertices(reflected, b.V), 1e-12);
     // and the bend is not a symmetry: the egg bent by b is not its own mirror image
-    double farthest = 0;
-    for (Eigen::Index i = 0; i < reflected.rows(); ++i)
-      farthest = std::max(farthest, (a.V.rowwise() - reflected.row(i)).rowwise().norm().minCoeff());
-    EXPECT_GT(farthest, 0.1);
+    EXPECT_GT(FarthestFromVertices(reflected, a.V), 0.1);
     const double straight = Volume(EggMesh(6, 0.0, 0.0, taper));
     EXPECT_GT(straight, 0.0);
     EXPECT_NEAR(Volume(a) / straight, 1.0, 0.02);
@@ -52,11 +57,7 @@ TEST(Primitives, EggBentByMinusBIsTheMirrorImageOfTheEggBentByB) {
   // Turned 20° about x, the triangulation loses the symmetry: some reflected vertex is far from
   // every vertex (the surface keeps it).
   const Mesh t = EggMesh(6, 0.0, 20.0, 0.25);
-  const MatrixX3d r = t.V * Eigen::Vector3d(1, -1, 1).asDiagonal();
-  double farthest = 0;
-  for (Eigen::Index i = 0; i < r.rows(); ++i)
-    farthest = std::max(farthest, (t.V.rowwise() - r.row(i)).rowwise().norm().minCoeff());
-  EXPECT_GT(farthest, 0.05);
+  EXPECT_GT(FarthestFromVertices(t.V * y_mirror, t.V), 0.05);
 }
 
 TEST(Primitives, BentTubeMatchesTheIssueSpecification) {

@@ -51,14 +51,13 @@ TEST(ClosestPointOnTriangle, MatchesADenseSearchOverTheTriangle) {
 
 TEST(MirrorMap, FindsTheMirrorPlaneOfAPlacedEggAndMirrorsItsBentPose) {
   // EggMesh(8): the cube-sphere's vertex set is symmetric under y → −y, its diagonals are not.
-  const Mesh sphere = EggMesh(8);
-  const MatrixX3d& egg = sphere.V;
+  const Mesh egg = EggMesh(8);
   std::mt19937 rng(3);
   const Eigen::Matrix3d Q = test::RandomRotation(rng);
   const Eigen::RowVector3d t(0.4, -1.2, 2.5);
   // The bent pose first: the map must pick the straight egg as its reference.
-  const std::vector<MatrixX3d> poses = {Placed(EggMesh(8, 0.5).V, Q, t), Placed(egg, Q, t)};
-  Result<MirrorMap> map = FindMirrorMap(poses, sphere.F);
+  const std::vector<MatrixX3d> poses = {Placed(EggMesh(8, 0.5).V, Q, t), Placed(egg.V, Q, t)};
+  Result<MirrorMap> map = FindMirrorMap(poses, egg.F);
   ASSERT_TRUE(map.ok()) << map.status().message();
   EXPECT_EQ(map->reference, 1);
   EXPECT_NEAR(map->reflection.determinant(), -1.0, 1e-12);
@@ -71,13 +70,13 @@ TEST(MirrorMap, FindsTheMirrorPlaneOfAPlacedEggAndMirrorsItsBentPose) {
   EXPECT_LT(map->fit_residual, 1e-9);
   const double scale = BoundingBoxDiagonal(poses[1]);
   // The straight egg is its own mirror image, and mirroring twice gives the pose back.
-  const MatrixX3d M = Mirror(poses[1], sphere.F, *map);
+  const MatrixX3d M = Mirror(poses[1], egg.F, *map);
   EXPECT_LT((M - poses[1]).cwiseAbs().maxCoeff(), 1e-9 * scale);
-  const MatrixX3d back = Mirror(Mirror(poses[0], sphere.F, *map), sphere.F, *map);
+  const MatrixX3d back = Mirror(Mirror(poses[0], egg.F, *map), egg.F, *map);
   EXPECT_LT((back - poses[0]).cwiseAbs().maxCoeff(), 1e-9 * scale);
   // The pose bent by +b mirrors to the one bent by −b (up to where the plane passes: through
   // each pose's own centroid).
-  const MatrixX3d mirrored = Mirror(poses[0], sphere.F, *map);
+  const MatrixX3d mirrored = Mirror(poses[0], egg.F, *map);
   const MatrixX3d other = Placed(EggMesh(8, -0.5).V, Q, t);
   EXPECT_LT((Centred(mirrored) - Centred(other)).cwiseAbs().maxCoeff(), 1e-9 * scale);
   // ... which is not the pose itself.
