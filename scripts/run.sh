@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Sets up a fresh Debian 12 machine, builds glass and runs the main job: glass augment on the
-# built-in default dataset (five poses of a generated tentacle grown to 200 shapes, about 1 minute on
+# built-in default dataset (five poses of a generated tentacle grown to 1000 shapes, about 1½ minutes on
 # 2 cores). Usage: scripts/run.sh [OUT_DIR]   (default out/augment; an existing finished run there
 # is kept: pass a new folder, or delete it, to run again)
 set -euo pipefail
