@@ -18,42 +18,17 @@ Usage: scripts/aligned_coverage.py OUT COMPARE… (e.g. out/paper/Horses-5 out/p
 each evaluation is kept as OUT/SPLIT-METHOD-{none,rigid}.json and reused when present.
 GLASS environment variable: the glass binary (default build/src/glass).
 """
-import json
-import os
-import subprocess
 import sys
 
-# compare's method folders in its tables' order, with their labels.
-METHODS = [("vanilla", "Vanilla VAE"), ("landmarks", "Landmarks"), ("interp", "+Interpolation"),
-           ("interp-energy", "+Interp. +Energy"), ("limp", "LIMP-ARAP"),
-           ("arap-interp", "+ARAP SI"), ("glass", "GLASS")]
+import compare_eval
+from compare_eval import METHODS, generated_of  # noqa: F401 (generated_of: tested here)
 
 
-def generated_of(compare, method):
-    """The --generated argument glass eval takes for a method folder, or None when absent."""
-    folder = os.path.join(compare, "methods", method)
-    if method == "landmarks":
-        return os.path.join(compare, "landmarks")
-    if os.path.isfile(os.path.join(folder, "run", "glass-folder")):
-        return os.path.join(folder, "run")
-    if os.path.isfile(os.path.join(folder, "model.vae")):
-        return os.path.join(folder, "model.vae")
-    return None
-
-
-def evaluate(glass, compare, method, align, out):
+def coverage(glass, compare, method, align, out):
     """glass eval's coverage of the method's set against the compare's holdout (cached)."""
-    path = os.path.join(out, "%s-%s-%s.json" % (os.path.basename(compare.rstrip("/")), method,
-                                                align))
-    if not os.path.isfile(path):
-        generated = generated_of(compare, method)
-        if generated is None:
-            return None
-        subprocess.run([glass, "eval", "--generated", generated, "--holdout",
-                        os.path.join(compare, "holdout"), "--alignment", align, "--out", path],
-                       check=True, stdout=subprocess.DEVNULL)
-    with open(path) as f:
-        return json.load(f)["coverage"]
+    m = compare_eval.evaluate(glass, compare, generated_of(compare, method),
+                              ["--alignment", align], out, "%s-%s" % (method, align))
+    return None if m is None else m["coverage"]
 
 
 def rows(split, coverage):
@@ -70,25 +45,10 @@ def rows(split, coverage):
     return out
 
 
-def main(argv):
-    if len(argv) < 3:
-        sys.stderr.write(__doc__)
-        return 2
-    out, compares = argv[1], argv[2:]
-    glass = os.environ.get("GLASS", os.path.join(os.path.dirname(__file__), "..", "build", "src",
-                                                 "glass"))
-    os.makedirs(out, exist_ok=True)
-    print("| split | coverage | " + " | ".join(l for _, l in METHODS) +
-          " | GLASS coverage | GLASS below the landmarks |")
-    print("|---|---|" + "---|" * len(METHODS) + "---|---|")
-    for compare in compares:
-        split = os.path.basename(compare.rstrip("/"))
-        coverage = {a: {m: evaluate(glass, compare, m, a, out) for m, _ in METHODS}
-                    for a in ("none", "rigid")}
-        for r in rows(split, coverage):
-            print(r)
-    return 0
-
+HEADER = ("| split | coverage | " + " | ".join(l for _, l in METHODS) +
+          " | GLASS coverage | GLASS below the landmarks |\n|---|---|" + "---|" * len(METHODS) +
+          "---|---|")
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv))
+    sys.exit(compare_eval.main(sys.argv, __doc__, HEADER, METHODS, ("none", "rigid"), coverage,
+                               rows))

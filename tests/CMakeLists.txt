@@ -86,7 +86,8 @@ glass_add_tests(TESTS ${GLASS_AUGMENT_TESTS} LIBS glass_augment glass_test_vae)
 add_dependencies(test_cli_augment glass)
 
 # Tests of the evaluation layer.
-glass_add_tests(TESTS test_metrics test_latent_metrics test_baselines test_mcmc test_cli_eval
+glass_add_tests(TESTS test_metrics test_latent_metrics test_evaluate test_baselines test_mcmc
+  test_cli_eval
   LIBS glass_eval glass_test_vae)
 add_dependencies(test_cli_eval glass)
 

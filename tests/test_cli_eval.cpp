@@ -3,6 +3,7 @@
 
 #include <filesystem>
 
+#include "eval/metrics.h"
 #include "io/atomic_file.h"
 #include "io/config.h"
 #include "io/dataset.h"
@@ -143,6 +144,39 @@ TEST(CliEval, RigidAlignmentCoversAQuarterTurnedCopyThatRawCoverageMisses) {
       RunGlass("eval --generated " + turned + " --holdout " + poses + " --alignment affine");
   EXPECT_NE(bad.code, 0);
   EXPECT_NE(bad.output.find("--alignment 'affine': not one of none, rigid"), std::string::npos)
+      << bad.output;
+}
+
+TEST(CliEval, SmoothnessScaleAreaScoresEveryPoseAtUnitAreaAndIsWritten) {
+  const std::string dir = test::TempDir(), poses = Poses(dir);
+  const PoseSet set = TentaclePoses(9, 8);
+  auto smoothness = [&](const std::string& scale, std::string* written) {
+    const std::string json = dir + "/" + scale + ".json";
+    const auto r = RunGlass("eval --generated " + poses + " --holdout " + poses +
+                            " --smoothness-scale " + scale + " --out " + json);
+    EXPECT_EQ(r.code, 0) << r.output;
+    EXPECT_EQ(r.output.find("(each pose at unit area)") != std::string::npos, scale == "area")
+        << r.output;
+    Result<ConfigNode> node = ConfigNode::ReadFile(json);
+    EXPECT_TRUE(node.ok());
+    double g = -1;
+    EXPECT_TRUE(node->Read("smoothness_scale", written).ok());
+    EXPECT_TRUE(node->Read("generation_smoothness", &g).ok());
+    return g;
+  };
+  std::string written;
+  const double area = smoothness("area", &written);
+  EXPECT_EQ(written, "area");
+  EXPECT_NEAR(area, MeanMeshSmoothness(set.poses, set.F, SmoothnessScale::kArea), 1e-9 * area);
+  const double diagonal = smoothness("diagonal", &written);
+  EXPECT_EQ(written, "diagonal");
+  EXPECT_NEAR(diagonal, MeanMeshSmoothness(set.poses, set.F), 1e-9 * diagonal);
+  EXPECT_GT(std::abs(area / diagonal - 1.0), 0.01);  // the tentacle's box is not its area
+  const auto bad =
+      RunGlass("eval --generated " + poses + " --holdout " + poses + " --smoothness-scale volume");
+  EXPECT_NE(bad.code, 0);
+  EXPECT_NE(bad.output.find("--smoothness-scale 'volume': not one of diagonal, area"),
+            std::string::npos)
       << bad.output;
 }
 

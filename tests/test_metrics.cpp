@@ -9,6 +9,7 @@
 
 #include "eval/metrics.h"
 #include "shapes/primitives.h"
+#include "solvers/geometry.h"
 #include "test_util.h"
 
 namespace glass {
@@ -36,6 +37,43 @@ TEST(MeshSmoothness, TwoTrianglesByHand) {
   // The set average normalises each shape first: scale-free.
   EXPECT_NEAR(MeanMeshSmoothness({2.0 * m.V, 7.0 * m.V}, m.F),
               MeshSmoothness(m.V / std::sqrt(2.0), m.F), 1e-12);
+}
+
+TEST(MeanMeshSmoothness, AtUnitAreaTheUnitSquareScoresItsOwnValueAtEveryScale) {
+  // The unit square has area 1, so at kArea every copy scores MeshSmoothness(V) = 9/√2 (above),
+  // where kDiagonal shrinks it to diagonal 1 by √2, which multiplies the value by √2: 9.
+  const Mesh m = TwoTriangles();
+  EXPECT_NEAR(MeanMeshSmoothness({m.V, 2.0 * m.V, 7.0 * m.V}, m.F, SmoothnessScale::kArea),
+              9.0 / std::sqrt(2.0), 1e-12);
+  EXPECT_NEAR(MeanMeshSmoothness({m.V}, m.F, SmoothnessScale::kDiagonal), 9.0, 1e-12);
+}
+
+TEST(MeanMeshSmoothness, AreaScaleIgnoresTheExtentThatTheDiagonalScaleCounts) {
+  // A 2.5 × 1 sheet, curved: turning it 40° about z widens its bounding box (diagonal² from
+  // a² + b² to a² + b² + 4ab cos θ sin θ, +30%), so the paper's kDiagonal value, which per pose is
+  // kArea's times diagonal/√area, changes while the surface and its kArea value do not.
+  const Mesh sheet = GridMesh(10, 4, 2.5, 1.0);
+  MatrixX3d curved = sheet.V;
+  curved.col(2) = 0.3 * (curved.col(0).array() - 1.25).square() + 0.1 * curved.col(1).array();
+  const double c = std::cos(0.7), s = std::sin(0.7);
+  Eigen::Matrix3d R;
+  R << c, -s, 0, s, c, 0, 0, 0, 1;
+  const MatrixX3d turned = curved * R.transpose();
+  auto at = [&](const MatrixX3d& P, SmoothnessScale scale) {
+    return MeanMeshSmoothness({P}, sheet.F, scale);
+  };
+  const double area = at(curved, SmoothnessScale::kArea);
+  EXPECT_NEAR(at(turned, SmoothnessScale::kArea), area, 1e-12 * area);
+  EXPECT_NEAR(at(3.0 * turned, SmoothnessScale::kArea), area, 1e-12 * area);
+  // The identity between the two, per pose.
+  for (const MatrixX3d& P : {curved, turned}) {
+    const double extent =
+        BoundingBoxDiagonal(P) / std::sqrt(VertexAreas(P, sheet.F, AreaType::kBarycentric).sum());
+    EXPECT_NEAR(at(P, SmoothnessScale::kDiagonal), extent * at(P, SmoothnessScale::kArea),
+                1e-10 * area);
+  }
+  // The control: the turn changes the box, and with it the paper's value, by more than 10%.
+  EXPECT_GT(at(turned, SmoothnessScale::kDiagonal) / at(curved, SmoothnessScale::kDiagonal), 1.1);
 }
 
 TEST(MeshSmoothness, FlatInteriorOfAGridContributesNothing) {

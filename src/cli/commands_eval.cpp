@@ -88,6 +88,10 @@ CommandSpec EvalSpec() {
               "rotation of each generated pose onto each holdout pose (orientation ignored), for "
               "coverage and novelty",
               "none");
+  spec.Option("smoothness-scale", "diagonal|area",
+              "each pose at unit bounding-box diagonal (the paper's metric) or at unit surface "
+              "area (the curvature alone, blind to the pose's extent) for every smoothness",
+              "diagonal");
   spec.Option("out", "FILE", "also write the metrics as JSON");
   spec.Option("threads", "T", "worker threads (0 = all cores)", "0");
   return spec;
@@ -107,6 +111,11 @@ int RunEval(const std::vector<std::string>& argv) {
   if (std::string valid;
       !FindEnum(a->Get("alignment", "none"), AlignmentNames(), &alignment, &valid))
     return Fail(UsageError("--alignment '" + a->Get("alignment") + "': not one of " + valid));
+  SmoothnessScale smoothness_scale = SmoothnessScale::kDiagonal;
+  if (std::string valid; !FindEnum(a->Get("smoothness-scale", "diagonal"), SmoothnessScaleNames(),
+                                   &smoothness_scale, &valid))
+    return Fail(
+        UsageError("--smoothness-scale '" + a->Get("smoothness-scale") + "': not one of " + valid));
   SetVaeThreads(*threads);
 
   // The generated set, and the model and landmarks that come with it.
@@ -163,7 +172,7 @@ int RunEval(const std::vector<std::string>& argv) {
   std::printf("generated: %s (%s, %zu shapes of %ld vertices)\n", gen.c_str(), kind.c_str(),
               generated.size(), static_cast<long>(generated[0].rows()));
   Result<MethodMetrics> m = EvaluateMethod(generated, F, *holdout, model.ok() ? &*model : nullptr,
-                                           landmarks, *threads, {}, alignment);
+                                           landmarks, *threads, {}, alignment, smoothness_scale);
   if (!m.ok()) return Fail(m.status());
   std::printf("coverage %.6g  (holdout %zu, mean per-vertex distance at unit diagonal%s)\n",
               m->coverage, holdout->size(),
@@ -176,7 +185,9 @@ int RunEval(const std::vector<std::string>& argv) {
                                  : std::to_string(far);
     std::printf("farthest holdout shape: %s at %.6g\n", name.c_str(), m->coverage_nearest[far]);
   }
-  std::printf("generation smoothness %.6g\n", m->generation_smoothness);
+  const char* scale_note =
+      smoothness_scale == SmoothnessScale::kArea ? " (each pose at unit area)" : "";
+  std::printf("generation smoothness %.6g%s\n", m->generation_smoothness, scale_note);
   if (m->has_landmarks)
     std::printf(
         "landmarks alone: coverage %.6g; novelty: median %.4g, max %.4g to the nearest landmark "
@@ -186,9 +197,9 @@ int RunEval(const std::vector<std::string>& argv) {
   if (m->has_interpolation)
     for (bool extrapolate : {false, true}) {
       const InterpolationMetrics& r = extrapolate ? m->extrapolation : m->interpolation;
-      std::printf("%s (%d pairs): frame std %.6g  ARAP %.6g  smoothness %.6g\n",
+      std::printf("%s (%d pairs): frame std %.6g  ARAP %.6g  smoothness %.6g%s\n",
                   extrapolate ? "extrapolation" : "interpolation", r.pairs, r.frame_std, r.arap,
-                  r.smoothness);
+                  r.smoothness, scale_note);
     }
   m->Write(&json);
   if (a->Has("sequence") != a->Has("keyframes"))

@@ -22,6 +22,8 @@ void MethodMetrics::Write(ConfigNode* node) const {
   node->Write("alignment", std::string(EnumName(m.alignment, AlignmentNames())));
   node->Write("coverage", m.coverage);
   node->Write("coverage_nearest", m.coverage_nearest);
+  node->Write("smoothness_scale",
+              std::string(EnumName(m.smoothness_scale, SmoothnessScaleNames())));
   node->Write("generation_smoothness", m.generation_smoothness);
   if (m.has_landmarks) {
     node->Write("landmarks_coverage", m.landmarks_coverage);
@@ -54,6 +56,13 @@ Status MethodMetrics::Read(ConfigNode& node) {
   read("coverage", coverage);
   coverage_nearest.clear();  // absent from files made before session 16
   read("coverage_nearest", coverage_nearest);
+  std::string scale;  // absent from metrics.json files made before session 26: diagonal
+  read("smoothness_scale", scale);
+  smoothness_scale = SmoothnessScale::kDiagonal;
+  if (s.ok() && !scale.empty() &&
+      !FindEnum(scale, SmoothnessScaleNames(), &smoothness_scale, &valid))
+    s = InvalidArgument(node.where() + ": smoothness_scale = '" + scale + "' is not one of " +
+                        valid);
   read("generation_smoothness", generation_smoothness);
   // Written only with landmarks (and absent from metrics.json files made before issue 14).
   landmarks_coverage = -1.0;  // absent keys leave the value as it is
@@ -76,18 +85,19 @@ Status MethodMetrics::Read(ConfigNode& node) {
 Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
                                      const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
                                      const std::vector<MatrixX3d>& landmarks, int threads,
-                                     const InterpolationOptions& interpolation,
-                                     Alignment alignment) {
+                                     const InterpolationOptions& interpolation, Alignment alignment,
+                                     SmoothnessScale smoothness_scale) {
   if (generated.empty()) return InvalidArgument("evaluation: the generated set is empty");
   MethodMetrics m;
   m.generated = static_cast<int>(generated.size());
   m.holdout = static_cast<int>(holdout.size());
   m.alignment = alignment;
+  m.smoothness_scale = smoothness_scale;
   Result<CoverageResult> cov = Coverage(holdout, generated, threads, alignment);
   if (!cov.ok()) return cov.status();
   m.coverage = cov->coverage;
   m.coverage_nearest = cov->nearest;
-  m.generation_smoothness = MeanMeshSmoothness(generated, F);
+  m.generation_smoothness = MeanMeshSmoothness(generated, F, smoothness_scale);
   if (landmarks.size() >= 2) {
     Result<CoverageResult> own = Coverage(holdout, landmarks, threads, alignment);
     if (!own.ok()) return own.status();
@@ -101,6 +111,7 @@ Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, co
     for (bool extrapolate : {false, true}) {
       InterpolationOptions o = interpolation;
       o.extrapolate = extrapolate;
+      o.smoothness_scale = smoothness_scale;
       Result<InterpolationMetrics> r = InterpolationScores(*model, landmarks, o);
       if (!r.ok()) return r.status();
       (extrapolate ? m.extrapolation : m.interpolation) = *r;

@@ -19,10 +19,12 @@ struct MethodMetrics {
   Alignment alignment = Alignment::kNone;  // of every distance below (coverage, novelty)
   double coverage = 0.0;                   // Coverage(holdout, generated)
   std::vector<double> coverage_nearest;    // per holdout shape: its distance to the generated set
-  double generation_smoothness = 0.0;      // MeanMeshSmoothness(generated)
-  bool has_interpolation = false;          // a model and ≥ 2 landmarks were given
-  InterpolationMetrics interpolation;      // between landmark pairs in latent space
-  InterpolationMetrics extrapolation;      // beyond them, the same length
+  // Of every smoothness below (generation, interpolation, extrapolation): kDiagonal, the paper's.
+  SmoothnessScale smoothness_scale = SmoothnessScale::kDiagonal;
+  double generation_smoothness = 0.0;  // MeanMeshSmoothness(generated, F, smoothness_scale)
+  bool has_interpolation = false;      // a model and ≥ 2 landmarks were given
+  InterpolationMetrics interpolation;  // between landmark pairs in latent space
+  InterpolationMetrics extrapolation;  // beyond them, the same length
   // LandmarkReconstruction of the model (with has_interpolation): mean and worst landmark.
   double landmark_reconstruction = 0.0;
   double landmark_reconstruction_max = 0.0;
@@ -41,11 +43,12 @@ struct MethodMetrics {
 // generated and holdout: shapes (each #V×3) of faces F; with `model` and ≥ 2 `landmarks`
 // (the model's topology) also the interpolation and extrapolation scores; with ≥ 2 landmarks
 // the landmarks' own coverage and the novelty. threads and alignment (of the coverages and the
-// novelty) as Coverage.
+// novelty) as Coverage; smoothness_scale is every smoothness's (it replaces interpolation's own).
 Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, const MatrixX3i& F,
                                      const std::vector<MatrixX3d>& holdout, const ShapeVae* model,
                                      const std::vector<MatrixX3d>& landmarks, int threads = 0,
                                      const InterpolationOptions& interpolation = {},
-                                     Alignment alignment = Alignment::kNone);
+                                     Alignment alignment = Alignment::kNone,
+                                     SmoothnessScale smoothness_scale = SmoothnessScale::kDiagonal);
 
 }  // namespace glass

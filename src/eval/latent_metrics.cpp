@@ -68,7 +68,7 @@ Result<InterpolationMetrics> InterpolationScores(const ShapeVae& model,
       for (const std::vector<MatrixX3d>& dense : segments) {
         const std::vector<MatrixX3d> kept = ResampleByArcLength(dense, o.frames);
         m.frame_std += ConsecutiveDistanceStd(NormalizeEach(kept));
-        m.smoothness += MeanMeshSmoothness(kept, model.faces());
+        m.smoothness += MeanMeshSmoothness(kept, model.faces(), o.smoothness_scale);
         for (const MatrixX3d& f : kept) {
           m.arap += 0.5 * (energy[i].RelativeValue(f) + energy[j].RelativeValue(f));
           ++frames;

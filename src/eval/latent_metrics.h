@@ -6,6 +6,7 @@
 
 #include "common/mesh.h"
 #include "common/status.h"
+#include "eval/metrics.h"
 #include "vae/shape_vae.h"
 
 namespace glass {
@@ -14,6 +15,8 @@ struct InterpolationOptions {
   int dense_steps = 1000;    // linear steps in latent space per pair
   int frames = 30;           // kept, equally spaced in arc length
   bool extrapolate = false;  // the same length beyond each endpoint instead of between them
+  // The frames' scale for their smoothness (kDiagonal: the paper's metric).
+  SmoothnessScale smoothness_scale = SmoothnessScale::kDiagonal;
 };
 
 struct InterpolationMetrics {
@@ -23,7 +26,7 @@ struct InterpolationMetrics {
   double frame_std = 0.0;
   // Mean over pairs and frames of ½(E_rel(frame | a) + E_rel(frame | b)), a and b the landmarks.
   double arap = 0.0;
-  // Mean MeanMeshSmoothness of the frames.
+  // Mean MeanMeshSmoothness of the frames, at the options' smoothness_scale.
   double smoothness = 0.0;
 };
 

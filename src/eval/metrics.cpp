@@ -212,10 +212,16 @@ double MeshSmoothness(const MatrixX3d& V, const MatrixX3i& F) {
   return 0.5 * sum;
 }
 
-double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
+double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F,
+                          SmoothnessScale scale) {
   if (poses.empty()) return 0.0;
   double sum = 0;
-  for (const MatrixX3d& P : NormalizeEach(poses)) sum += MeshSmoothness(P, F);
+  if (scale == SmoothnessScale::kDiagonal) {
+    for (const MatrixX3d& P : NormalizeEach(poses)) sum += MeshSmoothness(P, F);
+  } else {  // MeshSmoothness(P / s) = s · MeshSmoothness(P); translation changes nothing
+    for (const MatrixX3d& P : poses)
+      sum += MeshSmoothness(P, F) * std::sqrt(VertexAreas(P, F, AreaType::kBarycentric).sum());
+  }
   return sum / static_cast<double>(poses.size());
 }
 

@@ -29,6 +29,24 @@ inline const EnumNames<Alignment>& AlignmentNames() {
   return names;
 }
 
+// The scale each pose is brought to before MeshSmoothness, which scales as 1/length.
+enum class SmoothnessScale {
+  // Unit bounding-box diagonal (NormalizeEach, the authors' input normalisation): the paper's
+  // metric. It scores a pose by its extent as well as its curvature: per pose it is the
+  // scale-free value below times diagonal/√area, so a compact pose (a small box for its area)
+  // scores smoother than the same surface stretched out.
+  kDiagonal,
+  // Unit surface area: MeshSmoothness × √area, the surfaces' curvature alone, blind to rotation
+  // and to how the pose fills its box (issue 14's diagnostic of the smoothness targets).
+  kArea,
+};
+
+inline const EnumNames<SmoothnessScale>& SmoothnessScaleNames() {
+  static const EnumNames<SmoothnessScale> names = {{"diagonal", SmoothnessScale::kDiagonal},
+                                                   {"area", SmoothnessScale::kArea}};
+  return names;
+}
+
 // Every pose (#V×3) centred on its own bounding box and scaled to unit diagonal.
 std::vector<MatrixX3d> NormalizeEach(const std::vector<MatrixX3d>& poses);
 
@@ -77,8 +95,10 @@ Result<NoveltyResult> Novelty(const std::vector<MatrixX3d>& generated,
 // area-normalised cotangent Laplace–Beltrami operator (L the cotangent Laplacian, M the
 // barycentric vertex areas), on the pose as given (callers normalise).
 double MeshSmoothness(const MatrixX3d& V, const MatrixX3i& F);
-// The mean of MeshSmoothness over NormalizeEach(poses).
-double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F);
+// The mean of MeshSmoothness over the poses, each brought to `scale` first (kDiagonal:
+// NormalizeEach(poses), the paper's metric).
+double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F,
+                          SmoothnessScale scale = SmoothnessScale::kDiagonal);
 
 // The frames of a dense path (each #V×3) resampled to `count` frames equally spaced in arc length
 // (arc length: the sum of MeanVertexDistance between consecutive dense frames; each kept frame is
