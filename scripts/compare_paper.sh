@@ -1,7 +1,8 @@
 #!/bin/sh
 # The README's Table 1/2 and ablation results: glass compare on five splits of ../shared/data
 # (Horses-3/5/10 against the 48 horse-gallop frames; cat and lion, poses 1-5 against the rest).
-# The seven methods of Tables 1-2 on every split; the ablations (deform, perturb,
+# The seven methods of Tables 1-2 and the two references (the landmarks and the holdout
+# themselves as generated sets) on every split; the ablations (deform, perturb,
 # deform-perturb, perturb-project) on Horses-10 only, as the paper ablates on Horses-8.
 # Every split's subject is bilaterally symmetric, so the augmenting methods (GLASS and the
 # ablations) run with --symmetry mirror: the landmarks' mirror images join them (README,
@@ -45,7 +46,7 @@ run() {
   fi
 }
 EXTRA="$*"
-TABLES=landmarks,vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp,glass
+TABLES=landmarks,holdout,vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp,glass
 for split in Horses-5 Horses-3 Cats-5 Lions-5 Horses-10; do
   methods=$TABLES
   [ "$split" = Horses-10 ] && methods=

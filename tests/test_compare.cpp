@@ -87,7 +87,6 @@ TEST(Compare, RunsEveryMethodAndWritesItsMetrics) {
     ASSERT_TRUE(j->Read("generation_smoothness", &smooth).ok());
     ASSERT_TRUE(j->Read("generated_count", &generated).ok());
     ASSERT_TRUE(j->Read("interpolation_pairs", &pairs).ok());
-    EXPECT_GT(coverage, 0.0) << name;
     EXPECT_LT(coverage, 1.0) << name;
     EXPECT_GT(smooth, 0.0) << name;
     const bool augments = name == std::string("glass") || name == std::string("perturb") ||
@@ -101,6 +100,16 @@ TEST(Compare, RunsEveryMethodAndWritesItsMetrics) {
     ASSERT_TRUE(j->Read("novelty_copies", &copies).ok());
     EXPECT_GT(landmarks_coverage, 0.0) << name;
     EXPECT_GT(spacing, 0.0) << name;
+    if (name == std::string("holdout")) {  // the truth itself: nothing to find, its own surfaces
+      EXPECT_EQ(generated, 2);
+      EXPECT_EQ(coverage, 0.0);
+      EXPECT_NEAR(smooth, MeanMeshSmoothness(Holdout().poses, Holdout().F), 1e-6 * smooth);
+      EXPECT_EQ(copies, 0);  // no holdout pose is a landmark
+      EXPECT_FALSE(fs::exists(out + "/methods/holdout/model.vae"));
+      EXPECT_EQ(pairs, 0);
+      continue;
+    }
+    EXPECT_GT(coverage, 0.0) << name;
     if (name == std::string("landmarks")) {
       EXPECT_EQ(generated, 3);
       EXPECT_EQ(coverage, landmarks_coverage);
@@ -127,14 +136,14 @@ TEST(Compare, RunsEveryMethodAndWritesItsMetrics) {
 TEST(Compare, TablesAreNormalisedToVanillaInThePapersLayout) {
   const std::string md = Read(Full() + "/tables.md");
   for (const char* h :
-       {"Vanilla VAE", "Landmarks", "+Interpolation", "+Interp. +Energy", "LIMP-ARAP", "Deep-MCMC",
-        "+ARAP SI", "GLASS", "(2) +L_deform", "(5) (3)+project"})
+       {"Vanilla VAE", "Landmarks", "Holdout", "+Interpolation", "+Interp. +Energy", "LIMP-ARAP",
+        "Deep-MCMC", "+ARAP SI", "GLASS", "(2) +L_deform", "(5) (3)+project"})
     EXPECT_NE(md.find(h), std::string::npos) << h;
   // Vanilla's own cells are exactly 1 in every table.
   EXPECT_NE(md.find("| tubes | 1.00 / 1.00 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| tubes | 1.00 / 1.00 / 1.00 |"), std::string::npos) << md;
   const std::string csv = Read(Full() + "/metrics.csv");
-  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 13);  // header + 12 methods
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 14);  // header + 13 methods
   EXPECT_NE(csv.find("\nvanilla,12,"), std::string::npos);
   // The ratio columns of vanilla are 1.
   const size_t v = csv.find("\nvanilla,");

@@ -60,9 +60,11 @@ CommandSpec CompareSpec() {
   spec.Fields(CompareOptions{});
   AddRunFlags(&spec);
   spec.notes =
-      "Methods: landmarks, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp, glass,\n"
-      "deform, perturb, deform-perturb, perturb-project (landmarks = the landmarks themselves as\n"
-      "the generated set). Train and augment flags as for glass augment. Ctrl-C stops cleanly\n"
+      "Methods: landmarks, holdout, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp,\n"
+      "glass, deform, perturb, deform-perturb, perturb-project (landmarks, holdout = the "
+      "landmarks,\n"
+      "the holdout themselves as the generated set: the references). Train and augment flags as "
+      "for glass augment. Ctrl-C stops cleanly\n"
       "(exit 130).";
   return spec;
 }

@@ -40,6 +40,8 @@ std::string Heading(CompareMethod m) {
   switch (m) {
     case CompareMethod::kLandmarks:
       return "Landmarks";
+    case CompareMethod::kHoldout:
+      return "Holdout";
     case CompareMethod::kVanilla:
       return "Vanilla VAE";
     case CompareMethod::kInterp:
@@ -209,9 +211,9 @@ class Runner {
     Result<ShapeVae> model = Status(StatusCode::kInvalidArgument, "no model");
     bool sample_model = true;
 
-    if (m == CompareMethod::kLandmarks)  // no model: coverage, smoothness and novelty only
-      return EvaluateMethod(landmarks_, F_, holdout_, nullptr, landmarks_, c_.options.threads, {},
-                            c_.options.alignment);
+    if (m == CompareMethod::kLandmarks || m == CompareMethod::kHoldout)  // no model to score
+      return EvaluateMethod(m == CompareMethod::kLandmarks ? landmarks_ : holdout_, F_, holdout_,
+                            nullptr, landmarks_, c_.options.threads, {}, c_.options.alignment);
     if (IsAugmentMethod(m)) {
       const std::string run = dir + "/run";
       if (!IsAugmentRun(run)) {
@@ -485,6 +487,7 @@ class Runner {
 const EnumNames<CompareMethod>& CompareMethodNames() {
   static const EnumNames<CompareMethod> names = {
       {"landmarks", CompareMethod::kLandmarks},
+      {"holdout", CompareMethod::kHoldout},
       {"vanilla", CompareMethod::kVanilla},
       {"interp", CompareMethod::kInterp},
       {"interp-energy", CompareMethod::kInterpEnergy},
@@ -743,8 +746,8 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
   md += table(
       "Generation (Table 1): mesh smoothness / coverage of the holdout, ÷ Vanilla VAE, lower is "
       "better",
-      {M::kVanilla, M::kLandmarks, M::kInterp, M::kInterpEnergy, M::kLimp, M::kDeepMcmc,
-       M::kArapInterp, M::kGlass},
+      {M::kVanilla, M::kLandmarks, M::kHoldout, M::kInterp, M::kInterpEnergy, M::kLimp,
+       M::kDeepMcmc, M::kArapInterp, M::kGlass},
       {gen_smooth, coverage}, false);
   md += table(
       "Interpolation (Table 2): smoothness / ARAP / inter-frame std, ÷ Vanilla VAE, lower is "
@@ -760,7 +763,7 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
       {M::kVanilla, M::kDeform, M::kPerturb, M::kDeformPerturb, M::kPerturbProject, M::kGlass},
       {i_smooth, i_arap, i_std}, true);
   md += table("Ablations: generation smoothness / coverage, ÷ (1) Vanilla VAE",
-              {M::kVanilla, M::kLandmarks, M::kDeform, M::kPerturb, M::kDeformPerturb,
+              {M::kVanilla, M::kLandmarks, M::kHoldout, M::kDeform, M::kPerturb, M::kDeformPerturb,
                M::kPerturbProject, M::kGlass},
               {gen_smooth, coverage}, false);
   // Raw values, for the record.

@@ -32,7 +32,10 @@
 namespace glass {
 
 enum class CompareMethod {
-  kLandmarks,       // the landmarks themselves as the generated set: the "do nothing" control
+  kLandmarks,  // the landmarks themselves as the generated set: the "do nothing" control
+  // The holdout itself as the generated set: what a generator that found the true unseen poses
+  // exactly would score (coverage 0; its smoothness the truth's, a reference for every method's).
+  kHoldout,
   kVanilla,         // VAE on the landmarks, σ = 0 (Table 1/2 col. 1; ablation 1)
   kInterp,          // + linear interpolants of all landmark pairs
   kInterpEnergy,    // + interpolants minimising their endpoint ARAP energies
@@ -45,13 +48,13 @@ enum class CompareMethod {
   kDeformPerturb,   // ablation 4: L_deform + perturbation, no projection
   kPerturbProject,  // ablation 5: perturbation + projection without L_deform
 };
-// landmarks, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp, glass, deform, perturb,
-// deform-perturb, perturb-project.
+// landmarks, holdout, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp, glass, deform,
+// perturb, deform-perturb, perturb-project.
 const EnumNames<CompareMethod>& CompareMethodNames();
 
 struct CompareOptions {
   std::string name;     // the split's label in the tables (default: the landmarks' folder name)
-  std::string methods;  // comma-separated CompareMethodNames; empty = all twelve
+  std::string methods;  // comma-separated CompareMethodNames; empty = all thirteen
   int vertices = 1000;  // working resolution: larger landmarks are decimated, the holdout mapped
   // Shapes each augmenting method brings the set to, landmarks included (the interpolation
   // baselines' count and GLASS's augment.target alike); 0 = augment.target.
