@@ -182,6 +182,33 @@ TEST(Compare, RigidAlignmentScoresEveryCoverageAlignedAndLabelsTheSplit) {
   EXPECT_EQ(Read(Full() + "/tables.md").find("rigidly aligned"), std::string::npos);
 }
 
+TEST(Compare, AreaSmoothnessScaleScoresEverySmoothnessAtUnitAreaAndLabelsTheSplit) {
+  const std::string dir = test::TempDir() + "/area";
+  Tiny t;
+  t.options.methods = "landmarks,holdout";
+  t.options.smoothness_scale = SmoothnessScale::kArea;
+  ASSERT_TRUE(Create(dir, t).ok());
+  Result<CompareSummary> s = RunCompare(dir, {});
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  for (const auto& [name, set] : {std::pair<std::string, const Dataset*>{"landmarks", &Landmarks()},
+                                  {"holdout", &Holdout()}}) {
+    Result<ConfigNode> m = ConfigNode::ReadFile(dir + "/methods/" + name + "/metrics.json");
+    ASSERT_TRUE(m.ok()) << m.status().message();
+    std::string scale;
+    double smooth = -1;
+    ASSERT_TRUE(m->Read("smoothness_scale", &scale).ok() &&
+                m->Read("generation_smoothness", &smooth).ok());
+    EXPECT_EQ(scale, "area");
+    const double area = MeanMeshSmoothness(set->poses, set->F, SmoothnessScale::kArea);
+    EXPECT_NEAR(smooth, area, 1e-6 * area) << name;
+    // The control: the paper's scale gives another value on these tubes.
+    EXPECT_GT(std::abs(MeanMeshSmoothness(set->poses, set->F) / area - 1.0), 0.01) << name;
+  }
+  const std::string md = Read(dir + "/tables.md");
+  EXPECT_NE(md.find("| tubes (smoothness at unit area) |"), std::string::npos) << md;
+  EXPECT_EQ(Read(Full() + "/tables.md").find("unit area"), std::string::npos);
+}
+
 TEST(Compare, InterruptedAndResumedEqualsUninterrupted) {
   const std::string out = test::TempDir() + "/resumed";
   Tiny t;

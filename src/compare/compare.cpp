@@ -213,7 +213,8 @@ class Runner {
 
     if (m == CompareMethod::kLandmarks || m == CompareMethod::kHoldout)  // no model to score
       return EvaluateMethod(m == CompareMethod::kLandmarks ? landmarks_ : holdout_, F_, holdout_,
-                            nullptr, landmarks_, c_.options.threads, {}, c_.options.alignment);
+                            nullptr, landmarks_, c_.options.threads, {}, c_.options.alignment,
+                            c_.options.smoothness_scale);
     if (IsAugmentMethod(m)) {
       const std::string run = dir + "/run";
       if (!IsAugmentRun(run)) {
@@ -321,7 +322,8 @@ class Runner {
     // Deep-MCMC's model is the vanilla VAE: its interpolation is vanilla's (the paper omits it).
     const bool interpolation = m != CompareMethod::kDeepMcmc;
     return EvaluateMethod(generated, F_, holdout_, interpolation ? &*model : nullptr, landmarks_,
-                          c_.options.threads, {}, c_.options.alignment);
+                          c_.options.threads, {}, c_.options.alignment,
+                          c_.options.smoothness_scale);
   }
 
   Result<CompareSummary> Run() {
@@ -703,7 +705,9 @@ Result<std::string> CompareTables(const std::vector<std::string>& folders) {
     Result<std::map<CompareMethod, MethodMetrics>> metrics = FinishedMetrics(f);
     if (!metrics.ok()) return metrics.status();
     splits.push_back(
-        {c->options.name + (c->options.alignment == Alignment::kRigid ? " (rigidly aligned)" : ""),
+        {c->options.name + (c->options.alignment == Alignment::kRigid ? " (rigidly aligned)" : "") +
+             (c->options.smoothness_scale == SmoothnessScale::kArea ? " (smoothness at unit area)"
+                                                                    : ""),
          *metrics});
   }
   using M = CompareMethod;

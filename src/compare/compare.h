@@ -72,6 +72,9 @@ struct CompareOptions {
   // How the coverages and novelties compare poses (eval/metrics.h): kNone is the paper's metric;
   // kRigid, the diagnostic of orientation, labels the split "(rigidly aligned)" in the tables.
   Alignment alignment = Alignment::kNone;
+  // Every smoothness's scale (eval/metrics.h): kDiagonal is the paper's metric; kArea, the
+  // diagnostic of the poses' extent, labels the split "(smoothness at unit area)".
+  SmoothnessScale smoothness_scale = SmoothnessScale::kDiagonal;
 
   template <class V>
   void VisitFields(V& v) {
@@ -86,6 +89,9 @@ struct CompareOptions {
     v.Field("threads", threads, "worker threads");
     v.Enum("alignment", alignment, AlignmentNames(),
            "poses compared as normalised (none, the paper's metric) or rigidly aligned (rigid)");
+    v.Enum("smoothness_scale", smoothness_scale, SmoothnessScaleNames(),
+           "each pose at unit diagonal (diagonal, the paper's metric) or unit area (area) for "
+           "every smoothness");
   }
   Status Validate() const;
 };
