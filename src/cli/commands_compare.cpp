@@ -61,11 +61,9 @@ CommandSpec CompareSpec() {
   AddRunFlags(&spec);
   spec.notes =
       "Methods: landmarks, holdout, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp,\n"
-      "glass, deform, perturb, deform-perturb, perturb-project (landmarks, holdout = the "
-      "landmarks,\n"
-      "the holdout themselves as the generated set: the references). Train and augment flags as "
-      "for glass augment. Ctrl-C stops cleanly\n"
-      "(exit 130).";
+      "glass, deform, perturb, deform-perturb, perturb-project (landmarks and holdout: those sets\n"
+      "themselves as the generated set, the references). Train and augment flags as for glass\n"
+      "augment. Ctrl-C stops cleanly (exit 130).";
   return spec;
 }
 
