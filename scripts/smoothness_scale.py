@@ -8,7 +8,8 @@ same surface stretched out. This scores every method's generated set of `glass c
 again with `glass eval --smoothness-scale area` and prints, per split, both smoothnesses of every
 method ÷ the split's Vanilla VAE's, beside two sets no method made: the landmarks and the
 holdout itself (the true unseen poses: what a generator that found them exactly would score),
-and each set's extent (its diagonal-scale value ÷ its area-scale value).
+and each set's extents (glass eval's extent_mean and extent_min: the mean and the most compact
+shape's diagonal/√area).
 
 The generated sets are the compare's own, as scripts/aligned_coverage.py takes them (a GLASS
 run's shapes, the landmarks, 2000 decodes of each VAE method's model at scale 0.1 with seed 0,
@@ -35,26 +36,27 @@ def generated_set(compare, method):
     return generated_of(compare, method)
 
 
-def smoothness(glass, compare, method, scale, out):
-    """glass eval's generation smoothness of the method's set at `scale` (cached), or None."""
-    m = compare_eval.evaluate(glass, compare, generated_set(compare, method),
-                              ["--smoothness-scale", scale], out, "%s-%s" % (method, scale))
-    return None if m is None else m["generation_smoothness"]
+def metrics(glass, compare, method, scale, out):
+    """glass eval's metrics.json of the method's set at `scale` (cached), or None."""
+    return compare_eval.evaluate(glass, compare, generated_set(compare, method),
+                                 ["--smoothness-scale", scale], out, "%s-%s" % (method, scale))
 
 
-def rows(split, smooth):
-    """Markdown rows of one split: smooth[scale][method] (None where not run)."""
+def rows(split, metrics):
+    """Markdown rows of one split: metrics[scale][method], glass eval's JSON (None where not
+    run)."""
     out = []
     for scale, label in (("diagonal", "unit diagonal (the tables')"),
                          ("area", "unit area (scale-free)")):
-        s = smooth[scale]
+        s = {m: j["generation_smoothness"] for m, j in metrics[scale].items() if j is not None}
         base = s["vanilla"]
         cells = ["%.3f" % (s[m] / base) if s.get(m) is not None else "—" for m, _ in METHODS]
         truth = "%.3f" % (s["glass"] / s["holdout"]) if s.get("glass") is not None else "—"
         out.append("| %s | %s | %s | %s |" % (split, label, " | ".join(cells), truth))
-    extent = ["%.3f" % (smooth["diagonal"][m] / smooth["area"][m])
-              if smooth["diagonal"].get(m) is not None else "—" for m, _ in METHODS]
-    out.append("| %s | extent (diagonal ÷ area values) | %s | — |" % (split, " | ".join(extent)))
+    for key, label in (("extent_mean", "extent, mean"), ("extent_min", "extent, most compact")):
+        d = metrics["diagonal"]
+        cells = ["%.3f" % d[m][key] if d.get(m) is not None else "—" for m, _ in METHODS]
+        out.append("| %s | %s | %s | — |" % (split, label, " | ".join(cells)))
     return out
 
 
@@ -63,4 +65,4 @@ HEADER = ("| split | smoothness, each pose at | " + " | ".join(l for _, l in MET
 
 if __name__ == "__main__":
     sys.exit(compare_eval.main(sys.argv, __doc__, HEADER, METHODS, ("diagonal", "area"),
-                               smoothness, rows))
+                               metrics, rows))

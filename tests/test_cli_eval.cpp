@@ -34,6 +34,7 @@ TEST(CliEval, FolderAgainstItselfHasZeroCoverageAndWritesJson) {
   ASSERT_EQ(r.code, 0) << r.output;
   EXPECT_NE(r.output.find("coverage 0 "), std::string::npos) << r.output;
   EXPECT_NE(r.output.find("generation smoothness"), std::string::npos);
+  EXPECT_NE(r.output.find("extent (diagonal / sqrt(area) per shape): min "), std::string::npos);
   Result<std::string> json = ReadFileToString(dir + "/m.json");
   ASSERT_TRUE(json.ok());
   EXPECT_NE(json->find("\"coverage\": 0"), std::string::npos) << *json;

@@ -18,6 +18,7 @@ TEST(MethodMetrics, WriteThenReadKeepsTheScaleAndAlignment) {
   m.coverage = 0.25;
   m.coverage_nearest = {0.125, 0.375};
   m.generation_smoothness = 1234.5;
+  m.extent = {1.25, 1.5, 1.625, 2.0};
   ConfigNode node;
   m.Write(&node);
   Result<ConfigNode> parsed = ConfigNode::Parse(node.Dump(), "metrics.json");
@@ -29,6 +30,10 @@ TEST(MethodMetrics, WriteThenReadKeepsTheScaleAndAlignment) {
   EXPECT_EQ(back.smoothness_scale, SmoothnessScale::kArea);
   EXPECT_EQ(back.generation_smoothness, 1234.5);
   EXPECT_EQ(back.coverage_nearest, m.coverage_nearest);
+  EXPECT_EQ(back.extent.min, 1.25);
+  EXPECT_EQ(back.extent.median, 1.5);
+  EXPECT_EQ(back.extent.mean, 1.625);
+  EXPECT_EQ(back.extent.max, 2.0);
 }
 
 TEST(MethodMetrics, AFileWithoutASmoothnessScaleIsThePapersDiagonal) {
@@ -42,6 +47,7 @@ TEST(MethodMetrics, AFileWithoutASmoothnessScaleIsThePapersDiagonal) {
   ASSERT_TRUE(m.Read(*node).ok());
   EXPECT_EQ(m.smoothness_scale, SmoothnessScale::kDiagonal);
   EXPECT_EQ(m.generation_smoothness, 9.0);
+  EXPECT_EQ(m.extent.max, 0.0);  // nor extents
 }
 
 TEST(MethodMetrics, AnUnknownSmoothnessScaleIsAnErrorNamingIt) {
@@ -56,7 +62,7 @@ TEST(MethodMetrics, AnUnknownSmoothnessScaleIsAnErrorNamingIt) {
       << s.message();
 }
 
-TEST(EvaluateMethod, SmoothnessScaleSetsTheGenerationSmoothness) {
+TEST(EvaluateMethod, SmoothnessScaleSetsTheGenerationSmoothnessAndTheExtentsAreReported) {
   const Mesh egg = EggMesh(6, 0.5, 0.0, 0.2);
   const std::vector<MatrixX3d> set = {egg.V, test::Perturb(egg.V, 0.01, 1), 3.0 * egg.V};
   for (SmoothnessScale scale : {SmoothnessScale::kDiagonal, SmoothnessScale::kArea}) {
@@ -65,6 +71,8 @@ TEST(EvaluateMethod, SmoothnessScaleSetsTheGenerationSmoothness) {
     ASSERT_TRUE(m.ok()) << m.status().message();
     EXPECT_EQ(m->smoothness_scale, scale);
     EXPECT_DOUBLE_EQ(m->generation_smoothness, MeanMeshSmoothness(set, egg.F, scale));
+    EXPECT_DOUBLE_EQ(m->extent.median, PoseExtents(set, egg.F).median);  // at either scale
+    EXPECT_GT(m->extent.min, 0.0);
   }
 }
 

@@ -67,13 +67,26 @@ TEST(MeanMeshSmoothness, AreaScaleIgnoresTheExtentThatTheDiagonalScaleCounts) {
   EXPECT_NEAR(at(3.0 * turned, SmoothnessScale::kArea), area, 1e-12 * area);
   // The identity between the two, per pose.
   for (const MatrixX3d& P : {curved, turned}) {
-    const double extent =
-        BoundingBoxDiagonal(P) / std::sqrt(VertexAreas(P, sheet.F, AreaType::kBarycentric).sum());
+    const double extent = PoseExtents({P}, sheet.F).mean;
     EXPECT_NEAR(at(P, SmoothnessScale::kDiagonal), extent * at(P, SmoothnessScale::kArea),
                 1e-10 * area);
   }
   // The control: the turn changes the box, and with it the paper's value, by more than 10%.
   EXPECT_GT(at(turned, SmoothnessScale::kDiagonal) / at(curved, SmoothnessScale::kDiagonal), 1.1);
+}
+
+TEST(PoseExtents, ByHandOnSquaresAndARectangle) {
+  // The unit square: diagonal √2, area 1; at any scale the same. A 2 × 1 rectangle: √5 / √2.
+  const Mesh m = TwoTriangles();
+  MatrixX3d rectangle = m.V;
+  rectangle.col(0) *= 2.0;
+  const ExtentSummary e = PoseExtents({m.V, 3.0 * m.V, rectangle}, m.F);
+  const double square = std::sqrt(2.0), rect = std::sqrt(2.5);
+  EXPECT_NEAR(e.min, square, 1e-12);
+  EXPECT_NEAR(e.median, square, 1e-12);
+  EXPECT_NEAR(e.mean, (2 * square + rect) / 3, 1e-12);
+  EXPECT_NEAR(e.max, rect, 1e-12);
+  EXPECT_EQ(PoseExtents({}, m.F).max, 0.0);
 }
 
 TEST(MeshSmoothness, FlatInteriorOfAGridContributesNothing) {

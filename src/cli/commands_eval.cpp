@@ -188,6 +188,9 @@ int RunEval(const std::vector<std::string>& argv) {
   const char* scale_note =
       smoothness_scale == SmoothnessScale::kArea ? " (each pose at unit area)" : "";
   std::printf("generation smoothness %.6g%s\n", m->generation_smoothness, scale_note);
+  std::printf(
+      "extent (diagonal / sqrt(area) per shape): min %.4g, median %.4g, mean %.4g, max %.4g\n",
+      m->extent.min, m->extent.median, m->extent.mean, m->extent.max);
   if (m->has_landmarks)
     std::printf(
         "landmarks alone: coverage %.6g; novelty: median %.4g, max %.4g to the nearest landmark "

@@ -25,6 +25,10 @@ void MethodMetrics::Write(ConfigNode* node) const {
   node->Write("smoothness_scale",
               std::string(EnumName(m.smoothness_scale, SmoothnessScaleNames())));
   node->Write("generation_smoothness", m.generation_smoothness);
+  node->Write("extent_min", m.extent.min);
+  node->Write("extent_median", m.extent.median);
+  node->Write("extent_mean", m.extent.mean);
+  node->Write("extent_max", m.extent.max);
   if (m.has_landmarks) {
     node->Write("landmarks_coverage", m.landmarks_coverage);
     node->Write("novelty_copies", m.novelty.copies);
@@ -64,6 +68,11 @@ Status MethodMetrics::Read(ConfigNode& node) {
     s = InvalidArgument(node.where() + ": smoothness_scale = '" + scale + "' is not one of " +
                         valid);
   read("generation_smoothness", generation_smoothness);
+  extent = ExtentSummary{};  // absent from files made before session 26: zeros
+  read("extent_min", extent.min);
+  read("extent_median", extent.median);
+  read("extent_mean", extent.mean);
+  read("extent_max", extent.max);
   // Written only with landmarks (and absent from metrics.json files made before issue 14).
   landmarks_coverage = -1.0;  // absent keys leave the value as it is
   read("landmarks_coverage", landmarks_coverage);
@@ -98,6 +107,7 @@ Result<MethodMetrics> EvaluateMethod(const std::vector<MatrixX3d>& generated, co
   m.coverage = cov->coverage;
   m.coverage_nearest = cov->nearest;
   m.generation_smoothness = MeanMeshSmoothness(generated, F, smoothness_scale);
+  m.extent = PoseExtents(generated, F);
   if (landmarks.size() >= 2) {
     Result<CoverageResult> own = Coverage(holdout, landmarks, threads, alignment);
     if (!own.ok()) return own.status();

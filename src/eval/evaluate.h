@@ -22,6 +22,7 @@ struct MethodMetrics {
   // Of every smoothness below (generation, interpolation, extrapolation): kDiagonal, the paper's.
   SmoothnessScale smoothness_scale = SmoothnessScale::kDiagonal;
   double generation_smoothness = 0.0;  // MeanMeshSmoothness(generated, F, smoothness_scale)
+  ExtentSummary extent;                // PoseExtents(generated, F)
   bool has_interpolation = false;      // a model and ≥ 2 landmarks were given
   InterpolationMetrics interpolation;  // between landmark pairs in latent space
   InterpolationMetrics extrapolation;  // beyond them, the same length

@@ -225,6 +225,20 @@ double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& 
   return sum / static_cast<double>(poses.size());
 }
 
+ExtentSummary PoseExtents(const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
+  ExtentSummary r;
+  if (poses.empty()) return r;
+  std::vector<double> e;
+  for (const MatrixX3d& P : poses)
+    e.push_back(BoundingBoxDiagonal(P) /
+                std::sqrt(VertexAreas(P, F, AreaType::kBarycentric).sum()));
+  r.min = *std::min_element(e.begin(), e.end());
+  r.max = *std::max_element(e.begin(), e.end());
+  for (double x : e) r.mean += x / static_cast<double>(e.size());
+  r.median = Median(e);
+  return r;
+}
+
 std::vector<MatrixX3d> ResampleByArcLength(const std::vector<MatrixX3d>& dense, int count) {
   assert(count >= 2 && dense.size() >= 2);
   std::vector<double> arc(dense.size(), 0.0);

@@ -100,6 +100,15 @@ double MeshSmoothness(const MatrixX3d& V, const MatrixX3i& F);
 double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& F,
                           SmoothnessScale scale = SmoothnessScale::kDiagonal);
 
+// How a set's poses fill their boxes: per pose its extent BoundingBoxDiagonal / √(surface area)
+// (scale- and translation-free; a turn can change it), the factor between the two smoothness
+// scales: MeshSmoothness at kDiagonal = extent × MeshSmoothness at kArea, pose by pose.
+struct ExtentSummary {
+  double min = 0.0, median = 0.0, mean = 0.0, max = 0.0;
+};
+// poses: #V×3 of faces F, ≥ 1 (an empty set gives zeros).
+ExtentSummary PoseExtents(const std::vector<MatrixX3d>& poses, const MatrixX3i& F);
+
 // The frames of a dense path (each #V×3) resampled to `count` frames equally spaced in arc length
 // (arc length: the sum of MeanVertexDistance between consecutive dense frames; each kept frame is
 // the dense frame nearest its arc-length position). Endpoints included; count ≥ 2.
