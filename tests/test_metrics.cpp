@@ -87,6 +87,10 @@ TEST(PoseExtents, ByHandOnSquaresAndARectangle) {
   EXPECT_NEAR(e.mean, (2 * square + rect) / 3, 1e-12);
   EXPECT_NEAR(e.max, rect, 1e-12);
   EXPECT_EQ(PoseExtents({}, m.F).max, 0.0);
+  // A collapsed pose (every vertex at one point) has no extent and is left out, not infinite.
+  const MatrixX3d collapsed = MatrixX3d::Zero(m.V.rows(), 3);
+  EXPECT_EQ(PoseExtents({collapsed}, m.F).max, 0.0);
+  EXPECT_NEAR(PoseExtents({collapsed, rectangle}, m.F).min, rect, 1e-12);
 }
 
 TEST(MeshSmoothness, FlatInteriorOfAGridContributesNothing) {

@@ -227,11 +227,12 @@ double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& 
 
 ExtentSummary PoseExtents(const std::vector<MatrixX3d>& poses, const MatrixX3i& F) {
   ExtentSummary r;
-  if (poses.empty()) return r;
   std::vector<double> e;
-  for (const MatrixX3d& P : poses)
-    e.push_back(BoundingBoxDiagonal(P) /
-                std::sqrt(VertexAreas(P, F, AreaType::kBarycentric).sum()));
+  for (const MatrixX3d& P : poses) {
+    const double area = VertexAreas(P, F, AreaType::kBarycentric).sum();
+    if (area > 0) e.push_back(BoundingBoxDiagonal(P) / std::sqrt(area));
+  }
+  if (e.empty()) return r;
   r.min = *std::min_element(e.begin(), e.end());
   r.max = *std::max_element(e.begin(), e.end());
   for (double x : e) r.mean += x / static_cast<double>(e.size());

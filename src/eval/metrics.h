@@ -106,7 +106,8 @@ double MeanMeshSmoothness(const std::vector<MatrixX3d>& poses, const MatrixX3i& 
 struct ExtentSummary {
   double min = 0.0, median = 0.0, mean = 0.0, max = 0.0;
 };
-// poses: #V×3 of faces F, ≥ 1 (an empty set gives zeros).
+// poses: #V×3 of faces F; a pose of zero area (collapsed) is left out, and a set without any
+// other gives zeros.
 ExtentSummary PoseExtents(const std::vector<MatrixX3d>& poses, const MatrixX3i& F);
 
 // The frames of a dense path (each #V×3) resampled to `count` frames equally spaced in arc length
