@@ -44,11 +44,11 @@ namespace {
 using namespace glass;
 
 double Smoothness(const MatrixX3d& P, const MatrixX3i& F) {
-  return MeshSmoothness(P / BoundingBoxDiagonal(P), F);
+  return MeanMeshSmoothness({P}, F, SmoothnessScale::kDiagonal);
 }
 
 double ScaleFree(const MatrixX3d& P, const MatrixX3i& F) {
-  return MeshSmoothness(P, F) * std::sqrt(VertexAreas(P, F, AreaType::kBarycentric).sum());
+  return MeanMeshSmoothness({P}, F, SmoothnessScale::kArea);
 }
 
 double Distance(const MatrixX3d& A, const MatrixX3d& B) {

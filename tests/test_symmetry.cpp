@@ -106,9 +106,7 @@ TEST(MirrorMap, MirrorsABentEggOnAnAsymmetricTriangulationToItsTrueMirrorImage) 
   // The pose itself is 20 times farther from the truth: the check can tell a mirror image.
   EXPECT_GT((Centred(poses[1]) - Centred(truth)).rowwise().norm().mean() / diag, 20 * error);
   // As smooth as the true mirror image (the paper's metric at unit diagonal).
-  EXPECT_NEAR(
-      MeshSmoothness(M / BoundingBoxDiagonal(M), egg.F) / MeshSmoothness(truth / diag, egg.F), 1.0,
-      0.01);
+  EXPECT_NEAR(MeanMeshSmoothness({M}, egg.F) / MeanMeshSmoothness({truth}, egg.F), 1.0, 0.01);
 }
 
 TEST(MirrorMap, ALopsidedBlobIsNotItsOwnMirrorImage) {
