@@ -1,7 +1,7 @@
 add_executable(bench_solvers bench_solvers.cpp)
 target_link_libraries(bench_solvers PRIVATE glass_core benchmark::benchmark)
 add_executable(bench_resolution bench_resolution.cpp)
-target_link_libraries(bench_resolution PRIVATE glass_core benchmark::benchmark)
+target_link_libraries(bench_resolution PRIVATE glass_core Ceres::ceres benchmark::benchmark)
 add_executable(bench_vae bench_vae.cpp)
 target_link_libraries(bench_vae PRIVATE glass_vae benchmark::benchmark)
 target_compile_definitions(bench_vae PRIVATE GLASS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

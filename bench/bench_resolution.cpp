@@ -4,9 +4,12 @@
 //
 // Setup (mesh loading, decimation, factorisation where not measured) is outside the timed loops.
 #include <benchmark/benchmark.h>
+#include <ceres/ceres.h>
 #include <omp.h>
 
 #include <Eigen/Geometry>
+#include <Eigen/SparseCholesky>
+#include <array>
 #include <filesystem>
 #include <map>
 #include <memory>
@@ -17,6 +20,7 @@
 #include "shapes/primitives.h"
 #include "solvers/arap_energy.h"
 #include "solvers/ceres_arap.h"
+#include "solvers/constraints.h"
 #include "solvers/newton.h"
 #include "solvers/projection.h"
 
@@ -126,6 +130,102 @@ void BM_TubeFromPlainStart(benchmark::State& state) {
   state.counters["inner"] = r.inner_iterations;
   state.counters["rel_energy"] = r.relative_energy;
   state.counters["rel_gradient"] = r.relative_gradient();
+}
+
+// Issue 16's "exact Hessian as a custom evaluation", priced. Ceres' LM only ever forms JᵀJ, so the
+// exact reduced Hessian H (positive definite at the tube's Newton minimum) can reach it only as a
+// Jacobian with JᵀJ = H: the transposed Cholesky factor, J = LᵀP (one residual row per column of
+// L; with ρ = L⁻¹P g the model ½‖ρ + Jδ‖² is Newton's). Rebuilding that J at every new point is
+// one factorisation (Newton's whole step); this measures what Ceres then adds per LM iteration:
+// the evaluation of the 1-row blocks, JᵀJ and its sparse normal Cholesky factorisation
+// (SuiteSparse), from Ceres' own timers. Setup (Newton solve, Hessian, Eigen's simplicial AMD
+// factor, problem construction) is outside the timing.
+class FixedRowCost : public ceres::CostFunction {
+ public:
+  // One residual value and, per parameter block, its three Jacobian entries.
+  FixedRowCost(double residual, std::vector<std::array<double, 3>> rows)
+      : residual_(residual), rows_(std::move(rows)) {
+    set_num_residuals(1);
+    for (size_t b = 0; b < rows_.size(); ++b) mutable_parameter_block_sizes()->push_back(3);
+  }
+  bool Evaluate(double const* const* x, double* residual, double** jacobians) const override {
+    residual[0] = residual_;
+    for (size_t b = 0; b < rows_.size(); ++b)
+      residual[0] += rows_[b][0] * x[b][0] + rows_[b][1] * x[b][1] + rows_[b][2] * x[b][2];
+    if (jacobians)
+      for (size_t b = 0; b < rows_.size(); ++b)
+        if (jacobians[b]) std::copy(rows_[b].begin(), rows_[b].end(), jacobians[b]);
+    return true;
+  }
+
+ private:
+  double residual_;
+  std::vector<std::array<double, 3>> rows_;
+};
+
+void BM_CeresCholeskyRootIteration(benchmark::State& state) {
+  const DeformationProblem p = BentTubeProblem();
+  Result<NewtonSolver> nt = NewtonSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  MatrixX3d X = p.initial;
+  NewtonOptions no;
+  no.tolerance = 1e-8;
+  if (!nt->Solve(p.targets, &X, no).status.ok()) return state.SkipWithError("Newton failed");
+  const ArapEnergy& E = nt->energy();
+  const ConstraintSet cs = ConstraintSet::Build(E.topology(), p.fixed);
+  const int nf = static_cast<int>(cs.free.size());
+  BlockSparseAssembler a = E.MakeHessianAssembler(cs.free_slot, nf);
+  E.AssembleHessian(X, ArapHessianOptions{}, &a);
+  const Eigen::SparseMatrix<double> H = 0.5 * a.matrix();  // Ceres' cost is ½E
+  Eigen::SimplicialLLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> llt(H);
+  if (llt.info() != Eigen::Success) return state.SkipWithError("H not positive definite");
+  const Eigen::SparseMatrix<double> Lm = llt.matrixL();
+  // J = Lᵀ P, so JᵀJ = Pᵀ L Lᵀ P = H; row k of J holds column k of L.
+  Eigen::SparseMatrix<double, Eigen::RowMajor> J =
+      Eigen::SparseMatrix<double>(Lm.transpose()) * llt.permutationP();
+  const double check = (Eigen::SparseMatrix<double>(J.transpose() * J) - H).norm() / H.norm();
+  ceres::Problem::Options po;
+  po.cost_function_ownership = ceres::TAKE_OWNERSHIP;
+  ceres::Problem problem(po);
+  std::vector<double> x(3 * nf, 0.0);
+  for (int b = 0; b < nf; ++b) problem.AddParameterBlock(&x[3 * b], 3);
+  Eigen::VectorXd rho = Eigen::VectorXd::Ones(J.rows());  // any residual: the cost is timed
+  long long stored = 0;
+  for (int k = 0; k < J.outerSize(); ++k) {
+    std::map<int, std::array<double, 3>> by_block;
+    for (Eigen::SparseMatrix<double, Eigen::RowMajor>::InnerIterator it(J, k); it; ++it)
+      by_block.try_emplace(it.col() / 3, std::array<double, 3>{0, 0, 0})
+          .first->second[it.col() % 3] = it.value();
+    std::vector<double*> blocks;
+    std::vector<std::array<double, 3>> rows;
+    for (const auto& [b, r] : by_block) {
+      blocks.push_back(&x[3 * b]);
+      rows.push_back(r);
+    }
+    stored += 3 * static_cast<long long>(rows.size());
+    problem.AddResidualBlock(new FixedRowCost(rho[k], std::move(rows)), nullptr, blocks);
+  }
+  ceres::Solver::Options so;
+  so.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  so.sparse_linear_algebra_library_type = ceres::SUITE_SPARSE;
+  so.max_num_iterations = 3;
+  so.num_threads = omp_get_max_threads();
+  ceres::Solver::Summary sum;
+  for (auto _ : state) {
+    std::fill(x.begin(), x.end(), 0.0);
+    ceres::Solve(so, &problem, &sum);
+  }
+  const int its = std::max(1, static_cast<int>(sum.iterations.size()) - 1);
+  state.counters["nnzL"] = static_cast<double>(Lm.nonZeros());
+  state.counters["jacobian_stored"] = static_cast<double>(stored);
+  state.counters["JtJ_error"] = check;
+  state.counters["lm_iterations"] = its;
+  state.counters["s_per_linear_solve"] =
+      sum.linear_solver_time_in_seconds / std::max(1, sum.num_linear_solves);
+  state.counters["s_per_jacobian"] =
+      sum.jacobian_evaluation_time_in_seconds / std::max(1, sum.num_jacobian_evaluations);
+  state.counters["s_per_iteration"] =
+      (sum.minimizer_time_in_seconds - sum.iterations[0].iteration_time_in_seconds) / its;
+  state.SetLabel("tube, J = Cholesky root of the exact Hessian at the minimum");
 }
 
 struct ProjectionCase {
@@ -257,6 +357,7 @@ BENCHMARK(BM_CeresTube)
     ->Unit(benchmark::kMillisecond)
     ->Iterations(1);
 BENCHMARK(BM_CeresTubeShortWarmup)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->Iterations(1);
+BENCHMARK(BM_CeresCholeskyRootIteration)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_TubeFromPlainStart)->DenseRange(0, 7)->Unit(benchmark::kMillisecond)->Iterations(1);
 BENCHMARK(BM_Projection)
     ->ArgsProduct({{0}, {0, 1, 2, 3}, {0, 1}})
