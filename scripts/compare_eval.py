@@ -16,12 +16,15 @@ METHODS = [("vanilla", "Vanilla VAE"), ("landmarks", "Landmarks"), ("interp", "+
 
 
 def generated_of(compare, method):
-    """The --generated argument glass eval takes for a method folder, or None when absent."""
+    """The --generated argument glass eval takes for a method folder, or None when absent. A
+    GLASS run is scored by its shapes folder, the set the run folder itself would give (same
+    coverage and smoothness), so that glass eval skips the model's interpolation scores, which
+    these scripts never read (about a minute per run and option)."""
     folder = os.path.join(compare, "methods", method)
     if method == "landmarks":
         return os.path.join(compare, "landmarks")
     if os.path.isfile(os.path.join(folder, "run", "glass-folder")):
-        return os.path.join(folder, "run")
+        return os.path.join(folder, "run", "shapes")
     if os.path.isfile(os.path.join(folder, "model.vae")):
         return os.path.join(folder, "model.vae")
     return None

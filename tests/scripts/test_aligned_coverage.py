@@ -23,7 +23,8 @@ def test_each_method_folder_gives_its_generated_set(tmp_path):
         os.makedirs(os.path.join(compare, "methods", method))
     open(os.path.join(compare, "methods", "glass", "run", "glass-folder"), "w").close()
     open(os.path.join(compare, "methods", "vanilla", "model.vae"), "w").close()
-    assert generated_of(compare, "glass") == os.path.join(compare, "methods", "glass", "run")
+    assert generated_of(compare, "glass") == os.path.join(compare, "methods", "glass", "run",
+                                                      "shapes")
     assert generated_of(compare, "vanilla") == os.path.join(compare, "methods", "vanilla",
                                                             "model.vae")
     assert generated_of(compare, "landmarks") == os.path.join(compare, "landmarks")
