@@ -93,6 +93,35 @@ TEST(Projection, SolverNames) {
   EXPECT_FALSE(ProjectionSolverFromName("adam").ok());
 }
 
+// A mirror image lies in another basin of the ARAP energy: however strongly the energy is
+// weighted, the inner minimiser stops at an inverted local minimum above τ. The search must say
+// so (it used to raise μ until I + μA broke the Cholesky factorisation).
+TEST(ProjectionBadInput, MirrorImageFailsWithTheBasinMessage) {
+  const Mesh m = CubeSphereMesh(4);
+  MatrixX3d C = m.V;
+  C.col(0) *= -1.0;
+  ProjectionOptions o;
+  o.reject_threshold = 1e9;
+  MatrixX3d X;
+  const ProjectionReport r = ProjectShape(m.V, m.F, C, &X, o);
+  EXPECT_EQ(r.outcome, ProjectionOutcome::kFailed);
+  EXPECT_EQ(r.status.code(), StatusCode::kNoConvergence);
+  EXPECT_NE(r.status.message().find("another basin"), std::string::npos) << r.status.message();
+  EXPECT_EQ(X, C);  // nothing half-done is handed back
+  EXPECT_GT(r.energy_before, 1e-2);
+}
+
+// The cap on μ is scale-free, the search's start is not (μ₀ = #V / Σw‖v‖²): on a mesh 1e-4 the
+// size, the start is clamped to the cap and an ordinary candidate still projects to τ.
+TEST(Projection, TinyMeshStillProjects) {
+  const Mesh m = CubeSphereMesh(4);
+  const MatrixX3d W = 1e-4 * m.V, C = 1e-4 * SmoothBulge(m.V, 0.02);
+  MatrixX3d X;
+  const ProjectionReport r = ProjectShape(W, m.F, C, &X);
+  ASSERT_EQ(r.outcome, ProjectionOutcome::kProjected) << r.status.message();
+  EXPECT_NEAR(ArapEnergy(W, m.F).RelativeValue(X), 1e-5, 1e-7);
+}
+
 TEST(ProjectionBadInput, CandidateSizeMismatch) {
   const Mesh m = CubeSphereMesh(3);
   MatrixX3d X;

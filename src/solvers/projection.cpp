@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "common/format.h"
 #include "solvers/arap_energy.h"
 #include "solvers/ceres_arap.h"
 #include "solvers/local_global.h"
@@ -49,6 +50,11 @@ struct ArapProjector::Impl {
   ProjectionOptions options;
   std::unique_ptr<ArapEnergy> energy;
   Eigen::SparseMatrix<double> A;  // 2L: the global-step matrix of ARAP (all vertices)
+  // The largest weight the search tries. Past it I + μA no longer resolves the proximity term
+  // in double precision (μ·max A_ii ≤ 1e10 keeps its unit eigenvalues to ~1e-6), and the inner
+  // minimiser is already the ARAP local minimum the candidate descends to: if that is above τ
+  // (a mirror image or an eversion of the seed), no weight reaches τ.
+  double mu_max = 0.0;
   SparseCholesky lg_cholesky{CholeskyMethod::kSimplicial};
   std::unique_ptr<NewtonSolver> newton;
   std::unique_ptr<CeresArapSolver> ceres;
@@ -151,6 +157,7 @@ Result<ArapProjector> ArapProjector::Create(const MatrixX3d& W, const MatrixX3i&
   s.energy = std::make_unique<ArapEnergy>(W, F, options.weights);
   if (!(s.energy->rest_norm() > 0)) return InvalidArgument("projection: seed mesh has no edges");
   s.A = 2.0 * WeightedLaplacian(s.energy->topology(), s.energy->weights());
+  s.mu_max = 1e10 / std::max(s.A.diagonal().maxCoeff(), 1e-300);
   if (options.solver == ProjectionSolver::kNewton) {
     Result<NewtonSolver> n = NewtonSolver::Create(W, F, {}, options.weights);
     if (!n.ok()) return n.status();
@@ -220,19 +227,34 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
   const double target = std::log(o.tolerance * (1.0 - 0.5 * o.relative_accuracy));
   double lo = -INFINITY, hi = INFINITY;  // log μ with E_rel above / below τ
   double f_lo = std::log(rep.energy_before), f_hi = -INFINITY;
-  double log_mu = std::log(s.energy->num_vertices() / s.energy->rest_norm());
+  // (μ₀ scales as 1/length², so on a tiny mesh it may start at the cap.)
+  double log_mu =
+      std::min(std::log(s.energy->num_vertices() / s.energy->rest_norm()), std::log(s.mu_max));
   MatrixX3d best = candidate;
   double best_err = INFINITY;
   MatrixX3d Xk = candidate;
+  double last_energy = rep.energy_before;  // E_rel at the largest weight tried
   for (int step = 0; step < o.max_search_steps; ++step) {
-    ++rep.search_steps;
     const double mu = std::exp(log_mu);
+    if (mu > s.mu_max) {
+      rep.status = Status(StatusCode::kNoConvergence,
+                          "projection: E_rel stays at " + FormatShort(last_energy) + " > τ = " +
+                              FormatShort(o.tolerance) + " however strongly the energy is " +
+                              "weighted (μ up to " + FormatShort(s.mu_max) + "): the candidate " +
+                              "(E_rel " + FormatShort(rep.energy_before) + ") lies in another " +
+                              "basin of the ARAP energy than the seed, e.g. a mirror image or " +
+                              "an inverted region");
+      *X = candidate;
+      return finish();
+    }
+    ++rep.search_steps;
     Result<double> e = SolveForWeight(candidate, mu, &Xk, &rep.solver_iterations);
     if (!e.ok()) {
       rep.status = e.status();
       *X = candidate;
       return finish();
     }
+    last_energy = *e;
     const double err = 1.0 - *e / o.tolerance;  // ≥ 0 when feasible
     if (err >= 0 && err < best_err) {
       best = Xk;  // keep the best feasible iterate
