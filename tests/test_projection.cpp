@@ -122,6 +122,21 @@ TEST(Projection, TinyMeshStillProjects) {
   EXPECT_NEAR(ArapEnergy(W, m.F).RelativeValue(X), 1e-5, 1e-7);
 }
 
+// An inner solve that stops at its iteration cap fails the projection, saying at which weight.
+TEST(ProjectionBadInput, InnerSolveAtItsCapFailsNamingTheWeight) {
+  const Mesh m = CubeSphereMesh(4);
+  ProjectionOptions o;
+  o.inner_max_iterations = 1;
+  MatrixX3d X;
+  const MatrixX3d C = SmoothBulge(m.V, 0.02);
+  const ProjectionReport r = ProjectShape(m.V, m.F, C, &X, o);
+  EXPECT_EQ(r.outcome, ProjectionOutcome::kFailed);
+  EXPECT_EQ(r.status.code(), StatusCode::kNoConvergence);
+  EXPECT_NE(r.status.message().find("did not converge (μ = "), std::string::npos)
+      << r.status.message();
+  EXPECT_EQ(X, C);
+}
+
 TEST(ProjectionBadInput, CandidateSizeMismatch) {
   const Mesh m = CubeSphereMesh(3);
   MatrixX3d X;

@@ -250,7 +250,9 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
     ++rep.search_steps;
     Result<double> e = SolveForWeight(candidate, mu, &Xk, &rep.solver_iterations);
     if (!e.ok()) {
-      rep.status = e.status();
+      rep.status =
+          Status(e.status().code(), e.status().message() + " (μ = " + FormatShort(mu) +
+                                        ", search step " + std::to_string(rep.search_steps) + ")");
       *X = candidate;
       return finish();
     }
