@@ -111,11 +111,11 @@ TEST(ProjectionBadInput, MirrorImageFailsWithTheBasinMessage) {
   EXPECT_GT(r.energy_before, 1e-2);
 }
 
-// The cap on μ is scale-free, the search's start is not (μ₀ = #V / Σw‖v‖²): on a mesh 1e-4 the
+// The cap on μ is scale-free, the search's start is not (μ₀ = #V / Σw‖v‖²): on a mesh 1e-6 the
 // size, the start is clamped to the cap and an ordinary candidate still projects to τ.
 TEST(Projection, TinyMeshStillProjects) {
   const Mesh m = CubeSphereMesh(4);
-  const MatrixX3d W = 1e-4 * m.V, C = 1e-4 * SmoothBulge(m.V, 0.02);
+  const MatrixX3d W = 1e-6 * m.V, C = 1e-6 * SmoothBulge(m.V, 0.02);
   MatrixX3d X;
   const ProjectionReport r = ProjectShape(W, m.F, C, &X);
   ASSERT_EQ(r.outcome, ProjectionOutcome::kProjected) << r.status.message();

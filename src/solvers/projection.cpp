@@ -228,15 +228,15 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
   double lo = -INFINITY, hi = INFINITY;  // log μ with E_rel above / below τ
   double f_lo = std::log(rep.energy_before), f_hi = -INFINITY;
   // (μ₀ scales as 1/length², so on a tiny mesh it may start at the cap.)
-  double log_mu =
-      std::min(std::log(s.energy->num_vertices() / s.energy->rest_norm()), std::log(s.mu_max));
+  const double log_mu_max = std::log(s.mu_max);  // compared in logs: exp(log x) may exceed x
+  double log_mu = std::min(std::log(s.energy->num_vertices() / s.energy->rest_norm()), log_mu_max);
   MatrixX3d best = candidate;
   double best_err = INFINITY;
   MatrixX3d Xk = candidate;
   double last_energy = rep.energy_before;  // E_rel at the largest weight tried
   for (int step = 0; step < o.max_search_steps; ++step) {
     const double mu = std::exp(log_mu);
-    if (mu > s.mu_max) {
+    if (log_mu > log_mu_max) {
       rep.status = Status(StatusCode::kNoConvergence,
                           "projection: E_rel stays at " + FormatShort(last_energy) + " > τ = " +
                               FormatShort(o.tolerance) + " however strongly the energy is " +
