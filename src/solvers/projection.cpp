@@ -233,20 +233,8 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
   MatrixX3d best = candidate;
   double best_err = INFINITY;
   MatrixX3d Xk = candidate;
-  double last_energy = rep.energy_before;  // E_rel at the largest weight tried
   for (int step = 0; step < o.max_search_steps; ++step) {
     const double mu = std::exp(log_mu);
-    if (log_mu > log_mu_max) {
-      rep.status = Status(StatusCode::kNoConvergence,
-                          "projection: E_rel stays at " + FormatShort(last_energy) + " > τ = " +
-                              FormatShort(o.tolerance) + " however strongly the energy is " +
-                              "weighted (μ up to " + FormatShort(s.mu_max) + "): the candidate " +
-                              "(E_rel " + FormatShort(rep.energy_before) + ") lies in another " +
-                              "basin of the ARAP energy than the seed, e.g. a mirror image or " +
-                              "an inverted region");
-      *X = candidate;
-      return finish();
-    }
     ++rep.search_steps;
     Result<double> e = SolveForWeight(candidate, mu, &Xk, &rep.solver_iterations);
     if (!e.ok()) {
@@ -256,7 +244,6 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
       *X = candidate;
       return finish();
     }
-    last_energy = *e;
     const double err = 1.0 - *e / o.tolerance;  // ≥ 0 when feasible
     if (err >= 0 && err < best_err) {
       best = Xk;  // keep the best feasible iterate
@@ -274,7 +261,18 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
       f_hi = fe;
     }
     if (!std::isfinite(hi)) {
-      log_mu += std::log(10.0);
+      if (log_mu >= log_mu_max) {
+        rep.status = Status(
+            StatusCode::kNoConvergence,
+            "projection: E_rel stays at " + FormatShort(*e) + " > τ = " + FormatShort(o.tolerance) +
+                " however strongly the energy is weighted (μ up to " + FormatShort(mu) +
+                "): the candidate (E_rel " + FormatShort(rep.energy_before) +
+                ") lies in another basin of the ARAP energy than the seed, e.g. a mirror image or "
+                "an inverted region");
+        *X = candidate;
+        return finish();
+      }
+      log_mu = std::min(log_mu + std::log(10.0), log_mu_max);
     } else if (!std::isfinite(lo)) {
       log_mu -= std::log(10.0);
     } else {
