@@ -422,7 +422,15 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
     EXPECT_GT(row["distance"].get<double>(), 0.0);
     EXPECT_GT(row["mu"].get<double>(), 0.0);
     EXPECT_EQ(row["positive_definite"], true);
+    // positive_definite is the proximal Hessian's, 2I + μ∇²E; smallest_eigenvalues are ∇²E's.
+    const std::vector<double> eig = row["smallest_eigenvalues"];
+    ASSERT_FALSE(eig.empty());
+    EXPECT_DOUBLE_EQ(row["proximal_smallest_eigenvalue"].get<double>(),
+                     2.0 + row["mu"].get<double>() * eig[0]);
+    EXPECT_GT(row["proximal_smallest_eigenvalue"].get<double>(), 0.0);
   }
+  const CliRun text = Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off");
+  EXPECT_NE(text.output.find("eigenvalues of hess(E)"), std::string::npos) << text.output;
   EXPECT_EQ(Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --mesh " +
                   dir + "/tube.off")
                 .code,

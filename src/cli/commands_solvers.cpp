@@ -257,9 +257,12 @@ std::string StatusWord(const Status& st) {
 // projection: the pair form's rows (distance to the candidate and μ beside the energy).
 void PrintSolverRows(const std::vector<SolverRow>& rows, bool projection = false) {
   if (projection) std::printf("%-22s %-9s ", "distance", "mu");
+  // A pair's PD is the proximal Hessian's, 2I + μ∇²E; its eigenvalue column stays ∇²E's (negative
+  // ones are a minimum while 2 + μλ > 0), so the header says which.
   std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9s %s\n", "solver", "status",
-              "energy", "gap", "gradient", "rel.grad", "PD", "smallest eigenvalues", "iterations",
-              "ms", "threads");
+              "energy", "gap", "gradient", "rel.grad", "PD",
+              projection ? "eigenvalues of hess(E)" : "smallest eigenvalues", "iterations", "ms",
+              "threads");
   for (const SolverRow& r : rows) {
     std::string eig = r.hessian_ok ? "" : "-";
     for (double v : r.hessian.smallest) eig += (eig.empty() ? "" : " ") + FormatShort(v);
@@ -305,6 +308,10 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
     if (r.mu > 0) {
       j["distance"] = r.distance;
       j["mu"] = r.mu;
+      // smallest_eigenvalues are ∇²E's; positive_definite is about 2I + μ∇²E, whose smallest
+      // eigenvalue this is.
+      if (r.hessian_ok && !r.hessian.smallest.empty())
+        j["proximal_smallest_eigenvalue"] = 2.0 + r.mu * r.hessian.smallest.front();
     }
     out["solvers"].push_back(j);
   }
