@@ -176,12 +176,39 @@ TEST(CeresArap, InnerIterationsRefitTheRotationsAndReachTheNewtonMinimum) {
   const SolveReport inner_3 = cs->Solve(p.targets, &B, inner);
   EXPECT_LT(inner_3.energy, plain_3.energy);
   inner.max_iterations = 500;
-  inner.function_tolerance = 1e-12;
+  inner.function_tolerance = 0.0;  // the exact gradient decides (gradient_tolerance 1e-8)
   MatrixX3d X = p.initial;
   const SolveReport r = cs->Solve(p.targets, &X, inner);
   ASSERT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_LE(r.relative_gradient(), 1e-8);
   EXPECT_LT(std::abs(r.energy - rn.energy), 1e-7 * rn.energy);
   for (size_t k = 0; k < p.fixed.size(); ++k) EXPECT_EQ(X.row(p.fixed[k]), p.targets.row(k));
+}
+
+// One convergence meaning for the joint formulation too: the default path's warm-up runs to the
+// exact-gradient stop, so LM confirms at its first check; LM stopped by Ceres' relative cost
+// change while the exact gradient is still above the threshold is not reported as converged.
+TEST(CeresArap, JointFormulationIsJudgedByTheExactGradient) {
+  const DeformationProblem p = test::SmallBendProblem();
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(cs.ok());
+  MatrixX3d X = p.initial;
+  const SolveReport d = cs->Solve(p.targets, &X, CeresArapOptions{});
+  ASSERT_TRUE(d.status.ok()) << d.status.message();
+  EXPECT_LE(d.relative_gradient(), 1e-8);
+  EXPECT_EQ(d.iterations, 0);
+  EXPECT_GT(d.inner_iterations, 0);
+  CeresArapOptions o;
+  o.local_global_warmup = 0;
+  o.linear = CeresArapOptions::Linear::kSparseSchur;
+  o.max_iterations = 500;
+  o.function_tolerance = 1e-4;  // Ceres stops long before the gradient is small
+  X = p.initial;
+  const SolveReport r = cs->Solve(p.targets, &X, o);
+  EXPECT_EQ(r.status.code(), StatusCode::kNoConvergence) << r.status.message();
+  EXPECT_NE(r.status.message().find("still above"), std::string::npos) << r.status.message();
+  EXPECT_GT(r.relative_gradient(), 1e-8);
+  EXPECT_LT(r.iterations, 500);
 }
 
 void ExpectAllSolversAgree(const DeformationProblem& p, double rel) {

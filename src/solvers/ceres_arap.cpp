@@ -7,6 +7,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/Geometry>
 #include <chrono>
+#include <functional>
 #include <thread>
 
 #include "common/format.h"
@@ -242,18 +243,21 @@ class ArapRingCost : public ceres::CostFunction {
   Eigen::Matrix3d gram_half_, gram_inv_half_;  // projected_ only (RestGramRoots)
 };
 
-// Ends LM once the exact gradient is below the tolerance (convergence.h): with the rotations
-// eliminated Ceres' gradient of ½Σ‖r‖² is ½∇F over the free dofs, F the objective.
+// Ends LM once the exact gradient ‖∇F‖ of the objective is below the tolerance (convergence.h).
+// `norm` measures it at the iterate: with the rotations eliminated, Ceres' own gradient of
+// ½Σ‖r‖² is ½∇F over the free dofs; with rotation blocks (which need not be optimal mid-solve)
+// it is computed from the positions, which Ceres then writes back every iteration.
 class GradientStop : public ceres::IterationCallback {
  public:
-  explicit GradientStop(double threshold) : threshold_(threshold) {}
+  GradientStop(double threshold, std::function<double(const ceres::IterationSummary&)> norm)
+      : threshold_(threshold), norm_(std::move(norm)) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& it) override {
-    return 2.0 * it.gradient_norm <= threshold_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY
-                                                : ceres::SOLVER_CONTINUE;
+    return norm_(it) <= threshold_ ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
   }
 
  private:
   double threshold_;
+  std::function<double(const ceres::IterationSummary&)> norm_;
 };
 
 ceres::LinearSolverType LinearType(CeresArapOptions::Linear l) {
@@ -408,12 +412,20 @@ struct CeresArapSolver::Impl {
     if (!reduced_form && options.linear == CeresArapOptions::Linear::kIterativeSchur)
       so.num_threads = 1;
     so.logging_type = ceres::SILENT;
+    // The exact gradient's stop, for the reduced formulation and for the joint one's constrained
+    // form (its proximal form serves the projection's μ search, which keeps Ceres' own tests).
+    const bool by_gradient = reduced_form || !proximal;
     GradientStop gradient_stop(GradientThreshold(options.gradient_tolerance,
-                                                 rep.initial_gradient_norm, rep.gradient_scale));
+                                                 rep.initial_gradient_norm, rep.gradient_scale),
+                               [&](const ceres::IterationSummary& it) {
+                                 return reduced_form ? 2.0 * it.gradient_norm
+                                                     : ObjectiveGradientNorm(proximal, x);
+                               });
+    if (by_gradient) so.callbacks.push_back(&gradient_stop);
+    if (by_gradient && !reduced_form) so.update_state_every_iteration = true;
     if (reduced_form) {
       // The exact gradient decides (Ceres' relative cost change would stop in a slow linear
       // phase, as StopRule::kRelativeChange does).
-      so.callbacks.push_back(&gradient_stop);
       so.function_tolerance = 0.0;
       so.parameter_tolerance = 0.0;
     }
@@ -453,7 +465,7 @@ struct CeresArapSolver::Impl {
     rep.energy = energy->Value(*X);
     rep.relative_energy = rep.energy / energy->rest_norm();
     rep.gradient_norm = ObjectiveGradientNorm(proximal, *X);
-    if (reduced_form && rep.status.ok() &&
+    if (by_gradient && rep.status.ok() &&
         rep.gradient_norm > GradientThreshold(options.gradient_tolerance, rep.initial_gradient_norm,
                                               rep.gradient_scale))
       rep.status = Status(StatusCode::kNoConvergence,
@@ -505,8 +517,8 @@ SolveReport CeresArapSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
     LocalGlobalOptions lgo;
     lgo.anderson_depth = 5;
     lgo.max_iterations = options.local_global_warmup;
-    lgo.stop = StopRule::kRelativeChange;
-    lgo.tolerance = options.warmup_tolerance;
+    lgo.stop = StopRule::kGradient;
+    lgo.tolerance = options.gradient_tolerance;
     const SolveReport w = s.warmup->Solve(targets, X, lgo);
     rep.inner_iterations = w.iterations;
     if (!w.status.ok() && w.status.code() != StatusCode::kNoConvergence) {

@@ -40,7 +40,10 @@ struct CeresArapOptions {
     kGaussNewton,
     kProjectedHessian
   } reduced_model = ReducedModel::kProjectedHessian;
-  // kReduced: stop once ‖∇F‖ ≤ gradient_tolerance · max(‖∇F(X₀)‖, G) (StopRule::kGradient).
+  // Stop once ‖∇F‖ ≤ gradient_tolerance · max(‖∇F(X₀)‖, G) (StopRule::kGradient), ∇F the exact
+  // gradient; the warm-up stops there too. kReduced: the only stop besides the cap. kJoint
+  // (constrained form): Ceres' relative cost change (function_tolerance) may stop LM first, and
+  // a result still above the gradient threshold is then kNoConvergence, with Ceres' message.
   double gradient_tolerance = 1e-8;
   // Jacobians of the edge residuals: hand-written (default, measured faster) or automatic
   // differentiation of the templated functor; both are checked against each other in the tests.
@@ -68,13 +71,12 @@ struct CeresArapOptions {
   double inner_iteration_tolerance = 1e-3;
   int max_iterations = 50;           // LM iterations; reaching the cap is kNoConvergence
   double function_tolerance = 1e-8;  // Ceres' relative cost change stop
-  // Anderson-accelerated local-global iterations first (at most this many, to a relative energy
-  // change of warmup_tolerance). Measured on the bent tube: an LM iteration costs ~0.4 s (the
-  // Schur complement on 21k positions is factorised each time) and, being Gauss–Newton on a
-  // non-zero-residual problem, gains about as much as one 1 ms local-global step; so the cheap
-  // steps do the bulk and LM polishes. 0 disables.
+  // Anderson-accelerated local-global iterations first (at most this many, to the exact-gradient
+  // stop at gradient_tolerance, so that LM confirms at its first check). Measured on the bent
+  // tube: an LM iteration costs ~0.4 s (the Schur complement on 21k positions is factorised each
+  // time) and, being Gauss–Newton on a non-zero-residual problem, gains about as much as one 1 ms
+  // local-global step; so the cheap steps do the bulk and LM polishes. 0 disables.
   int local_global_warmup = 1000;
-  double warmup_tolerance = 1e-9;
   int threads = 0;  // Ceres threads; 0: all cores
 };
 
