@@ -228,11 +228,12 @@ PYBIND11_MODULE(glass, m) {
       py::arg("V"), py::arg("F"), py::arg("fixed"), py::arg("targets"), py::arg("X0"),
       py::arg("max_iters") = 50, py::arg("weights") = "cotan", py::arg("formulation") = "joint",
       py::arg("warmup") = 1000, py::arg("tol") = 1e-8, py::arg("model") = "projected",
-      "ARAP as a Ceres Levenberg-Marquardt problem, one thread: formulation 'joint' (positions and "
-      "quaternions) or 'reduced' (rotations eliminated, stopped at relative gradient tol; LM's "
-      "matrix the rings' projected exact Hessians, model 'projected', or Gauss-Newton's, "
-      "'gauss-newton'), after up to `warmup` local-global steps (0: from X0 itself); returns "
-      "(X, report)");
+      "ARAP as a Ceres Levenberg-Marquardt problem, one thread, stopped at relative gradient tol "
+      "(the exact gradient): formulation 'joint' (positions and quaternions; a stop by Ceres' "
+      "relative cost change above tol is reported as not converged) or 'reduced' (rotations "
+      "eliminated; LM's matrix the rings' projected exact Hessians, model 'projected', or "
+      "Gauss-Newton's, 'gauss-newton'), after up to `warmup` local-global steps to the same stop "
+      "(0: from X0 itself); returns (X, report)");
   m.def(
       "project",
       [](const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& candidate, double tol,
