@@ -65,6 +65,36 @@ TEST(TorchArapHessian, LatentHessianIsSymmetricPsd) {
   EXPECT_LT(th.LatentHessian(ToTorch(m.V), T).abs().item<double>(), 1e-10);
 }
 
+// A right triangle: the right angle at b gives edge (a, d) a cotangent weight of exactly 0, so a
+// and d each keep one positive edge and their C_i are exactly singular. The exact product is then
+// 0·∞ (NaN, the control); LatentHessian falls back to its damped limit, which equals Jᵀ H J with
+// the exact sparse Hessian (whose rotation terms floor the singular pairs).
+TEST(TorchArapHessian, LatentHessianIsFiniteWhereARingsMatrixIsSingular) {
+  torch::manual_seed(11);
+  Mesh m;
+  m.V.resize(3, 3);
+  m.V << 0, 0, 0, 1, 0, 0, 1, 1, 0;
+  m.F.resize(1, 3);
+  m.F << 0, 1, 2;
+  const TorchArapHessian th(m.F, 3);
+  const torch::Tensor X = ToTorch(m.V), J = torch::randn({3, 3, 4}, torch::kDouble);
+  EXPECT_FALSE(torch::isfinite(th.Apply(X, J)).all().item<bool>());
+  const torch::Tensor Hbar = th.LatentHessian(X, J);
+  ASSERT_TRUE(torch::isfinite(Hbar).all().item<bool>());
+  const Eigen::MatrixXd H = Eigen::MatrixXd(ArapEnergy(m.V, m.F).Hessian(m.V));
+  Eigen::MatrixXd Jm(9, 4);
+  const torch::Tensor Jc = J.contiguous();
+  for (int r = 0; r < 9; ++r)
+    for (int k = 0; k < 4; ++k) Jm(r, k) = Jc.data_ptr<double>()[4 * r + k];
+  const Eigen::MatrixXd ref = Jm.transpose() * H * Jm;
+  const torch::Tensor Hc = Hbar.contiguous();
+  double err = 0;
+  for (int i = 0; i < 4; ++i)
+    for (int k = 0; k < 4; ++k)
+      err = std::max(err, std::abs(Hc.data_ptr<double>()[4 * i + k] - ref(i, k)));
+  EXPECT_LT(err, 1e-6 * ref.cwiseAbs().maxCoeff()) << ref;
+}
+
 TEST(TorchArapHessian, GradientOfTheTraceMatchesFiniteDifferences) {
   torch::manual_seed(11);
   const Mesh m{test::Perturb(TubeMesh(5, 6, 1.0, 2.0).V, 0.02, 8), TubeMesh(5, 6, 1.0, 2.0).F};
@@ -100,8 +130,8 @@ TEST(TorchArapHessian, ConstantPoseProductEqualsApplyAndItsBackward) {
   std::vector<torch::Tensor> poses;
   for (uint32_t s = 0; s < 3; ++s) poses.push_back(ToTorch(test::Perturb(tube.V, 0.05, 20 + s)));
   const torch::Tensor X = torch::stack(poses);  // (3, n, 3)
-  for (WeightType w : {WeightType::kCotangentClamped, WeightType::kCotangent,
-                       WeightType::kUniform, WeightType::kMeanValue})
+  for (WeightType w : {WeightType::kCotangentClamped, WeightType::kCotangent, WeightType::kUniform,
+                       WeightType::kMeanValue})
     for (double damping : {0.0, 1e-3}) {
       const TorchArapHessian th(tube.F, n, w, damping);
       const torch::Tensor U = torch::randn({3, n, 3, 2}, torch::kDouble).requires_grad_(true);
@@ -120,7 +150,8 @@ TEST(TorchArapHessian, ConstantPoseProductEqualsApplyAndItsBackward) {
       EXPECT_LT((g_fast - g_ref).abs().max().item<double>(),
                 1e-12 * g_ref.abs().max().item<double>());
       // float: the same product to float precision.
-      const torch::Tensor f = th.ApplyConstantPose(X.to(torch::kFloat), U.detach().to(torch::kFloat));
+      const torch::Tensor f =
+          th.ApplyConstantPose(X.to(torch::kFloat), U.detach().to(torch::kFloat));
       EXPECT_LT((f.to(torch::kDouble) - ref).abs().max().item<double>(), 1e-4 * scale);
     }
 }

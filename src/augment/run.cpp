@@ -31,6 +31,9 @@ namespace fs = std::filesystem;
 
 namespace {
 
+// Seeds per round whose numerical failure (not an energy rejection) the log spells out.
+constexpr int kFailuresShown = 3;
+
 // The run's inputs, section "run" of config.json.
 struct RunInfo {
   std::string source;      // the data the landmarks came from
@@ -178,8 +181,8 @@ struct Runner {
   // augment.orientations = output: the loop's copy of every shape (as projected, loop-shapes/);
   // empty otherwise, the loop then works on `shapes` itself.
   std::vector<MatrixX3d> loop;
-  std::vector<int> root;          // root landmark of each shape
-  std::vector<int> shape_round;   // the round that added each shape (landmarks: 0)
+  std::vector<int> root;         // root landmark of each shape
+  std::vector<int> shape_round;  // the round that added each shape (landmarks: 0)
   // NormalizeEach of the set's first shapes, for augment.orientations landmarks / output and
   // selection farthest (built on first use, then one pose per commit).
   std::vector<MatrixX3d> normalized;
@@ -532,7 +535,7 @@ Status Runner::ExplorePhase() {
 
   const auto t0 = Clock::now();
   auto last_line = Clock::now();
-  int accepted = 0, rejected = 0, seen = 0;
+  int accepted = 0, rejected = 0, failed = 0, seen = 0;  // failed: of the rejected, by a Status
   double sum_before = 0, sum_after = 0, sum_alpha = 0;
   Status status;
   // Seconds to the end of the run with `left` seeds of this round to go.
@@ -553,6 +556,7 @@ Status Runner::ExplorePhase() {
         std::to_string(next + seen) + "/" + std::to_string(seeds) + "  set " +
         std::to_string(count()) + "/" + std::to_string(target) + "  accepted " +
         std::to_string(accepted) + " rejected " + std::to_string(rejected) +
+        (failed ? " (" + std::to_string(failed) + " failed)" : "") +
         (orient ? " turned " + std::to_string(turned) : "") + "  E " +
         FormatShort(seen ? sum_before / seen : 0) + " -> " +
         FormatShort(accepted ? sum_after / accepted : 0) + "  alpha " +
@@ -606,6 +610,15 @@ Status Runner::ExplorePhase() {
       if (cb.on_shape) cb.on_shape(id);
     } else {
       ++rejected;
+      if (res.outcome == ProjectionOutcome::kFailed) {
+        // A numerical failure, not an energy above the reject threshold: say why, for the
+        // round's first few (the attempt row has no room for a message).
+        if (++failed <= kFailuresShown)
+          Say("round " + std::to_string(r) + ": seed " + std::to_string(i) +
+              " failed: " + (res.status.message().empty() ? "no message" : res.status.message()) +
+              (failed == kFailuresShown ? " (further failures of this round are only counted)"
+                                        : ""));
+      }
     }
     if (Since(last_line) > 2.0) {
       last_line = Clock::now();

@@ -116,6 +116,11 @@ torch::Tensor Cross(const torch::Tensor& a, const torch::Tensor& b) {
 }  // namespace
 
 torch::Tensor TorchArapHessian::Apply(const torch::Tensor& X, const torch::Tensor& U) const {
+  return ApplyDamped(X, U, damping_);
+}
+
+torch::Tensor TorchArapHessian::ApplyDamped(const torch::Tensor& X, const torch::Tensor& U,
+                                            double damping) const {
   const bool batched = X.dim() == 3;
   const int64_t B = batched ? X.size(0) : 1, n = num_vertices_, K = U.size(-1);
   const auto dev = X.device();
@@ -152,9 +157,9 @@ torch::Tensor TorchArapHessian::Apply(const torch::Tensor& X, const torch::Tenso
                               sq - ee.select(1, 2).select(1, 2), -ee.select(1, 0).select(1, 1),
                               -ee.select(1, 0).select(1, 2), -ee.select(1, 1).select(1, 2)},
                              1));
-  if (damping_ > 0) {
+  if (damping > 0) {
     const torch::Tensor tr = Cs.narrow(1, 0, 3).sum(1, true);
-    Cs = Cs + torch::cat({damping_ * (tr / 3.0 + 1e-30) * torch::ones({1, 3}, X.options()),
+    Cs = Cs + torch::cat({damping * (tr / 3.0 + 1e-30) * torch::ones({1, 3}, X.options()),
                           torch::zeros({B * n, 3}, X.options())},
                          1);
   }
@@ -182,7 +187,7 @@ namespace {
 // per slot k (i → j) s_k = w_ij + w_ji and q_k = w_ij e_ij, q of the reverse slot, and per vertex
 // g_i = Σ q, deg_i = Σ s and C_i⁻¹ (row-major 3×3).
 struct PoseTerms {
-  torch::Tensor s, q, q_rev;  // (B·S), (B·S, 3), (B·S, 3)
+  torch::Tensor s, q, q_rev;   // (B·S), (B·S, 3), (B·S, 3)
   torch::Tensor g, deg, cinv;  // (B·n, 3), (B·n), (B·n, 9)
 };
 
@@ -324,7 +329,8 @@ void FusedProduct(const PoseTerms& t, const int64_t* offsets, const int64_t* slo
       T* Zi = Z.data() + v * block;
       for (int r = 0; r < 3; ++r)
         for (int64_t p = 0; p < P; ++p)
-          Zi[r * P + p] = C[3 * r] * bt[p] + C[3 * r + 1] * bt[P + p] + C[3 * r + 2] * bt[2 * P + p];
+          Zi[r * P + p] =
+              C[3 * r] * bt[p] + C[3 * r + 1] * bt[P + p] + C[3 * r + 2] * bt[2 * P + p];
     }
   });
   // Pass 2: out_i = 2 (out_i − (B Z)_i) with (B Z)_i = g_i × Z_i − Σ_j q_ji × Z_j.
@@ -363,8 +369,8 @@ class ConstantPoseProduct : public torch::autograd::Function<ConstantPoseProduct
     out[0] = Run(grad[0].contiguous(), {v[0], v[1], v[2], v[3], v[4], v[5]}, v[6], v[7]);
     return out;
   }
-  static torch::Tensor Run(const torch::Tensor& U, const PoseTerms& t,
-                           const torch::Tensor& offsets, const torch::Tensor& slot_j) {
+  static torch::Tensor Run(const torch::Tensor& U, const PoseTerms& t, const torch::Tensor& offsets,
+                           const torch::Tensor& slot_j) {
     const int64_t B = U.size(0), n = U.size(1), P = U.size(3), S = slot_j.size(0);
     torch::Tensor out = torch::empty_like(U);
     if (U.scalar_type() == torch::kFloat)
@@ -397,18 +403,26 @@ torch::Tensor TorchArapHessian::ApplyConstantPose(const torch::Tensor& X_in,
   t.g = torch::empty({B * n, 3}, X.options());
   t.deg = torch::empty({B * n}, X.options());
   t.cinv = torch::empty({B * n, 9}, X.options());
-  const Topology topo{ring_offsets_.data_ptr<int64_t>(), slot_j_.data_ptr<int64_t>(),
-                      slot_reverse_.data_ptr<int64_t>(), corner_a_.data_ptr<int64_t>(),
-                      corner_b_.data_ptr<int64_t>(), corner_d_.data_ptr<int64_t>(),
-                      corner_slot1_.data_ptr<int64_t>(), corner_slot2_.data_ptr<int64_t>(),
-                      corner_a_.size(0), n, S, weights_, damping_};
+  const Topology topo{ring_offsets_.data_ptr<int64_t>(),
+                      slot_j_.data_ptr<int64_t>(),
+                      slot_reverse_.data_ptr<int64_t>(),
+                      corner_a_.data_ptr<int64_t>(),
+                      corner_b_.data_ptr<int64_t>(),
+                      corner_d_.data_ptr<int64_t>(),
+                      corner_slot1_.data_ptr<int64_t>(),
+                      corner_slot2_.data_ptr<int64_t>(),
+                      corner_a_.size(0),
+                      n,
+                      S,
+                      weights_,
+                      damping_};
   if (type == torch::kFloat)
     ComputePoseTerms<float>(topo, Xc.data_ptr<float>(), B, &t);
   else
     ComputePoseTerms<double>(topo, Xc.data_ptr<double>(), B, &t);
   const torch::Tensor U = U_in.reshape({B, n, 3, K}).contiguous();
-  const torch::Tensor HU = ConstantPoseProduct::apply(U, t.s, t.q, t.q_rev, t.g, t.deg, t.cinv,
-                                                      ring_offsets_, slot_j_);
+  const torch::Tensor HU =
+      ConstantPoseProduct::apply(U, t.s, t.q, t.q_rev, t.g, t.deg, t.cinv, ring_offsets_, slot_j_);
   return HU.reshape(U_in.sizes());
 }
 
@@ -465,7 +479,13 @@ torch::Tensor TorchArapHessian::LatentHessian(const torch::Tensor& X,
                                               const torch::Tensor& J) const {
   const bool batched = X.dim() == 3;
   const int64_t B = batched ? X.size(0) : 1, K = J.size(-1);
-  const torch::Tensor HJ = Apply(X, J).reshape({B, -1, K});
+  torch::Tensor HJ = Apply(X, J).reshape({B, -1, K});
+  // A vertex whose clamped weights leave C_i exactly singular (one positive edge, or none) makes
+  // the exact rotation term 0·∞: NaN. Its limit, the damped product at a negligible δ, stands in
+  // for the whole product then (about 1% of the seeds of a paper-size Lions-5 run); finite results
+  // are kept as they are.
+  if (damping_ == 0 && !torch::isfinite(HJ).all().item<bool>())
+    HJ = ApplyDamped(X, J, kSingularDamping).reshape({B, -1, K});
   const torch::Tensor Hbar = torch::matmul(J.reshape({B, -1, K}).transpose(1, 2), HJ);
   const torch::Tensor sym = 0.5 * (Hbar + Hbar.transpose(1, 2));
   return batched ? sym : sym.squeeze(0);

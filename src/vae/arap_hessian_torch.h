@@ -40,7 +40,10 @@ class TorchArapHessian {
   torch::Tensor ApplyConstantPose(const torch::Tensor& X, const torch::Tensor& U) const;
 
   // The latent Hessian H̄ = Jᵀ H(X) J for J (N, 3, K): (K, K), symmetric PSD up to round-off.
+  // Undamped (damping 0), where a vertex's C_i is exactly singular and the exact product is
+  // NaN, H̄ is that of damping kSingularDamping, the exact one's limit.
   torch::Tensor LatentHessian(const torch::Tensor& X, const torch::Tensor& J) const;
+  static constexpr double kSingularDamping = 1e-10;
 
   // Σ_i Σ_j w_ij ‖x_i − x_j‖² at X (ArapEnergy::rest_norm): the normaliser that makes
   // E(· | X) / RestNorm(X), and its Hessian, free of scale and resolution. Scalar, or (B).
@@ -56,6 +59,7 @@ class TorchArapHessian {
   int num_vertices() const { return num_vertices_; }
 
  private:
+  torch::Tensor ApplyDamped(const torch::Tensor& X, const torch::Tensor& U, double damping) const;
   int num_vertices_;
   WeightType weights_;
   double damping_;
