@@ -310,8 +310,7 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
       j["mu"] = r.mu;
       // smallest_eigenvalues are ∇²E's; positive_definite is about 2I + μ∇²E, whose smallest
       // eigenvalue this is.
-      if (r.hessian_ok && !r.hessian.smallest.empty())
-        j["proximal_smallest_eigenvalue"] = 2.0 + r.mu * r.hessian.smallest.front();
+      if (r.hessian_ok) j["proximal_smallest_eigenvalue"] = r.proximal_smallest_eigenvalue;
     }
     out["solvers"].push_back(j);
   }

@@ -234,8 +234,8 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
   double best_err = INFINITY;
   MatrixX3d Xk = candidate;
   for (int step = 0; step < o.max_search_steps; ++step) {
-    const double mu = std::exp(log_mu);
     ++rep.search_steps;
+    const double mu = std::exp(log_mu);
     Result<double> e = SolveForWeight(candidate, mu, &Xk, &rep.solver_iterations);
     if (!e.ok()) {
       rep.status =

@@ -178,7 +178,10 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
       E, all, hessian_check, [](const SolverRow& r) { return r.distance; }, &rows);
   // The proximal objective's Hessian is 2I + μ∇²E.
   for (SolverRow& r : rows)
-    if (r.hessian_ok) r.hessian.positive_definite = 2.0 + r.mu * r.hessian.smallest.front() > 0;
+    if (r.hessian_ok) {
+      r.proximal_smallest_eigenvalue = 2.0 + r.mu * r.hessian.smallest.front();
+      r.hessian.positive_definite = r.proximal_smallest_eigenvalue > 0;
+    }
   return rows;
 }
 

@@ -40,6 +40,9 @@ struct SolverRow {
   // smallest distance) and the final weight μ of X = argmin ‖X − W*‖² + μE(X | W).
   double distance = 0.0;
   double mu = 0.0;
+  // Projection rows with a Hessian check: 2 + μλ_min, the smallest eigenvalue of the proximal
+  // Hessian 2I + μ∇²E (hessian.smallest holds ∇²E's); hessian.positive_definite is its sign.
+  double proximal_smallest_eigenvalue = 0.0;
 };
 
 // V #V×3 rest, F #F×3, fixed: constrained vertex indices, targets #fixed×3 their positions,
