@@ -123,10 +123,31 @@ TEST(Projection, TinyMeshStillProjects) {
 }
 
 // An inner solve that stops at its iteration cap fails the projection, saying at which weight.
+// One local-global iteration per weight never converges, so every inner solve is finished by
+// Newton from that iterate: the same projection as the Newton solver's.
+TEST(Projection, InnerSolveAtItsCapIsFinishedByNewton) {
+  const Mesh m = CubeSphereMesh(4);
+  const MatrixX3d C = SmoothBulge(m.V, 0.02);
+  ProjectionOptions o;
+  o.inner_max_iterations = 1;
+  MatrixX3d X;
+  const ProjectionReport r = ProjectShape(m.V, m.F, C, &X, o);
+  ASSERT_EQ(r.outcome, ProjectionOutcome::kProjected) << r.status.message();
+  EXPECT_TRUE(r.status.ok()) << r.status.message();
+  EXPECT_LE(ArapEnergy(m.V, m.F).RelativeValue(X), o.tolerance);
+  EXPECT_GT(r.solver_iterations, r.search_steps) << "Newton's iterations are counted";
+  ProjectionOptions newton;
+  newton.solver = ProjectionSolver::kNewton;
+  MatrixX3d Y;
+  ASSERT_EQ(ProjectShape(m.V, m.F, C, &Y, newton).outcome, ProjectionOutcome::kProjected);
+  EXPECT_LT((X - Y).rowwise().norm().maxCoeff(), 1e-4 * BoundingBoxDiagonal(m.V));
+}
+
 TEST(ProjectionBadInput, InnerSolveAtItsCapFailsNamingTheWeight) {
   const Mesh m = CubeSphereMesh(4);
   ProjectionOptions o;
   o.inner_max_iterations = 1;
+  o.newton_fallback = false;
   MatrixX3d X;
   const MatrixX3d C = SmoothBulge(m.V, 0.02);
   const ProjectionReport r = ProjectShape(m.V, m.F, C, &X, o);

@@ -233,6 +233,7 @@ Result<MirrorMap> FindMirrorMap(const std::vector<MatrixX3d>& poses, const Matri
   const SurfaceSearch on_b(B, F, adjacency);
   ProjectionOptions fit_options;
   fit_options.inner_max_iterations = options.fit_solver_iterations;
+  fit_options.newton_fallback = false;  // each update is a few warm-started steps, by design
   Result<ArapProjector> fit = ArapProjector::Create(X, F, fit_options);
   if (!fit.ok())
     return Status(fit.status().code(), "mirror map: pose " + std::to_string(map.reference) +

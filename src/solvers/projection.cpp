@@ -104,8 +104,20 @@ struct ArapProjector::Impl {
     *X = u;
     *iterations += rep.iterations;
     if (!rep.status.ok()) return rep.status;
-    if (!converged)
+    if (converged) return Status::Ok();
+    if (!options.newton_fallback)
       return Status(StatusCode::kNoConvergence, "projection: local-global did not converge");
+    if (!newton) {  // built on first need: most projections never fall back
+      Result<NewtonSolver> made = NewtonSolver::Create(energy->rest(), F, {}, options.weights);
+      if (!made.ok()) return made.status();
+      newton = std::make_unique<NewtonSolver>(std::move(made).value());
+    }
+    const Status fallback = Newton(C, mu, X, iterations);
+    if (!fallback.ok())
+      return Status(fallback.code(),
+                    "projection: local-global did not converge in " +
+                        std::to_string(o.max_iterations) +
+                        " iterations, nor Newton from its last iterate: " + fallback.message());
     return Status::Ok();
   }
 
@@ -119,8 +131,6 @@ struct ArapProjector::Impl {
     o.psd = PsdMode::kAbs;
     const SolveReport r = newton->SolveProximal(MatrixX3d(0, 3), C, 1.0 / mu, X, o);
     *iterations += r.iterations;
-    if (r.status.code() == StatusCode::kNoConvergence)
-      return Status(StatusCode::kNoConvergence, "projection: " + r.status.message());
     return r.status;
   }
 
@@ -180,6 +190,8 @@ Result<double> ArapProjector::SolveForWeight(const MatrixX3d& candidate, double 
   switch (s.options.solver) {
     case ProjectionSolver::kNewton:
       st = s.Newton(candidate, mu, X, it);
+      if (st.code() == StatusCode::kNoConvergence)
+        st = Status(StatusCode::kNoConvergence, "projection: " + st.message());
       break;
     case ProjectionSolver::kLocalGlobal:
       st = s.LocalGlobal(candidate, mu, X, it);

@@ -42,8 +42,13 @@ struct ProjectionOptions {
   WeightType weights = WeightType::kCotangentClamped;
   int max_search_steps = 60;  // μ evaluations (bracketing + secant)
   // kLocalGlobal: iterations of one inner solve (SolveForWeight) at most; its stop is a relative
-  // change of 1e-12, so a cap below the default leaves kNoConvergence with the best iterate.
+  // change of 1e-12.
   int inner_max_iterations = 5000;
+  // kLocalGlobal: an inner solve that reaches inner_max_iterations goes on with Newton's
+  // proximal solve from its last iterate (local-global converges linearly and stalls on
+  // candidates far from the seed; Newton's end game is quadratic). Off: such a solve is
+  // kNoConvergence with its last iterate (a fit that only needs a few warm-started steps).
+  bool newton_fallback = true;
 };
 
 enum class ProjectionOutcome {

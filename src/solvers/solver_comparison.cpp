@@ -150,6 +150,7 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
     ProjectionOptions o = options;
     o.solver = c.solver;
     o.ceres_autodiff = c.autodiff;
+    o.newton_fallback = false;  // each row is its own solver's answer
     Result<ArapProjector> projector = ArapProjector::Create(W, F, o);
     if (!projector.ok()) return projector.status();
     SolverRow row;
