@@ -122,7 +122,6 @@ TEST(Projection, TinyMeshStillProjects) {
   EXPECT_NEAR(ArapEnergy(W, m.F).RelativeValue(X), 1e-5, 1e-7);
 }
 
-// An inner solve that stops at its iteration cap fails the projection, saying at which weight.
 // One local-global iteration per weight never converges, so every inner solve is finished by
 // Newton from that iterate: the same projection as the Newton solver's.
 TEST(Projection, InnerSolveAtItsCapIsFinishedByNewton) {
@@ -143,6 +142,8 @@ TEST(Projection, InnerSolveAtItsCapIsFinishedByNewton) {
   EXPECT_LT((X - Y).rowwise().norm().maxCoeff(), 1e-4 * BoundingBoxDiagonal(m.V));
 }
 
+// Without the Newton fallback, an inner solve that stops at its iteration cap fails the
+// projection, saying at which weight.
 TEST(ProjectionBadInput, InnerSolveAtItsCapFailsNamingTheWeight) {
   const Mesh m = CubeSphereMesh(4);
   ProjectionOptions o;

@@ -66,6 +66,15 @@ struct ArapProjector::Impl {
     return (X - C).squaredNorm() + mu * *e;
   }
 
+  // The Newton solver on the seed (kNewton, and kLocalGlobal's fallback), built once.
+  Status EnsureNewton() {
+    if (newton) return Status::Ok();
+    Result<NewtonSolver> made = NewtonSolver::Create(energy->rest(), F, {}, options.weights);
+    if (!made.ok()) return made.status();
+    newton = std::make_unique<NewtonSolver>(std::move(made).value());
+    return Status::Ok();
+  }
+
   // Local-global on F(X) = ‖X − C‖² + μE: global step (I + μA) X = C + μ b(R).
   Status LocalGlobal(const MatrixX3d& C, double mu, MatrixX3d* X, int* iterations) {
     const int n = energy->num_vertices();
@@ -107,11 +116,7 @@ struct ArapProjector::Impl {
     if (converged) return Status::Ok();
     if (!options.newton_fallback)
       return Status(StatusCode::kNoConvergence, "projection: local-global did not converge");
-    if (!newton) {  // built on first need: most projections never fall back
-      Result<NewtonSolver> made = NewtonSolver::Create(energy->rest(), F, {}, options.weights);
-      if (!made.ok()) return made.status();
-      newton = std::make_unique<NewtonSolver>(std::move(made).value());
-    }
+    GLASS_RETURN_IF_ERROR(EnsureNewton());  // built on first need: most never fall back
     const Status fallback = Newton(C, mu, X, iterations);
     if (!fallback.ok())
       return Status(fallback.code(),
@@ -168,11 +173,7 @@ Result<ArapProjector> ArapProjector::Create(const MatrixX3d& W, const MatrixX3i&
   if (!(s.energy->rest_norm() > 0)) return InvalidArgument("projection: seed mesh has no edges");
   s.A = 2.0 * WeightedLaplacian(s.energy->topology(), s.energy->weights());
   s.mu_max = 1e10 / std::max(s.A.diagonal().maxCoeff(), 1e-300);
-  if (options.solver == ProjectionSolver::kNewton) {
-    Result<NewtonSolver> n = NewtonSolver::Create(W, F, {}, options.weights);
-    if (!n.ok()) return n.status();
-    s.newton = std::make_unique<NewtonSolver>(std::move(n).value());
-  }
+  if (options.solver == ProjectionSolver::kNewton) GLASS_RETURN_IF_ERROR(s.EnsureNewton());
   if (options.solver == ProjectionSolver::kCeres) {
     Result<CeresArapSolver> c = CeresArapSolver::Create(W, F, {}, options.weights);
     if (!c.ok()) return c.status();
