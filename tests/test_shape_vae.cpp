@@ -294,6 +294,19 @@ TEST(ShapeVaeBadInput, MissingModelFileIsNamed) {
   EXPECT_NE(m.status().message().find("/nonexistent/model.pt"), std::string::npos);
 }
 
+// A directory or a device is not opened as a model: each gets its own message, naming the path.
+TEST(ShapeVaeBadInput, DirectoryOrDeviceIsNotAModelFile) {
+  const std::string dir = test::TempDir();
+  const Result<ShapeVae> d = ShapeVae::Load(dir);
+  EXPECT_EQ(d.status().code(), StatusCode::kIoError);
+  EXPECT_NE(d.status().message().find(dir + ": is a directory"), std::string::npos)
+      << d.status().message();
+  const Result<ShapeVae> n = ShapeVae::Load("/dev/null");
+  EXPECT_EQ(n.status().code(), StatusCode::kIoError);
+  EXPECT_NE(n.status().message().find("/dev/null: not a regular file"), std::string::npos)
+      << n.status().message();
+}
+
 TEST(ShapeVaeBadInput, NotAModelFile) {
   const std::string path = test::TempDir() + "/model.pt";
   test::WriteText(path, "v 0 0 0\n");

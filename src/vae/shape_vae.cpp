@@ -7,8 +7,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <filesystem>
-#include <fstream>
 #include <random>
 #include <sstream>
 #include <thread>
@@ -152,10 +150,10 @@ Status ShapeVae::Save(const std::string& path) const {
 }
 
 Result<ShapeVae> ShapeVae::Load(const std::string& path, const std::string& device) {
-  if (!std::filesystem::is_regular_file(path)) return IoError(path + ": no such model file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) return IoError(path + ": cannot open model file");
-  return LoadStream(in, path, device);
+  // ReadFileToString names a missing path, a directory and a FIFO or device apart.
+  Result<std::string> bytes = ReadFileToString(path);
+  if (!bytes.ok()) return bytes.status();
+  return FromBytes(*bytes, path, device);
 }
 
 Result<ShapeVae> ShapeVae::FromBytes(const std::string& bytes, const std::string& name,
