@@ -1,12 +1,14 @@
 #!/bin/sh
 # The README's Table 1/2 and ablation results: glass compare on five splits of ../shared/data
-# (Horses-3/5/10 against the 48 horse-gallop frames; cat and lion, poses 1-5 against the rest).
+# (Horses-3/5/10 against the 48 horse-gallop frames; cat and lion, poses 1-5 against the rest),
+# and a sixth that no setting was tuned on, the cactus (poses 0-4 against 5-18).
 # The seven methods of Tables 1-2 and the two references (the landmarks and the holdout
 # themselves as generated sets) on every split; the ablations (deform, perturb,
 # deform-perturb, perturb-project) on Horses-10 only, as the paper ablates on Horses-8.
-# Every split's subject is bilaterally symmetric, so the augmenting methods (GLASS and the
-# ablations) run with --symmetry mirror: the landmarks' mirror images join them (README,
-# "Mirror images"; session 24). The baselines do not read it.
+# The five animal splits' subjects are bilaterally symmetric, so there the augmenting methods
+# (GLASS and the ablations) run with --symmetry mirror: the landmarks' mirror images join them
+# (README, "Mirror images"; session 24). The cactus is not symmetric and runs with the
+# default (none). The baselines do not read it.
 # Usage: scripts/compare_paper.sh [OUT [extra glass compare flags…]]   (default OUT: out/compare)
 # Run again to resume: finished splits and methods are kept. Needs a build (scripts/build.sh).
 set -eu
@@ -33,31 +35,36 @@ list Cats-5 cat-poses 0001.obj 0002.obj 0003.obj 0004.obj 0005.obj
 list cats-holdout cat-poses 0006.obj 0007.obj 0008.obj 0009.obj
 list Lions-5 lion-poses 1.obj 2.obj 3.obj 4.obj 5.obj
 list lions-holdout lion-poses 6.obj 7.obj 8.obj 9.obj
+list Cactus-5 cactus cactus0.ply cactus1.ply cactus2.ply cactus3.ply cactus4.ply
+list cactus-holdout cactus cactus5.ply cactus6.ply cactus7.ply cactus8.ply cactus9.ply cactus10.ply \
+  cactus11.ply cactus12.ply cactus13.ply cactus14.ply cactus15.ply cactus16.ply cactus17.ply cactus18.ply
 
-# run NAME HOLDOUT [FLAG…]: one split, resumed when its folder exists.
+# run NAME HOLDOUT SYMMETRY [FLAG…]: one split, resumed when its folder exists.
 run() {
-  name=$1 holdout=$2
-  shift 2
+  name=$1 holdout=$2 symmetry=$3
+  shift 3
   if [ -f "$OUT/$name/compare.json" ]; then
     "$GLASS" compare --out "$OUT/$name" --resume
   else
     "$GLASS" compare --data "$OUT/splits/$name.txt" --holdout "$holdout" --out "$OUT/$name" \
-      --name "$name" --symmetry mirror "$@"
+      --name "$name" --symmetry "$symmetry" "$@"
   fi
 }
 EXTRA="$*"
 TABLES=landmarks,holdout,vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp,glass
-for split in Horses-5 Horses-3 Cats-5 Lions-5 Horses-10; do
+for split in Horses-5 Horses-3 Cats-5 Lions-5 Horses-10 Cactus-5; do
   methods=$TABLES
   [ "$split" = Horses-10 ] && methods=
+  symmetry=mirror
   case $split in
     Horses-*) holdout=$DATA/horse-gallop ;;
     Cats-5) holdout=$OUT/splits/cats-holdout.txt ;;
     Lions-5) holdout=$OUT/splits/lions-holdout.txt ;;
+    Cactus-5) holdout=$OUT/splits/cactus-holdout.txt symmetry=none ;;
   esac
   echo "== $split" >&2
   # shellcheck disable=SC2086  # EXTRA is a list of flags
-  run "$split" "$holdout" --methods "$methods" $EXTRA
+  run "$split" "$holdout" "$symmetry" --methods "$methods" $EXTRA
 done
 "$GLASS" compare --tables "$OUT/Horses-3" "$OUT/Horses-5" "$OUT/Horses-10" "$OUT/Cats-5" \
-  "$OUT/Lions-5" --md "$OUT/tables.md"
+  "$OUT/Lions-5" "$OUT/Cactus-5" --md "$OUT/tables.md"
