@@ -4,7 +4,7 @@
 # defaults, without the final training (the generated set is complete without it); each set
 # scored with glass eval against the split's holdout and scripts/chain_travel.py.
 # Usage: [SEED=S] [TARGET=T] [FLAGS="--alpha-max 8" TAG=a8] scripts/sweep_chains.sh OUT SPLIT C…
-#        SPLIT: Horses-3 | Horses-5 | Horses-10 | Cats-5 | Lions-5 (those of
+#        SPLIT: Horses-3 | Horses-5 | Horses-10 | Cats-5 | Lions-5 | Cactus-5 (those of
 #        scripts/compare_paper.sh); SEED (default 0) is augment.seed; FLAGS go to glass augment,
 #        TAG names their runs; finished settings are kept.
 # Prints one row per c: coverage, its gain over the landmarks alone, generation smoothness,
@@ -43,6 +43,11 @@ case $SPLIT in
   Lions-5) list "$OUT/$SPLIT.txt" lion-poses 1.obj 2.obj 3.obj 4.obj 5.obj
     list "$OUT/lions-holdout.txt" lion-poses 6.obj 7.obj 8.obj 9.obj
     HOLDOUT=$OUT/lions-holdout.txt ;;
+  Cactus-5) list "$OUT/$SPLIT.txt" cactus cactus0.ply cactus1.ply cactus2.ply cactus3.ply cactus4.ply
+    list "$OUT/cactus-holdout.txt" cactus cactus5.ply cactus6.ply cactus7.ply cactus8.ply \
+      cactus9.ply cactus10.ply cactus11.ply cactus12.ply cactus13.ply cactus14.ply cactus15.ply \
+      cactus16.ply cactus17.ply cactus18.ply
+    HOLDOUT=$OUT/cactus-holdout.txt ;;
   *) echo "sweep_chains.sh: unknown split $SPLIT" >&2; exit 2 ;;
 esac
 for c in "$@"; do
