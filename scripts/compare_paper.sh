@@ -21,23 +21,8 @@ OUT=${1:-out/compare}
 DATA=$(cd "$DATA" && pwd)
 mkdir -p "$OUT/splits"
 
-# list NAME FOLDER FILE…: a list file of meshes (absolute paths).
-list() {
-  name=$1 dir=$2
-  shift 2
-  : > "$OUT/splits/$name.txt"
-  for f in "$@"; do echo "$DATA/$dir/$f" >> "$OUT/splits/$name.txt"; done
-}
-list Horses-3 horse-poses 1.obj 2.obj 3.obj
-list Horses-5 horse-poses 1.obj 2.obj 3.obj 4.obj 5.obj
-list Horses-10 horse-poses 1.obj 2.obj 3.obj 4.obj 5.obj 6.obj 7.obj 8.obj 9.obj 10.obj
-list Cats-5 cat-poses 0001.obj 0002.obj 0003.obj 0004.obj 0005.obj
-list cats-holdout cat-poses 0006.obj 0007.obj 0008.obj 0009.obj
-list Lions-5 lion-poses 1.obj 2.obj 3.obj 4.obj 5.obj
-list lions-holdout lion-poses 6.obj 7.obj 8.obj 9.obj
-list Cactus-5 cactus cactus0.ply cactus1.ply cactus2.ply cactus3.ply cactus4.ply
-list cactus-holdout cactus cactus5.ply cactus6.ply cactus7.ply cactus8.ply cactus9.ply cactus10.ply \
-  cactus11.ply cactus12.ply cactus13.ply cactus14.ply cactus15.ply cactus16.ply cactus17.ply cactus18.ply
+# shellcheck source=scripts/splits.sh
+. "$ROOT/scripts/splits.sh"
 
 # run NAME HOLDOUT SYMMETRY [FLAG…]: one split, resumed when its folder exists.
 run() {
@@ -55,16 +40,10 @@ TABLES=landmarks,holdout,vanilla,interp,interp-energy,limp,deep-mcmc,arap-interp
 for split in Horses-5 Horses-3 Cats-5 Lions-5 Horses-10 Cactus-5; do
   methods=$TABLES
   [ "$split" = Horses-10 ] && methods=
-  symmetry=mirror
-  case $split in
-    Horses-*) holdout=$DATA/horse-gallop ;;
-    Cats-5) holdout=$OUT/splits/cats-holdout.txt ;;
-    Lions-5) holdout=$OUT/splits/lions-holdout.txt ;;
-    Cactus-5) holdout=$OUT/splits/cactus-holdout.txt symmetry=none ;;
-  esac
+  split_lists "$OUT/splits" "$split"
   echo "== $split" >&2
   # shellcheck disable=SC2086  # EXTRA is a list of flags
-  run "$split" "$holdout" "$symmetry" --methods "$methods" $EXTRA
+  run "$split" "$HOLDOUT" "$SYMMETRY" --methods "$methods" $EXTRA
 done
 "$GLASS" compare --tables "$OUT/Horses-3" "$OUT/Horses-5" "$OUT/Horses-10" "$OUT/Cats-5" \
   "$OUT/Lions-5" "$OUT/Cactus-5" --md "$OUT/tables.md"

@@ -26,30 +26,9 @@ shift 2
 [ -d "$DATA/horse-poses" ] || { echo "sweep_chains.sh: $DATA/horse-poses not found (set DATA)" >&2; exit 1; }
 DATA=$(cd "$DATA" && pwd)
 mkdir -p "$OUT"
-list() {  # FILE FOLDER NAME…
-  file=$1 dir=$2
-  shift 2
-  : > "$file"
-  for f in "$@"; do echo "$DATA/$dir/$f" >> "$file"; done
-}
-case $SPLIT in
-  Horses-3) list "$OUT/$SPLIT.txt" horse-poses 1.obj 2.obj 3.obj; HOLDOUT=$DATA/horse-gallop ;;
-  Horses-5) list "$OUT/$SPLIT.txt" horse-poses 1.obj 2.obj 3.obj 4.obj 5.obj; HOLDOUT=$DATA/horse-gallop ;;
-  Horses-10) list "$OUT/$SPLIT.txt" horse-poses 1.obj 2.obj 3.obj 4.obj 5.obj 6.obj 7.obj 8.obj \
-    9.obj 10.obj; HOLDOUT=$DATA/horse-gallop ;;
-  Cats-5) list "$OUT/$SPLIT.txt" cat-poses 0001.obj 0002.obj 0003.obj 0004.obj 0005.obj
-    list "$OUT/cats-holdout.txt" cat-poses 0006.obj 0007.obj 0008.obj 0009.obj
-    HOLDOUT=$OUT/cats-holdout.txt ;;
-  Lions-5) list "$OUT/$SPLIT.txt" lion-poses 1.obj 2.obj 3.obj 4.obj 5.obj
-    list "$OUT/lions-holdout.txt" lion-poses 6.obj 7.obj 8.obj 9.obj
-    HOLDOUT=$OUT/lions-holdout.txt ;;
-  Cactus-5) list "$OUT/$SPLIT.txt" cactus cactus0.ply cactus1.ply cactus2.ply cactus3.ply cactus4.ply
-    list "$OUT/cactus-holdout.txt" cactus cactus5.ply cactus6.ply cactus7.ply cactus8.ply \
-      cactus9.ply cactus10.ply cactus11.ply cactus12.ply cactus13.ply cactus14.ply cactus15.ply \
-      cactus16.ply cactus17.ply cactus18.ply
-    HOLDOUT=$OUT/cactus-holdout.txt ;;
-  *) echo "sweep_chains.sh: unknown split $SPLIT" >&2; exit 2 ;;
-esac
+# shellcheck source=scripts/splits.sh
+. "$ROOT/scripts/splits.sh"
+split_lists "$OUT" "$SPLIT" || { echo "sweep_chains.sh: unknown split $SPLIT" >&2; exit 2; }
 for c in "$@"; do
   run=$OUT/$SPLIT-c$c$SUFFIX
   [ -f "$run.eval.json" ] && continue
