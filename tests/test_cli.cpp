@@ -554,5 +554,35 @@ TEST(CliBadInput, NoCommandAborts) {
   EXPECT_NE(r.output.find("m.vae"), std::string::npos) << r.output;
 }
 
+// A thread count past any machine is a usage error on every command that takes one (100000
+// reached libgomp and overflowed its stack), and so is a negative one; train's and
+// compare's --threads set the config key train.threads, which the message names.
+TEST(CliBadInput, ThreadCountOutOfRangeIsAUsageErrorOnEveryCommand) {
+  const std::string dir = test::TempDir();
+  const std::string mesh = dir + "/m.obj";
+  test::WriteText(mesh, "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n");
+  const std::pair<std::string, std::string> cases[] = {
+      {"augment --out " + dir + "/run --target 6 --threads 100000", "--threads = 100000"},
+      {"augment --out " + dir + "/run --resume --target 9 --threads 100000", "--threads = 100000"},
+      {"eval --generated builtin:tentacle --holdout builtin:tentacle --threads -1",
+       "--threads = -1"},
+      {"solvers --mesh " + mesh + " --moved 0 --to 0,0,0 --threads 100000", "--threads = 100000"},
+      {"train --data builtin:tentacle --out " + dir + "/m.vae --threads 2000",
+       "train.threads = 2000"},
+      {"compare --data builtin:tentacle --holdout builtin:tentacle-between --out " + dir +
+           "/cmp --threads 100000",
+       "train.threads = 100000"},
+  };
+  for (const auto& [args, what] : cases) {
+    const CliRun r = Glass(args);
+    EXPECT_EQ(r.code, 2) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(what + ": must be in [0, 1024] (0 = all cores)"), std::string::npos)
+        << args << "\n"
+        << r.output;
+  }
+  EXPECT_FALSE(std::filesystem::exists(dir + "/run"));
+  EXPECT_FALSE(std::filesystem::exists(dir + "/cmp"));
+}
+
 }  // namespace
 }  // namespace glass

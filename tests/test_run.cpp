@@ -314,9 +314,8 @@ TEST(AugmentRun, ChainRunOnTwoRanksWritesTheSingleProcessFolder) {
   ASSERT_TRUE(CreateAugmentRun(dir, Tentacle(), "tentacle", c, false).ok());
   test::ThreadGroup group(2);
   std::vector<Status> status(2);
-  group.Run([&](int rank) {
-    status[rank] = RunAugmentation(dir, {}, 1, &group.comm(rank)).status();
-  });
+  group.Run(
+      [&](int rank) { status[rank] = RunAugmentation(dir, {}, 1, &group.comm(rank)).status(); });
   for (int rank = 0; rank < 2; ++rank)
     ASSERT_TRUE(status[rank].ok()) << "rank " << rank << ": " << status[rank].message();
   for (const char* f : {"/manifest.csv", "/codes.csv", "/model.vae", "/state.json"})
@@ -499,8 +498,7 @@ TEST(AugmentRun, ChainRoundsExploreTheLastRoundsShapesWithoutRetraining) {
     if (row.round == 2) {
       EXPECT_EQ(parent_round, 1) << "shape " << id;  // a chain round
     }
-    const double tolerance =
-        InRelativeUnits(c.augment, set->poses[row.parent], set->F).tolerance;
+    const double tolerance = InRelativeUnits(c.augment, set->poses[row.parent], set->F).tolerance;
     EXPECT_LE(ArapEnergy(set->poses[row.parent], set->F).RelativeValue(set->poses[id]),
               tolerance * (1 + 1e-9))
         << "shape " << id;
@@ -1088,8 +1086,8 @@ TEST(AugmentRun, StoppedChainRunMatchesAnUninterruptedOneAndPrunesCheckpoints) {
   std::atomic<bool> stop{false};
   int first_of_round2 = -1;
   Result<AugmentSummary> s = RunIn(
-      base + "/b", [&](int id) { stop = first_of_round2 >= 0 && id == first_of_round2 + 1; },
-      &stop, [&](const std::string& l) {
+      base + "/b", [&](int id) { stop = first_of_round2 >= 0 && id == first_of_round2 + 1; }, &stop,
+      [&](const std::string& l) {
         if (first_of_round2 < 0 && l.find("round 2: exploring") != std::string::npos) {
           const size_t at = l.find("set ");
           first_of_round2 = std::stoi(l.substr(at + 4));
@@ -1307,6 +1305,17 @@ TEST(AugmentRun, EigenDirectionsBeyondTheLatentSizeIsAnError) {
   c.augment.eigen_directions = 9;
   ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
                  "exceeds vae.latent_dim");
+}
+
+// A latent size outside its range is named as such, not as a bound on eigen_directions.
+TEST(AugmentRun, LatentSizeOutsideItsRangeIsAnErrorOfItsOwn) {
+  for (const int64_t k : {int64_t{0}, int64_t{1025}}) {
+    const std::string out = test::TempDir() + "/run";
+    RunConfig c = Tiny();
+    c.vae.latent_dim = k;
+    ExpectRejected(CreateAugmentRun(out, Tentacle(), "tentacle", c, false), out,
+                   "vae.latent_dim = " + std::to_string(k) + ": must be in [1, 1024]");
+  }
 }
 
 TEST(AugmentRun, ExistingRunsAreReplacedOnlyWithForceAndOtherFoldersNever) {

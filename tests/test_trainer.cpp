@@ -668,6 +668,9 @@ TEST(TrainerBadInput, EachBadOptionIsNamed) {
       {[](TrainOptions* t) { t->anchor_boost = 0; }, "train.anchor_boost"},
       {[](TrainOptions* t) { t->anchor_boost = 17; }, "train.anchor_boost"},
       {[](TrainOptions* t) { t->checkpoint_every = 0; }, "train.checkpoint_every"},
+      {[](TrainOptions* t) { t->threads = -1; }, "train.threads = -1: must be in [0, 1024]"},
+      {[](TrainOptions* t) { t->threads = 100000; },
+       "train.threads = 100000: must be in [0, 1024]"},
       {[](TrainOptions* t) { t->device = "tpu"; }, "tpu"},
   };
   for (const auto& [mutate, name] : cases) {

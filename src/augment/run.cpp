@@ -918,6 +918,7 @@ Status GrowAugmentRun(const std::string& out, int target) {
 Status CreateAugmentRun(const std::string& out, const Dataset& input, const std::string& source,
                         const RunConfig& config_in, bool force) {
   RunConfig config = config_in;
+  GLASS_RETURN_IF_ERROR(config.vae.Validate());  // its own ranges before eigen_directions' bound
   GLASS_RETURN_IF_ERROR(config.train.Validate());
   GLASS_RETURN_IF_ERROR(config.augment.Validate());
   GLASS_RETURN_IF_ERROR(ProjectionOptionsFor(config.augment).status());

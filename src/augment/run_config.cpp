@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <string>
 
+#include "common/threads.h"
+
 namespace glass {
 
 std::vector<int> RoundSeedOrder(SeedOrder order, int begin, int end) {
@@ -59,7 +61,7 @@ Status AugmentOptions::Validate() const {
     return bad("final_landmark_boost must be in [1, 16]");
   if (keep_checkpoints < 0) return bad("keep_checkpoints must be ≥ 0");
   if (max_round_steps < 0) return bad("max_round_steps must be ≥ 0");
-  if (threads < 0) return bad("threads must be ≥ 0");
+  GLASS_RETURN_IF_ERROR(CheckThreadCount("augment.threads", threads));
   return Status::Ok();
 }
 

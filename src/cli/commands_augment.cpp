@@ -8,6 +8,7 @@
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/config.h"
+#include "common/threads.h"
 #include "shapes/tentacle.h"
 
 namespace glass::cli {
@@ -69,6 +70,14 @@ int RunAugment(const std::vector<std::string>& argv) {
   const std::string out = a->Get("out", "out/augment");
 
   if (Status s = ApplyMpiTimeout(*a); !s.ok()) return Fail(s);
+  // Checked before the run is touched (a --resume --target grows it first).
+  int threads = -1;
+  if (a->Has("threads")) {
+    Result<int> t = a->GetInt("threads", 0);
+    if (!t.ok()) return Fail(t.status());
+    if (Status s = CheckThreadCount("--threads", *t); !s.ok()) return Fail(UsageError(s.message()));
+    threads = *t;
+  }
   // Rank 0 alone creates or edits the run; the others learn how that went.
   auto prepare = [&]() -> Status {
     if (a->Has("resume")) {
@@ -113,13 +122,6 @@ int RunAugment(const std::vector<std::string>& argv) {
   if (Status s = AgreeOnSetup(World().is_root() ? prepare() : Status::Ok()); !s.ok())
     return Fail(s);
 
-  int threads = -1;
-  if (a->Has("threads")) {
-    Result<int> t = a->GetInt("threads", 0);
-    if (!t.ok()) return Fail(t.status());
-    if (*t < 0) return Fail(UsageError("--threads must be >= 0"));
-    threads = *t;
-  }
   AugmentCallbacks cb;
   cb.on_message = [](const std::string& line) { std::fprintf(stderr, "%s\n", line.c_str()); };
   const StopSignals signals;  // Ctrl-C stops cleanly from here on

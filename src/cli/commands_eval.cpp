@@ -11,6 +11,7 @@
 #include "augment/run_folder.h"
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "common/threads.h"
 #include "eval/baselines.h"
 #include "eval/evaluate.h"
 #include "eval/latent_metrics.h"
@@ -107,6 +108,8 @@ int RunEval(const std::vector<std::string>& argv) {
   for (const Status& s : {samples.status(), scale.status(), seed.status(), threads.status()})
     if (!s.ok()) return Fail(s);
   if (*samples < 1) return Fail(UsageError("--samples must be >= 1"));
+  if (Status s = CheckThreadCount("--threads", *threads); !s.ok())
+    return Fail(UsageError(s.message()));
   Alignment alignment = Alignment::kNone;
   if (std::string valid;
       !FindEnum(a->Get("alignment", "none"), AlignmentNames(), &alignment, &valid))

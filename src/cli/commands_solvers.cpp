@@ -9,6 +9,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
+#include "common/threads.h"
 #include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "io/text_arrays.h"
@@ -355,6 +356,8 @@ int RunSolvers(const std::vector<std::string>& argv) {
     if (!a->Has(req)) return Fail(a->Usage(std::string("missing --") + req));
   Result<int> threads = a->GetInt("threads", 1, 0);
   if (!threads.ok()) return Fail(threads.status());
+  if (Status s = CheckThreadCount("--threads", *threads); !s.ok())
+    return Fail(UsageError(s.message()));
   // The process's thread count is the command's to set (library code leaves it alone).
   const int t = *threads > 0 ? *threads : omp_get_num_procs();
   omp_set_num_threads(t);
@@ -425,7 +428,7 @@ int RunDemo(const std::vector<std::string>& argv) {
   std::cout << "bent tube: " << p.mesh.V.rows() << " vertices, " << p.fixed.size()
             << " fixed; ring 109 rotated 60° about +y through (0,0,5); every solver to a relative"
                " gradient of 1e-8 ("
-            << omp_get_max_threads() << " threads)\n";
+            << omp_get_max_threads() << (omp_get_max_threads() == 1 ? " thread)\n" : " threads)\n");
   SolverComparisonOptions o;
   o.ceres = SolverComparisonOptions::Ceres::kDefault;  // glass solvers runs all six
   Result<std::vector<SolverRow>> rows =

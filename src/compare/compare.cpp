@@ -14,6 +14,7 @@
 #include "augment/run.h"
 #include "augment/run_folder.h"
 #include "common/format.h"
+#include "common/threads.h"
 #include "eval/baselines.h"
 #include "eval/evaluate.h"
 #include "io/atomic_file.h"
@@ -529,7 +530,7 @@ Status CompareOptions::Validate() const {
   if (!(limp_weight > 0)) return InvalidArgument("compare.limp_weight must be > 0");
   if (samples < 1) return InvalidArgument("compare.samples must be >= 1");
   if (!(scale > 0)) return InvalidArgument("compare.scale must be > 0");
-  if (threads < 0) return InvalidArgument("compare.threads must be >= 0");
+  GLASS_RETURN_IF_ERROR(CheckThreadCount("compare.threads", threads));
   return ParseCompareMethods(methods).status();
 }
 

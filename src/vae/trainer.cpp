@@ -16,6 +16,7 @@
 
 #include "common/format.h"
 #include "common/process.h"
+#include "common/threads.h"
 #include "solvers/geometry.h"
 #include "vae/losses.h"
 #include "vae/shape_vae.h"
@@ -50,7 +51,7 @@ Status TrainOptions::Validate() const {
     return InvalidArgument("train.anchor_boost must be in [1, 16]");
   if (!(min_improvement >= 0 && min_improvement < 1))
     return InvalidArgument("train.min_improvement must be in [0, 1)");
-  if (threads < 0) return InvalidArgument("train.threads must be >= 0");
+  GLASS_RETURN_IF_ERROR(CheckThreadCount("train.threads", threads));
   if (micro_batches < 0 || micro_batches > 65536)
     return InvalidArgument("train.micro_batches must be in 0..65536");
   if (checkpoint_every < 1) return InvalidArgument("train.checkpoint_every must be >= 1");
