@@ -19,6 +19,7 @@ set(GLASS_TESTS
   test_normalization
   test_text_arrays
   test_suggest
+  test_limits
   test_npz
   test_owned_folder
   test_geometry

@@ -4,7 +4,9 @@
 
 #include <filesystem>
 
+#include "augment/options.h"
 #include "io/atomic_file.h"
+#include "io/config.h"
 #include "io/mesh_io.h"
 #include "shapes/tentacle.h"
 #include "test_util.h"
@@ -56,6 +58,31 @@ TEST(CliCompare, SmallCompareWritesTablesAndResumesNothingWhenDone) {
   Result<std::string> md = ReadFileToString(dir + "/t.md");
   ASSERT_TRUE(md.ok());
   EXPECT_EQ(*md + "", tables.output);
+}
+
+// --samples is the compare's decodes per VAE method; GLASS's candidates per seed (augment.samples,
+// also a field named samples) keep their value. --target sets both structs' target.
+TEST(CliCompare, SamplesFlagIsTheComparesAndLeavesGlassCandidatesAlone) {
+  const std::string dir = test::TempDir();
+  WriteSplit(dir);
+  const std::string out = dir + "/cmp";
+  const auto r =
+      RunGlass("compare --data " + dir + "/landmarks --holdout " + dir + "/holdout --out " + out +
+               " --methods landmarks --samples 50 --target 9 --threads 1");
+  ASSERT_EQ(r.code, 0) << r.output;
+  Result<ConfigNode> root = ConfigNode::ReadFile(out + "/compare.json");
+  ASSERT_TRUE(root.ok()) << root.status().message();
+  int compare_samples = 0, augment_samples = 0, compare_target = 0, augment_target = 0;
+  Result<ConfigNode> compare = root->Section("compare"), augment = root->Section("augment");
+  ASSERT_TRUE(compare.ok() && augment.ok());
+  ASSERT_TRUE(compare->Read("samples", &compare_samples).ok());
+  ASSERT_TRUE(augment->Read("samples", &augment_samples).ok());
+  ASSERT_TRUE(compare->Read("target", &compare_target).ok());
+  ASSERT_TRUE(augment->Read("target", &augment_target).ok());
+  EXPECT_EQ(compare_samples, 50);
+  EXPECT_EQ(augment_samples, AugmentOptions{}.samples);
+  EXPECT_EQ(compare_target, 9);
+  EXPECT_EQ(augment_target, 9);
 }
 
 TEST(CliCompare, BadArgumentsAreRejected) {

@@ -92,6 +92,30 @@ TEST(CliBaseline, EveryMethodWritesTheLandmarksAndTheRequestedShapes) {
 
 // The built-in names read anywhere a dataset is: the landmarks cover the poses between them
 // (no file written), but not at 0; an unknown built-in name is an error naming it.
+// Sets made in memory before they are scored or written are bounded first (4 GB of positions).
+TEST(CliEvalBadInput, SampleAndBaselineCountsThatCannotFitInMemory) {
+  const std::string dir = test::TempDir();
+  const auto b = RunGlass(
+      "baseline --method interp --data builtin:tentacle --count 2000000000 "
+      "--out " +
+      dir + "/b");
+  EXPECT_EQ(b.code, 2) << b.output;
+  EXPECT_NE(b.output.find("--count = 2000000000: 2000000000 shapes of 786 vertices need"),
+            std::string::npos)
+      << b.output;
+  EXPECT_FALSE(fs::exists(dir + "/b"));
+  const std::string poses = Poses(dir);
+  const auto train = RunGlass("train --data " + poses + " --out " + dir +
+                              "/m.vae --latent 4 --epochs 1 --threads 1");
+  ASSERT_EQ(train.code, 0) << train.output;
+  const auto e =
+      RunGlass("eval --generated " + dir + "/m.vae --holdout " + poses + " --samples 2000000000");
+  EXPECT_EQ(e.code, 2) << e.output;
+  EXPECT_NE(e.output.find("--samples = 2000000000: 2000000000 shapes of"), std::string::npos)
+      << e.output;
+  EXPECT_NE(e.output.find("at most 4 GB at a time"), std::string::npos) << e.output;
+}
+
 TEST(CliEval, BuiltInTentacleBetweenPosesAsTheHoldout) {
   const auto r = RunGlass("eval --generated builtin:tentacle --holdout builtin:tentacle-between");
   ASSERT_EQ(r.code, 0) << r.output;

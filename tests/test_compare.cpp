@@ -270,6 +270,19 @@ TEST(CompareBadInput, TargetNotAboveTheLandmarks) {
   EXPECT_NE(s.message().find("must exceed the landmark count"), std::string::npos) << s.message();
 }
 
+// The models' samples are decoded in memory: a count that cannot fit is refused up front.
+TEST(CompareBadInput, SamplesThatCannotFitInMemory) {
+  Tiny t;
+  t.options.samples = 2000000000;
+  const std::string out = test::TempDir() + "/samples";
+  const Status s = Create(out, t);
+  EXPECT_EQ(s.code(), StatusCode::kInvalidArgument);
+  EXPECT_NE(s.message().find("compare.samples = 2000000000: 2000000000 shapes of"),
+            std::string::npos)
+      << s.message();
+  EXPECT_FALSE(fs::exists(out));
+}
+
 TEST(CompareBadInput, UnknownMethodAndBadOptions) {
   Tiny t;
   t.options.methods = "vanilla,glas";

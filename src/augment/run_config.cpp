@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <string>
 
-#include "common/threads.h"
+#include "common/limits.h"
 
 namespace glass {
 

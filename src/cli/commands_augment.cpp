@@ -8,7 +8,7 @@
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/config.h"
-#include "common/threads.h"
+#include "common/limits.h"
 #include "shapes/tentacle.h"
 
 namespace glass::cli {

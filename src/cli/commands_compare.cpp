@@ -63,7 +63,8 @@ CommandSpec CompareSpec() {
       "Methods: landmarks, holdout, vanilla, interp, interp-energy, limp, deep-mcmc, arap-interp,\n"
       "glass, deform, perturb, deform-perturb, perturb-project (landmarks and holdout: those sets\n"
       "themselves as the generated set, the references). Train and augment flags as for glass\n"
-      "augment. Ctrl-C stops cleanly (exit 130).";
+      "augment, except --samples: here the decodes per VAE method (GLASS's candidates per seed\n"
+      "are the config file's augment.samples). Ctrl-C stops cleanly (exit 130).";
   return spec;
 }
 
@@ -98,8 +99,12 @@ int RunCompare(const std::vector<std::string>& argv) {
         if (Status s = LoadCompareConfig(a->Get("config"), &config, &compare, &hmc); !s.ok())
           return (s);
       if (Status s = ApplyTrainFlags(*a, &config); !s.ok()) return (s);
-      FlagReader reader{*a, Status::Ok()};
+      // --samples is the compare's (decodes per VAE method); GLASS's candidates per seed,
+      // augment.samples, come from the config file. --target, --vertices and --threads mean the
+      // same in both and set both.
+      FlagReader reader{*a, Status::Ok(), {"samples"}};
       config.augment.VisitFields(reader);
+      reader.skip.clear();
       compare.VisitFields(reader);
       if (!reader.status.ok()) return (reader.status);
       // The file's values were checked when it was read: what fails now came from a flag.

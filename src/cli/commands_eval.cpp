@@ -11,7 +11,7 @@
 #include "augment/run_folder.h"
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "common/threads.h"
+#include "common/limits.h"
 #include "eval/baselines.h"
 #include "eval/evaluate.h"
 #include "eval/latent_metrics.h"
@@ -150,6 +150,9 @@ int RunEval(const std::vector<std::string>& argv) {
   } else {
     model = ShapeVae::Load(gen);
     if (!model.ok()) return Fail(model.status());
+    // Every sample is decoded in memory before it is scored.
+    if (Status s = CheckShapeSetFits("--samples", *samples, model->num_vertices()); !s.ok())
+      return Fail(UsageError(s.message()));
     generated = model->Decode(model->SampleCodes(*samples, static_cast<uint64_t>(*seed), *scale));
     F = model->faces();
     kind = "model samples, z ~ N(0, " + std::to_string(*scale) + "^2 I)";
@@ -267,6 +270,9 @@ int RunBaseline(const std::vector<std::string>& argv) {
   if (!data.ok()) return Fail(data.status());
   if (data->num_poses() < 2)
     return Fail(InvalidArgument(a->Get("data") + ": interpolation baselines need two landmarks"));
+  // Every shape is made in memory before it is written.
+  if (Status s = CheckShapeSetFits("--count", *count, data->num_vertices()); !s.ok())
+    return Fail(UsageError(s.message()));
   Result<std::vector<MatrixX3d>> shapes = BaselineShapes(which, data->poses, data->F, *count);
   if (!shapes.ok()) return Fail(shapes.status());
   const std::string out = a->Get("out");

@@ -9,7 +9,7 @@
 
 #include "cli/args.h"
 #include "cli/commands.h"
-#include "common/threads.h"
+#include "common/limits.h"
 #include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "io/text_arrays.h"

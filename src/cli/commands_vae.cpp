@@ -9,6 +9,7 @@
 #include "cli/args.h"
 #include "cli/commands.h"
 #include "cli/config.h"
+#include "common/limits.h"
 #include "io/atomic_file.h"
 #include "io/mesh_io.h"
 #include "io/npz.h"
@@ -101,7 +102,8 @@ CommandSpec TrainSpec() {
   spec.Required("out", "MODEL", "model file (MODEL.config.json gets the resolved config)");
   const GlassConfig defaults;
   AddTrainFlags(defaults, &spec);
-  spec.Option("seed", "S", "weights and shuffling (train.seed)", std::to_string(defaults.train.seed));
+  spec.Option("seed", "S", "weights and shuffling (train.seed)",
+              std::to_string(defaults.train.seed));
   spec.Option("init", "MODEL", "warm start from a model (its architecture is kept)");
   spec.Option("limp", "W", "LIMP-ARAP loss weight (train.limp_weight, the paper's baseline iv)",
               FormatNumber(defaults.train.limp_weight));
@@ -164,7 +166,8 @@ int RunTrain(const std::vector<std::string>& argv) {
 }
 
 CommandSpec SampleSpec() {
-  CommandSpec spec = VaeSpec("sample", "decodes z ~ N(0, scale² I): OUT/sample_0000.obj … and OUT/codes.csv");
+  CommandSpec spec =
+      VaeSpec("sample", "decodes z ~ N(0, scale² I): OUT/sample_0000.obj … and OUT/codes.csv");
   spec.Required("model", "MODEL", "model file");
   spec.Option("count", "N", "samples (at most 10^6 and 4 GB of shapes)", "10");
   spec.Required("out", "DIR", "output folder");
@@ -193,19 +196,16 @@ int RunSample(const std::vector<std::string>& argv) {
   if (Status s = CheckFormat(format); !s.ok()) return Fail(s);
   Result<ShapeVae> model = LoadModel(a, c);
   if (!model.ok()) return Fail(model.status());
-  const double bytes = 24.0 * *count * static_cast<double>(model->num_vertices());
-  if (bytes > 4e9)
-    return Fail(UsageError("--count " + std::to_string(*count) + ": " + std::to_string(*count) +
-                           " decoded shapes of " + std::to_string(model->num_vertices()) +
-                           " vertices need " + std::to_string(static_cast<long long>(bytes / 1e9)) +
-                           " GB; sample at most 4 GB at a time (several --seed values)"));
+  if (Status s = CheckShapeSetFits("--count", *count, model->num_vertices()); !s.ok())
+    return Fail(UsageError(s.message() + " (sample in parts: several --seed values)"));
   SetVaeThreads(c.train.threads);
   const Eigen::MatrixXd Z = model->SampleCodes(*count, static_cast<uint64_t>(*seed), *scale);
   const std::vector<MatrixX3d> decoded = model->Decode(Z);
   if (Status s = WritePoses(*out, "sample_", decoded, model->faces(), format); !s.ok())
     return Fail(s);
   if (Status s = MaybeWriteNpz(a, *out, decoded, model->faces()); !s.ok()) return Fail(s);
-  if (Status s = WriteFileAtomic(*out + "/codes.csv", FormatCodesCsv({PoseIds("sample_", *count), Z}));
+  if (Status s =
+          WriteFileAtomic(*out + "/codes.csv", FormatCodesCsv({PoseIds("sample_", *count), Z}));
       !s.ok())
     return Fail(s);
   std::printf("wrote %d samples (z ~ N(0, %g^2 I), seed %d) to %s\n", *count, *scale, *seed,
@@ -256,7 +256,8 @@ int RunInterpolate(const std::vector<std::string>& argv) {
   if (Status s = WritePoses(out, "frame_", decoded, model->faces(), format); !s.ok())
     return Fail(s);
   if (Status s = MaybeWriteNpz(a, out, decoded, model->faces()); !s.ok()) return Fail(s);
-  if (Status s = WriteFileAtomic(out + "/codes.csv", FormatCodesCsv({PoseIds("frame_", *frames), Z}));
+  if (Status s =
+          WriteFileAtomic(out + "/codes.csv", FormatCodesCsv({PoseIds("frame_", *frames), Z}));
       !s.ok())
     return Fail(s);
   std::printf("wrote %d frames from %s to %s into %s\n", *frames, a.Get("from").c_str(),
@@ -265,7 +266,8 @@ int RunInterpolate(const std::vector<std::string>& argv) {
 }
 
 CommandSpec EncodeSpec() {
-  CommandSpec spec = VaeSpec("encode", "code means of every mesh of DIR (or one file), one codes.csv row each");
+  CommandSpec spec =
+      VaeSpec("encode", "code means of every mesh of DIR (or one file), one codes.csv row each");
   spec.Required("model", "MODEL", "model file");
   spec.Required("data", "DIR", "meshes (folder, list or file)");
   spec.Required("out", "CSV", "codes file (id = the mesh's file stem)");

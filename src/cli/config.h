@@ -22,8 +22,8 @@ Result<GlassConfig> LoadGlassConfig(const Args& args, const GlassConfig& base = 
 std::string DumpGlassConfig(const GlassConfig& config);
 
 // Applies the flags shared by the VAE commands (--epochs --latent --sigma --architecture --batch
-// --lr --seed --threads --device --patience --energy-samples --energy-probes) on top of the config; then
-// validates.
+// --lr --seed --threads --device --patience --energy-samples --energy-probes) on top of the config;
+// then validates.
 Status ApplyTrainFlags(const Args& args, GlassConfig* config);
 
 // --config FILE and --device: every command that builds or loads a model.
@@ -59,8 +59,8 @@ struct FieldSpecs {
   void Field(const char* name, bool& member, const char* help) {
     if (spec->Find(FlagName(name))) return;
     spec->Switch(FlagName(name), std::string(help) + (member ? " [default on]" : ""));
-    spec->Switch("no-" + FlagName(name), "turn --" + FlagName(name) + " off" +
-                                             (member ? "" : " [default off]"));
+    spec->Switch("no-" + FlagName(name),
+                 "turn --" + FlagName(name) + " off" + (member ? "" : " [default off]"));
   }
   template <typename E>
   void Enum(const char* name, E& member, const EnumNames<E>& names, const char* help) {
@@ -75,13 +75,16 @@ struct FieldSpecs {
 };
 
 // Reads the flags FieldSpecs declares into the struct's fields (ints, doubles, strings, bools).
+// A flag is read into every struct visited that has the field, except the fields in `skip`: a
+// name two structs use with different meanings belongs to the one that declared its flag.
 struct FlagReader {
   const Args& args;
   Status status;
+  std::set<std::string> skip = {};  // field names left alone
   template <typename T>
   void Field(const char* name, T& member, const char*) {
     const std::string flag = FlagName(name);
-    if (!status.ok() || !args.Has(flag)) return;
+    if (!status.ok() || skip.count(name) || !args.Has(flag)) return;
     if constexpr (std::is_same_v<T, bool>) {
       member = true;
     } else if constexpr (std::is_same_v<T, std::string>) {
@@ -101,13 +104,14 @@ struct FlagReader {
     }
   }
   void Field(const char* name, bool& member, const char* c) {
+    if (skip.count(name)) return;
     if (status.ok() && args.Has("no-" + FlagName(name))) member = false;
     Field<bool>(name, member, c);
   }
   template <typename E>
   void Enum(const char* name, E& member, const EnumNames<E>& names, const char*) {
     const std::string flag = FlagName(name);
-    if (!status.ok() || !args.Has(flag)) return;
+    if (!status.ok() || skip.count(name) || !args.Has(flag)) return;
     std::string valid;
     if (FindEnum(args.Get(flag), names, &member, &valid)) return;
     status = InvalidArgument("--" + flag + " '" + args.Get(flag) + "': use " + valid);

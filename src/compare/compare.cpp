@@ -14,7 +14,7 @@
 #include "augment/run.h"
 #include "augment/run_folder.h"
 #include "common/format.h"
-#include "common/threads.h"
+#include "common/limits.h"
 #include "eval/baselines.h"
 #include "eval/evaluate.h"
 #include "io/atomic_file.h"
@@ -586,6 +586,9 @@ Status CreateCompare(const std::string& out, const Dataset& landmarks,
   }
   if (options.name.empty()) options.name = landmarks_source;
 
+  // The models' samples are decoded in memory at the working resolution.
+  GLASS_RETURN_IF_ERROR(CheckShapeSetFits("compare.samples", options.samples,
+                                          std::min(landmarks.num_vertices(), options.vertices)));
   // Before the decimation: a folder that may not be replaced is an error at once.
   GLASS_RETURN_IF_ERROR(CheckCreatable(out, CompareKind(), force));
   // Working resolution.

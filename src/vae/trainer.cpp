@@ -15,8 +15,8 @@
 #include <vector>
 
 #include "common/format.h"
+#include "common/limits.h"
 #include "common/process.h"
-#include "common/threads.h"
 #include "solvers/geometry.h"
 #include "vae/losses.h"
 #include "vae/shape_vae.h"
