@@ -15,6 +15,7 @@
 #include "resolution/transfer.h"
 #include "solvers/arap_energy.h"
 #include "solvers/ceres_arap.h"
+#include "solvers/geometry.h"
 #include "solvers/local_global.h"
 #include "solvers/newton.h"
 #include "solvers/projection.h"
@@ -50,6 +51,17 @@ T Take(Result<T> r) {
 }
 
 WeightType Weights(const std::string& name) { return Take(WeightTypeFromName(name)); }
+
+// The C++ API takes these as preconditions; from Python they are input, checked here (a bad
+// index would read past V).
+// V #V×3, F #F×3 as an ARAP rest mesh (faces, indices in range, finite, no degenerate triangle).
+void CheckRest(const MatrixX3d& V, const MatrixX3i& F) { Check(CheckRestMesh(V, F, "rest mesh")); }
+// X #V×3 with the rest mesh's vertex count.
+void CheckPose(const MatrixX3d& X, Eigen::Index num_vertices, const char* what) {
+  if (X.rows() != num_vertices)
+    throw py::value_error(std::string(what) + " has " + std::to_string(X.rows()) +
+                          " rows, the mesh " + std::to_string(num_vertices) + " vertices");
+}
 
 // N×V×3 numpy array ↔ poses.
 py::array_t<double> Stack(const std::vector<MatrixX3d>& poses) {
@@ -119,6 +131,7 @@ PYBIND11_MODULE(glass, m) {
   m.def(
       "write_mesh",
       [](const std::string& path, const MatrixX3d& V, const MatrixX3i& F) {
+        Check(ValidateMesh(Mesh{V, F}, path));
         Check(WriteMesh(path, Mesh{V, F}));
       },
       py::arg("path"), py::arg("V"), py::arg("F"), "writes V, F (format from the extension)");
@@ -135,6 +148,7 @@ PYBIND11_MODULE(glass, m) {
       [](const std::string& path, const py::array_t<double>& poses, const MatrixX3i& F,
          std::vector<int64_t> ids) {
         ShapeArrays arrays = NumberedShapes(Unstack(poses), F);
+        for (const MatrixX3d& P : arrays.shapes) Check(ValidateMesh(Mesh{P, F}, path));
         if (!ids.empty()) arrays.ids = std::move(ids);
         Check(WriteShapesNpz(path, arrays));
       },
@@ -145,27 +159,41 @@ PYBIND11_MODULE(glass, m) {
                          "E(X | V) = Σ_i Σ_{j∈N(i)} w_ij ‖(x_i − x_j) − R_i (v_i − v_j)‖² with "
                          "optimal rotations R_i (Sorkine & Alexa 2007), exact derivatives")
       .def(py::init([](const MatrixX3d& V, const MatrixX3i& F, const std::string& weights) {
-             return ArapEnergy(V, F, Weights(weights));
+             const WeightType w = Weights(weights);
+             CheckRest(V, F);
+             return ArapEnergy(V, F, w);
            }),
            py::arg("V"), py::arg("F"), py::arg("weights") = "cotan",
            "V #V×3 rest positions, F #F×3; weights cotan | cotan-raw | uniform | mean-value")
       .def(
-          "value", [](const ArapEnergy& e, const MatrixX3d& X) { return e.Value(X); }, py::arg("X"),
-          "E(X | V)")
+          "value",
+          [](const ArapEnergy& e, const MatrixX3d& X) {
+            CheckPose(X, e.num_vertices(), "X");
+            return e.Value(X);
+          },
+          py::arg("X"), "E(X | V)")
       .def(
           "relative_value",
-          [](const ArapEnergy& e, const MatrixX3d& X) { return e.RelativeValue(X); }, py::arg("X"),
-          "E(X | V) / Σ w ‖v_i − v_j‖²")
+          [](const ArapEnergy& e, const MatrixX3d& X) {
+            CheckPose(X, e.num_vertices(), "X");
+            return e.RelativeValue(X);
+          },
+          py::arg("X"), "E(X | V) / Σ w ‖v_i − v_j‖²")
       .def(
           "gradient",
           [](const ArapEnergy& e, const MatrixX3d& X) {
+            CheckPose(X, e.num_vertices(), "X");
             MatrixX3d g;
             e.Gradient(X, &g);
             return g;
           },
           py::arg("X"), "∇E at X, #V×3")
       .def(
-          "hessian", [](const ArapEnergy& e, const MatrixX3d& X) { return e.Hessian(X); },
+          "hessian",
+          [](const ArapEnergy& e, const MatrixX3d& X) {
+            CheckPose(X, e.num_vertices(), "X");
+            return e.Hessian(X);
+          },
           py::arg("X"),
           "exact Hessian at X, scipy.sparse.csc_matrix 3#V×3#V, dof 3i+c (vertex i, axis c); "
           "symmetric, indefinite away from the minimum")
@@ -304,7 +332,14 @@ PYBIND11_MODULE(glass, m) {
           },
           py::arg("poses"), "code means, N×K, of poses N×V×3 (input units)")
       .def(
-          "decode", [](const ShapeVae& v, const Eigen::MatrixXd& Z) { return Stack(v.Decode(Z)); },
+          "decode",
+          [](const ShapeVae& v, const Eigen::MatrixXd& Z) {
+            if (Z.rows() > 0 && Z.cols() != v.latent_dim())
+              throw py::value_error("Z has " + std::to_string(Z.cols()) +
+                                    " columns, K = " + std::to_string(v.latent_dim()));
+            if (!Z.allFinite()) throw py::value_error("Z contains NaN or Inf");
+            return Stack(v.Decode(Z));
+          },
           py::arg("Z"), "poses N×V×3 (input units) of codes N×K")
       .def(
           "sample_codes",

@@ -109,6 +109,22 @@ TEST(DecimateBadInput, DegenerateFaceIsRejectedNotAsserted) {
       << d.status().message();
 }
 
+TEST(DecimateBadInput, FaceIndexOutOfRangeAndNonFinitePositions) {
+  DecimationOptions o;
+  o.target_vertices = 50;
+  Mesh m = CubeSphereMesh(4);
+  m.F(3, 2) = static_cast<int>(m.V.rows());
+  Result<Decimation> d = DecimateKeepingVertices(m, o);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.status().message().find("face index is out of range"), std::string::npos)
+      << d.status().message();
+  m = CubeSphereMesh(4);
+  m.V(5, 0) = INFINITY;
+  d = DecimateKeepingVertices(m, o);
+  ASSERT_FALSE(d.ok());
+  EXPECT_NE(d.status().message().find("NaN or Inf"), std::string::npos) << d.status().message();
+}
+
 TEST(DecimateBadInput, TargetNotBelowVertexCount) {
   const Mesh m = CubeSphereMesh(3);
   DecimationOptions o;

@@ -109,6 +109,28 @@ TEST(LocalGlobalBadInput, ConstraintIndexOutOfRange) {
   EXPECT_NE(s.status().message().find("99"), std::string::npos) << s.status().message();
 }
 
+// Every solver is created through LocalGlobalSolver::Create (Newton, Ceres and the transfer too):
+// a face index out of range or a non-finite rest position is a Status there, never a read past V.
+TEST(LocalGlobalBadInput, FaceIndexOutOfRangeOrNonFiniteRestMesh) {
+  const Mesh m = GridMesh(3, 3);
+  const int n = static_cast<int>(m.V.rows());
+  for (const int bad : {-1, n}) {
+    MatrixX3i F = m.F;
+    F(2, 1) = bad;
+    Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(m.V, F, {0});
+    ASSERT_FALSE(s.ok());
+    EXPECT_EQ(s.status().code(), StatusCode::kInvalidArgument);
+    EXPECT_NE(
+        s.status().message().find("face index is out of range [0, " + std::to_string(n) + ")"),
+        std::string::npos)
+        << s.status().message();
+  }
+  MatrixX3d V = m.V;
+  V(4, 2) = NAN;
+  EXPECT_NE(LocalGlobalSolver::Create(V, m.F, {0}).status().message().find("NaN or Inf"),
+            std::string::npos);
+}
+
 TEST(LocalGlobalBadInput, RepeatedConstraint) {
   const Mesh m = GridMesh(3, 3);
   Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(m.V, m.F, {2, 2});

@@ -135,6 +135,32 @@ def test_bad_input_raises_with_glass_messages(tmp_path):
         glass.local_global(V, F, [len(V) + 5], V[:1], V)
 
 
+def test_bad_meshes_and_sizes_raise_instead_of_reading_past_the_arrays(tmp_path):
+    # Each of these read out of bounds (a segfault) before the module checked them.
+    V, F = tube()
+    for bad_F in (F + len(V), F - 1):
+        with pytest.raises(ValueError, match="face index is out of range"):
+            glass.ArapEnergy(V, bad_F)
+        for solve in (glass.local_global, glass.newton, glass.ceres):
+            with pytest.raises(ValueError, match="face index is out of range"):
+                solve(V, bad_F, [0], V[:1], V)
+        with pytest.raises(ValueError, match="out of range"):
+            glass.decimate(V, bad_F, 20)
+        with pytest.raises(ValueError, match="out of range"):
+            glass.write_mesh(str(tmp_path / "bad.obj"), V, bad_F)
+        with pytest.raises(ValueError, match="out of range"):
+            glass.write_npz(str(tmp_path / "bad.npz"), V[None], bad_F)
+    assert not (tmp_path / "bad.obj").exists() and not (tmp_path / "bad.npz").exists()
+    with pytest.raises(ValueError, match="NaN or Inf"):
+        glass.ArapEnergy(np.full_like(V, np.nan), F)
+    with pytest.raises(ValueError, match="no faces"):
+        glass.ArapEnergy(V, np.zeros((0, 3), dtype=np.int32))
+    E = glass.ArapEnergy(V, F)
+    for method in (E.value, E.relative_value, E.gradient, E.hessian):
+        with pytest.raises(ValueError, match=f"X has 5 rows, the mesh {len(V)} vertices"):
+            method(V[:5])
+
+
 def test_mesh_dataset_and_npz_round_trip(tmp_path):
     V, F = tube()
     poses = np.stack([bent(V, a) for a in (0.0, 0.1, 0.2)])
@@ -196,3 +222,7 @@ def test_vae_decode_equals_glass_sample_files(tmp_path):
     assert H.shape == (4, 4) and np.allclose(H, H.T, atol=1e-12 * np.abs(H).max())
     with pytest.raises(ValueError, match="K = 4"):
         vae.latent_hessian(np.zeros(3))
+    with pytest.raises(ValueError, match="Z has 3 columns, K = 4"):
+        vae.decode(np.zeros((2, 3)))
+    with pytest.raises(ValueError, match="NaN or Inf"):
+        vae.decode(np.full((1, 4), np.nan))

@@ -37,6 +37,10 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
   if (options.target_vertices >= n)
     return InvalidArgument("decimation: target of " + std::to_string(options.target_vertices) +
                            " vertices is not below the mesh's " + std::to_string(n));
+  if (mesh.F.rows() > 0 && (mesh.F.minCoeff() < 0 || mesh.F.maxCoeff() >= n))
+    return InvalidArgument("decimation: a face index is out of range [0, " + std::to_string(n) +
+                           ")");
+  if (!mesh.V.allFinite()) return InvalidArgument("decimation: positions contain NaN or Inf");
   // OpenMesh asserts instead of failing on some non-manifold input (a face repeating a vertex, a
   // directed edge used twice): reject those here with the face named.
   std::unordered_set<uint64_t> directed;

@@ -25,10 +25,20 @@ Result<WeightType> WeightTypeFromName(const std::string& name) {
 
 const char* WeightTypeName(WeightType type) { return EnumName(type, WeightTypeNames()); }
 
+Status CheckMeshIndices(const MatrixX3d& V, const MatrixX3i& F, const std::string& name) {
+  if (F.rows() > 0 && (F.minCoeff() < 0 || F.maxCoeff() >= V.rows()))
+    return InvalidArgument(name + ": a face index is out of range [0, " + std::to_string(V.rows()) +
+                           ") (smallest " + std::to_string(F.minCoeff()) + ", largest " +
+                           std::to_string(F.maxCoeff()) + ")");
+  if (!V.allFinite()) return InvalidArgument(name + ": rest positions contain NaN or Inf");
+  return Status::Ok();
+}
+
 Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& name) {
   if (F.rows() == 0)
     return InvalidArgument(name + ": the mesh has no faces (ARAP needs triangles)");
   if (V.rows() == 0) return InvalidArgument(name + ": the mesh has no vertices");
+  GLASS_RETURN_IF_ERROR(CheckMeshIndices(V, F, name));
   const double diag = BoundingBoxDiagonal(V);
   if (!(diag > 0) || !std::isfinite(diag))
     return InvalidArgument(name + ": the mesh has no extent (all vertices coincide)");

@@ -49,9 +49,14 @@ struct MeshTopology {
 // contribute the edges between their distinct corners.
 MeshTopology BuildTopology(int num_vertices, const MatrixX3i& F);
 
-// Whether V (#V×3) with faces F (#F×3) can serve as an ARAP rest pose: at least one face and no
-// degenerate (collinear or coincident) triangle, whose cotangent or mean-value weights would be
-// NaN and make every energy NaN. The error names `name` and the first bad face.
+// Whether every face index of F (#F×3) lies in [0, #V) and V (#V×3) is finite: what any structure
+// built on (V, F) needs before it reads V by F. The error names `name`.
+Status CheckMeshIndices(const MatrixX3d& V, const MatrixX3i& F, const std::string& name);
+
+// Whether V (#V×3) with faces F (#F×3) can serve as an ARAP rest pose: at least one face,
+// CheckMeshIndices, and no degenerate (collinear or coincident) triangle, whose cotangent or
+// mean-value weights would be NaN and make every energy NaN. The error names `name` and the
+// first bad face.
 Status CheckRestMesh(const MatrixX3d& V, const MatrixX3i& F, const std::string& name);
 
 // #E×2 directed edge weights: W(e,0) = w_ij and W(e,1) = w_ji for edge e = (i, j) of a topology.

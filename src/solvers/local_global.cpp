@@ -15,7 +15,9 @@ Result<LocalGlobalSolver> LocalGlobalSolver::Create(const MatrixX3d& V, const Ma
                                                     WeightType weights) {
   const int n = static_cast<int>(V.rows());
   GLASS_RETURN_IF_ERROR(ValidateConstraints(n, fixed, nullptr));
-  if (!V.allFinite()) return InvalidArgument("rest positions contain NaN or Inf");
+  // Indices and finiteness only: a degenerate triangle of a seed stays a numerical outcome of the
+  // solve (the run's results were measured that way); CheckRestMesh is the commands' check.
+  GLASS_RETURN_IF_ERROR(CheckMeshIndices(V, F, "rest mesh"));
   LocalGlobalSolver s;
   s.energy_ = std::make_unique<ArapEnergy>(V, F, weights);
   s.cons_ = ConstraintSet::Build(s.energy_->topology(), fixed);
