@@ -328,5 +328,30 @@ TEST(CeresArapBadInput, WrongSizes) {
   EXPECT_EQ(cs->SolveProximal(m.V, -1.0, &Y).status.code(), StatusCode::kInvalidArgument);
 }
 
+TEST(CeresArapBadInput, OptionsOutOfRangeAreRejectedBeforeCeresSeesThem) {
+  const Mesh m = GridMesh(3, 3);
+  Result<CeresArapSolver> cs = CeresArapSolver::Create(m.V, m.F, {0});
+  ASSERT_TRUE(cs.ok());
+  const std::pair<void (*)(CeresArapOptions*), const char*> cases[] = {
+      {[](CeresArapOptions* o) { o->max_iterations = -1; }, "max_iterations must be >= 0"},
+      {[](CeresArapOptions* o) { o->local_global_warmup = -5; }, "local_global_warmup"},
+      {[](CeresArapOptions* o) { o->gradient_tolerance = -1; }, "gradient_tolerance"},
+      {[](CeresArapOptions* o) { o->function_tolerance = NAN; }, "function_tolerance"},
+      {[](CeresArapOptions* o) { o->inner_iteration_tolerance = -1; }, "inner_iteration_tolerance"},
+      {[](CeresArapOptions* o) { o->threads = 100000; }, "threads = 100000: must be in"},
+  };
+  for (const auto& [mutate, what] : cases) {
+    CeresArapOptions o;
+    mutate(&o);
+    MatrixX3d X = m.V;
+    const SolveReport r = cs->Solve(m.V.topRows(1), &X, o);
+    EXPECT_EQ(r.status.code(), StatusCode::kInvalidArgument) << what;
+    EXPECT_NE(r.status.message().find(what), std::string::npos) << r.status.message();
+    MatrixX3d Y = m.V;
+    EXPECT_EQ(cs->SolveProximal(m.V, 1.0, &Y, o).status.code(), StatusCode::kInvalidArgument)
+        << what;
+  }
+}
+
 }  // namespace
 }  // namespace glass

@@ -282,5 +282,37 @@ TEST(LocalGlobal, ReportedEnergyIsTheEnergyOfTheResult) {
   }
 }
 
+// Options out of range are a Status before any work (a depth of 10^6 would allocate a history of
+// #V×3×10^6 doubles), the pose untouched; a tolerance of 0 is valid (run to the cap).
+TEST(LocalGlobalBadInput, OptionsOutOfRangeAreRejected) {
+  const DeformationProblem p = SmallBend();
+  Result<LocalGlobalSolver> s = LocalGlobalSolver::Create(p.mesh.V, p.mesh.F, p.fixed);
+  ASSERT_TRUE(s.ok());
+  const std::pair<void (*)(LocalGlobalOptions*), const char*> cases[] = {
+      {[](LocalGlobalOptions* o) { o->max_iterations = -1; }, "max_iterations must be >= 0"},
+      {[](LocalGlobalOptions* o) { o->tolerance = -1; }, "tolerance must be finite and >= 0"},
+      {[](LocalGlobalOptions* o) { o->tolerance = NAN; }, "tolerance must be finite and >= 0"},
+      {[](LocalGlobalOptions* o) { o->anderson_depth = -1; }, "anderson_depth = -1: must be in"},
+      {[](LocalGlobalOptions* o) { o->anderson_depth = 1000000; },
+       "anderson_depth = 1000000: must be in [0, 100]"},
+  };
+  for (const auto& [mutate, what] : cases) {
+    LocalGlobalOptions o;
+    mutate(&o);
+    MatrixX3d X = p.initial;
+    const SolveReport r = s->Solve(p.targets, &X, o);
+    EXPECT_EQ(r.status.code(), StatusCode::kInvalidArgument) << what;
+    EXPECT_NE(r.status.message().find(what), std::string::npos) << r.status.message();
+    EXPECT_EQ(X, p.initial);
+  }
+  LocalGlobalOptions zero;
+  zero.tolerance = 0;
+  zero.max_iterations = 5;
+  MatrixX3d X = p.initial;
+  const SolveReport r = s->Solve(p.targets, &X, zero);
+  EXPECT_EQ(r.status.code(), StatusCode::kNoConvergence);
+  EXPECT_EQ(r.iterations, 5);
+}
+
 }  // namespace
 }  // namespace glass

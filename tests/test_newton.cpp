@@ -148,5 +148,29 @@ TEST(NewtonBadInput, BadConstraintsAndGuess) {
   EXPECT_EQ(nt->Solve(MatrixX3d::Zero(1, 3), &X).status.code(), StatusCode::kInvalidArgument);
 }
 
+TEST(NewtonBadInput, OptionsOutOfRangeAreRejected) {
+  const Mesh m = GridMesh(3, 3);
+  Result<NewtonSolver> nt = NewtonSolver::Create(m.V, m.F, {0});
+  ASSERT_TRUE(nt.ok());
+  const std::pair<void (*)(NewtonOptions*), const char*> cases[] = {
+      {[](NewtonOptions* o) { o->max_iterations = -1; }, "max_iterations must be >= 0"},
+      {[](NewtonOptions* o) { o->tolerance = -1e-8; }, "tolerance must be finite and >= 0"},
+      {[](NewtonOptions* o) { o->tolerance = INFINITY; }, "tolerance must be finite and >= 0"},
+      {[](NewtonOptions* o) { o->local_global_burst = -1; }, "local_global_burst must be >= 0"},
+  };
+  for (const auto& [mutate, what] : cases) {
+    NewtonOptions o;
+    mutate(&o);
+    MatrixX3d X = m.V;
+    const SolveReport r = nt->Solve(m.V.topRows(1), &X, o);
+    EXPECT_EQ(r.status.code(), StatusCode::kInvalidArgument) << what;
+    EXPECT_NE(r.status.message().find(what), std::string::npos) << r.status.message();
+    MatrixX3d Y = m.V;
+    EXPECT_EQ(nt->SolveProximal(m.V.topRows(1), m.V, 1.0, &Y, o).status.code(),
+              StatusCode::kInvalidArgument)
+        << what;
+  }
+}
+
 }  // namespace
 }  // namespace glass

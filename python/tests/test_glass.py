@@ -155,6 +155,11 @@ def test_bad_meshes_and_sizes_raise_instead_of_reading_past_the_arrays(tmp_path)
         glass.ArapEnergy(np.full_like(V, np.nan), F)
     with pytest.raises(ValueError, match="no faces"):
         glass.ArapEnergy(V, np.zeros((0, 3), dtype=np.int32))
+    # Options out of range come back as a failed report before any work.
+    _, report = glass.local_global(V, F, [0], V[:1], V, anderson_depth=10**6)
+    assert not report["ok"] and "anderson_depth = 1000000" in report["message"]
+    _, report = glass.newton(V, F, [0], V[:1], V, max_iters=-1)
+    assert not report["ok"] and "max_iterations must be >= 0" in report["message"]
     E = glass.ArapEnergy(V, F)
     for method in (E.value, E.relative_value, E.gradient, E.hessian):
         with pytest.raises(ValueError, match=f"X has 5 rows, the mesh {len(V)} vertices"):

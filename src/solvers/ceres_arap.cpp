@@ -11,6 +11,7 @@
 #include <thread>
 
 #include "common/format.h"
+#include "common/limits.h"
 #include "solvers/constraints.h"
 #include "solvers/convergence.h"
 #include "solvers/rotation.h"
@@ -504,10 +505,24 @@ Result<CeresArapSolver> CeresArapSolver::Create(const MatrixX3d& V, const Matrix
 
 const ArapEnergy& CeresArapSolver::energy() const { return *impl_->energy; }
 
+Status CeresArapOptions::Validate() const {
+  if (max_iterations < 0) return InvalidArgument("Ceres: max_iterations must be >= 0");
+  if (local_global_warmup < 0) return InvalidArgument("Ceres: local_global_warmup must be >= 0");
+  for (const auto& [name, t] :
+       {std::pair<const char*, double>{"gradient_tolerance", gradient_tolerance},
+        {"function_tolerance", function_tolerance},
+        {"inner_iteration_tolerance", inner_iteration_tolerance}})
+    if (!(t >= 0) || !std::isfinite(t))
+      return InvalidArgument(std::string("Ceres: ") + name + " must be finite and >= 0");
+  return CheckThreadCount("Ceres: threads", threads);
+}
+
 SolveReport CeresArapSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
                                    const CeresArapOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
+  rep.status = options.Validate();
+  if (!rep.status.ok()) return rep;
   Impl& s = *impl_;
   const int n = s.energy->num_vertices();
   rep.status = ApplyConstraints(s.fixed, targets, X, n);
@@ -534,6 +549,8 @@ SolveReport CeresArapSolver::SolveProximal(const MatrixX3d& anchor, double mu, M
                                            const CeresArapOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
+  rep.status = options.Validate();
+  if (!rep.status.ok()) return rep;
   Impl& s = *impl_;
   const int n = s.energy->num_vertices();
   if (X->rows() != n || anchor.rows() != n) {

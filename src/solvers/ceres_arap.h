@@ -78,6 +78,9 @@ struct CeresArapOptions {
   // local-global step; so the cheap steps do the bulk and LM polishes. 0 disables.
   int local_global_warmup = 1000;
   int threads = 0;  // Ceres threads; 0: all cores
+
+  // max_iterations and local_global_warmup ≥ 0, finite tolerances ≥ 0, threads in [0, 1024].
+  Status Validate() const;
 };
 
 class CeresArapSolver {

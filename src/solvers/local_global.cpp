@@ -186,11 +186,23 @@ bool RunLocalGlobalLoop(const std::function<double(const Eigen::MatrixXd&, bool)
   return converged;
 }
 
+Status LocalGlobalOptions::Validate() const {
+  if (max_iterations < 0) return InvalidArgument("local-global: max_iterations must be >= 0");
+  if (!(tolerance >= 0) || !std::isfinite(tolerance))
+    return InvalidArgument("local-global: tolerance must be finite and >= 0");
+  if (anderson_depth < 0 || anderson_depth > kMaxAndersonDepth)
+    return InvalidArgument("local-global: anderson_depth = " + std::to_string(anderson_depth) +
+                           ": must be in [0, " + std::to_string(kMaxAndersonDepth) + "]");
+  return Status::Ok();
+}
+
 SolveReport LocalGlobalSolver::Solve(const MatrixX3d& targets, MatrixX3d* X,
                                      const LocalGlobalOptions& options,
                                      const ArapEnergy::Rotations* initial_rotations) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
+  rep.status = options.Validate();
+  if (!rep.status.ok()) return rep;
   const ArapEnergy& E = *energy_;
   const int n = E.num_vertices();
   rep.status = ApplyConstraints(cons_.fixed, targets, X, n);

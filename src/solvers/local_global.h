@@ -35,6 +35,11 @@ struct LocalGlobalOptions {
   // it prevents (tests).
   bool anderson_safeguard = true;
   bool record_energies = false;  // keep E after every iteration in SolveReport::energies
+
+  static constexpr int kMaxAndersonDepth = 100;  // its history is #V×3 × depth doubles
+  // max_iterations ≥ 0, a finite tolerance ≥ 0 (0: run to the cap), anderson_depth in [0,
+  // kMaxAndersonDepth].
+  Status Validate() const;
 };
 
 // What a solver did. `status` is not ok when the solve failed or hit its iteration cap (the

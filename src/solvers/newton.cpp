@@ -71,10 +71,20 @@ SolveReport NewtonSolver::SolveProximal(const MatrixX3d& targets, const MatrixX3
   return Run(targets, &C, lambda, X, options);
 }
 
+Status NewtonOptions::Validate() const {
+  if (max_iterations < 0) return InvalidArgument("Newton: max_iterations must be >= 0");
+  if (!(tolerance >= 0) || !std::isfinite(tolerance))
+    return InvalidArgument("Newton: tolerance must be finite and >= 0");
+  if (local_global_burst < 0) return InvalidArgument("Newton: local_global_burst must be >= 0");
+  return Status::Ok();
+}
+
 SolveReport NewtonSolver::Run(const MatrixX3d& targets, const MatrixX3d* C, double lambda,
                               MatrixX3d* X, const NewtonOptions& options) {
   const auto t0 = std::chrono::steady_clock::now();
   SolveReport rep;
+  rep.status = options.Validate();
+  if (!rep.status.ok()) return rep;
   const ArapEnergy& E = *energy_;
   const int n = E.num_vertices();
   rep.status = ApplyConstraints(cons_.fixed, targets, X, n);

@@ -39,6 +39,9 @@ struct NewtonOptions {
   // change of 1e-4) and per burst where the Hessian is indefinite (kHybrid); 0: none.
   int local_global_burst = 100;
   bool record_energies = false;  // SolveReport::energies after every step or burst
+
+  // max_iterations ≥ 0, a finite tolerance ≥ 0 (0: run to the cap), local_global_burst ≥ 0.
+  Status Validate() const;
 };
 
 class NewtonSolver {
