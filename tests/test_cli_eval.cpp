@@ -93,7 +93,7 @@ TEST(CliBaseline, EveryMethodWritesTheLandmarksAndTheRequestedShapes) {
 // The built-in names read anywhere a dataset is: the landmarks cover the poses between them
 // (no file written), but not at 0; an unknown built-in name is an error naming it.
 // Sets made in memory before they are scored or written are bounded first (4 GB of positions).
-TEST(CliEvalBadInput, SampleAndBaselineCountsThatCannotFitInMemory) {
+TEST(CliEvalBadInput, SampleBaselineAndFrameCountsThatCannotFitInMemory) {
   const std::string dir = test::TempDir();
   const auto b = RunGlass(
       "baseline --method interp --data builtin:tentacle --count 2000000000 "
@@ -114,6 +114,33 @@ TEST(CliEvalBadInput, SampleAndBaselineCountsThatCannotFitInMemory) {
   EXPECT_NE(e.output.find("--samples = 2000000000: 2000000000 shapes of"), std::string::npos)
       << e.output;
   EXPECT_NE(e.output.find("at most 4 GB at a time"), std::string::npos) << e.output;
+  const std::vector<std::string> names = TentaclePoses(9, 8).names;
+  const auto i = RunGlass("interpolate --model " + dir + "/m.vae --from " + poses + "/" + names[0] +
+                          ".obj --to " + poses + "/" + names[1] +
+                          ".obj --frames 2000000000 --out " + dir + "/i");
+  EXPECT_EQ(i.code, 2) << i.output;
+  EXPECT_NE(i.output.find("--frames = 2000000000: 2000000000 shapes of"), std::string::npos)
+      << i.output;
+  EXPECT_FALSE(fs::exists(dir + "/i"));
+}
+
+// A bad --sequence or --keyframes fails before the generated set is scored (no metric printed).
+TEST(CliEvalBadInput, BadSequenceFailsBeforeTheMetrics) {
+  const std::string dir = test::TempDir(), poses = Poses(dir);
+  const auto no_model = RunGlass("eval --generated " + poses + " --holdout " + poses +
+                                 " --sequence " + poses + " --keyframes 0,2");
+  EXPECT_EQ(no_model.code, 2) << no_model.output;
+  EXPECT_NE(no_model.output.find("--sequence needs a model"), std::string::npos) << no_model.output;
+  EXPECT_EQ(no_model.output.find("coverage"), std::string::npos) << no_model.output;
+  const auto train = RunGlass("train --data " + poses + " --out " + dir +
+                              "/m.vae --latent 4 --epochs 1 --threads 1");
+  ASSERT_EQ(train.code, 0) << train.output;
+  const auto bad_keys = RunGlass("eval --generated " + dir + "/m.vae --holdout " + poses +
+                                 " --samples 4 --sequence " + poses + " --keyframes 0,99");
+  EXPECT_EQ(bad_keys.code, 1) << bad_keys.output;
+  EXPECT_NE(bad_keys.output.find("keyframes must be ascending indices"), std::string::npos)
+      << bad_keys.output;
+  EXPECT_EQ(bad_keys.output.find("coverage"), std::string::npos) << bad_keys.output;
 }
 
 TEST(CliEval, BuiltInTentacleBetweenPosesAsTheHoldout) {

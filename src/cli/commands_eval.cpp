@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "augment/run.h"
@@ -171,6 +172,27 @@ int RunEval(const std::vector<std::string>& argv) {
       *holdout_data, static_cast<int>(generated[0].rows()), map_path, a->Get("holdout"));
   if (!holdout.ok()) return Fail(holdout.status());
 
+  // The keyframe sequence first: a bad --sequence or --keyframes fails before the long metrics.
+  std::optional<SequenceMetrics> sequence;
+  if (a->Has("sequence") != a->Has("keyframes"))
+    return Fail(UsageError("--sequence and --keyframes go together"));
+  if (a->Has("sequence")) {
+    if (!model.ok())
+      return Fail(
+          UsageError("--sequence needs a model (a run folder with model.vae or a "
+                     "model file as --generated)"));
+    Result<std::vector<int>> keys = ParseList(a->Get("keyframes"));
+    if (!keys.ok()) return Fail(keys.status());
+    Result<Dataset> seq = Inputs(a->Get("sequence"));
+    if (!seq.ok()) return Fail(seq.status());
+    Result<std::vector<MatrixX3d>> frames =
+        AtResolution(*seq, model->num_vertices(), map_path, a->Get("sequence"));
+    if (!frames.ok()) return Fail(frames.status());
+    Result<SequenceMetrics> sm = SequenceScores(*model, *frames, *keys);
+    if (!sm.ok()) return Fail(sm.status());
+    sequence = *sm;
+  }
+
   ConfigNode json;
   json.Write("generated", gen);
   json.Write("generated_kind", kind);
@@ -211,27 +233,12 @@ int RunEval(const std::vector<std::string>& argv) {
                   r.smoothness, scale_note);
     }
   m->Write(&json);
-  if (a->Has("sequence") != a->Has("keyframes"))
-    return Fail(UsageError("--sequence and --keyframes go together"));
-  if (a->Has("sequence")) {
-    if (!model.ok())
-      return Fail(
-          UsageError("--sequence needs a model (a run folder with model.vae or a "
-                     "model file as --generated)"));
-    Result<std::vector<int>> keys = ParseList(a->Get("keyframes"));
-    if (!keys.ok()) return Fail(keys.status());
-    Result<Dataset> seq = Inputs(a->Get("sequence"));
-    if (!seq.ok()) return Fail(seq.status());
-    Result<std::vector<MatrixX3d>> frames =
-        AtResolution(*seq, model->num_vertices(), map_path, a->Get("sequence"));
-    if (!frames.ok()) return Fail(frames.status());
-    Result<SequenceMetrics> m = SequenceScores(*model, *frames, *keys);
-    if (!m.ok()) return Fail(m.status());
+  if (sequence) {
     std::printf("sequence (%d frames predicted): interpolation error %.6g  reconstruction %.6g\n",
-                m->excluded, m->interpolation_error, m->reconstruction_error);
-    json.Write("sequence_excluded", m->excluded);
-    json.Write("sequence_interpolation_error", m->interpolation_error);
-    json.Write("sequence_reconstruction_error", m->reconstruction_error);
+                sequence->excluded, sequence->interpolation_error, sequence->reconstruction_error);
+    json.Write("sequence_excluded", sequence->excluded);
+    json.Write("sequence_interpolation_error", sequence->interpolation_error);
+    json.Write("sequence_reconstruction_error", sequence->reconstruction_error);
   }
   if (a->Has("out")) {
     if (Status s = WriteFileAtomic(a->Get("out"), json.Dump() + "\n"); !s.ok()) return Fail(s);

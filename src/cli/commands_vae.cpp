@@ -237,6 +237,9 @@ int RunInterpolate(const std::vector<std::string>& argv) {
   if (Status s = CheckFormat(format); !s.ok()) return Fail(s);
   Result<ShapeVae> model = LoadModel(a, c);
   if (!model.ok()) return Fail(model.status());
+  // Every frame is decoded in memory before it is written.
+  if (Status s = CheckShapeSetFits("--frames", *frames, model->num_vertices()); !s.ok())
+    return Fail(UsageError(s.message()));
   SetVaeThreads(c.train.threads);
   std::vector<MatrixX3d> ends;
   for (const char* key : {"from", "to"}) {
