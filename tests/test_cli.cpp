@@ -188,6 +188,21 @@ TEST(Cli, ProjectFolderPairedByName) {
   EXPECT_GT(ArapEnergy(b->V, rest.F).RelativeValue(pb->V), 0.99e-5);
 }
 
+// A candidate without a rest of its name fails before any candidate is projected or written.
+TEST(CliBadInput, ProjectFolderWithAnUnpairedCandidateWritesNothing) {
+  Mesh rest;
+  const std::string seeds = SphereDataset(&rest), cands = test::TempDir(),
+                    out = test::TempDir() + "/out";
+  for (const char* name : {"1", "zz"})  // 1.obj has a rest of its name in seeds, zz.obj none
+    ASSERT_TRUE(WriteMesh(cands + "/" + name + ".obj", rest).ok());
+  const CliRun r = Glass("project --rest " + seeds + " --input " + cands + " --out " + out);
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("zz.obj: no rest mesh named zz.* in " + seeds), std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("[1/2]"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(out));
+}
+
 TEST(CliBadInput, ProjectRejectsAHighEnergyCandidate) {
   Mesh rest;
   const std::string data = SphereDataset(&rest), out = test::TempDir();

@@ -60,28 +60,32 @@ int RunProject(const std::vector<std::string>& argv) {
   if (!inputs.ok()) return Fail(inputs.status());
   const bool many = fs::is_directory(a->Get("input"));
   const bool rest_folder = fs::is_directory(a->Get("rest"));
+  const int n = inputs->num_poses();
+  // Every candidate's rest, paired by name in a rest folder (the file with the candidate's stem,
+  // any mesh extension): a missing partner is an error before anything is projected or written.
+  std::vector<std::string> rest_paths(n, a->Get("rest"));
+  if (rest_folder)
+    for (int k = 0; k < n; ++k) {
+      const std::string& in = inputs->files[k];
+      rest_paths[k].clear();
+      for (const char* ext : {".obj", ".ply", ".off"}) {
+        const fs::path p = fs::path(a->Get("rest")) / (Stem(in) + ext);
+        if (fs::exists(p)) rest_paths[k] = p.string();
+      }
+      if (rest_paths[k].empty())
+        return Fail(
+            InvalidArgument(in + ": no rest mesh named " + Stem(in) + ".* in " + a->Get("rest")));
+    }
   if (many) {
     Status st = MakeDir(a->Get("out"));
     if (!st.ok()) return Fail(st);
   }
-  const int n = inputs->num_poses();
   int projected = 0, feasible = 0, rejected = 0, failed = 0;
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<ArapProjector> shared;  // one rest for all: precompute once
   for (int k = 0; k < n; ++k) {
     const std::string& in = inputs->files[k];
-    std::string rest_path = a->Get("rest");
-    if (rest_folder) {
-      // Paired by name: the rest folder's file with the candidate's stem (any mesh extension).
-      rest_path.clear();
-      for (const char* ext : {".obj", ".ply", ".off"}) {
-        const fs::path p = fs::path(a->Get("rest")) / (Stem(in) + ext);
-        if (fs::exists(p)) rest_path = p.string();
-      }
-      if (rest_path.empty())
-        return Fail(
-            InvalidArgument(in + ": no rest mesh named " + Stem(in) + ".* in " + a->Get("rest")));
-    }
+    const std::string& rest_path = rest_paths[k];
     std::unique_ptr<ArapProjector> own;
     ArapProjector* projector = shared.get();
     if (!projector) {
@@ -130,8 +134,8 @@ int RunProject(const std::vector<std::string>& argv) {
             << rejected << ", failed " << failed << "\n";
   if (rejected > 0)
     std::cerr << "glass project: " << rejected << " candidate(s) rejected: their relative energy "
-              << "(printed above, 'energy X -> X') is above --reject " << FormatNumber(o.reject_threshold)
-              << "; give a larger --reject to project them\n";
+              << "(printed above, 'energy X -> X') is above --reject "
+              << FormatNumber(o.reject_threshold) << "; give a larger --reject to project them\n";
   if (failed > 0) return 1;
   return (!many && rejected > 0) ? 1 : 0;
 }
