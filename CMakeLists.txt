@@ -71,6 +71,16 @@ if(GLASS_SANITIZE)
   add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  # What an uninstrumented python3 must preload to import an instrumented module: the ASan
+  # runtime first, and libstdc++ with it (ASan's __cxa_throw interceptor binds the real one when
+  # it starts; without libstdc++ there every C++ exception fails its CHECK, an abort). The tests
+  # that import the module set it (python/, tests/test_install.sh).
+  foreach(lib libasan.so libstdc++.so)
+    execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${lib}
+      OUTPUT_VARIABLE path OUTPUT_STRIP_TRAILING_WHITESPACE)
+    list(APPEND GLASS_SANITIZER_PRELOAD ${path})
+  endforeach()
+  list(JOIN GLASS_SANITIZER_PRELOAD ":" GLASS_SANITIZER_PRELOAD)
 endif()
 
 include(GNUInstallDirs)

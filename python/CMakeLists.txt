@@ -21,18 +21,9 @@ if(GLASS_BUILD_TESTS)
     COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/tests)
   set(python_test_env "PYTHONPATH=${CMAKE_BINARY_DIR}/python;GLASS_BINARY=$<TARGET_FILE:glass>")
   if(GLASS_SANITIZE)
-    # An instrumented module in Debian's uninstrumented python3 needs the ASan runtime loaded
-    # first, and libstdc++ with it: ASan's __cxa_throw interceptor binds the real one when it
-    # starts, and without libstdc++ there every C++ exception fails its CHECK (an abort). The
-    # interpreter's own allocations at exit are not glass's leaks.
-    foreach(lib libasan.so libstdc++.so)
-      execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=${lib}
-        OUTPUT_VARIABLE path OUTPUT_STRIP_TRAILING_WHITESPACE)
-      list(APPEND sanitizer_preload ${path})
-    endforeach()
-    list(JOIN sanitizer_preload ":" sanitizer_preload)
+    # The interpreter's own allocations at exit are not glass's leaks.
     string(APPEND python_test_env
-      ";LD_PRELOAD=${sanitizer_preload};ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+      ";LD_PRELOAD=${GLASS_SANITIZER_PRELOAD};ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
   endif()
   set_tests_properties(python_bindings PROPERTIES TIMEOUT 600 ENVIRONMENT "${python_test_env}")
 endif()

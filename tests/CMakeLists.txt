@@ -40,14 +40,18 @@ set(GLASS_TESTS
   test_cli
 )
 # One executable per test file, linked with the layer it tests.
+# ENV: one more VAR=VALUE for the tests' environment.
 function(glass_add_tests)
-  cmake_parse_arguments(ARG "" "" "TESTS;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "ENV" "TESTS;LIBS" ${ARGN})
+  # OpenBLAS single-threaded, as the glass executables set it (common/process.h).
+  set(env OPENBLAS_NUM_THREADS=1)
+  if(ARG_ENV)
+    string(APPEND env "\\;${ARG_ENV}")  # one ENVIRONMENT value through gtest_discover_tests
+  endif()
   foreach(t ${ARG_TESTS})
     add_executable(${t} ${t}.cpp)
     target_link_libraries(${t} PRIVATE glass_test_util ${ARG_LIBS} GTest::gtest_main)
-    # OpenBLAS single-threaded, as the glass executables set it (common/process.h).
-    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60
-      PROPERTIES TIMEOUT 600 ENVIRONMENT OPENBLAS_NUM_THREADS=1)
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "${env}")
   endforeach()
 endfunction()
 
@@ -99,7 +103,13 @@ add_dependencies(test_cli_compare glass)
 
 # mpirun glass augment / compare (issue 18): with the MPI path and its launcher only.
 if(GLASS_HAVE_MPI AND MPIEXEC_EXECUTABLE)
-  glass_add_tests(TESTS test_cli_mpi LIBS glass_core)
+  set(mpi_env "")
+  if(GLASS_SANITIZE)
+    # Open MPI unloads its components at MPI_Finalize, so their allocations still live at exit
+    # have no module left to name or suppress; memory errors are still checked.
+    set(mpi_env "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+  endif()
+  glass_add_tests(TESTS test_cli_mpi LIBS glass_core ENV "${mpi_env}")
   target_compile_definitions(test_cli_mpi PRIVATE GLASS_MPIEXEC="${MPIEXEC_EXECUTABLE}")
   add_dependencies(test_cli_mpi glass)
 endif()
@@ -109,6 +119,10 @@ endif()
 add_test(NAME install_and_consume COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_install.sh
   ${PROJECT_BINARY_DIR})
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
+if(GLASS_SANITIZE)  # the installed module is imported by python3 (see the top-level file)
+  set_tests_properties(install_and_consume PROPERTIES ENVIRONMENT
+    "GLASS_PYTHON_PRELOAD=${GLASS_SANITIZER_PRELOAD};ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+endif()
 add_test(NAME notebooks COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_notebooks.sh $<TARGET_FILE:glass>)
 set_tests_properties(notebooks PROPERTIES TIMEOUT 900)
 

@@ -16,7 +16,8 @@ done
 # The installed Python module imports from its install folder (when the build has it).
 module=$(find "$WORK/prefix" -name 'glass.cpython-*.so' | head -n 1)
 if [ -n "$module" ]; then
-  PYTHONPATH=$(dirname "$module") /usr/bin/python3 -c 'import glass; glass.ArapEnergy' \
+  PYTHONPATH=$(dirname "$module") LD_PRELOAD=${GLASS_PYTHON_PRELOAD:-} \
+    /usr/bin/python3 -c 'import glass; glass.ArapEnergy' \
     || { echo "test_install: installed module $module does not import" >&2; exit 1; }
 fi
 cmake -S "$SRC/tests/consumer" -B "$WORK/consumer" -DCMAKE_PREFIX_PATH="$WORK/prefix" \
