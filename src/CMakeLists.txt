@@ -38,6 +38,11 @@ target_link_libraries(glass_core
          Eigen3::Eigen OpenMP::OpenMP_CXX
   PRIVATE nlohmann_json::nlohmann_json SuiteSparse::CHOLMOD Ceres::ceres OpenMeshCore OpenMeshTools
           Spectra::Spectra)
+if(GLASS_SANITIZE)
+  # Instrumented objects need the sanitizer runtimes wherever they are linked, an installed
+  # package's consumers included (add_link_options covers this tree only).
+  target_link_options(glass_core INTERFACE -fsanitize=address,undefined)
+endif()
 # The SIMD rotation fit promises the scalar one's bits: no contraction into fused multiply-adds
 # (AVX-512 has them), whatever the build's flags.
 if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

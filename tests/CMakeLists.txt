@@ -44,14 +44,19 @@ set(GLASS_TESTS
 function(glass_add_tests)
   cmake_parse_arguments(ARG "" "ENV" "TESTS;LIBS" ${ARGN})
   # OpenBLAS single-threaded, as the glass executables set it (common/process.h).
-  set(env OPENBLAS_NUM_THREADS=1)
+  set(props TIMEOUT 600 ENVIRONMENT OPENBLAS_NUM_THREADS=1)
   if(ARG_ENV)
-    string(APPEND env "\\;${ARG_ENV}")  # one ENVIRONMENT value through gtest_discover_tests
+    # A second variable as its own property: a list in ENVIRONMENT would not survive discovery.
+    string(FIND "${ARG_ENV}" "=" eq)
+    string(SUBSTRING "${ARG_ENV}" 0 ${eq} name)
+    math(EXPR eq "${eq} + 1")
+    string(SUBSTRING "${ARG_ENV}" ${eq} -1 value)
+    list(APPEND props ENVIRONMENT_MODIFICATION "${name}=set:${value}")
   endif()
   foreach(t ${ARG_TESTS})
     add_executable(${t} ${t}.cpp)
     target_link_libraries(${t} PRIVATE glass_test_util ${ARG_LIBS} GTest::gtest_main)
-    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600 ENVIRONMENT "${env}")
+    gtest_discover_tests(${t} DISCOVERY_TIMEOUT 60 PROPERTIES ${props})
   endforeach()
 endfunction()
 
