@@ -95,6 +95,37 @@ TEST(TorchArapHessian, LatentHessianIsFiniteWhereARingsMatrixIsSingular) {
   EXPECT_LT(err, 1e-6 * ref.cwiseAbs().maxCoeff()) << ref;
 }
 
+// A vertex in no face (an unreferenced vertex of a mesh file) has C_i = 0 and B_i = 0: its rotation
+// term is exactly 0, so H's rows and columns for it are 0 and every product stays finite, in
+// double and float, damped or not, with a finite gradient to the pose (the adjugate alone gave
+// 0·∞ = NaN, which stopped training with a "non-finite ARAPReg loss").
+TEST(TorchArapHessian, AVertexInNoFaceHasZeroRowsAndEveryProductStaysFinite) {
+  torch::manual_seed(13);
+  const Mesh sphere = CubeSphereMesh(4);
+  const int n0 = static_cast<int>(sphere.V.rows());
+  Mesh m{MatrixX3d(n0 + 1, 3), sphere.F};
+  m.V << test::Perturb(sphere.V, 0.02, 6), 0.1, 0.2, 0.3;
+  const int n = n0 + 1;
+  for (WeightType w : {WeightType::kCotangentClamped, WeightType::kMeanValue})
+    ExpectMatchesExactHessian(m, w, std::string("isolated vertex/") + WeightTypeName(w));
+  const torch::Tensor X = ToTorch(m.V);
+  for (double damping : {0.0, 1e-3}) {
+    const TorchArapHessian th(m.F, n, WeightType::kCotangentClamped, damping);
+    const torch::Tensor U = torch::randn({n, 3, 3}, torch::kDouble);
+    const torch::Tensor HU = th.Apply(X, U);
+    ASSERT_TRUE(torch::isfinite(HU).all().item<bool>()) << "damping " << damping;
+    EXPECT_EQ(HU[n0].abs().max().item<double>(), 0.0);
+    EXPECT_LT((th.ApplyConstantPose(X, U) - HU).abs().max().item<double>(),
+              1e-12 * HU.abs().max().item<double>());
+    const torch::Tensor f = th.ApplyConstantPose(X.to(torch::kFloat), U.to(torch::kFloat));
+    EXPECT_TRUE(torch::isfinite(f).all().item<bool>()) << "float, damping " << damping;
+    const torch::Tensor Xg = X.clone().requires_grad_(true);
+    const torch::Tensor trace = (U * th.Apply(Xg, U)).sum();
+    const torch::Tensor grad = torch::autograd::grad({trace}, {Xg})[0];
+    EXPECT_TRUE(torch::isfinite(grad).all().item<bool>()) << "damping " << damping;
+  }
+}
+
 TEST(TorchArapHessian, GradientOfTheTraceMatchesFiniteDifferences) {
   torch::manual_seed(11);
   const Mesh m{test::Perturb(TubeMesh(5, 6, 1.0, 2.0).V, 0.02, 8), TubeMesh(5, 6, 1.0, 2.0).F};

@@ -374,9 +374,14 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   WriteTubeHandles(dir, m, &to);
   const std::string problem = "solvers --mesh " + dir + "/tube.off --fixed " + dir +
                               "/fixed.txt --moved " + dir + "/moved.txt --to " + dir + "/to.txt";
-  const CliRun r = Glass(problem + " --threads 1 --json");
-  ASSERT_EQ(r.code, 0) << r.output;
+  std::string progress;  // stderr: one line per solver as it finishes; stdout stays JSON
+  const CliRun r = test::RunGlassSplit(problem + " --threads 1 --json", &progress);
+  ASSERT_EQ(r.code, 0) << r.output << progress;
   const nlohmann::json j = nlohmann::json::parse(r.output);
+  EXPECT_NE(progress.find("solvers: 1 of 11, local-global: ok in "), std::string::npos) << progress;
+  EXPECT_NE(progress.find("solvers: 11 of 11, ceres-reduced-gn-plain-start: ok in "),
+            std::string::npos)
+      << progress;
   EXPECT_EQ(j["vertices"], m.V.rows());
   ASSERT_EQ(j["solvers"].size(), 11u);
   EXPECT_EQ(j["solvers"][0]["solver"], "local-global");
@@ -415,8 +420,11 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   }
   EXPECT_EQ(min_gap, 0.0);
   // The table: a header and one line per solver.
-  const CliRun t = Glass(problem + " --threads 1 --no-ceres");
+  std::string table_progress;
+  const CliRun t = test::RunGlassSplit(problem + " --threads 1 --no-ceres", &table_progress);
   ASSERT_EQ(t.code, 0) << t.output;
+  EXPECT_NE(table_progress.find("solvers: 3 of 3, newton: ok in "), std::string::npos)
+      << table_progress;
   EXPECT_EQ(t.output.find("solver "), 0u) << t.output;
   for (const char* name : {"\nlocal-global ", "\nanderson ", "\nnewton "})
     EXPECT_NE(t.output.find(name), std::string::npos) << t.output;
@@ -426,13 +434,18 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   Mesh cand = m;
   for (int i = 0; i < cand.V.rows(); ++i) cand.V(i, 0) += 0.02 * std::sin(7.0 * i);  // E_rel ≈ 3e-4
   ASSERT_TRUE(WriteMesh(dir + "/cand.off", cand).ok());
-  const CliRun pr =
-      Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --json");
-  ASSERT_EQ(pr.code, 0) << pr.output;
+  std::string pair_progress;
+  const CliRun pr = test::RunGlassSplit(
+      "solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --json",
+      &pair_progress);
+  ASSERT_EQ(pr.code, 0) << pr.output << pair_progress;
   const nlohmann::json pj = nlohmann::json::parse(pr.output);
   ASSERT_EQ(pj["solvers"].size(), 4u);
+  EXPECT_NE(pair_progress.find("solvers: 4 of 4, ceres-autodiff: ok in "), std::string::npos)
+      << pair_progress;
   for (const auto& row : pj["solvers"]) {
     EXPECT_EQ(row["status"], "ok");
+    EXPECT_EQ(row["has_result"], true);
     EXPECT_LE(row["relative_energy"].get<double>(), 1e-5 * (1 + 1e-12));
     EXPECT_GT(row["distance"].get<double>(), 0.0);
     EXPECT_GT(row["mu"].get<double>(), 0.0);
@@ -446,6 +459,38 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
   }
   const CliRun text = Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off");
   EXPECT_NE(text.output.find("eigenvalues of hess(E)"), std::string::npos) << text.output;
+  // A τ no weight reaches: no solver has a result. Their gaps, distances, μ and gradients are
+  // null / "-" (not 0, which read as the best), and the table says why each stopped.
+  const std::string unreachable =
+      "solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --tol 1e-30";
+  std::string ignored;
+  const CliRun nj = test::RunGlassSplit(unreachable + " --json", &ignored);
+  ASSERT_EQ(nj.code, 0) << nj.output;
+  const nlohmann::json none = nlohmann::json::parse(nj.output);
+  ASSERT_EQ(none["solvers"].size(), 4u);
+  for (const auto& row : none["solvers"]) {
+    EXPECT_EQ(row["status"], "cap");
+    EXPECT_EQ(row["has_result"], false);
+    for (const char* key :
+         {"gap", "distance", "mu", "gradient_norm", "relative_gradient", "positive_definite"})
+      EXPECT_TRUE(row[key].is_null()) << key << " " << row.dump();
+    EXPECT_NE(row["message"].get<std::string>().find("however strongly"), std::string::npos);
+  }
+  const CliRun nt = test::RunGlassSplit(unreachable, &ignored);
+  std::istringstream lines(nt.output);
+  std::string header, line;
+  std::getline(lines, header);
+  for (const char* name : {"local-global", "newton", "ceres-analytic", "ceres-autodiff"}) {
+    ASSERT_TRUE(std::getline(lines, line)) << nt.output;
+    std::istringstream cells(line);
+    std::string distance, mu, solver, status, energy, gap;
+    cells >> distance >> mu >> solver >> status >> energy >> gap;
+    EXPECT_EQ(distance + " " + mu + " " + solver + " " + status + " " + gap,
+              std::string("- - ") + name + " cap -");
+  }
+  for (const char* name : {"\nlocal-global: cap: projection: E_rel stays at ",
+                           "\nceres-autodiff: cap: projection: E_rel stays at "})
+    EXPECT_NE(nt.output.find(name), std::string::npos) << nt.output;
   EXPECT_EQ(Glass("solvers --rest " + dir + "/tube.off --candidate " + dir + "/cand.off --mesh " +
                   dir + "/tube.off")
                 .code,

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <set>
 
 #include "io/dataset.h"
@@ -47,6 +48,33 @@ TEST(Decimate, SphereKeepsAVertexSubsetAndStaysClosed) {
   ExpectValidSubset(m, *d, 200);
   // Closed genus 0 stays closed genus 0: E = V + F − 2.
   EXPECT_EQ(BuildTopology(200, d->low.F).num_edges(), 200 + d->low.F.rows() - 2);
+}
+
+// An unreferenced vertex (in no face, here inserted in the middle of the vertex list) is kept, in
+// no face, at its place in the order; every other vertex of the result is in a face.
+TEST(Decimate, AVertexInNoFaceIsKeptAndStaysInNoFace) {
+  const Mesh sphere = CubeSphereMesh(12);
+  const int n = static_cast<int>(sphere.V.rows()), extra = 100;
+  Mesh m{MatrixX3d(n + 1, 3), sphere.F};
+  m.V.topRows(extra) = sphere.V.topRows(extra);
+  m.V.row(extra) << 0.1, 0.2, 0.3;
+  m.V.bottomRows(n - extra) = sphere.V.bottomRows(n - extra);
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (m.F(f, c) >= extra) ++m.F(f, c);
+  DecimationOptions o;
+  o.target_vertices = 200;
+  Result<Decimation> d = DecimateKeepingVertices(m, o);
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  ASSERT_EQ(d->low.V.rows(), 200);
+  const auto it = std::find(d->to_original.begin(), d->to_original.end(), extra);
+  ASSERT_NE(it, d->to_original.end()) << "the vertex in no face was dropped";
+  const int k = static_cast<int>(it - d->to_original.begin());
+  const MeshTopology t = BuildTopology(200, d->low.F);
+  EXPECT_EQ(t.degree(k), 0);
+  for (int i = 0; i < 200; ++i)
+    if (i != k) EXPECT_GT(t.degree(i), 0) << "low-res vertex " << i;
+  EXPECT_TRUE(std::is_sorted(d->to_original.begin(), d->to_original.end()));
 }
 
 TEST(Decimate, EveryPoseOfADatasetIsDecimatedConsistently) {

@@ -366,6 +366,40 @@ TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {
   }
 }
 
+// A vertex in no face (an unreferenced vertex of the input files) used to stop the run: the
+// decimation called it broken, and without decimation ARAPReg's loss was NaN. It has no ARAP
+// energy; it is kept through the decimation, trained, explored and carried back like any other.
+TEST(AugmentRun, LandmarksWithAVertexInNoFaceRunAndTransferBack) {
+  const std::string out = test::TempDir() + "/run";
+  RunConfig c = Tiny();
+  c.augment.vertices = 60;
+  c.augment.target = 8;
+  c.augment.high_res = true;
+  const Dataset tentacle = Tentacle(17, 8);  // 138 vertices
+  Dataset data = tentacle;
+  const int n = tentacle.num_vertices();
+  for (MatrixX3d& P : data.poses) {
+    MatrixX3d with(n + 1, 3);
+    with << P, P.colwise().mean() + Eigen::RowVector3d(0.5, 0.0, 0.0);
+    P = with;
+  }
+  ASSERT_GT(c.train.sigma, 0.0);  // ARAPReg on
+  ASSERT_TRUE(CreateAugmentRun(out, data, "tentacle + a vertex in no face", c, false).ok());
+  Result<AugmentSummary> s = RunIn(out);
+  ASSERT_TRUE(s.ok()) << s.status().message();
+  Result<std::vector<int>> map = ReadIndexMap(out + "/map.txt");
+  ASSERT_TRUE(map.ok());
+  EXPECT_EQ(map->back(), n);  // kept, as the last low-res vertex
+  Result<Dataset> high = LoadDataset(out + "/shapes-highres");
+  ASSERT_TRUE(high.ok()) << high.status().message();
+  EXPECT_EQ(high->num_poses(), 8);
+  EXPECT_EQ(high->num_vertices(), n + 1);
+  for (int id = 0; id < 8; ++id) {
+    EXPECT_TRUE(high->poses[id].allFinite()) << id;
+    if (id < 5) EXPECT_EQ(high->poses[id], data.poses[id]);
+  }
+}
+
 TEST(AugmentRun, HighResTransferOnRequestAfterTheRunFinished) {
   const std::string out = test::TempDir() + "/run";
   RunConfig c = Tiny();

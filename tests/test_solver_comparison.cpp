@@ -16,6 +16,10 @@ namespace {
 TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
   const DeformationProblem p = test::SmallBendProblem();
   SolverComparisonOptions o;
+  std::vector<std::string> progress;  // on_row: each solver as it finishes, with the total
+  o.on_row = [&](const SolverRow& r, int done, int total) {
+    progress.push_back(r.name + " " + std::to_string(done) + "/" + std::to_string(total));
+  };
   Result<std::vector<SolverRow>> rows =
       CompareSolvers(p.mesh.V, p.mesh.F, p.fixed, p.targets, p.initial, o);
   ASSERT_TRUE(rows.ok()) << rows.status().message();
@@ -31,6 +35,9 @@ TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
                                           "ceres-reduced-plain-start",
                                           "ceres-reduced-gn-plain-start"};
   ASSERT_EQ(rows->size(), names.size());
+  ASSERT_EQ(progress.size(), names.size());
+  for (size_t k = 0; k < names.size(); ++k)
+    EXPECT_EQ(progress[k], names[k] + " " + std::to_string(k + 1) + "/11");
   double min_gap = 1.0;
   for (size_t k = 0; k < names.size(); ++k) {
     const SolverRow& r = (*rows)[k];
@@ -91,6 +98,52 @@ TEST(SolverComparison, EveryProjectionSolverFindsTheSameNearestShape) {
   // Already feasible or rejected: nothing to compare.
   EXPECT_FALSE(CompareProjectionSolvers(m.V, m.F, m.V, o).ok());
   EXPECT_FALSE(CompareProjectionSolvers(m.V, m.F, m.V + 0.5 * noise, o).ok());
+}
+
+// A projection solver that ends without a feasible shape (here local-global, its inner solve
+// capped at one iteration with no Newton fallback) leaves X = W*, at distance 0. It has no gap,
+// distance, μ, gradient or Hessian check, and the others' gaps are measured among themselves
+// (before, its distance 0 was "the best" and every gap read 0). Progress is reported per row.
+TEST(SolverComparison, AProjectionWithoutAResultHasNoGapAndIsNotTheBest) {
+  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+  std::mt19937 rng(7);
+  std::normal_distribution<double> normal;
+  MatrixX3d noise(m.V.rows(), 3);
+  for (int i = 0; i < noise.rows(); ++i)
+    for (int c = 0; c < 3; ++c) noise(i, c) = normal(rng);
+  const ArapEnergy E(m.V, m.F);
+  const double e1 = E.RelativeValue(m.V + 0.01 * noise);
+  const MatrixX3d candidate = m.V + 0.01 * std::sqrt(3e-4 / e1) * noise;
+  ProjectionOptions o;
+  o.inner_max_iterations = 1;  // local-global only
+  std::vector<std::string> progress;
+  Result<std::vector<SolverRow>> rows = CompareProjectionSolvers(
+      m.V, m.F, candidate, o, true, [&](const SolverRow& r, int done, int total) {
+        progress.push_back(r.name + " " + std::to_string(done) + "/" + std::to_string(total));
+      });
+  ASSERT_TRUE(rows.ok()) << rows.status().message();
+  EXPECT_EQ(progress, (std::vector<std::string>{"local-global 1/4", "newton 2/4",
+                                                "ceres-analytic 3/4", "ceres-autodiff 4/4"}));
+  const SolverRow& lg = (*rows)[0];
+  EXPECT_FALSE(lg.report.status.ok());
+  EXPECT_FALSE(lg.has_result);
+  EXPECT_TRUE(std::isnan(lg.gap));
+  EXPECT_TRUE(std::isnan(lg.distance));
+  EXPECT_TRUE(std::isnan(lg.mu));
+  EXPECT_TRUE(std::isnan(lg.report.gradient_norm));
+  EXPECT_FALSE(lg.hessian_ok);
+  double min_gap = INFINITY;
+  for (size_t k = 1; k < rows->size(); ++k) {
+    const SolverRow& r = (*rows)[k];
+    SCOPED_TRACE(r.name);
+    EXPECT_TRUE(r.has_result);
+    EXPECT_TRUE(r.report.status.ok()) << r.report.status.message();
+    EXPECT_GT(r.distance, 0.0);
+    EXPECT_GE(r.gap, 0.0);
+    EXPECT_LT(r.gap, 1e-3);
+    min_gap = std::min(min_gap, r.gap);
+  }
+  EXPECT_EQ(min_gap, 0.0);
 }
 
 TEST(SolverComparisonBadInput, NoFixedVertexOrWrongInitialSizeIsAnError) {

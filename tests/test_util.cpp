@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <random>
 
 #include "common/process.h"
@@ -118,6 +119,15 @@ Mesh UnitSquare() {
 
 CliRun RunGlass(const std::string& args) {
   return RunShell(std::string(GLASS_BINARY) + " " + args);
+}
+
+CliRun RunGlassSplit(const std::string& args, std::string* err) {
+  const std::string err_file = TempDir() + "/stderr.txt";
+  // The group's own redirection of stderr wins over RunShell's 2>&1 after it.
+  CliRun r = RunShell("{ " + std::string(GLASS_BINARY) + " " + args + " 2>" + err_file + "; }");
+  std::ifstream in(err_file);
+  err->assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return r;
 }
 
 TentacleFixture MakeTentacleFixture(const std::string& config_json) {

@@ -54,6 +54,8 @@ struct CliRun {
   std::string output;
 };
 CliRun RunGlass(const std::string& args);
+// As RunGlass with the streams apart: `output` is stdout only, *err receives stderr.
+CliRun RunGlassSplit(const std::string& args, std::string* err);
 // The CLI tests' data: a folder (test::TempDir()) with the 5 generated tentacle poses (9 rings × 8,
 // 74 vertices) in poses/ and `config_json` in tiny.json.
 struct TentacleFixture {

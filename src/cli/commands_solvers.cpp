@@ -254,7 +254,17 @@ std::string StatusWord(const Status& st) {
   return st.code() == StatusCode::kNoConvergence ? "cap" : "failed";
 }
 
-// One row per solver: the columns of the README's Solvers section.
+// A number cell; "-" where the row has no such value (NaN: a projection without a result).
+std::string Cell(double v) { return std::isnan(v) ? "-" : FormatShort(v); }
+
+// Progress on stderr as each solver finishes (a comparison on a large mesh runs for minutes).
+void PrintSolverProgress(const SolverRow& r, int done, int total) {
+  std::fprintf(stderr, "solvers: %d of %d, %s: %s in %.1f s\n", done, total, r.name.c_str(),
+               StatusWord(r.report.status).c_str(), r.report.seconds);
+}
+
+// One row per solver: the columns of the README's Solvers section, then why each row that is
+// not ok stopped.
 // projection: the pair form's rows (distance to the candidate and μ beside the energy).
 void PrintSolverRows(const std::vector<SolverRow>& rows, bool projection = false) {
   if (projection) std::printf("%-22s %-9s ", "distance", "mu");
@@ -269,17 +279,26 @@ void PrintSolverRows(const std::vector<SolverRow>& rows, bool projection = false
     for (double v : r.hessian.smallest) eig += (eig.empty() ? "" : " ") + FormatShort(v);
     std::string its = std::to_string(r.report.iterations);
     if (r.report.inner_iterations) its += "+" + std::to_string(r.report.inner_iterations);
-    if (projection) std::printf("%-22s %-9s ", Num(r.distance).c_str(), FormatShort(r.mu).c_str());
+    if (projection)
+      std::printf("%-22s %-9s ", r.has_result ? Num(r.distance).c_str() : "-", Cell(r.mu).c_str());
     std::printf("%-30s %-6s %-22s %-9s %-9s %-9s %-3s %-28s %-12s %-9.1f %d\n", r.name.c_str(),
                 StatusWord(r.report.status).c_str(), Num(r.report.energy).c_str(),
-                FormatShort(r.gap).c_str(), FormatShort(r.report.gradient_norm).c_str(),
-                FormatShort(r.report.relative_gradient()).c_str(),
+                Cell(r.gap).c_str(), Cell(r.report.gradient_norm).c_str(),
+                Cell(r.report.relative_gradient()).c_str(),
                 r.hessian_ok ? (r.hessian.positive_definite ? "yes" : "no") : "-", eig.c_str(),
                 its.c_str(), r.report.seconds * 1e3, r.threads);
   }
+  for (const SolverRow& r : rows)
+    if (!r.report.status.ok())
+      std::printf("%s: %s: %s\n", r.name.c_str(), StatusWord(r.report.status).c_str(),
+                  r.report.status.message().c_str());
 }
 
-nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) {
+// Numbers as JSON: NaN (no such value) as null.
+nlohmann::json JsonNumber(double v) { return std::isnan(v) ? nlohmann::json() : nlohmann::json(v); }
+
+// projection: the pair form's rows, with distance, μ and has_result.
+nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices, bool projection) {
   nlohmann::json out;
   out["vertices"] = vertices;
   out["solvers"] = nlohmann::json::array();
@@ -290,11 +309,11 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
     j["message"] = r.report.status.message();
     j["energy"] = r.report.energy;
     j["relative_energy"] = r.report.relative_energy;
-    j["gap"] = r.gap;
-    j["gradient_norm"] = r.report.gradient_norm;
+    j["gap"] = JsonNumber(r.gap);
+    j["gradient_norm"] = JsonNumber(r.report.gradient_norm);
     j["initial_gradient_norm"] = r.report.initial_gradient_norm;
     j["gradient_scale"] = r.report.gradient_scale;
-    j["relative_gradient"] = r.report.relative_gradient();
+    j["relative_gradient"] = JsonNumber(r.report.relative_gradient());
     if (r.hessian_ok) {
       j["positive_definite"] = r.hessian.positive_definite;
       j["smallest_eigenvalues"] = r.hessian.smallest;
@@ -306,9 +325,10 @@ nlohmann::json SolverRowsJson(const std::vector<SolverRow>& rows, int vertices) 
     j["inner_iterations"] = r.report.inner_iterations;
     j["seconds"] = r.report.seconds;
     j["threads"] = r.threads;
-    if (r.mu > 0) {
-      j["distance"] = r.distance;
-      j["mu"] = r.mu;
+    if (projection) {
+      j["has_result"] = r.has_result;  // false: no feasible shape (X is the candidate)
+      j["distance"] = JsonNumber(r.distance);
+      j["mu"] = JsonNumber(r.mu);
       // smallest_eigenvalues are ∇²E's; positive_definite is about 2I + μ∇²E, whose smallest
       // eigenvalue this is.
       if (r.hessian_ok) j["proximal_smallest_eigenvalue"] = r.proximal_smallest_eigenvalue;
@@ -381,7 +401,7 @@ int RunSolvers(const std::vector<std::string>& argv) {
         CheckSameTopology(*cand, a->Get("candidate"), rest->F, rest->V.rows(), a->Get("rest"));
     if (!same.ok()) return Fail(same);
     vertices = static_cast<int>(rest->V.rows());
-    rows = CompareProjectionSolvers(rest->V, rest->F, cand->V, po, hessian);
+    rows = CompareProjectionSolvers(rest->V, rest->F, cand->V, po, hessian, PrintSolverProgress);
   } else {
     SolverComparisonOptions o;
     Result<double> tol = a->GetPositive("tol", o.tolerance);
@@ -394,6 +414,7 @@ int RunSolvers(const std::vector<std::string>& argv) {
                                  : SolverComparisonOptions::Ceres::kAll;
     o.hessian_check = hessian;
     o.ceres_threads = t;
+    o.on_row = PrintSolverProgress;
     Result<HandleProblem> p = ReadHandleProblem(*a);
     if (!p.ok()) return Fail(p.status());
     vertices = static_cast<int>(p->mesh.V.rows());
@@ -401,7 +422,7 @@ int RunSolvers(const std::vector<std::string>& argv) {
   }
   if (!rows.ok()) return Fail(rows.status());
   if (a->Has("json"))
-    std::cout << SolverRowsJson(*rows, vertices).dump(2) << "\n";
+    std::cout << SolverRowsJson(*rows, vertices, pair).dump(2) << "\n";
   else
     PrintSolverRows(*rows, pair);
   return 0;

@@ -135,8 +135,15 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
     if (!om.is_manifold(v))
       return InvalidArgument("decimation: result is not a manifold triangulation (vertex " +
                              std::to_string(orig[v.idx()]) + ")");
+  // A vertex in no face of the input (an unreferenced vertex) has no edge to collapse, so it is
+  // kept, in no face, like the input's; any other vertex left in no face is a broken result.
+  std::vector<char> in_a_face(n, 0);
+  for (Eigen::Index r = 0; r < mesh.F.rows(); ++r)
+    for (int c = 0; c < 3; ++c) in_a_face[mesh.F(r, c)] = 1;
   for (int k = 0; k < reached; ++k)
-    if (used[k] == 0) return InvalidArgument("decimation: result has an isolated vertex");
+    if (used[k] == 0 && in_a_face[d.to_original[k]])
+      return InvalidArgument("decimation: result has an isolated vertex (input vertex " +
+                             std::to_string(d.to_original[k]) + ")");
   return d;
 }
 

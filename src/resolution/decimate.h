@@ -25,7 +25,8 @@ struct Decimation {
 // Decimates `mesh` (#V×3, #F×3). Fails with a clear message when the input is not a manifold
 // triangulation OpenMesh can represent (the faces it rejects are counted), when the target is not
 // below the input's vertex count or cannot be reached, or when the result is not a valid manifold
-// triangulation.
+// triangulation. Vertices in no face of the input are kept (in no face; they count towards the
+// target): nothing can be collapsed into them, and the transfer then carries them back exactly.
 Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOptions& options);
 
 // The low-res version of a pose of the same mesh: rows to_original of `pose` (#V×3).

@@ -15,16 +15,22 @@ namespace glass {
 namespace {
 
 // The columns every row shares once all solvers have run: the gap of `measure(row)` to the
-// smallest over the rows that did not fail, and (with hessian_check) the Hessian check of E at
-// the row's result on the vertices `free`.
+// smallest over the rows with a result that did not fail, and (with hessian_check) the Hessian
+// check of E at the row's result on the vertices `free`. Rows without a result get neither.
 template <class Measure>
 void FinishRows(const ArapEnergy& E, const std::vector<int>& free, bool hessian_check,
                 const Measure& measure, std::vector<SolverRow>* rows) {
   double best = std::numeric_limits<double>::infinity();
   for (const SolverRow& r : *rows)
-    if (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence)
+    if (r.has_result &&
+        (r.report.status.ok() || r.report.status.code() == StatusCode::kNoConvergence))
       best = std::min(best, measure(r));
   for (SolverRow& r : *rows) {
+    if (!r.has_result) {
+      r.gap = std::numeric_limits<double>::quiet_NaN();
+      r.hessian_message = "no result";
+      continue;
+    }
     r.gap = best > 0 && std::isfinite(best) ? (measure(r) - best) / best : 0.0;
     if (!hessian_check) continue;
     Result<HessianCheck> h = CheckHessian(E, r.X, free);
@@ -53,6 +59,8 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
   if (!nt.ok()) return nt.status();
   const int omp_threads = omp_get_max_threads();
   std::vector<SolverRow> rows;
+  const bool all = options.ceres == SolverComparisonOptions::Ceres::kAll;
+  const int total = 3 + (options.ceres == SolverComparisonOptions::Ceres::kNone ? 0 : all ? 8 : 1);
   auto add = [&](const std::string& name, int threads, auto&& solve) {
     SolverRow row;
     row.name = name;
@@ -60,6 +68,7 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
     row.X = initial;
     row.report = solve(&row.X);
     rows.push_back(std::move(row));
+    if (options.on_row) options.on_row(rows.back(), static_cast<int>(rows.size()), total);
   };
   for (int depth : {0, 8}) {  // 8: the fastest depth with the normal equations (bench_solvers)
     LocalGlobalOptions o;
@@ -76,7 +85,6 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
     add("newton", omp_threads, [&](MatrixX3d* X) { return nt->Solve(targets, X, o); });
   }
   if (options.ceres != SolverComparisonOptions::Ceres::kNone) {
-    const bool all = options.ceres == SolverComparisonOptions::Ceres::kAll;
     Result<CeresArapSolver> cs = CeresArapSolver::Create(V, F, fixed);
     if (!cs.ok()) return cs.status();
     using J = CeresArapOptions::Jacobian;
@@ -118,10 +126,10 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
   return rows;
 }
 
-Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, const MatrixX3i& F,
-                                                        const MatrixX3d& candidate,
-                                                        const ProjectionOptions& options,
-                                                        bool hessian_check) {
+Result<std::vector<SolverRow>> CompareProjectionSolvers(
+    const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& candidate,
+    const ProjectionOptions& options, bool hessian_check,
+    const std::function<void(const SolverRow&, int, int)>& on_row) {
   if (candidate.rows() != W.rows())
     return InvalidArgument("solvers: the candidate has " + std::to_string(candidate.rows()) +
                            " vertices, the seed " + std::to_string(W.rows()));
@@ -160,6 +168,9 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
     row.report.status = pr.status;
     if (pr.outcome == ProjectionOutcome::kFailed && pr.status.ok())
       row.report.status = Status(StatusCode::kNumericalError, "projection failed");
+    // Only kProjected leaves a feasible shape in X (the candidate was neither feasible nor
+    // rejected, checked above); otherwise X is W* itself.
+    row.has_result = pr.outcome == ProjectionOutcome::kProjected;
     row.report.energy = E.Value(row.X);
     row.report.relative_energy = row.report.energy / E.rest_norm();
     row.report.iterations = pr.search_steps;
@@ -171,7 +182,10 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
     row.report.gradient_norm = (2.0 * (row.X - candidate) + pr.mu * g).norm();
     row.report.initial_gradient_norm = pr.mu * candidate_gradient;
     row.report.gradient_scale = pr.mu * E.gradient_scale();
+    if (!row.has_result)  // energy stays W*'s; nothing else describes a projection
+      row.distance = row.mu = row.report.gradient_norm = std::numeric_limits<double>::quiet_NaN();
     rows.push_back(std::move(row));
+    if (on_row) on_row(rows.back(), static_cast<int>(rows.size()), 4);
   }
   std::vector<int> all(W.rows());
   for (int i = 0; i < static_cast<int>(W.rows()); ++i) all[i] = i;
@@ -179,7 +193,7 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, cons
       E, all, hessian_check, [](const SolverRow& r) { return r.distance; }, &rows);
   // The proximal objective's Hessian is 2I + μ∇²E.
   for (SolverRow& r : rows)
-    if (r.hessian_ok) {
+    if (r.has_result && r.hessian_ok) {
       r.proximal_smallest_eigenvalue = 2.0 + r.mu * r.hessian.smallest.front();
       r.hessian.positive_definite = r.proximal_smallest_eigenvalue > 0;
     }

@@ -3,6 +3,7 @@
 // reduced Hessian's smallest eigenvalues, iterations, time, threads.
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,23 +16,16 @@
 
 namespace glass {
 
-struct SolverComparisonOptions {
-  // Every solver's stop: the exact-gradient rule of convergence.h at this tolerance (Ceres keeps
-  // its own LM tests; its row reports the same gradient).
-  double tolerance = 1e-8;
-  int max_iterations = 20000;  // local-global iterations (Newton: 200 steps; Ceres: 200 LM)
-  // Ceres rows: none, its default configuration (analytic Jacobians, iterative Schur, with the
-  // local-global warm-up), or all six (analytic and autodiff × three linear solvers).
-  enum class Ceres { kNone, kDefault, kAll } ceres = Ceres::kAll;
-  bool hessian_check = true;  // the second-order certificate of each result
-  int ceres_threads = 1;      // Ceres' threads (its iterative Schur always runs on one)
-};
-
 struct SolverRow {
   std::string name;    // "local-global", "anderson", "newton", "ceres-analytic-sparse-schur", …
   SolveReport report;  // status, energy, gradient norms, iterations, seconds
-  double gap = 0.0;    // (E − E_best) / E_best over the rows that did not fail
-  int threads = 1;     // threads the solver ran on
+  // (E − E_best) / E_best, E_best over the rows that did not fail (projection rows: by distance,
+  // over the rows that projected); NaN for a row without a result (has_result false).
+  double gap = 0.0;
+  // False for a projection that ended without a feasible shape (X is then W*): it has no gap,
+  // distance, μ or Hessian check.
+  bool has_result = true;
+  int threads = 1;          // threads the solver ran on
   bool hessian_ok = false;  // `hessian` holds a result (else hessian_message says why)
   HessianCheck hessian;
   std::string hessian_message;
@@ -43,6 +37,21 @@ struct SolverRow {
   // Projection rows with a Hessian check: 2 + μλ_min, the smallest eigenvalue of the proximal
   // Hessian 2I + μ∇²E (hessian.smallest holds ∇²E's); hessian.positive_definite is its sign.
   double proximal_smallest_eigenvalue = 0.0;
+};
+
+struct SolverComparisonOptions {
+  // Every solver's stop: the exact-gradient rule of convergence.h at this tolerance (Ceres keeps
+  // its own LM tests; its row reports the same gradient).
+  double tolerance = 1e-8;
+  int max_iterations = 20000;  // local-global iterations (Newton: 200 steps; Ceres: 200 LM)
+  // Ceres rows: none, its default configuration (analytic Jacobians, iterative Schur, with the
+  // local-global warm-up), or all six (analytic and autodiff × three linear solvers).
+  enum class Ceres { kNone, kDefault, kAll } ceres = Ceres::kAll;
+  bool hessian_check = true;  // the second-order certificate of each result
+  int ceres_threads = 1;      // Ceres' threads (its iterative Schur always runs on one)
+  // Called after each solver (before the Hessian checks) with its row and the count done out of
+  // the total: progress for long comparisons. Empty: silent.
+  std::function<void(const SolverRow&, int done, int total)> on_row;
 };
 
 // V #V×3 rest, F #F×3, fixed: constrained vertex indices, targets #fixed×3 their positions,
@@ -59,10 +68,10 @@ Result<std::vector<SolverRow>> CompareSolvers(const MatrixX3d& V, const MatrixX3
 // gradient of the final proximal objective ‖X − W*‖² + μE(X | W) (its first-order condition) in
 // report.gradient_norm, with gradient_scale μG; the Hessian check of ∇²E at X, and
 // positive_definite for the proximal Hessian 2I + μ∇²E. An already feasible or rejected
-// candidate is an error (nothing to compare).
-Result<std::vector<SolverRow>> CompareProjectionSolvers(const MatrixX3d& W, const MatrixX3i& F,
-                                                        const MatrixX3d& candidate,
-                                                        const ProjectionOptions& options,
-                                                        bool hessian_check = true);
+// candidate is an error (nothing to compare). on_row as SolverComparisonOptions::on_row.
+Result<std::vector<SolverRow>> CompareProjectionSolvers(
+    const MatrixX3d& W, const MatrixX3i& F, const MatrixX3d& candidate,
+    const ProjectionOptions& options, bool hessian_check = true,
+    const std::function<void(const SolverRow&, int, int)>& on_row = {});
 
 }  // namespace glass

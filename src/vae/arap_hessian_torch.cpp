@@ -157,6 +157,9 @@ torch::Tensor TorchArapHessian::ApplyDamped(const torch::Tensor& X, const torch:
                               sq - ee.select(1, 2).select(1, 2), -ee.select(1, 0).select(1, 1),
                               -ee.select(1, 0).select(1, 2), -ee.select(1, 1).select(1, 2)},
                              1));
+  // C_i = 0 (a vertex in no face, or every weight of its ring clamped to 0) goes with B_i = 0:
+  // its rotation term is exactly 0, the limit of B C⁻¹ Bᵀ, where the adjugate would give 0·∞.
+  const torch::Tensor has_ring = Cs.narrow(1, 0, 3).sum(1) > 0;
   if (damping > 0) {
     const torch::Tensor tr = Cs.narrow(1, 0, 3).sum(1, true);
     Cs = Cs + torch::cat({damping * (tr / 3.0 + 1e-30) * torch::ones({1, 3}, X.options()),
@@ -168,7 +171,10 @@ torch::Tensor TorchArapHessian::ApplyDamped(const torch::Tensor& X, const torch:
                       d = Cs.select(1, 3), f = Cs.select(1, 4), h = Cs.select(1, 5);
   const torch::Tensor A00 = b * c - h * h, A01 = f * h - d * c, A02 = d * h - f * b;
   const torch::Tensor A11 = a * c - f * f, A12 = d * f - a * h, A22 = a * b - d * d;
-  const torch::Tensor inv_det = 1.0 / (a * A00 + d * A01 + f * A02);
+  const torch::Tensor det = a * A00 + d * A01 + f * A02;
+  // (The inner where keeps 1/det's gradient finite on the masked vertices.)
+  const torch::Tensor inv_det = torch::where(
+      has_ring, 1.0 / torch::where(has_ring, det, torch::ones_like(det)), torch::zeros_like(det));
   const torch::Tensor Cinv =
       (torch::stack({A00, A01, A02, A01, A11, A12, A02, A12, A22}, 1) * inv_det.unsqueeze(1))
           .view({B * n, 3, 3});
@@ -269,6 +275,7 @@ void ComputePoseTerms(const Topology& tp, const T* X, int64_t B, PoseTerms* t) {
         const int64_t v = b * n + i;
         deg[v] = di;
         for (int c = 0; c < 3; ++c) g[3 * v + c] = gi[c];
+        const bool has_ring = C[0] + C[1] + C[2] > T(0);  // else C⁻¹ = 0, as in Apply
         if (tp.damping > 0) {
           const T add = static_cast<T>(tp.damping) * ((C[0] + C[1] + C[2]) / T(3) + T(1e-30));
           C[0] += add;
@@ -279,7 +286,7 @@ void ComputePoseTerms(const Topology& tp, const T* X, int64_t B, PoseTerms* t) {
         const T a = C[0], bb = C[1], c = C[2], d = C[3], f = C[4], h = C[5];
         const T A00 = bb * c - h * h, A01 = f * h - d * c, A02 = d * h - f * bb;
         const T A11 = a * c - f * f, A12 = d * f - a * h, A22 = a * bb - d * d;
-        const T inv_det = T(1) / (a * A00 + d * A01 + f * A02);
+        const T inv_det = has_ring ? T(1) / (a * A00 + d * A01 + f * A02) : T(0);
         const T out[9] = {A00, A01, A02, A01, A11, A12, A02, A12, A22};
         for (int r = 0; r < 9; ++r) ci[9 * v + r] = out[r] * inv_det;
       }
@@ -480,10 +487,10 @@ torch::Tensor TorchArapHessian::LatentHessian(const torch::Tensor& X,
   const bool batched = X.dim() == 3;
   const int64_t B = batched ? X.size(0) : 1, K = J.size(-1);
   torch::Tensor HJ = Apply(X, J).reshape({B, -1, K});
-  // A vertex whose clamped weights leave C_i exactly singular (one positive edge, or none) makes
-  // the exact rotation term 0·∞: NaN. Its limit, the damped product at a negligible δ, stands in
-  // for the whole product then (about 1% of the seeds of a paper-size Lions-5 run); finite results
-  // are kept as they are.
+  // A vertex whose clamped weights leave C_i singular but not 0 (one positive edge) makes the
+  // exact rotation term 0·∞: NaN (C_i = 0 is exact: see ApplyDamped). Its limit, the damped product
+  // at a negligible δ, stands in for the whole product then (about 1% of the seeds of a paper-size
+  // Lions-5 run); finite results are kept as they are.
   if (damping_ == 0 && !torch::isfinite(HJ).all().item<bool>())
     HJ = ApplyDamped(X, J, kSingularDamping).reshape({B, -1, K});
   const torch::Tensor Hbar = torch::matmul(J.reshape({B, -1, K}).transpose(1, 2), HJ);

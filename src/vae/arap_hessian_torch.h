@@ -20,8 +20,10 @@ class TorchArapHessian {
   // F #F×3 faces of the fixed topology with N vertices; weights as in ArapEnergy (clamped
   // cotangent by default, recomputed from X on every call).
   // `damping` δ ≥ 0 replaces C_i by C_i + δ (tr C_i / 3 + 1e-30) I: 0 (default) is exact; training
-  // uses a small δ because a poorly decoded shape can have vertices whose clamped weights all
-  // vanish (C_i singular). Damping only increases H in the PSD order.
+  // uses a small δ because a poorly decoded shape can have vertices whose clamped weights leave
+  // C_i singular. Damping only increases H in the PSD order. A vertex with C_i = 0 (in no face,
+  // or every weight of its ring clamped to 0) has B_i = 0 and no rotation term, damped or not.
+  // Vertices in no face are allowed: their rows and columns of H are 0.
   TorchArapHessian(const MatrixX3i& F, int num_vertices,
                    WeightType weights = WeightType::kCotangentClamped, double damping = 0.0);
 
