@@ -1291,6 +1291,10 @@ TEST(AugmentRun, UndecimatableInputIsAnError) {
   Dataset d = Tentacle();
   d.F.row(0) << 0, 0, 1;  // a degenerate face: not a manifold OpenMesh accepts
   ExpectRejected(CreateAugmentRun(out, d, "tentacle", c, false), out, "cannot decimate");
+  // The message says how to run anyway: at the input's resolution.
+  ExpectRejected(CreateAugmentRun(out, d, "tentacle", c, false), out,
+                 "(or run at the input's resolution: augment.vertices = 74, --vertices on the "
+                 "command line)");
 }
 
 TEST(AugmentRun, FinalPlateauDecayOutsideZeroToOneIsAnError) {

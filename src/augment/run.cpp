@@ -952,9 +952,11 @@ Status CreateAugmentRun(const std::string& out, const Dataset& input, const std:
     d.target_vertices = config.augment.vertices;
     Result<Decimation> dec = DecimateKeepingVertices(data.mesh(0), d);
     if (!dec.ok())
-      return Status(dec.status().code(), source + ": cannot decimate to " +
-                                             std::to_string(config.augment.vertices) +
-                                             " vertices: " + dec.status().message());
+      return Status(dec.status().code(),
+                    source + ": cannot decimate to " + std::to_string(config.augment.vertices) +
+                        " vertices: " + dec.status().message() +
+                        " (or run at the input's resolution: augment.vertices = " +
+                        std::to_string(data.num_vertices()) + ", --vertices on the command line)");
     F = dec->low.F;
     map = dec->to_original;
     for (MatrixX3d& P : low) P = RestrictToSubset(P, map);

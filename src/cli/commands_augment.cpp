@@ -137,8 +137,9 @@ int RunAugment(const std::vector<std::string>& argv) {
         r->shapes, out.c_str());
     return 130;
   }
-  std::printf("%d shapes (%d landmarks + %d generated) in %s/shapes, manifest %s/manifest.csv%s\n",
-              r->shapes, r->landmarks, r->shapes - r->landmarks, out.c_str(), out.c_str(),
+  std::printf("%d shapes (%d landmark%s + %d generated) in %s/shapes, manifest %s/manifest.csv%s\n",
+              r->shapes, r->landmarks, r->landmarks == 1 ? "" : "s", r->shapes - r->landmarks,
+              out.c_str(), out.c_str(),
               r->reached_target ? "" : " — below the target: augment.max_rounds reached");
   return 0;
 }
