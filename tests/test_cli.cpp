@@ -474,7 +474,9 @@ TEST(Cli, SolversCertifiesEverySolverFieldByField) {
     for (const char* key :
          {"gap", "distance", "mu", "gradient_norm", "relative_gradient", "positive_definite"})
       EXPECT_TRUE(row[key].is_null()) << key << " " << row.dump();
-    EXPECT_NE(row["message"].get<std::string>().find("however strongly"), std::string::npos);
+    EXPECT_NE(row["message"].get<std::string>().find("τ lies below what round-off"),
+              std::string::npos)
+        << row["message"];
   }
   const CliRun nt = test::RunGlassSplit(unreachable, &ignored);
   std::istringstream lines(nt.output);

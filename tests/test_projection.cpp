@@ -111,6 +111,26 @@ TEST(ProjectionBadInput, MirrorImageFailsWithTheBasinMessage) {
   EXPECT_GT(r.energy_before, 1e-2);
 }
 
+// A τ below what round-off allows (the energy bottoms out at μ_max many orders below the
+// candidate's) is said to be that, not a basin: the same search stops, with its own message.
+TEST(ProjectionBadInput, ToleranceBelowTheRoundOffFloorIsNotCalledABasin) {
+  const Mesh m = CubeSphereMesh(4);
+  const MatrixX3d C = test::Perturb(m.V, 0.003, 5);
+  ProjectionOptions o;
+  o.tolerance = 1e-30;
+  MatrixX3d X;
+  const ProjectionReport r = ProjectShape(m.V, m.F, C, &X, o);
+  ASSERT_GT(r.energy_before, o.tolerance);
+  ASSERT_LT(r.energy_before, o.reject_threshold);
+  EXPECT_EQ(r.outcome, ProjectionOutcome::kFailed);
+  EXPECT_EQ(r.status.code(), StatusCode::kNoConvergence);
+  EXPECT_NE(r.status.message().find("τ lies below what round-off lets this mesh reach"),
+            std::string::npos)
+      << r.status.message();
+  EXPECT_EQ(r.status.message().find("another basin"), std::string::npos) << r.status.message();
+  EXPECT_EQ(X, C);
+}
+
 // The cap on μ is scale-free, the search's start is not (μ₀ = #V / Σw‖v‖²): on a mesh 1e-6 the
 // size, the start is clamped to the cap and an ordinary candidate still projects to τ.
 TEST(Projection, TinyMeshStillProjects) {

@@ -275,13 +275,21 @@ ProjectionReport ArapProjector::Project(const MatrixX3d& candidate, MatrixX3d* X
     }
     if (!std::isfinite(hi)) {
       if (log_mu >= log_mu_max) {
+        // Another basin keeps an energy of the candidate's order; a fall by more than 10⁶ that
+        // still ends above τ is the floor of the conditioned solve (μ_max), not a basin.
+        const bool floor = *e < 1e-6 * rep.energy_before;
         rep.status = Status(
             StatusCode::kNoConvergence,
             "projection: E_rel stays at " + FormatShort(*e) + " > τ = " + FormatShort(o.tolerance) +
-                " however strongly the energy is weighted (μ up to " + FormatShort(mu) +
-                "): the candidate (E_rel " + FormatShort(rep.energy_before) +
-                ") lies in another basin of the ARAP energy than the seed, e.g. a mirror image or "
-                "an inverted region");
+                " however strongly the energy is weighted (μ up to " + FormatShort(mu) + "): " +
+                (floor
+                     ? "τ lies below what round-off lets this mesh reach (the candidate's E_rel " +
+                           FormatShort(rep.energy_before) + " fell by " +
+                           FormatShort(rep.energy_before / *e) +
+                           " at the largest weight the solve allows); use a larger τ"
+                     : "the candidate (E_rel " + FormatShort(rep.energy_before) +
+                           ") lies in another basin of the ARAP energy than the seed, e.g. a "
+                           "mirror image or an inverted region"));
         *X = candidate;
         return finish();
       }
