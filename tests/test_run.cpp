@@ -335,12 +335,19 @@ TEST(AugmentRun, RanksStopTogetherWhenRankZeroFails) {
   EXPECT_TRUE(status[1].ok()) << status[1].message();  // released; rank 0 reports the error
 }
 
-TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {
-  const std::string out = test::TempDir() + "/run";
+// Tiny() at 60 working vertices, so that Tentacle(17, 8) (138 vertices) is decimated; `target`
+// shapes, with or without the high-res transfer.
+RunConfig DecimatingTiny(int target, bool high_res) {
   RunConfig c = Tiny();
   c.augment.vertices = 60;
-  c.augment.target = 8;
-  c.augment.high_res = true;
+  c.augment.target = target;
+  c.augment.high_res = high_res;
+  return c;
+}
+
+TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {
+  const std::string out = test::TempDir() + "/run";
+  const RunConfig c = DecimatingTiny(8, true);
   const Dataset data = Tentacle(17, 8);  // 138 vertices
   ASSERT_TRUE(CreateAugmentRun(out, data, "tentacle", c, false).ok());
   Result<AugmentSummary> s = RunIn(out);
@@ -371,10 +378,7 @@ TEST(AugmentRun, DecimatesLargeInputAndTransfersEveryShapeBack) {
 // energy; it is kept through the decimation, trained, explored and carried back like any other.
 TEST(AugmentRun, LandmarksWithAVertexInNoFaceRunAndTransferBack) {
   const std::string out = test::TempDir() + "/run";
-  RunConfig c = Tiny();
-  c.augment.vertices = 60;
-  c.augment.target = 8;
-  c.augment.high_res = true;
+  const RunConfig c = DecimatingTiny(8, true);
   const Dataset tentacle = Tentacle(17, 8);  // 138 vertices
   Dataset data = tentacle;
   const int n = tentacle.num_vertices();
@@ -402,9 +406,7 @@ TEST(AugmentRun, LandmarksWithAVertexInNoFaceRunAndTransferBack) {
 
 TEST(AugmentRun, HighResTransferOnRequestAfterTheRunFinished) {
   const std::string out = test::TempDir() + "/run";
-  RunConfig c = Tiny();
-  c.augment.vertices = 60;
-  c.augment.target = 7;
+  RunConfig c = DecimatingTiny(7, false);
   ASSERT_TRUE(CreateAugmentRun(out, Tentacle(17, 8), "tentacle", c, false).ok());
   ASSERT_TRUE(RunIn(out).ok());
   EXPECT_FALSE(fs::exists(out + "/shapes-highres"));

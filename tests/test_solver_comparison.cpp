@@ -63,19 +63,25 @@ TEST(SolverComparison, EverySolverReachesTheSameCertifiedMinimum) {
   EXPECT_EQ(min_gap, 0.0);
 }
 
-// The pair form: every projection solver lands in the τ band at the same nearest shape, and its
-// first-order condition 2(X − W*) + μ∇E = 0 holds.
-TEST(SolverComparison, EveryProjectionSolverFindsTheSameNearestShape) {
-  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+// A candidate for projecting onto m: m.V plus seeded Gaussian noise (returned in *noise if given)
+// scaled to E_rel = 3e-4, between τ = 1e-5 and the reject level (E_rel grows like ε² for small ε).
+MatrixX3d NoisyCandidate(const Mesh& m, MatrixX3d* noise_out = nullptr) {
   std::mt19937 rng(7);
   std::normal_distribution<double> normal;
   MatrixX3d noise(m.V.rows(), 3);
   for (int i = 0; i < noise.rows(); ++i)
     for (int c = 0; c < 3; ++c) noise(i, c) = normal(rng);
-  const ArapEnergy E(m.V, m.F);
-  // E_rel grows like ε² for small ε: aim at 3e-4, between τ = 1e-5 and the reject level.
-  const double e1 = E.RelativeValue(m.V + 0.01 * noise);
-  const MatrixX3d candidate = m.V + 0.01 * std::sqrt(3e-4 / e1) * noise;
+  const double e1 = ArapEnergy(m.V, m.F).RelativeValue(m.V + 0.01 * noise);
+  if (noise_out) *noise_out = noise;
+  return m.V + 0.01 * std::sqrt(3e-4 / e1) * noise;
+}
+
+// The pair form: every projection solver lands in the τ band at the same nearest shape, and its
+// first-order condition 2(X − W*) + μ∇E = 0 holds.
+TEST(SolverComparison, EveryProjectionSolverFindsTheSameNearestShape) {
+  const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
+  MatrixX3d noise;
+  const MatrixX3d candidate = NoisyCandidate(m, &noise);
   ProjectionOptions o;
   Result<std::vector<SolverRow>> rows = CompareProjectionSolvers(m.V, m.F, candidate, o);
   ASSERT_TRUE(rows.ok()) << rows.status().message();
@@ -106,14 +112,7 @@ TEST(SolverComparison, EveryProjectionSolverFindsTheSameNearestShape) {
 // (before, its distance 0 was "the best" and every gap read 0). Progress is reported per row.
 TEST(SolverComparison, AProjectionWithoutAResultHasNoGapAndIsNotTheBest) {
   const Mesh m = TubeMesh(12, 10, 1.0, 4.0);
-  std::mt19937 rng(7);
-  std::normal_distribution<double> normal;
-  MatrixX3d noise(m.V.rows(), 3);
-  for (int i = 0; i < noise.rows(); ++i)
-    for (int c = 0; c < 3; ++c) noise(i, c) = normal(rng);
-  const ArapEnergy E(m.V, m.F);
-  const double e1 = E.RelativeValue(m.V + 0.01 * noise);
-  const MatrixX3d candidate = m.V + 0.01 * std::sqrt(3e-4 / e1) * noise;
+  const MatrixX3d candidate = NoisyCandidate(m);
   ProjectionOptions o;
   o.inner_max_iterations = 1;  // local-global only
   std::vector<std::string> progress;
