@@ -49,6 +49,29 @@ TEST(Cli, EnergyPrintsExactValues) {
   }
 }
 
+// DEFORMED may list each face from another corner (one triangulation); a different triangle is
+// an error naming the face.
+TEST(Cli, EnergyAcceptsFacesStartingAtAnotherCorner) {
+  const std::string dir = test::TempDir();
+  const Mesh m = CubeSphereMesh(4);
+  Mesh d{test::Perturb(m.V, 0.03, 1), m.F};
+  ASSERT_TRUE(WriteMesh(dir + "/rest.obj", m).ok());
+  ASSERT_TRUE(WriteMesh(dir + "/def.obj", d).ok());
+  for (Eigen::Index f = 0; f < d.F.rows(); ++f) d.F.row(f) << m.F(f, 1), m.F(f, 2), m.F(f, 0);
+  ASSERT_TRUE(WriteMesh(dir + "/def-rotated.obj", d).ok());
+  const CliRun plain = Glass("energy " + dir + "/rest.obj " + dir + "/def.obj");
+  const CliRun rotated = Glass("energy " + dir + "/rest.obj " + dir + "/def-rotated.obj");
+  ASSERT_EQ(rotated.code, 0) << rotated.output;
+  EXPECT_EQ(rotated.output, plain.output);
+  d.F(5, 0) = m.F(6, 0) == m.F(5, 1) ? m.F(6, 1) : m.F(6, 0);
+  ASSERT_TRUE(WriteMesh(dir + "/def-other.obj", d).ok());
+  const CliRun other = Glass("energy " + dir + "/rest.obj " + dir + "/def-other.obj");
+  EXPECT_EQ(other.code, 1);
+  EXPECT_NE(other.output.find("face list differs from " + dir + "/rest.obj at face 5"),
+            std::string::npos)
+      << other.output;
+}
+
 TEST(Cli, EnergyInThePapersConventionPrintsBothUnitsAndTheirRatio) {
   const std::string dir = test::TempDir();
   const Mesh m = CubeSphereMesh(4);

@@ -121,6 +121,30 @@ TEST(DatasetBadInput, FaceListDiffers) {
   EXPECT_NE(msg.find("3.obj"), std::string::npos) << msg;
   EXPECT_NE(msg.find("face list differs"), std::string::npos) << msg;
   EXPECT_NE(msg.find("face 3"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("the same corners in the opposite order: a flipped face"), std::string::npos)
+      << msg;
+  // Another triangle altogether.
+  other = m;
+  other.F(3, 0) = (m.F(3, 0) + 1) % static_cast<int>(m.V.rows());
+  ASSERT_TRUE(WriteMesh(dir + "/3.obj", other).ok());
+  const std::string msg2 = ErrorOf(dir);
+  EXPECT_NE(msg2.find("face list differs"), std::string::npos) << msg2;
+  EXPECT_NE(msg2.find("not the same triangulation"), std::string::npos) << msg2;
+}
+
+// Exporters may start a face at another corner: (b, c, a) is the triangle (a, b, c), with its
+// orientation, so the poses are one mesh, and the first file's face list is the dataset's.
+TEST(Dataset, FacesStartingAtAnotherCornerAreTheSameTriangulation) {
+  const Mesh m = GridMesh(2, 2);
+  const std::string dir = PoseFolder(m);
+  Mesh rotated = m;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+    rotated.F.row(f) << m.F(f, (f + 1) % 3), m.F(f, (f + 2) % 3), m.F(f, f % 3);
+  ASSERT_TRUE(WriteMesh(dir + "/3.obj", rotated).ok());
+  Result<Dataset> d = LoadDataset(dir);
+  ASSERT_TRUE(d.ok()) << d.status().message();
+  EXPECT_EQ(d->num_poses(), 4);  // 1, 2, 3, 10
+  EXPECT_EQ(d->F, m.F);
 }
 
 TEST(DatasetBadInput, NanInOnePose) {

@@ -145,12 +145,9 @@ int RunEnergy(const std::vector<std::string>& argv) {
   if (Status s = CheckRestMesh(rest->V, rest->F, rest_path); !s.ok()) return Fail(s);
   Result<Mesh> def = ReadMesh(def_path);
   if (!def.ok()) return Fail(def.status());
-  if (def->V.rows() != rest->V.rows())
-    return Fail(
-        InvalidArgument(def_path + ": vertex count differs: " + std::to_string(def->V.rows()) +
-                        " vertices, but " + rest_path + " has " + std::to_string(rest->V.rows())));
-  if (def->F != rest->F)
-    return Fail(InvalidArgument(def_path + ": face list differs from " + rest_path));
+  if (Status same = CheckSameTopology(*def, def_path, rest->F, rest->V.rows(), rest_path);
+      !same.ok())
+    return Fail(same);
   const ArapEnergy energy(rest->V, rest->F, *w);
   const double e = energy.Value(def->V);
   if (!std::isfinite(e))

@@ -18,6 +18,7 @@
 #include "eval/baselines.h"
 #include "eval/evaluate.h"
 #include "io/atomic_file.h"
+#include "io/dataset.h"
 #include "io/mesh_io.h"
 #include "io/normalization.h"
 #include "io/owned_folder.h"
@@ -570,10 +571,11 @@ Status CreateCompare(const std::string& out, const Dataset& landmarks,
   if (landmarks.num_poses() < 2)
     return InvalidArgument(landmarks_source + ": a comparison needs at least two landmarks");
   if (holdout.num_poses() < 1) return InvalidArgument(holdout_source + ": the holdout is empty");
-  if (holdout.num_vertices() != landmarks.num_vertices() || holdout.F != landmarks.F)
-    return InvalidArgument(holdout_source + " and " + landmarks_source + " are not one mesh (" +
-                           std::to_string(holdout.num_vertices()) + " vs " +
-                           std::to_string(landmarks.num_vertices()) + " vertices, or other faces)");
+  if (Status same = CheckSameTopology(holdout.mesh(0), holdout_source, landmarks.F,
+                                      landmarks.num_vertices(), landmarks_source);
+      !same.ok())
+    return InvalidArgument(holdout_source + " and " + landmarks_source +
+                           " are not one mesh: " + same.message());
   const int target = options.target > 0 ? options.target : config.augment.target;
   if (target <= landmarks.num_poses())
     return InvalidArgument("compare target " + std::to_string(target) +

@@ -48,10 +48,22 @@ Status CheckSameTopology(const Mesh& mesh, const std::string& name, const Matrix
     return InvalidArgument(name + ": face count differs: " + std::to_string(mesh.F.rows()) +
                            " faces, but " + reference_name + " has " +
                            std::to_string(reference_F.rows()));
-  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-    if (mesh.F.row(f) != reference_F.row(f))
-      return InvalidArgument(name + ": face list differs from " + reference_name + " at face " +
-                             std::to_string(f) + " (not the same triangulation)");
+  // A face may start at any of its corners (exporters differ): (a, b, c), (b, c, a) and (c, a, b)
+  // are one oriented triangle, and the reference's face list stands for every mesh.
+  auto rotation_of = [](const Eigen::RowVector3i& f, const Eigen::RowVector3i& r) {
+    for (int k = 0; k < 3; ++k)
+      if (f(k) == r(0) && f((k + 1) % 3) == r(1) && f((k + 2) % 3) == r(2)) return true;
+    return false;
+  };
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
+    const Eigen::RowVector3i face = mesh.F.row(f), ref = reference_F.row(f);
+    if (rotation_of(face, ref)) continue;
+    const bool reversed = rotation_of(Eigen::RowVector3i(face(0), face(2), face(1)), ref);
+    return InvalidArgument(name + ": face list differs from " + reference_name + " at face " +
+                           std::to_string(f) +
+                           (reversed ? " (the same corners in the opposite order: a flipped face)"
+                                     : " (not the same triangulation)"));
+  }
   return Status::Ok();
 }
 

@@ -43,7 +43,8 @@ Result<Dataset> LoadDatasetFiles(const std::vector<std::string>& files,
                                  const DatasetOptions& options = {});
 
 // Checks that `mesh` (read from `name`) has the triangulation of `reference` (read from
-// `reference_name`): same vertex count, face count and face list.
+// `reference_name`): same vertex count, face count and face list, each face the reference's or
+// a cyclic rotation of its corners (the same oriented triangle; callers keep the reference's F).
 Status CheckSameTopology(const Mesh& mesh, const std::string& name, const MatrixX3i& reference_F,
                          Eigen::Index reference_num_vertices, const std::string& reference_name);
 
