@@ -92,6 +92,7 @@ TEST(MeshIo, PolygonsAreErrorsUnlessTriangulationIsAsked) {
   const std::string msg = ErrorOf(dir + "/q.obj");
   EXPECT_NE(msg.find("q.obj"), std::string::npos) << msg;
   EXPECT_NE(msg.find("non-triangle"), std::string::npos) << msg;
+  EXPECT_NE(msg.find("glass decimate --triangulate"), std::string::npos) << msg;  // a way out
   ReadMeshOptions o;
   o.triangulate = true;
   Result<Mesh> r = ReadMesh(dir + "/q.obj", o);

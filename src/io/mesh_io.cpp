@@ -124,9 +124,12 @@ Result<Mesh> Finish(const std::string& path, const RawMesh& raw, const ReadMeshO
                           std::to_string(nv) + ")");
     }
     if (n > 3 && !options.triangulate)
-      return ParseError(where + "non-triangle face with " + std::to_string(n) + " corners (face " +
-                        std::to_string(f) +
-                        "); glass needs triangle meshes, or read with triangulation enabled");
+      return ParseError(
+          where + "non-triangle face with " + std::to_string(n) + " corners (face " +
+          std::to_string(f) +
+          "); glass needs triangle meshes: triangulate the polygons first (glass decimate "
+          "--triangulate fans them while decimating; ReadMeshOptions::triangulate in "
+          "the library)");
     for (int k = b + 1; k + 1 < e; ++k)
       tris.push_back({static_cast<int>(raw.face_corners[b]), static_cast<int>(raw.face_corners[k]),
                       static_cast<int>(raw.face_corners[k + 1])});
