@@ -32,6 +32,21 @@ std::string Read(const std::string& path) {
   return s.ok() ? *s : "<unreadable " + path + ">";
 }
 
+// A landmark file copied under another name is said to be one (landmark spacing 0 otherwise
+// surfaces only in glass eval's novelty line); the run goes on.
+TEST(CliAugment, ACopiedLandmarkIsAWarning) {
+  const Fixture s = Make();
+  std::filesystem::copy_file(s.data + "/curl.obj", s.data + "/curl-copy.obj");
+  const auto r = RunGlass("augment --data " + s.data + " --out " + s.dir + "/out --config " +
+                          s.config + " --target 7 --no-final-training");
+  ASSERT_EQ(r.code, 0) << r.output;
+  EXPECT_NE(r.output.find("glass augment: warning: landmarks " + s.data + "/curl-copy.obj and " +
+                          s.data + "/curl.obj are the same pose"),  // in the folder's order
+            std::string::npos)
+      << r.output;
+  EXPECT_EQ(r.output.find("hook.obj are the same pose"), std::string::npos) << r.output;
+}
+
 TEST(CliAugment, RunsWithConfigAndFlagsAndWritesTheResolvedConfig) {
   const Fixture s = Make();
   const auto r = RunGlass("augment --data " + s.data + " --out " + s.dir + "/out --config " +

@@ -111,6 +111,12 @@ int RunAugment(const std::vector<std::string>& argv) {
       if (!data.ok()) return (data.status());
       for (const std::string& w : data->warnings)
         std::cerr << "glass augment: warning: " << w << "\n";
+      // A landmark given twice (a copied file) adds nothing but weight in the training.
+      for (int i = 0; i < data->num_poses(); ++i)
+        for (int j = i + 1; j < data->num_poses(); ++j)
+          if (data->poses[i] == data->poses[j])
+            std::cerr << "glass augment: warning: landmarks " << data->files[i] << " and "
+                      << data->files[j] << " are the same pose (a copy adds nothing new)\n";
       const std::string source = builtin ? "builtin:tentacle" : a->Get("data");
       std::cerr << "glass augment: " << data->num_poses() << " landmarks of "
                 << data->num_vertices() << " vertices from " << source << " -> " << out
