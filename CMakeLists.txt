@@ -81,6 +81,8 @@ if(GLASS_SANITIZE)
     list(APPEND GLASS_SANITIZER_PRELOAD ${path})
   endforeach()
   list(JOIN GLASS_SANITIZER_PRELOAD ":" GLASS_SANITIZER_PRELOAD)
+  # The ASan options of the tests run without leak detection (python3, mpirun: see their notes).
+  set(GLASS_ASAN_NO_LEAKS "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
 endif()
 
 include(GNUInstallDirs)

@@ -23,7 +23,7 @@ if(GLASS_BUILD_TESTS)
   if(GLASS_SANITIZE)
     # The interpreter's own allocations at exit are not glass's leaks.
     string(APPEND python_test_env
-      ";LD_PRELOAD=${GLASS_SANITIZER_PRELOAD};ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+      ";LD_PRELOAD=${GLASS_SANITIZER_PRELOAD};${GLASS_ASAN_NO_LEAKS}")
   endif()
   set_tests_properties(python_bindings PROPERTIES TIMEOUT 600 ENVIRONMENT "${python_test_env}")
 endif()

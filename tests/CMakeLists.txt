@@ -112,7 +112,7 @@ if(GLASS_HAVE_MPI AND MPIEXEC_EXECUTABLE)
   if(GLASS_SANITIZE)
     # Open MPI unloads its components at MPI_Finalize, so their allocations still live at exit
     # have no module left to name or suppress; memory errors are still checked.
-    set(mpi_env "ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+    set(mpi_env "${GLASS_ASAN_NO_LEAKS}")
   endif()
   glass_add_tests(TESTS test_cli_mpi LIBS glass_core ENV "${mpi_env}")
   target_compile_definitions(test_cli_mpi PRIVATE GLASS_MPIEXEC="${MPIEXEC_EXECUTABLE}")
@@ -126,7 +126,7 @@ add_test(NAME install_and_consume COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_in
 set_tests_properties(install_and_consume PROPERTIES TIMEOUT 600)
 if(GLASS_SANITIZE)  # the installed module is imported by python3 (see the top-level file)
   set_tests_properties(install_and_consume PROPERTIES ENVIRONMENT
-    "GLASS_PYTHON_PRELOAD=${GLASS_SANITIZER_PRELOAD};ASAN_OPTIONS=abort_on_error=1:detect_leaks=0")
+    "GLASS_PYTHON_PRELOAD=${GLASS_SANITIZER_PRELOAD};${GLASS_ASAN_NO_LEAKS}")
 endif()
 add_test(NAME notebooks COMMAND sh ${PROJECT_SOURCE_DIR}/tests/test_notebooks.sh $<TARGET_FILE:glass>)
 set_tests_properties(notebooks PROPERTIES TIMEOUT 900)

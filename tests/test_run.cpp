@@ -400,7 +400,9 @@ TEST(AugmentRun, LandmarksWithAVertexInNoFaceRunAndTransferBack) {
   EXPECT_EQ(high->num_vertices(), n + 1);
   for (int id = 0; id < 8; ++id) {
     EXPECT_TRUE(high->poses[id].allFinite()) << id;
-    if (id < 5) EXPECT_EQ(high->poses[id], data.poses[id]);
+    if (id < 5) {
+      EXPECT_EQ(high->poses[id], data.poses[id]);
+    }
   }
 }
 
@@ -884,9 +886,7 @@ TEST(AugmentRun, MirrorSymmetryAddsEachLandmarksMirrorImageAsALandmark) {
 // copies hold the low-resolution ones at the kept vertices.
 TEST(AugmentRun, MirrorImagesOfDecimatedInputAreMadeAtTheWorkingResolutionAndTransferredBack) {
   const std::string out = test::TempDir() + "/run";
-  RunConfig c = Tiny();
-  c.augment.vertices = 60;
-  c.augment.target = 12;
+  RunConfig c = DecimatingTiny(12, false);
   c.augment.symmetry = SymmetryMode::kMirror;
   const Dataset data = Tentacle(17, 8);  // 138 vertices
   ASSERT_TRUE(CreateAugmentRun(out, data, "tentacle", c, false).ok());

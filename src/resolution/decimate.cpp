@@ -42,13 +42,16 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
                            ")");
   if (!mesh.V.allFinite()) return InvalidArgument("decimation: positions contain NaN or Inf");
   // OpenMesh asserts instead of failing on some non-manifold input (a face repeating a vertex, a
-  // directed edge used twice): reject those here with the face named.
+  // directed edge used twice): reject those here with the face named. The same pass marks the
+  // vertices in a face (the others are kept, see below).
   std::unordered_set<uint64_t> directed;
+  std::vector<char> in_a_face(n, 0);
   for (Eigen::Index f = 0; f < mesh.F.rows(); ++f) {
     const int a = mesh.F(f, 0), b = mesh.F(f, 1), c = mesh.F(f, 2);
     if (a == b || b == c || a == c)
       return InvalidArgument("decimation: not a manifold: face " + std::to_string(f) +
                              " repeats a vertex (a degenerate face)");
+    in_a_face[a] = in_a_face[b] = in_a_face[c] = 1;
     for (int k = 0; k < 3; ++k) {
       const uint64_t u = static_cast<uint32_t>(mesh.F(f, k)),
                      v = static_cast<uint32_t>(mesh.F(f, (k + 1) % 3));
@@ -137,9 +140,6 @@ Result<Decimation> DecimateKeepingVertices(const Mesh& mesh, const DecimationOpt
                              std::to_string(orig[v.idx()]) + ")");
   // A vertex in no face of the input (an unreferenced vertex) has no edge to collapse, so it is
   // kept, in no face, like the input's; any other vertex left in no face is a broken result.
-  std::vector<char> in_a_face(n, 0);
-  for (Eigen::Index r = 0; r < mesh.F.rows(); ++r)
-    for (int c = 0; c < 3; ++c) in_a_face[mesh.F(r, c)] = 1;
   for (int k = 0; k < reached; ++k)
     if (used[k] == 0 && in_a_face[d.to_original[k]])
       return InvalidArgument("decimation: result has an isolated vertex (input vertex " +

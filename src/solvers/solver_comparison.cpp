@@ -151,10 +151,11 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(
     ProjectionSolver solver;
     bool autodiff;
   };
-  for (const Choice& c : {Choice{"local-global", ProjectionSolver::kLocalGlobal, false},
-                          Choice{"newton", ProjectionSolver::kNewton, false},
-                          Choice{"ceres-analytic", ProjectionSolver::kCeres, false},
-                          Choice{"ceres-autodiff", ProjectionSolver::kCeres, true}}) {
+  const std::vector<Choice> choices = {{"local-global", ProjectionSolver::kLocalGlobal, false},
+                                       {"newton", ProjectionSolver::kNewton, false},
+                                       {"ceres-analytic", ProjectionSolver::kCeres, false},
+                                       {"ceres-autodiff", ProjectionSolver::kCeres, true}};
+  for (const Choice& c : choices) {
     ProjectionOptions o = options;
     o.solver = c.solver;
     o.ceres_autodiff = c.autodiff;
@@ -185,7 +186,8 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(
     if (!row.has_result)  // energy stays W*'s; nothing else describes a projection
       row.distance = row.mu = row.report.gradient_norm = std::numeric_limits<double>::quiet_NaN();
     rows.push_back(std::move(row));
-    if (on_row) on_row(rows.back(), static_cast<int>(rows.size()), 4);
+    if (on_row)
+      on_row(rows.back(), static_cast<int>(rows.size()), static_cast<int>(choices.size()));
   }
   std::vector<int> all(W.rows());
   for (int i = 0; i < static_cast<int>(W.rows()); ++i) all[i] = i;
@@ -193,7 +195,7 @@ Result<std::vector<SolverRow>> CompareProjectionSolvers(
       E, all, hessian_check, [](const SolverRow& r) { return r.distance; }, &rows);
   // The proximal objective's Hessian is 2I + μ∇²E.
   for (SolverRow& r : rows)
-    if (r.has_result && r.hessian_ok) {
+    if (r.hessian_ok) {  // (never for a row without a result)
       r.proximal_smallest_eigenvalue = 2.0 + r.mu * r.hessian.smallest.front();
       r.hessian.positive_definite = r.proximal_smallest_eigenvalue > 0;
     }

@@ -159,9 +159,9 @@ torch::Tensor TorchArapHessian::ApplyDamped(const torch::Tensor& X, const torch:
                              1));
   // C_i = 0 (a vertex in no face, or every weight of its ring clamped to 0) goes with B_i = 0:
   // its rotation term is exactly 0, the limit of B C⁻¹ Bᵀ, where the adjugate would give 0·∞.
-  const torch::Tensor has_ring = Cs.narrow(1, 0, 3).sum(1) > 0;
+  const torch::Tensor tr = Cs.narrow(1, 0, 3).sum(1, true);  // (B·n, 1)
+  const torch::Tensor has_ring = tr.squeeze(1) > 0;
   if (damping > 0) {
-    const torch::Tensor tr = Cs.narrow(1, 0, 3).sum(1, true);
     Cs = Cs + torch::cat({damping * (tr / 3.0 + 1e-30) * torch::ones({1, 3}, X.options()),
                           torch::zeros({B * n, 3}, X.options())},
                          1);
@@ -275,9 +275,10 @@ void ComputePoseTerms(const Topology& tp, const T* X, int64_t B, PoseTerms* t) {
         const int64_t v = b * n + i;
         deg[v] = di;
         for (int c = 0; c < 3; ++c) g[3 * v + c] = gi[c];
-        const bool has_ring = C[0] + C[1] + C[2] > T(0);  // else C⁻¹ = 0, as in Apply
+        const T tr = C[0] + C[1] + C[2];
+        const bool has_ring = tr > T(0);  // else C⁻¹ = 0, as in Apply
         if (tp.damping > 0) {
-          const T add = static_cast<T>(tp.damping) * ((C[0] + C[1] + C[2]) / T(3) + T(1e-30));
+          const T add = static_cast<T>(tp.damping) * (tr / T(3) + T(1e-30));
           C[0] += add;
           C[1] += add;
           C[2] += add;
